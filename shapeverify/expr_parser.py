@@ -1,0 +1,332 @@
+"""Safe parsing of user expression strings into sympy.
+
+User strings (boundary expressions, numeric parameters in scenario and claim
+files) are parsed with :func:`ast.parse` and then *walked with an allow-list*:
+only numbers, the named variables, ``+ - * / **``, unary minus/plus,
+parentheses and a fixed set of functions and constants are accepted.  The
+sympy expression is built node by node from that walk -- ``eval``, ``exec``,
+``sympify`` and ``parse_expr`` are never called on the user's text.
+
+Everything else (attribute access, subscripts, lambdas, comprehensions,
+dunder names, unknown names or functions, keyword arguments, strings, over-long
+or over-deep input, huge numeric powers such as ``9**9**9**9``) is refused with
+an :class:`~shapeverify.errors.ExpressionError` naming the token and its column.
+
+Examples
+--------
+>>> import sympy as sp
+>>> x, y = sp.symbols("x y", real=True)
+>>> parse_expression("sqrt(x**2 + y**2) - 20", {"x": x, "y": y})
+sqrt(x**2 + y**2) - 20
+"""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import sympy as sp
+
+from .errors import ExpressionError
+
+#: Longest accepted input, in characters.
+MAX_LENGTH = 2000
+#: Deepest accepted nesting of the syntax tree.
+MAX_DEPTH = 40
+#: Largest number of syntax nodes.
+MAX_NODES = 2000
+#: Largest magnitude of a numeric exponent (``x**200`` is refused).
+MAX_EXPONENT = 64
+#: Largest magnitude of a numeric literal.
+MAX_LITERAL = 10**15
+
+
+def _atan2(yv: sp.Expr, xv: sp.Expr) -> sp.Expr:
+    return sp.atan2(yv, xv)
+
+
+#: Allowed functions: name -> (sympy constructor, number of arguments).
+FUNCTIONS: dict[str, tuple[Callable[..., sp.Expr], int]] = {
+    "sin": (sp.sin, 1),
+    "cos": (sp.cos, 1),
+    "tan": (sp.tan, 1),
+    "asin": (sp.asin, 1),
+    "acos": (sp.acos, 1),
+    "atan": (sp.atan, 1),
+    "atan2": (_atan2, 2),
+    "sinh": (sp.sinh, 1),
+    "cosh": (sp.cosh, 1),
+    "tanh": (sp.tanh, 1),
+    "exp": (sp.exp, 1),
+    "log": (sp.log, 1),
+    "sqrt": (sp.sqrt, 1),
+    "abs": (sp.Abs, 1),
+    "min": (sp.Min, 2),
+    "max": (sp.Max, 2),
+}
+
+#: Allowed constants.
+CONSTANTS: dict[str, sp.Expr] = {"pi": sp.pi, "E": sp.E}
+
+_BINOPS: dict[type, Callable[[Any, Any], Any]] = {
+    ast.Add: lambda a, b: a + b,
+    ast.Sub: lambda a, b: a - b,
+    ast.Mult: lambda a, b: a * b,
+    ast.Div: lambda a, b: a / b,
+}
+
+_OP_TOKENS: dict[type, str] = {
+    ast.FloorDiv: "//",
+    ast.Mod: "%",
+    ast.MatMult: "@",
+    ast.BitAnd: "&",
+    ast.BitOr: "|",
+    ast.BitXor: "^",
+    ast.LShift: "<<",
+    ast.RShift: ">>",
+    ast.Invert: "~",
+    ast.Not: "not",
+}
+
+
+def _col(node: ast.AST) -> int | None:
+    off = getattr(node, "col_offset", None)
+    return None if off is None else off + 1
+
+
+def _token(node: ast.AST, source: str) -> str:
+    seg = ast.get_source_segment(source, node)
+    if seg is None:
+        return type(node).__name__
+    return seg if len(seg) <= 40 else seg[:37] + "..."
+
+
+class _Builder:
+    def __init__(self, source: str, variables: Mapping[str, sp.Expr]) -> None:
+        self.source = source
+        self.variables = dict(variables)
+        self.nodes = 0
+
+    def fail(self, msg: str, node: ast.AST, token: str | None = None) -> ExpressionError:
+        return ExpressionError(
+            msg,
+            token=token if token is not None else _token(node, self.source),
+            column=_col(node),
+            source=self.source,
+        )
+
+    def build(self, node: ast.AST, depth: int = 0) -> sp.Expr:
+        self.nodes += 1
+        if self.nodes > MAX_NODES:
+            raise self.fail(f"expression has more than {MAX_NODES} parts; simplify it", node)
+        if depth > MAX_DEPTH:
+            raise self.fail(f"expression is nested deeper than {MAX_DEPTH} levels", node)
+        if isinstance(node, ast.Constant):
+            return self._constant(node)
+        if isinstance(node, ast.Name):
+            return self._name(node)
+        if isinstance(node, ast.UnaryOp):
+            if isinstance(node.op, ast.USub):
+                return -self.build(node.operand, depth + 1)
+            if isinstance(node.op, ast.UAdd):
+                return self.build(node.operand, depth + 1)
+            raise self.fail(
+                "operator not allowed; use + - * / ** only",
+                node,
+                _OP_TOKENS.get(type(node.op), type(node.op).__name__),
+            )
+        if isinstance(node, ast.BinOp):
+            left = self.build(node.left, depth + 1)
+            right = self.build(node.right, depth + 1)
+            if isinstance(node.op, ast.Pow):
+                return self._power(left, right, node)
+            op = _BINOPS.get(type(node.op))
+            if op is None:
+                raise self.fail(
+                    "operator not allowed; use + - * / ** only",
+                    node,
+                    _OP_TOKENS.get(type(node.op), type(node.op).__name__),
+                )
+            if isinstance(node.op, ast.Div) and right == 0:
+                raise self.fail("division by zero", node)
+            return op(left, right)
+        if isinstance(node, ast.Call):
+            return self._call(node, depth)
+        kind = {
+            ast.Attribute: "attribute access",
+            ast.Subscript: "subscripts",
+            ast.Lambda: "lambda expressions",
+            ast.ListComp: "comprehensions",
+            ast.GeneratorExp: "comprehensions",
+            ast.SetComp: "comprehensions",
+            ast.DictComp: "comprehensions",
+            ast.Compare: "comparisons",
+            ast.BoolOp: "boolean operators",
+            ast.IfExp: "conditional expressions",
+            ast.Tuple: "tuples",
+            ast.List: "lists",
+            ast.Dict: "dicts",
+            ast.Set: "sets",
+            ast.JoinedStr: "strings",
+            ast.NamedExpr: "assignment expressions",
+            ast.Starred: "starred arguments",
+        }.get(type(node), type(node).__name__)
+        raise self.fail(f"not allowed in expressions: {kind}", node)
+
+    def _constant(self, node: ast.Constant) -> sp.Expr:
+        v = node.value
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise self.fail("only numeric literals are allowed", node)
+        if abs(v) > MAX_LITERAL:
+            raise self.fail(f"numeric literal larger than {MAX_LITERAL:.0e}", node)
+        if isinstance(v, int):
+            return sp.Integer(v)
+        if v != v or v in (float("inf"), float("-inf")):  # pragma: no cover - not parseable
+            raise self.fail("non-finite literal", node)
+        # Keep decimal literals exact: 0.1 means 1/10, not the nearest double.
+        text = _token(node, self.source)
+        try:
+            return sp.Rational(text)
+        except (TypeError, ValueError):
+            return sp.Float(v)
+
+    def _name(self, node: ast.Name) -> sp.Expr:
+        name = node.id
+        if name.startswith("__") or name.startswith("_"):
+            raise self.fail("names starting with '_' are not allowed", node, name)
+        if name in self.variables:
+            return self.variables[name]
+        if name in CONSTANTS:
+            return CONSTANTS[name]
+        if name in FUNCTIONS:
+            raise self.fail(f"function '{name}' must be called, e.g. {name}(x)", node, name)
+        allowed = ", ".join(sorted(self.variables)) or "none"
+        raise self.fail(f"unknown name; allowed variables: {allowed}; constants: pi, E", node, name)
+
+    def _power(self, base: sp.Expr, exponent: sp.Expr, node: ast.BinOp) -> sp.Expr:
+        if exponent.is_Number and abs(exponent) > MAX_EXPONENT:
+            raise self.fail(
+                f"exponent larger than {MAX_EXPONENT} in magnitude",
+                node,
+                _token(node.right, self.source),
+            )
+        if base.is_Number and exponent.is_Number and base != 0:
+            import math
+
+            magnitude = float(abs(exponent)) * abs(math.log10(abs(float(sp.N(base, 20)))))
+            if magnitude > 300:
+                raise self.fail("numeric power too large (more than 300 digits)", node)
+        if base == 0 and exponent.is_Number and exponent.is_negative:
+            raise self.fail("zero raised to a negative power", node)
+        return sp.Pow(base, exponent)
+
+    def _call(self, node: ast.Call, depth: int) -> sp.Expr:
+        if not isinstance(node.func, ast.Name):
+            raise self.fail(
+                "only calls of the allowed functions by name are allowed",
+                node,
+                _token(node.func, self.source),
+            )
+        name = node.func.id
+        if name not in FUNCTIONS:
+            allowed = ", ".join(sorted(FUNCTIONS))
+            raise self.fail(f"unknown function; allowed: {allowed}", node.func, name)
+        if node.keywords:
+            kw = node.keywords[0]
+            raise self.fail(
+                "keyword arguments are not allowed", kw, kw.arg if kw.arg is not None else "**"
+            )
+        fn, nargs = FUNCTIONS[name]
+        if len(node.args) != nargs:
+            raise self.fail(
+                f"function '{name}' takes {nargs} argument(s), got {len(node.args)}", node, name
+            )
+        args = [self.build(a, depth + 1) for a in node.args]
+        return fn(*args)
+
+
+def parse_expression(text: str, variables: Mapping[str, sp.Expr] | None = None) -> sp.Expr:
+    """Parse ``text`` into a sympy expression over ``variables`` (allow-list only).
+
+    Parameters
+    ----------
+    text:
+        The user's expression, e.g. ``"r - (20 + sin(5*theta + pi/2))"``.
+    variables:
+        Map from allowed variable names to the sympy objects they stand for.
+
+    Raises
+    ------
+    ExpressionError
+        If the text is not an allowed expression; the message names the offending
+        token and its 1-based column.
+    """
+    if not isinstance(text, str):
+        raise ExpressionError(f"expression must be a string, got {type(text).__name__}")
+    if len(text) > MAX_LENGTH:
+        raise ExpressionError(
+            f"expression is {len(text)} characters long; the limit is {MAX_LENGTH}",
+            token=text[:20] + "...",
+            column=MAX_LENGTH + 1,
+        )
+    if not text.strip():
+        raise ExpressionError("expression is empty")
+    if "\n" in text or "\r" in text:
+        raise ExpressionError(
+            "expression must be on one line",
+            token="\\n",
+            column=min(i for i in (text.find("\n"), text.find("\r")) if i >= 0) + 1,
+        )
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError as exc:
+        col = max(1, exc.offset) if exc.offset is not None else None
+        tok = text.strip()[col - 1] if col and 0 < col <= len(text.strip()) else None
+        raise ExpressionError(
+            f"syntax error: {exc.msg}", token=tok, column=col, source=text
+        ) from None
+    except (ValueError, RecursionError, MemoryError) as exc:
+        raise ExpressionError(f"cannot parse expression: {type(exc).__name__}") from None
+    builder = _Builder(text.strip(), variables or {})
+    try:
+        return builder.build(tree.body)
+    except RecursionError:
+        raise ExpressionError(f"expression is nested deeper than {MAX_DEPTH} levels") from None
+
+
+def parse_number(value: str | int | float, *, what: str = "value") -> float:
+    """Parse a numeric parameter that may be written as an expression (``"pi/2"``).
+
+    Numbers pass through; strings go through :func:`parse_expression` with no
+    variables and must evaluate to a finite real number.
+    """
+    if isinstance(value, bool):
+        raise ExpressionError(f"{what}: expected a number, got a boolean")
+    if isinstance(value, int | float):
+        v = float(value)
+    else:
+        e = parse_expression(value, {})
+        try:
+            c = complex(sp.N(e, 30))
+        except (TypeError, ValueError):
+            raise ExpressionError(f"{what}: '{value}' is not a number") from None
+        if abs(c.imag) > 1e-12 * max(1.0, abs(c.real)):
+            raise ExpressionError(f"{what}: '{value}' is not a real number")
+        v = c.real
+    if v != v or v in (float("inf"), float("-inf")):
+        raise ExpressionError(f"{what}: '{value}' is not finite")
+    return v
+
+
+def parse_exact(value: str | int | float, *, what: str = "value") -> sp.Expr:
+    """Like :func:`parse_number` but returns an exact sympy number (``pi/2`` stays ``pi/2``)."""
+    if isinstance(value, bool):
+        raise ExpressionError(f"{what}: expected a number, got a boolean")
+    if isinstance(value, int):
+        return sp.Integer(value)
+    if isinstance(value, float):
+        return sp.Rational(repr(value))
+    e = parse_expression(value, {})
+    parse_number(value, what=what)
+    return e

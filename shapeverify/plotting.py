@@ -1,0 +1,127 @@
+"""Figures of the shape model: the seed's Figs. 4.1, 4.2 and 5.1.
+
+:func:`shape_figure` draws, for one boundary in one workspace,
+
+(a) the boundary ∂S, the workspace ∂W and φ of Eq. (4.2) as a filled contour
+    map (or f = s² of Sec. 5.2.2 for second-order scenarios, as in Fig. 5.1);
+(b) the field −∇φ (Fig. 4.2(a));
+(c) the field −∇×ψ (Fig. 4.2(b));
+(d) the field of Eq. (4.3) with f(N_i) = g(T_i) = 1 (Fig. 4.2(c)).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from .boundaries import Boundary, Workspace
+from .navigation import ShapeModel
+
+
+def _grid(ws: Workspace, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    R0 = float(ws.R0)
+    g = np.linspace(-R0, R0, n)
+    xx, yy = np.meshgrid(g, g)
+    inside = xx**2 + yy**2 <= R0**2
+    return xx, yy, inside
+
+
+def _unit(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    n = np.hypot(u, v)
+    n = np.where(n > 0, n, 1.0)
+    return u / n, v / n
+
+
+def shape_figure(
+    boundary: Boundary,
+    ws: Workspace,
+    *,
+    title: str = "",
+    quantity: str = "phi",
+    n_grid: int = 241,
+    n_arrows: int = 31,
+) -> plt.Figure:
+    """Build the four-panel figure (see module docstring) and return it."""
+    model = ShapeModel(boundary, ws)
+    R0 = float(ws.R0)
+    xx, yy, inside = _grid(ws, n_grid)
+    with np.errstate(all="ignore"):
+        if quantity == "f":
+            val = np.log10(
+                1.0 + np.asarray(model.numeric(model.shape_function)(xx, yy), dtype=float)
+            )
+            label = "log10(1 + f), f = s² (Sec. 5.2.2)"
+        else:
+            val = np.asarray(model.numeric(model.phi)(xx, yy), dtype=float)
+            label = "φ (Eq. 4.2)"
+    val = np.where(inside, val, np.nan)
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 10.5))
+    curves = boundary.curves(720)
+    th = np.linspace(0, 2 * np.pi, 400)
+
+    def frame(ax: plt.Axes, sub: str) -> None:
+        for k, c in enumerate(curves):
+            ax.plot(
+                np.r_[c[:, 0], c[0, 0]],
+                np.r_[c[:, 1], c[0, 1]],
+                "k-",
+                lw=1.6,
+                label="∂S" if k == 0 else None,
+            )
+        ax.plot(R0 * np.cos(th), R0 * np.sin(th), color="0.4", lw=1.0, ls="--", label="∂W")
+        ax.set_aspect("equal")
+        ax.set_xlim(-1.03 * R0, 1.03 * R0)
+        ax.set_ylim(-1.03 * R0, 1.03 * R0)
+        ax.set_title(sub, fontsize=10)
+
+    ax = axes[0, 0]
+    cs = ax.contourf(xx, yy, val, levels=40, cmap="viridis")
+    ax.contour(xx, yy, val, levels=12, colors="w", linewidths=0.4, alpha=0.6)
+    fig.colorbar(cs, ax=ax, shrink=0.8, label=label)
+    frame(ax, f"(a) ∂S, ∂W and {label}")
+    ax.legend(loc="lower right", fontsize=8)
+
+    xa, ya, ina = _grid(ws, n_arrows)
+    gphi = model.numeric(model.grad_phi())
+    cpsi = model.numeric(model.curl_psi())
+    with np.errstate(all="ignore"):
+        gp = np.asarray(gphi(xa, ya), dtype=float).reshape(2, *xa.shape)
+        cp = np.asarray(cpsi(xa, ya), dtype=float).reshape(2, *xa.shape)
+    fields = [
+        (-gp[0], -gp[1], "(b) −∇φ (Fig. 4.2a)"),
+        (-cp[0], -cp[1], "(c) −∇×ψ (Fig. 4.2b)"),
+        (-gp[0] - cp[0], -gp[1] - cp[1], "(d) Eq. (4.3), f = g = 1 (Fig. 4.2c)"),
+    ]
+    for ax, (u, v, sub) in zip([axes[0, 1], axes[1, 0], axes[1, 1]], fields, strict=True):
+        mag = np.hypot(u, v)
+        uu, vv = _unit(u, v)
+        ok = ina & np.isfinite(uu) & np.isfinite(vv)
+        ax.quiver(
+            xa[ok],
+            ya[ok],
+            uu[ok],
+            vv[ok],
+            np.log10(mag[ok] + 1e-12),
+            cmap="plasma",
+            scale=n_arrows * 1.15,
+            width=0.0032,
+        )
+        frame(ax, sub)
+    fig.suptitle(title or f"{boundary.name} boundary", fontsize=12)
+    fig.tight_layout()
+    return fig
+
+
+def save_shape_figure(boundary: Boundary, ws: Workspace, out: Path, **kw: object) -> Path:
+    """Draw :func:`shape_figure` and save it (format from the suffix)."""
+    fig = shape_figure(boundary, ws, **kw)  # type: ignore[arg-type]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

@@ -1,0 +1,439 @@
+"""TOML scenario files, validated with pydantic.
+
+A scenario states a boundary, a workspace, robots (count, radius, influence /
+sensing range, initial positions or a seeded random layout), a controller with
+its parameters, and failed robots.  Every table forbids unknown keys, so a typo
+is an error naming the file and the key.  Numbers may be written as safe
+expressions (``d0 = "pi/2"``), parsed by :mod:`shapeverify.expr_parser`.
+
+The format is versioned (``format = 1``) and designed to grow: later issues add
+tables (``[simulation]``, ``[codegen]``...) without changing these.
+
+Example
+-------
+.. code-block:: toml
+
+    format = 1
+    [meta]
+    name = "fig4_8"
+    figure = "Fig. 4.8"
+    [boundary]
+    type = "star"
+    a0 = 20
+    b0 = 1
+    c0 = 5
+    d0 = "pi/2"
+    [workspace]
+    R0 = 45
+    [robots]
+    count = 20
+    radius = 2
+    influence_range = 6
+    [robots.layout]
+    kind = "random_annulus"
+    seed = 7
+    r_min = 28
+    r_max = 40
+    [controller]
+    law = "4.3"
+"""
+
+from __future__ import annotations
+
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import sympy as sp
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from . import boundaries as bd
+from .errors import ExpressionError, ModelError, ScenarioError
+from .expr_parser import parse_exact, parse_number
+
+
+def _num(v: Any, what: str) -> float:
+    try:
+        return parse_number(v, what=what)
+    except ExpressionError as exc:
+        raise ValueError(str(exc)) from None
+
+
+def _check_number(v: float | int | str) -> float | int | str:
+    """Validate a number written as a literal or a safe expression; keep it as written."""
+    _num(v, "number")
+    return v
+
+
+#: A scenario number: a TOML number or a safe expression string such as ``"pi/2"``.
+Number = Annotated[float | int | str, AfterValidator(_check_number)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _point(v: Any) -> tuple[float, float]:
+    if not isinstance(v, list | tuple) or len(v) != 2:
+        raise ValueError(f"expected a point [x, y], got {v!r}")
+    return (_num(v[0], "x"), _num(v[1], "y"))
+
+
+class _BoundaryBase(_Strict):
+    center: tuple[Number, Number] = (0.0, 0.0)
+
+    @field_validator("center", mode="before")
+    @classmethod
+    def _c(cls, v: Any) -> tuple[float, float]:
+        return _point(v)
+
+
+class CircleSpec(_BoundaryBase):
+    type: Literal["circle"]
+    radius: Number
+
+    def build(self) -> bd.Boundary:
+        return bd.circle(self.center, _num(self.radius, "radius"))  # type: ignore[arg-type]
+
+
+class EllipseSpec(_BoundaryBase):
+    type: Literal["ellipse"]
+    a: Number
+    b: Number
+    angle: Number = 0.0
+
+    def build(self) -> bd.Boundary:
+        return bd.ellipse(
+            self.center,
+            _num(self.a, "a"),
+            _num(self.b, "b"),  # type: ignore[arg-type]
+            _num(self.angle, "angle"),
+        )
+
+
+class SuperellipseSpec(_BoundaryBase):
+    type: Literal["superellipse"]
+    a: Number = 7.0
+    b: Number = 7.0
+    r: Number = 2.5
+
+    def build(self) -> bd.Boundary:
+        return bd.superellipse(
+            self.center,
+            _num(self.a, "a"),
+            _num(self.b, "b"),  # type: ignore[arg-type]
+            _num(self.r, "r"),
+        )
+
+
+class StarSpec(_BoundaryBase):
+    type: Literal["star"]
+    a0: Number = 20
+    b0: Number = 1
+    c0: Number = 5
+    d0: Number = "pi/2"
+
+    def build(self) -> bd.Boundary:
+        return bd.star(
+            parse_exact(self.a0, what="a0"),
+            parse_exact(self.b0, what="b0"),
+            parse_exact(self.c0, what="c0"),
+            parse_exact(self.d0, what="d0"),
+            self.center,
+        )  # type: ignore[arg-type]
+
+
+class ExpressionSpec(_BoundaryBase):
+    type: Literal["expression"]
+    expression: str
+    level: Number = 0
+
+    def build(self) -> bd.Boundary:
+        return bd.from_expression(
+            self.expression,
+            self.center,  # type: ignore[arg-type]
+            self.level if isinstance(self.level, str) else float(self.level),
+        )
+
+
+ConvexPart = Annotated[CircleSpec | EllipseSpec | SuperellipseSpec, Field(discriminator="type")]
+
+
+class UnionSpec(_Strict):
+    type: Literal["union"]
+    parts: list[ConvexPart]
+
+    def build(self) -> bd.Boundary:
+        return bd.union([p.build() for p in self.parts])
+
+
+BoundarySpec = Annotated[
+    CircleSpec | EllipseSpec | SuperellipseSpec | StarSpec | ExpressionSpec | UnionSpec,
+    Field(discriminator="type"),
+]
+
+
+class WorkspaceSpec(_Strict):
+    R0: Number
+
+    def build(self) -> bd.Workspace:
+        return bd.Workspace.of(_num(self.R0, "R0"))
+
+
+class LayoutSpec(_Strict):
+    """A seeded random initial layout (or a ring)."""
+
+    kind: Literal["random_annulus", "random_box", "ring"]
+    seed: int = 0
+    r_min: Number | None = None
+    r_max: Number | None = None
+    box: tuple[Number, Number, Number, Number] | None = None  # xmin, xmax, ymin, ymax
+    center: tuple[Number, Number] = (0.0, 0.0)
+
+
+class RobotsSpec(_Strict):
+    count: int = Field(gt=0)
+    radius: Number
+    influence_range: Number | None = None
+    sensing_range: Number | None = None
+    model: Literal["single_integrator", "double_integrator"] = "single_integrator"
+    positions: list[tuple[Number, Number]] | None = None
+    velocities: list[tuple[Number, Number]] | None = None
+    layout: LayoutSpec | None = None
+
+    @model_validator(mode="after")
+    def _one_layout(self) -> RobotsSpec:
+        if (self.positions is None) == (self.layout is None):
+            raise ValueError("give exactly one of 'positions' or [robots.layout]")
+        if self.positions is not None and len(self.positions) != self.count:
+            raise ValueError(
+                f"'positions' has {len(self.positions)} entries but count = {self.count}"
+            )
+        if _num(self.radius, "radius") <= 0:
+            raise ValueError("'radius' must be positive")
+        return self
+
+
+class ControllerSpec(_Strict):
+    """Controller and parameters (Eqs. (4.3), (4.8), Fig. 4.13, Eq. (5.3))."""
+
+    law: Literal["4.3", "4.8", "hybrid", "5.3"]
+    p1: int = 2
+    p2: Number = 1
+    t1: Number = 2
+    t2: Number = 2
+    sigma: Literal["literal", "corrected"] = "corrected"
+    clockwise: bool = False
+    # Eq. (5.3)
+    c: Number = 1.0
+    interaction: Literal["none", "5.4", "5.5", "sum"] = "none"
+    k1: int = 4
+    k2: int = 4
+    delta: Number = 2.0
+    Delta: Number = 10.0
+    graph: Literal["proximity", "path", "none"] | list[tuple[int, int]] = "none"
+    # Eqs. (4.11)-(4.12), hybrid controller
+    a: Number = 50
+    b: Number = 0.8
+    c_hat: Number = 21
+    d: Number = 12
+    kappa: Number = 1
+    phi_hat_form: Literal["literal", "corrected"] = "corrected"
+
+    @field_validator("p1")
+    @classmethod
+    def _p1_even(cls, v: int) -> int:
+        if v <= 0 or v % 2:
+            raise ValueError(f"p1 must be a positive even number (Eq. (4.4)), got {v}")
+        return v
+
+
+class FailedSpec(_Strict):
+    """A failed (immobile) robot: an index into the team, with the time it fails."""
+
+    index: int = Field(ge=0)
+    at_time: Number = 0.0
+    position: tuple[Number, Number] | None = None
+
+
+class ScheduleSpec(_Strict):
+    """A later boundary the team switches to at time ``t`` (Fig. 4.11)."""
+
+    t: Number
+    boundary: BoundarySpec
+
+
+class MetaSpec(_Strict):
+    name: str
+    figure: str | None = None
+    description: str | None = None
+    assumed: list[str] = Field(default_factory=list)
+
+
+class Scenario(_Strict):
+    """A validated scenario file."""
+
+    format: Literal[1] = 1
+    meta: MetaSpec
+    boundary: BoundarySpec
+    workspace: WorkspaceSpec
+    robots: RobotsSpec
+    controller: ControllerSpec
+    failed: list[FailedSpec] = Field(default_factory=list)
+    schedule: list[ScheduleSpec] = Field(default_factory=list)
+    simulation: dict[str, Any] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _failed_in_team(self) -> Scenario:
+        for k, f in enumerate(self.failed):
+            if f.index >= self.robots.count:
+                raise ValueError(
+                    f"failed[{k}].index = {f.index} but the team has "
+                    f"{self.robots.count} robots (indices 0..{self.robots.count - 1})"
+                )
+        return self
+
+    # -- building ---------------------------------------------------------------
+    def build_boundary(self) -> bd.Boundary:
+        return self.boundary.build()
+
+    def build_workspace(self) -> bd.Workspace:
+        return self.workspace.build()
+
+    def initial_positions(self) -> np.ndarray:
+        """Initial positions, ``(N, 2)``; random layouts are seeded and reproducible."""
+        n = self.robots.count
+        if self.robots.positions is not None:
+            return np.array([[_num(p[0], "x"), _num(p[1], "y")] for p in self.robots.positions])
+        lay = self.robots.layout
+        assert lay is not None
+        rng = np.random.default_rng(lay.seed)
+        cx, cy = _num(lay.center[0], "center"), _num(lay.center[1], "center")
+        if lay.kind in ("random_annulus", "ring"):
+            if lay.r_min is None or lay.r_max is None:
+                raise ScenarioError("[robots.layout] kind = 'random_annulus' needs r_min and r_max")
+            r0, r1 = _num(lay.r_min, "r_min"), _num(lay.r_max, "r_max")
+            if lay.kind == "ring":
+                th = np.linspace(0, 2 * np.pi, n, endpoint=False)
+                return np.column_stack([cx + r1 * np.cos(th), cy + r1 * np.sin(th)])
+            return _poisson_annulus(rng, n, cx, cy, r0, r1, 2 * _num(self.robots.radius, "r"))
+        if lay.box is None:
+            raise ScenarioError(
+                "[robots.layout] kind = 'random_box' needs box = [xmin, xmax, ymin, ymax]"
+            )
+        xmin, xmax, ymin, ymax = (_num(v, "box") for v in lay.box)
+        return _poisson_box(rng, n, xmin, xmax, ymin, ymax, 2 * _num(self.robots.radius, "r"))
+
+
+def _poisson_annulus(
+    rng: np.random.Generator, n: int, cx: float, cy: float, r0: float, r1: float, sep: float
+) -> np.ndarray:
+    pts: list[tuple[float, float]] = []
+    for _ in range(200 * n):
+        if len(pts) == n:
+            break
+        r = np.sqrt(rng.uniform(r0**2, r1**2))
+        t = rng.uniform(0, 2 * np.pi)
+        p = (cx + r * np.cos(t), cy + r * np.sin(t))
+        if all((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 > (1.25 * sep) ** 2 for q in pts):
+            pts.append(p)
+    if len(pts) < n:
+        raise ScenarioError(
+            f"could not place {n} non-overlapping robots in the annulus "
+            f"{r0} ≤ r ≤ {r1}; widen it or use fewer robots"
+        )
+    return np.array(pts)
+
+
+def _poisson_box(
+    rng: np.random.Generator, n: int, xmin: float, xmax: float, ymin: float, ymax: float, sep: float
+) -> np.ndarray:
+    pts: list[tuple[float, float]] = []
+    for _ in range(200 * n):
+        if len(pts) == n:
+            break
+        p = (rng.uniform(xmin, xmax), rng.uniform(ymin, ymax))
+        if all((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 > (1.25 * sep) ** 2 for q in pts):
+            pts.append(p)
+    if len(pts) < n:
+        raise ScenarioError(f"could not place {n} non-overlapping robots in the box; enlarge it")
+    return np.array(pts)
+
+
+def _format_validation(exc: ValidationError, source: str) -> str:
+    lines = [f"{source}: {exc.error_count()} problem(s) in the scenario:"]
+    for err in exc.errors():
+        loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
+        msg = err["msg"]
+        if err["type"] == "extra_forbidden":
+            msg = "unknown key (check the spelling; see the format in the docs)"
+        elif err["type"] == "missing":
+            msg = "required key is missing"
+        elif err["type"] == "union_tag_invalid":
+            msg = f"unknown type {err.get('input')!r}; {msg}"
+        lines.append(f"  - {loc}: {msg}")
+    return "\n".join(lines)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a TOML scenario; raise :class:`ScenarioError` naming file and key."""
+    p = Path(path)
+    if not p.exists():
+        raise ScenarioError(
+            f"{p}: no such scenario file; shipped scenarios: {', '.join(shipped_scenarios())}"
+        )
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{p}: not valid TOML: {exc}") from None
+    return scenario_from_dict(data, str(p))
+
+
+def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scenario:
+    """Validate a scenario given as a dict; also builds the boundary to catch model errors."""
+    try:
+        sc = Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(_format_validation(exc, source)) from None
+    try:
+        sc.build_boundary()
+        sc.build_workspace()
+    except (ModelError, ExpressionError) as exc:
+        raise ScenarioError(f"{source}: boundary/workspace: {exc}") from None
+    return sc
+
+
+def shipped_scenarios() -> list[str]:
+    """Names of the example scenarios shipped with the package."""
+    root = resources.files("shapeverify") / "scenarios"
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".toml"))
+
+
+def resolve_scenario(name_or_path: str) -> Path:
+    """A path as given, or the shipped scenario of that name (``fig4_8``)."""
+    p = Path(name_or_path)
+    if p.exists():
+        return p
+    root = resources.files("shapeverify") / "scenarios"
+    cand = root / f"{name_or_path.removesuffix('.toml')}.toml"
+    if cand.is_file():
+        return Path(str(cand))
+    raise ScenarioError(
+        f"'{name_or_path}' is neither a file nor a shipped scenario; "
+        f"shipped: {', '.join(shipped_scenarios())}"
+    )
+
+
+def exact_parameter(v: Number, what: str) -> sp.Expr:
+    """An exact sympy value of a scenario number (for symbolic work)."""
+    return parse_exact(v, what=what)

@@ -1,0 +1,33 @@
+"""The CLI end to end (typer's runner, real files)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from PIL import Image
+from typer.testing import CliRunner
+
+from shapeverify.cli import app
+
+runner = CliRunner()
+
+
+def test_shape_show_draws_the_seed_star(tmp_path: Path) -> None:
+    out = tmp_path / "star.png"
+    res = runner.invoke(app, ["shape", "show", "seed_star", "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    img = Image.open(out)
+    assert img.size[0] > 800 and img.size[1] > 800
+    # not blank: many distinct colours
+    assert len(img.convert("RGB").getcolors(maxcolors=10**6) or []) > 500
+
+
+def test_scenario_check_ok_and_bad(tmp_path: Path) -> None:
+    res = runner.invoke(app, ["scenario", "check", "fig4_8"])
+    assert res.exit_code == 0, res.output
+    assert "OK" in res.output and "assumed" in res.output
+    bad = tmp_path / "bad.toml"
+    bad.write_text("format = 1\n[meta]\nname='x'\n")
+    res = runner.invoke(app, ["scenario", "check", str(bad)])
+    assert res.exit_code == 2
+    assert "boundary: required key is missing" in res.output
