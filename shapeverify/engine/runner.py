@@ -1,0 +1,208 @@
+"""The chain of strategies: exact proof → counterexample search → UNKNOWN.
+
+For every claim the runner tries the exact strategies of its kind, each in a
+forked process with a time budget; a derivation is accepted only after the
+independent re-check (:mod:`shapeverify.engine.recheck`) passes.  Then it
+searches for a counterexample, accepted only after its exact re-check.  A
+strategy that times out or fails leaves an :class:`Attempt` in the record and
+the claim goes on; when nothing succeeds the verdict is UNKNOWN with every
+attempt listed.
+"""
+
+from __future__ import annotations
+
+import time
+import zlib
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import sympy as sp
+
+from .arb_eval import ball_str
+from .budget import run_with_budget
+from .claims import PSD, Claim, Identity, Limit, Sign, ZeroSet
+from .recheck import recheck_counterexample, recheck_derivation
+from .search import describe, search_psd, search_scalar
+from .strategies import (
+    limits_differ,
+    prove_identity,
+    prove_identity_split,
+    prove_limit,
+    prove_psd_certificate,
+    prove_psd_minors,
+    prove_sign,
+    prove_zeroset,
+    split_atoms,
+)
+from .verdict import Attempt, Counterexample, Derivation, Result, Verdict
+
+
+def _exact_chain(claim: Claim) -> list[tuple[str, Callable[[Any], Any]]]:
+    if isinstance(claim, Identity):
+        if split_atoms(claim.expr):
+            return [("rewrite-split", prove_identity_split), ("rewrite", prove_identity)]
+        return [("rewrite", prove_identity)]
+    if isinstance(claim, Sign):
+        return [("sign", prove_sign)]
+    if isinstance(claim, PSD):
+        return [("psd-certificate", prove_psd_certificate), ("psd-minors", prove_psd_minors)]
+    if isinstance(claim, ZeroSet):
+        return [("zeroset", prove_zeroset)]
+    return []
+
+
+def _safe(fn: Callable[..., tuple[bool, str]], *args: Any) -> tuple[bool, str]:
+    """Run a re-check; an exception in it fails the re-check (never the report)."""
+    try:
+        return fn(*args)
+    except Exception as exc:
+        return False, f"re-check raised {type(exc).__name__}: {exc}"
+
+
+def verify(claim: Claim, budget: float = 8.0, seed: int = 0) -> Result:
+    """Verify one claim; never raises for a well-formed claim."""
+    claim.check()
+    t0 = time.perf_counter()
+    attempts: list[Attempt] = []
+
+    def done(verdict: Verdict, summary: str, **kw: Any) -> Result:
+        return Result(
+            claim, verdict, summary, attempts=attempts, seconds=time.perf_counter() - t0, **kw
+        )
+
+    if isinstance(claim, Limit):
+        out = run_with_budget(prove_limit, (claim,), budget)
+        if out.ok:
+            deriv, L = out.value
+            attempts.append(Attempt("limit", "computed", out.seconds, f"limit = {L}"))
+            if deriv is not None:
+                ok, msg = _safe(recheck_derivation, claim, deriv)
+                if ok:
+                    return done(Verdict.PROVED, f"the limit is {L}", derivation=deriv, recheck=msg)
+                attempts.append(Attempt("recheck", "failed", 0.0, msg))
+            elif limits_differ(L, claim.value):
+                cex = Counterexample(
+                    point={},
+                    functions={},
+                    value=ball_str(L) if not L.free_symbols else str(L),
+                    precision_digits=60,
+                    explanation=f"the limit is {L}, not {claim.value}",
+                )
+                ok, msg = _safe(recheck_counterexample, claim, cex)
+                if ok:
+                    return done(
+                        Verdict.REFUTED,
+                        f"the limit is {L}, not {claim.value}",
+                        counterexample=cex,
+                        recheck=msg,
+                    )
+        else:
+            attempts.append(
+                Attempt(
+                    "limit", "timeout" if out.timed_out else "error", out.seconds, out.error[:300]
+                )
+            )
+        return done(Verdict.UNKNOWN, "limit could not be decided")
+
+    if isinstance(claim, Identity | Sign):
+        # a cheap look for an obvious counterexample first: false claims are common in the
+        # ledger (literal forms) and exact rewriting of a nonzero expression is the slow path
+        out = run_with_budget(search_scalar, (claim, seed, 40, 1, 1), min(3.0, budget))
+        if out.ok and out.value[0] is not None:
+            cex, stats = out.value
+            ok, msg = _safe(recheck_counterexample, claim, cex)
+            if ok:
+                attempts.append(
+                    Attempt("quick-search", "counterexample", out.seconds, describe(stats))
+                )
+                return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
+        attempts.append(
+            Attempt(
+                "quick-search",
+                "no counterexample" if out.ok else ("timeout" if out.timed_out else "error"),
+                out.seconds,
+                describe(out.value[1]) if out.ok else out.error[:200],
+            )
+        )
+
+    for name, fn in _exact_chain(claim):
+        out = run_with_budget(fn, (claim,), budget)
+        if out.ok and isinstance(out.value, Derivation):
+            ok, msg = _safe(recheck_derivation, claim, out.value)
+            if ok:
+                attempts.append(Attempt(name, "proved", out.seconds))
+                return done(Verdict.PROVED, out.value.conclusion, derivation=out.value, recheck=msg)
+            attempts.append(Attempt(name, "derivation failed re-check", out.seconds, msg))
+        elif out.ok:
+            attempts.append(Attempt(name, "did not apply / no proof found", out.seconds))
+        else:
+            attempts.append(
+                Attempt(name, "timeout" if out.timed_out else "error", out.seconds, out.error[:300])
+            )
+
+    if isinstance(claim, Identity | Sign | PSD):
+        searcher = search_psd if isinstance(claim, PSD) else search_scalar
+        out = run_with_budget(searcher, (claim, seed), budget)
+        if out.ok:
+            cex, stats = out.value
+            if cex is not None:
+                ok, msg = _safe(recheck_counterexample, claim, cex)
+                if ok:
+                    attempts.append(
+                        Attempt("search", "counterexample", out.seconds, describe(stats))
+                    )
+                    return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
+                attempts.append(
+                    Attempt("search", "counterexample failed re-check", out.seconds, msg)
+                )
+            else:
+                attempts.append(
+                    Attempt("search", "no counterexample", out.seconds, describe(stats))
+                )
+        else:
+            attempts.append(
+                Attempt(
+                    "search", "timeout" if out.timed_out else "error", out.seconds, out.error[:300]
+                )
+            )
+    tried = ", ".join(f"{a.strategy}: {a.outcome}" for a in attempts) or "nothing applies"
+    return done(Verdict.UNKNOWN, f"not decided ({tried})")
+
+
+def claim_seed(seed: int, claim: Claim) -> int:
+    """The search seed of one claim: the campaign seed mixed with the claim's id."""
+    return (seed * 1_000_003 + zlib.crc32(claim.id.encode())) % (2**32)
+
+
+def verify_all(
+    claims: Sequence[Claim], budget: float = 8.0, seed: int = 0, progress: bool = False
+) -> list[Result]:
+    """Verify every claim (rich progress bar when ``progress``); results in order."""
+    results: list[Result] = []
+    if not progress:
+        for c in claims:
+            results.append(verify(c, budget, claim_seed(seed, c)))
+        return results
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(),
+        auto_refresh=False,
+        transient=False,
+    ) as bar:
+        task = bar.add_task("verifying", total=len(claims))
+        for c in claims:
+            bar.update(task, description=f"verifying {c.id}")
+            bar.refresh()
+            results.append(verify(c, budget, claim_seed(seed, c)))
+            bar.advance(task)
+            bar.refresh()
+        bar.update(task, description="verified")
+        bar.refresh()
+    return results
+
+
+__all__ = ["sp", "verify", "verify_all"]

@@ -1,0 +1,153 @@
+"""Verdicts and the evidence behind them (DESIGN.md, "Verdicts are evidence").
+
+* PROVED — an exact derivation (:class:`Derivation`) whose steps replay, or a
+  certificate; re-checked by :mod:`shapeverify.engine.recheck`.
+* REFUTED — a concrete counterexample (:class:`Counterexample`): exact values
+  for every symbol (and concrete members for every unspecified function),
+  re-evaluated in high precision.
+* UNKNOWN — everything else, with what was tried (:class:`Attempt`).
+"""
+
+from __future__ import annotations
+
+import enum
+import hashlib
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import sympy as sp
+
+if TYPE_CHECKING:
+    from .claims import Claim
+
+
+class Verdict(enum.Enum):
+    PROVED = "PROVED"
+    REFUTED = "REFUTED"
+    UNKNOWN = "UNKNOWN"
+
+
+def digest(expr: Any) -> str:
+    """A short stable fingerprint of a sympy object (sha256 of its srepr)."""
+    return hashlib.sha256(sp.srepr(expr).encode()).hexdigest()[:16]
+
+
+def short(expr: Any, limit: int = 300) -> str:
+    s = str(expr)
+    return s if len(s) <= limit else s[: limit - 3] + "..."
+
+
+@dataclass
+class Step:
+    """One rewriting step: the operation's name and a fingerprint of its result."""
+
+    op: str
+    result: str
+    fingerprint: str
+    note: str = ""
+
+    def to_json(self) -> dict[str, str]:
+        d = {"op": self.op, "result": self.result, "fingerprint": self.fingerprint}
+        if self.note:
+            d["note"] = self.note
+        return d
+
+
+@dataclass
+class Derivation:
+    """An exact derivation: a named strategy and the steps it took.
+
+    ``facts`` holds the per-factor sign reasons of a sign proof, or the
+    certificate of a PSD proof; ``replay`` is what the re-checker needs.
+    """
+
+    strategy: str
+    steps: list[Step]
+    conclusion: str
+    facts: list[str] = field(default_factory=list)
+    replay: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "strategy": self.strategy,
+            "steps": [s.to_json() for s in self.steps],
+            "conclusion": self.conclusion,
+            "facts": self.facts,
+        }
+
+
+@dataclass
+class Counterexample:
+    """A point (exact values) and, for unspecified functions, concrete members."""
+
+    point: dict[str, str]
+    functions: dict[str, str]
+    value: str
+    precision_digits: int
+    explanation: str
+    seed: int | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        d: dict[str, Any] = {
+            "point": self.point,
+            "functions": self.functions,
+            "value": self.value,
+            "precision_digits": self.precision_digits,
+            "explanation": self.explanation,
+            "seed": self.seed,
+        }
+        d.update(self.extra)
+        return d
+
+
+@dataclass
+class Attempt:
+    """What one strategy did, for the record (shown for every verdict)."""
+
+    strategy: str
+    outcome: str
+    seconds: float
+    detail: str = ""
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "strategy": self.strategy,
+            "outcome": self.outcome,
+            "seconds": round(self.seconds, 4),
+            "detail": self.detail,
+        }
+
+
+@dataclass
+class Result:
+    """The verdict on one claim with its evidence."""
+
+    claim: Claim
+    verdict: Verdict
+    summary: str
+    derivation: Derivation | None = None
+    counterexample: Counterexample | None = None
+    attempts: list[Attempt] = field(default_factory=list)
+    seconds: float = 0.0
+    recheck: str = ""
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "id": self.claim.id,
+            "title": self.claim.title,
+            "kind": self.claim.kind,
+            "statement_latex": self.claim.latex(),
+            "provenance": self.claim.provenance,
+            "assumptions": list(self.claim.assumptions),
+            "literal": self.claim.literal,
+            "erratum_of": self.claim.erratum_of,
+            "note": self.claim.note,
+            "verdict": self.verdict.value,
+            "summary": self.summary,
+            "derivation": self.derivation.to_json() if self.derivation else None,
+            "counterexample": self.counterexample.to_json() if self.counterexample else None,
+            "attempts": [a.to_json() for a in self.attempts],
+            "recheck": self.recheck,
+            "seconds": round(self.seconds, 4),
+        }

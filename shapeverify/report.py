@@ -1,0 +1,141 @@
+"""Verification reports: JSON (machine-readable), Markdown and self-contained HTML.
+
+The HTML renders statements as MathML (native in current browsers, no network)
+and embeds its figures as base64 PNG.  Every report records the seed, the
+versions of the tools that decided the verdicts, the machine and the timings.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+import platform
+import time
+from collections import Counter
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from jinja2 import Environment, PackageLoader, select_autoescape
+
+from .engine.verdict import Result
+
+
+def versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for pkg in ("shapeverify", "sympy", "mpmath", "python-flint", "numpy", "scipy"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:  # pragma: no cover
+            out[pkg] = "not installed"
+    return out
+
+
+def summary(results: list[Result]) -> dict[str, Any]:
+    counts = Counter(r.verdict.value for r in results)
+    by_id = {r.claim.id: r for r in results}
+    errata = []
+    for r in results:
+        if r.claim.erratum_of:
+            lit = by_id.get(r.claim.erratum_of)
+            errata.append(
+                {
+                    "literal": r.claim.erratum_of,
+                    "literal_verdict": lit.verdict.value if lit else "not in this run",
+                    "corrected": r.claim.id,
+                    "corrected_verdict": r.verdict.value,
+                    "note": r.claim.note,
+                }
+            )
+    return {
+        "total": len(results),
+        "PROVED": counts.get("PROVED", 0),
+        "REFUTED": counts.get("REFUTED", 0),
+        "UNKNOWN": counts.get("UNKNOWN", 0),
+        "literal_refuted": sum(
+            1 for r in results if r.claim.literal and r.verdict.value == "REFUTED"
+        ),
+        "errata": errata,
+    }
+
+
+def report_dict(results: list[Result], *, title: str, seed: int, elapsed: float) -> dict[str, Any]:
+    return {
+        "title": title,
+        "generated_by": "shapeverify prove",
+        "seed": seed,
+        "versions": versions(),
+        "machine": {"platform": platform.platform(), "processor": platform.machine()},
+        "elapsed_seconds": round(elapsed, 3),
+        "summary": summary(results),
+        "claims": [r.to_json() for r in results],
+    }
+
+
+def _figure_png() -> str:
+    """The seed star's φ and the fields of Fig. 4.2, as a base64 PNG."""
+    import matplotlib.pyplot as plt
+
+    from .boundaries import Workspace, star
+    from .plotting import shape_figure
+
+    fig = shape_figure(
+        star(),
+        Workspace.of(50),
+        title="The seed's star (Figs. 4.1–4.2), R0 = 50",
+        n_grid=161,
+        n_arrows=25,
+    )
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=80)
+    plt.close(fig)
+    return base64.b64encode(buf.getvalue()).decode()
+
+
+def _env() -> Environment:
+    return Environment(
+        loader=PackageLoader("shapeverify", "templates"),
+        autoescape=select_autoescape(["html"]),
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+    )
+
+
+def write_reports(
+    results: list[Result],
+    out_dir: Path,
+    *,
+    title: str,
+    seed: int,
+    stem: str = "verification",
+    elapsed: float | None = None,
+    figures: bool = True,
+) -> list[Path]:
+    """Write ``<stem>.json``, ``<stem>.md`` and ``<stem>.html`` into ``out_dir``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    el = elapsed if elapsed is not None else sum(r.seconds for r in results)
+    data = report_dict(results, title=title, seed=seed, elapsed=el)
+    paths = []
+    pj = out_dir / f"{stem}.json"
+    pj.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    paths.append(pj)
+    env = _env()
+    md = env.get_template("report.md.j2").render(d=data)
+    pm = out_dir / f"{stem}.md"
+    pm.write_text(md, encoding="utf-8")
+    paths.append(pm)
+    mathml = {r.claim.id: r.claim.mathml() for r in results}
+    page = env.get_template("report.html.j2").render(
+        d=data,
+        mathml=mathml,
+        figure=_figure_png() if figures else None,
+        generated=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        esc=html.escape,
+    )
+    ph = out_dir / f"{stem}.html"
+    ph.write_text(page, encoding="utf-8")
+    paths.append(ph)
+    return paths
