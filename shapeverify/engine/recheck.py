@@ -23,7 +23,7 @@ from .arb_eval import ball_str, certain_sign, enclose
 from .claims import PSD, Claim, Identity, Limit, Sign, ZeroSet
 from .domain import rationalize
 from .rewrite import apply
-from .search import at_point, instantiate
+from .search import _exact_zero, at_point, instantiate
 from .strategies import (
     compute_limit,
     limits_differ,
@@ -176,6 +176,8 @@ def recheck_counterexample(claim: Claim, cex: Counterexample) -> tuple[bool, str
         return s == -1, f"vᵀMv enclosed at 100 digits: {ball_str(q, 40)}"
     assert isinstance(claim, Identity | Sign)
     val = at_point(instantiate(claim, claim.expr, members), pt)
+    if isinstance(claim, Sign) and claim.rel in (">0", "<0") and _exact_zero(val):
+        return True, "value is exactly 0 (rational arithmetic): violates the strict sign"
     s = certain_sign(val, 100)
     if isinstance(claim, Identity):
         return s != 0, f"value enclosed at 100 digits: {ball_str(val, 40)} (≠ 0)"

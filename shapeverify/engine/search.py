@@ -54,7 +54,18 @@ def _violation_value(kind: str, rel: str, v: np.ndarray) -> np.ndarray:
     return {">=0": -v, ">0": -v, "<=0": v, "<0": v}[rel]
 
 
+def _exact_zero(value: sp.Expr) -> bool:
+    """True if ``value`` uses rational arithmetic only and is exactly 0."""
+    if value.free_symbols or value.atoms(sp.Function):
+        return False
+    if any(not p.exp.is_Integer for p in value.atoms(sp.Pow)):
+        return False
+    return bool(value.doit() == 0)
+
+
 def _exact_confirms(kind: str, rel: str, value: sp.Expr) -> bool:
+    if rel in (">0", "<0") and _exact_zero(value):
+        return True  # an exact 0 violates a strict sign
     s = certain_sign(value)
     if kind == "identity":
         return s != 0
@@ -93,7 +104,7 @@ def _shrink(syms: list[sp.Symbol], pt: dict[sp.Symbol, sp.Expr], ok: Any) -> dic
 
 
 def search_scalar(
-    claim: Identity | Sign, seed: int, n_points: int = 600, n_functions: int = 3, polish: int = 4
+    claim: Identity | Sign, seed: int, n_points: int = 1000, n_functions: int = 3, polish: int = 8
 ) -> tuple[Counterexample | None, SearchStats]:
     """Search for a counterexample to an identity or sign claim."""
     rng = np.random.default_rng(seed)
@@ -125,20 +136,38 @@ def search_scalar(
         viol = np.where(finite, _violation_value(kind, rel, vals), -np.inf)
         scale = 1.0 + np.nanmax(np.abs(vals[finite])) if finite.any() else 1.0
         stats.worst = max(stats.worst, float(np.max(viol)) if len(viol) else 0.0)
-        order = np.argsort(-viol)[:polish]
+        order = _spread(np.argsort(-viol), pts, syms, claim, polish)
         for k in order:
             if viol[k] <= (1e-9 * scale if kind == "identity" else 0.0):
                 # nothing violating here: try local optimisation for sign claims
                 if kind == "identity":
                     continue
-            x0 = pts[k].copy()
+            tries = [pts[k].copy()]
             if kind != "identity" and esyms:
-                x0 = _polish(fn, cols, x0, claim, syms, rel)
-            stats.candidates += 1
-            cex = _confirm(claim, kind, rel, syms, x0, expr, members, seed, inst)
-            if cex is not None:
-                return cex, stats
+                tries.insert(0, _polish(fn, cols, pts[k].copy(), claim, syms, rel))
+            for x0 in tries:
+                stats.candidates += 1
+                cex = _confirm(claim, kind, rel, syms, x0, expr, members, seed, inst)
+                if cex is not None:
+                    return cex, stats
     return None, stats
+
+
+def _spread(
+    order: np.ndarray, pts: np.ndarray, syms: list[sp.Symbol], claim: Claim, k: int
+) -> list[int]:
+    """The k most violating points, greedily kept at least 5 % of the box apart (so
+    that local polishing starts from different places)."""
+    span = np.array(
+        [max(claim.domain.interval(s)[1] - claim.domain.interval(s)[0], 1e-12) for s in syms]
+    )
+    chosen: list[int] = []
+    for i in order:
+        if len(chosen) == k:
+            break
+        if all(np.max(np.abs(pts[i] - pts[j]) / span) > 0.05 for j in chosen):
+            chosen.append(int(i))
+    return chosen
 
 
 def _polish(
@@ -147,10 +176,17 @@ def _polish(
     lo = np.array([claim.domain.interval(s)[0] for s in syms])
     hi = np.array([claim.domain.interval(s)[1] for s in syms])
     sgn = 1.0 if rel in (">=0", ">0") else -1.0
+    cons = [
+        sp.lambdify(syms, c, modules="numpy")
+        for c in claim.domain.constraints
+        if c.free_symbols <= set(syms)
+    ]
 
     def obj(z: np.ndarray) -> float:
         zc = np.clip(z, lo, hi)
         with np.errstate(all="ignore"):
+            if any(not float(cf(*zc)) > 0 for cf in cons):
+                return 1e300  # stay inside the domain
             v = float(np.asarray(fn(*zc[cols])))
         return sgn * v if np.isfinite(v) else 1e300
 

@@ -1,0 +1,108 @@
+"""The seed's ledger: verdicts are stable, errata are found, refutations replay."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from proofs import ledger
+from shapeverify.engine import Verdict, verify_all
+from shapeverify.engine.recheck import recheck_counterexample
+from shapeverify.engine.verdict import Counterexample
+
+ROOT = Path(__file__).resolve().parents[1]
+COMMITTED = ROOT / "reports" / "verification.json"
+SEED = 20261212  # the default seed of `shapeverify prove`
+BUDGET = 8.0
+
+
+@pytest.fixture(scope="module")
+def results() -> list:
+    return verify_all(ledger.all_claims(), budget=BUDGET, seed=SEED)
+
+
+def test_regenerated_verdicts_match_committed_report(results: list, tmp_path: Path) -> None:
+    from shapeverify.report import write_reports
+
+    committed = json.loads(COMMITTED.read_text())
+    assert committed["seed"] == SEED
+    old = {c["id"]: c["verdict"] for c in committed["claims"]}
+    new = {r.claim.id: r.verdict.value for r in results}
+    assert set(old) == set(new), f"claims added/removed: {set(old) ^ set(new)}"
+    changed = {k: (old[k], new[k]) for k in old if old[k] != new[k]}
+    assert not changed, (
+        f"verdicts changed (regenerate reports/ with `shapeverify prove`): {changed}"
+    )
+    paths = write_reports(results, tmp_path, title="t", seed=SEED, figures=False)
+    data = json.loads(paths[0].read_text())
+    assert data["summary"]["total"] == len(results)
+    assert "<math" in paths[2].read_text()
+
+
+def test_errata_of_the_seed(results: list) -> None:
+    v = {r.claim.id: r.verdict for r in results}
+    refuted = [
+        "4.2.2/phi-analytic",
+        "4.2.3/no-neighbour-full-speed",
+        "4.2.4/Nbar-grows-near-k",
+        "4.3.1/vorticity-perpendicular",
+        "4.5/phi-hat-one-on-dW",
+        "4.5/grad-phi-hat-perp-curl-psi-hat/kappa=2",
+        "5.2.2/grad-form",
+        "5.2.2/convex/5.4",
+        "5.3.2/Edot/N=2",
+        "5.3.2/Edot/N=3",
+        "5.3.1/sum-u/N=2",
+        "5.3.2/speed-bound",
+        "5.3.3/hessian-f/00",
+        "5.3.3/hessian-P-on-boundary/5.4",
+    ]
+    for cid in refuted:
+        assert v[cid] is Verdict.REFUTED, cid
+    for r in results:
+        if r.claim.erratum_of:
+            assert v[r.claim.erratum_of] is Verdict.REFUTED, r.claim.id
+            assert r.verdict is Verdict.PROVED, r.claim.id
+    proved = [
+        "4.2.2/grad-phi-perp-curl-psi",
+        "4.2.2/grad-phi-perp-curl-psi/star",
+        "4.3.4/Vdot/N=2",
+        "4.3.4/Vdot/N=3",
+        "4.3.4/Vdot-nonpositive",
+        "5.2.2/convex/5.5",
+        "5.3.3/hessian-P-on-boundary/5.5",
+        "5.3.2/Edot/general-N/edge",
+    ]
+    for cid in proved:
+        assert v[cid] is Verdict.PROVED, cid
+    assert all(r.verdict is not Verdict.UNKNOWN for r in results)
+
+
+def test_committed_counterexamples_replay_from_json() -> None:
+    committed = json.loads(COMMITTED.read_text())
+    claims = {c.id: c for c in ledger.all_claims()}
+    n = 0
+    for c in committed["claims"]:
+        if c["verdict"] != "REFUTED":
+            continue
+        cx = c["counterexample"]
+        extra = {
+            k: v
+            for k, v in cx.items()
+            if k not in ("point", "functions", "value", "precision_digits", "explanation", "seed")
+        }
+        cex = Counterexample(
+            point=cx["point"],
+            functions=cx["functions"],
+            value=cx["value"],
+            precision_digits=cx["precision_digits"],
+            explanation=cx["explanation"],
+            seed=cx["seed"],
+            extra=extra,
+        )
+        ok, msg = recheck_counterexample(claims[c["id"]], cex)
+        assert ok, f"{c['id']}: {msg}"
+        n += 1
+    assert n >= 10
