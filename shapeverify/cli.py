@@ -33,6 +33,8 @@ shape_app = typer.Typer(no_args_is_help=True, help="Boundaries and shape navigat
 scenario_app = typer.Typer(no_args_is_help=True, help="Scenario files.")
 app.add_typer(shape_app, name="shape")
 app.add_typer(scenario_app, name="scenario")
+plan_app = typer.Typer(no_args_is_help=True, help="Radio-map exploration planners (Sec. 3.1).")
+app.add_typer(plan_app, name="plan")
 
 console = Console(stderr=True)
 
@@ -159,6 +161,101 @@ def check(
             typer.echo(f"wrote {p}")
     if any(r.verdict.value == "REFUTED" for r in results):
         raise typer.Exit(code=1)
+
+
+def _load_instance(name: str):
+    from planners import instance as pinst
+    from planners import instances as shipped
+
+    if name == "seed_small" or name.startswith("seed_small_k"):
+        return shipped.seed_small(int(name[-1]) if name[-1].isdigit() else 3)
+    if name.startswith("mout"):
+        pairs = int(name.split("_L")[1]) if "_L" in name else 16
+        return shipped.mout(pairs)
+    return pinst.load(name)
+
+
+@plan_app.command("solve")
+def plan_solve(
+    instance: str = typer.Argument(
+        ..., help="instance JSON/GraphML, or seed_small[_k2|_k3], mout[_L12..20]"
+    ),
+    method: str = typer.Option(
+        "exact",
+        help="exact | dp | milp | greedy | greedy-weighted | "
+        "tsp-lkh | tsp-ortools | tsp-christofides | two-phase-<tsp>",
+    ),
+    time_limit: float = typer.Option(60.0, help="seconds"),
+    solver: str = typer.Option("highs", help="MILP solver: highs | scip"),
+    out: Path = typer.Option(None, "-o", "--out", help="write the plan as JSON here"),
+    plot: Path = typer.Option(None, help="draw the plan on the roadmap (PNG)"),
+) -> None:
+    """Plan an exploration: configurations, per-robot waypoints, cost, bound and status."""
+    import json as _json
+
+    from planners.errors import PlannerError
+    from planners.exploration import build
+    from planners.solve import plot_plan, solve
+
+    try:
+        inst = _load_instance(instance)
+        g = build(inst)
+        p = solve(g, method, time_limit=time_limit, solver=solver)
+    except PlannerError as exc:
+        _fail(exc)
+    typer.echo(
+        f"{inst.name}: G_{inst.robots} has {g.size()['configurations']} configurations, "
+        f"{len(g.pairs)} pairs"
+    )
+    typer.echo(p.describe())
+    data = p.to_json(g)
+    for c in data["configurations"]:
+        typer.echo(f"  {c}")
+    for r in data["robots"]:
+        typer.echo(f"  robot from {r['start']}: {r['waypoints']}")
+    if out is not None:
+        out.write_text(
+            _json.dumps({"instance": inst.to_json(), "plan": data}, indent=1, default=str) + "\n"
+        )
+        typer.echo(f"wrote {out}")
+    if plot is not None:
+        typer.echo(f"wrote {plot_plan(g, p, plot)}")
+
+
+@plan_app.command("compare")
+def plan_compare(
+    out_dir: Path = typer.Option(Path("reports"), "-o", "--out-dir"),
+    time_limit: float = typer.Option(30.0, help="seconds per method and instance"),
+    quick: bool = typer.Option(False, help="small set of instances and methods (for tests)"),
+    instance: list[str] = typer.Option(None, help="instances to compare (default: shipped)"),
+) -> None:
+    """Exact versus greedy and TSP heuristics → reports/planners.{json,md,html}."""
+    from planners import instances as shipped
+    from planners.compare import compare
+    from planners.errors import PlannerError
+
+    try:
+        if instance:
+            insts = [_load_instance(n) for n in instance]
+        elif quick:
+            insts = [shipped.seed_small(2), shipped.seed_small(3), shipped.mout(12)]
+        else:
+            insts = [
+                shipped.seed_small(2),
+                shipped.seed_small(3),
+                shipped.mout(12),
+                shipped.mout(16),
+                shipped.mout(16, return_to_start=True),
+                shipped.random_instance("grid", 12, 2, pairs=10, seed=3),
+                shipped.random_instance("urban", 14, 3, pairs=12, seed=4),
+                shipped.random_instance("geometric", 14, 3, pairs=12, seed=5),
+            ]
+        data = compare(insts, out_dir, time_limit=time_limit, quick=quick)
+    except PlannerError as exc:
+        _fail(exc)
+    for line in data["discussion"]:
+        typer.echo(line)
+    typer.echo(f"wrote {out_dir / 'planners.json'}, .md, .html")
 
 
 def main() -> None:

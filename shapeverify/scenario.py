@@ -90,7 +90,7 @@ def _point(v: Any) -> tuple[float, float]:
 
 
 class _BoundaryBase(_Strict):
-    center: tuple[Number, Number] = (0.0, 0.0)
+    center: tuple[float, float] = (0.0, 0.0)
 
     @field_validator("center", mode="before")
     @classmethod

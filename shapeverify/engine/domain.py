@@ -15,7 +15,7 @@ universal claim by exhibiting a concrete member of the class
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -86,7 +86,7 @@ class Domain:
         human-readable statement of the domain (for reports).
     """
 
-    intervals: dict[sp.Symbol, tuple[float, float]] = field(default_factory=dict)
+    intervals: Mapping[sp.Symbol, tuple[float, float]] = field(default_factory=dict)
     constraints: tuple[sp.Expr, ...] = ()
     description: str = "all real values allowed by the symbols' assumptions"
     default: float = 10.0

@@ -1,0 +1,251 @@
+"""Exact-versus-heuristic comparison of planners, written as reports/planners.{json,md,html}.
+
+For each instance every applicable method runs (exact portfolio, the seed's greedy and its
+weighted variant, the TSP heuristics for k = 2, the two-phase heuristics for k ≥ 3); the
+report gives cost, proven bound, gap to the exact optimum (when proven), time, a plot
+of the exact plan, and a short discussion of where greedy loses and by how much.  A
+heuristic never beats a proven optimum; the comparison checks it and says so.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import platform
+import time
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from .exploration import build
+from .instance import Instance
+from .plan import plan_cost
+from .solve import plot_plan, solve
+
+
+def methods_for(inst: Instance, quick: bool = False) -> list[str]:
+    base = ["exact", "greedy", "greedy-weighted"]
+    if inst.robots == 2:
+        return base + (
+            ["tsp-lkh", "tsp-christofides"]
+            if quick
+            else ["tsp-lkh", "tsp-ortools", "tsp-christofides"]
+        )
+    return base + (
+        ["two-phase-lkh", "two-phase-nn2opt"]
+        if quick
+        else ["two-phase-lkh", "two-phase-ortools", "two-phase-christofides"]
+    )
+
+
+def compare(
+    instances: list[Instance],
+    out_dir: Path,
+    time_limit: float = 60.0,
+    quick: bool = False,
+    stem: str = "planners",
+) -> dict[str, Any]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fig_dir = out_dir / f"{stem}_figures"
+    rows: list[dict[str, Any]] = []
+    t_all = time.perf_counter()
+    for inst in instances:
+        g = build(inst)
+        plans = {}
+        for m in methods_for(inst, quick):
+            try:
+                p = solve(g, m, time_limit=time_limit)
+                plans[m] = p
+            except Exception as exc:
+                rows.append({"instance": inst.name, "method": m, "error": str(exc)})
+        ex = plans.get("exact")
+        opt = ex.cost if ex is not None and ex.status == "optimal" else None
+        fig = plot_plan(g, ex, fig_dir / f"{inst.name}.png") if ex is not None else None
+        for m, p in plans.items():
+            row = {
+                "instance": inst.name,
+                "k": inst.robots,
+                "pairs": len(g.pairs),
+                "configurations": len(g.configs),
+                "method": p.method,
+                "status": p.status,
+                "cost": p.cost,
+                "lower_bound": p.lower_bound,
+                "gap_to_own_bound": p.gap,
+                "seconds": round(p.seconds, 3),
+                "gap_to_optimum": (p.cost - opt) / opt if opt else None,
+                "beats_proven_optimum": bool(opt is not None and p.cost < opt - 1e-6),
+                "plan": p.to_json(g),
+                "figure": str(fig.relative_to(out_dir)) if fig and m == "exact" else None,
+            }
+            rows.append(row)
+        seed_plan = inst.meta.get("seed_plan")
+        idx = {tuple(sorted(g.label(c))): c for c in range(len(g.configs))}
+        if seed_plan and all(tuple(sorted(c)) in idx for c in seed_plan):
+            # (with fewer pairs some published configurations measure nothing: skipped)
+            seq = [idx[tuple(sorted(c))] for c in seed_plan]
+            sc = plan_cost(g, seq)
+            rows.append(
+                {
+                    "instance": inst.name,
+                    "k": inst.robots,
+                    "method": "seed's published plan",
+                    "status": "published",
+                    "cost": sc,
+                    "lower_bound": None,
+                    "seconds": None,
+                    "gap_to_optimum": (sc - opt) / opt if opt else None,
+                    "beats_proven_optimum": bool(opt is not None and sc < opt - 1e-6),
+                    "pairs": len(g.pairs),
+                    "configurations": len(g.configs),
+                }
+            )
+    data = {
+        "title": "shapeverify — exact versus heuristic exploration planners",
+        "versions": _versions(),
+        "machine": platform.platform(),
+        "time_limit_s": time_limit,
+        "elapsed_s": round(time.perf_counter() - t_all, 2),
+        "rows": rows,
+        "discussion": discussion(rows),
+    }
+    (out_dir / f"{stem}.json").write_text(json.dumps(data, indent=1, default=str) + "\n")
+    (out_dir / f"{stem}.md").write_text(_markdown(data))
+    (out_dir / f"{stem}.html").write_text(_html(data, out_dir))
+    return data
+
+
+def _versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for p in ("cvxpy", "highspy", "networkx", "scipy", "elkai", "ortools"):
+        try:
+            out[p] = metadata.version(p)
+        except metadata.PackageNotFoundError:
+            out[p] = "not installed"
+    return out
+
+
+def discussion(rows: list[dict[str, Any]]) -> list[str]:
+    """Where greedy loses, and by how much (from the rows)."""
+    lines = []
+    greedy = [
+        r for r in rows if r.get("method") == "greedy" and r.get("gap_to_optimum") is not None
+    ]
+    if greedy:
+        worst = max(greedy, key=lambda r: r["gap_to_optimum"])
+        avg = sum(r["gap_to_optimum"] for r in greedy) / len(greedy)
+        lines.append(
+            f"The seed's greedy rule is on average {100 * avg:.1f} % above the proven "
+            f"optimum over {len(greedy)} instance(s); worst {100 * worst['gap_to_optimum']:.1f} % "
+            f"on {worst['instance']}."
+        )
+        lines.append(
+            "Greedy loses where the cheapest next configuration measures one pair "
+            "and leaves stragglers behind: the team later travels back for them. "
+            "Weighting by cost per new pair helps on some instances, not all."
+        )
+    beat = [r for r in rows if r.get("beats_proven_optimum")]
+    lines.append(
+        "No heuristic beat a proven optimum."
+        if not beat
+        else f"WARNING: {len(beat)} row(s) beat a proven optimum — a bug: {beat[:2]}"
+    )
+    seed = [
+        r
+        for r in rows
+        if r.get("method") == "seed's published plan" and r.get("gap_to_optimum") is not None
+    ]
+    for r in seed:
+        lines.append(
+            f"On {r['instance']} the seed's published sequence costs {r['cost']:.1f} "
+            f"with our costs, {100 * r['gap_to_optimum']:.1f} % above our proven "
+            "optimum (our site layout only resembles the seed's)."
+        )
+    return lines
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def _markdown(d: dict[str, Any]) -> str:
+    out = [
+        f"# {d['title']}",
+        "",
+        f"Time limit per method {d['time_limit_s']} s; total "
+        f"{d['elapsed_s']} s. Versions: " + ", ".join(f"{k} {v}" for k, v in d["versions"].items()),
+        "",
+        "| instance | k | pairs | configs | method | status | cost | bound | gap to optimum | s |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in d["rows"]:
+        if "error" in r:
+            out.append(f"| {r['instance']} | | | | {r['method']} | error: {r['error']} | | | | |")
+            continue
+        g = r.get("gap_to_optimum")
+        out.append(
+            f"| {r['instance']} | {r['k']} | {r['pairs']} | {r['configurations']} | "
+            f"{r['method']} | {r['status']} | {_fmt(r['cost'])} | "
+            f"{_fmt(r['lower_bound'])} | {'—' if g is None else f'{100 * g:.2f} %'} | "
+            f"{_fmt(r['seconds'])} |"
+        )
+    out += ["", "## Discussion", ""] + [f"- {x}" for x in d["discussion"]] + [""]
+    return "\n".join(out)
+
+
+def _html(d: dict[str, Any], out_dir: Path) -> str:
+    rows = []
+    for r in d["rows"]:
+        if "error" in r:
+            rows.append(
+                f"<tr><td>{html.escape(r['instance'])}</td><td colspan=9>"
+                f"{html.escape(r['method'])}: {html.escape(r['error'])}</td></tr>"
+            )
+            continue
+        g = r.get("gap_to_optimum")
+        rows.append(
+            "<tr>"
+            + "".join(
+                f"<td>{html.escape(x)}</td>"
+                for x in (
+                    r["instance"],
+                    str(r["k"]),
+                    str(r["pairs"]),
+                    str(r["configurations"]),
+                    r["method"],
+                    r["status"],
+                    _fmt(r["cost"]),
+                    _fmt(r["lower_bound"]),
+                    "—" if g is None else f"{100 * g:.2f} %",
+                    _fmt(r["seconds"]),
+                )
+            )
+            + "</tr>"
+        )
+    figs = []
+    for r in d["rows"]:
+        if r.get("figure"):
+            png = (out_dir / r["figure"]).read_bytes()
+            figs.append(
+                f"<figure><img src='data:image/png;base64,"
+                f"{base64.b64encode(png).decode()}' alt='plan'><figcaption>"
+                f"{html.escape(r['instance'])}: exact plan</figcaption></figure>"
+            )
+    disc = "".join(f"<li>{html.escape(x)}</li>" for x in d["discussion"])
+    return f"""<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">
+<title>{html.escape(d["title"])}</title><style>
+body{{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}}
+table{{border-collapse:collapse;width:100%;font-size:.9em}}td,th{{border:1px solid #ccd;
+padding:.25em .5em}}th{{background:#f1f3f7}}figure{{display:inline-block;width:48%;margin:.5%}}
+img{{max-width:100%}}</style></head><body><h1>{html.escape(d["title"])}</h1>
+<p>Time limit per method {d["time_limit_s"]} s; total {d["elapsed_s"]} s.</p>
+<table><tr><th>instance</th><th>k</th><th>pairs</th><th>configs</th><th>method</th>
+<th>status</th><th>cost</th><th>bound</th><th>gap to optimum</th><th>s</th></tr>
+{"".join(rows)}</table><h2>Discussion</h2><ul>{disc}</ul><h2>Plans</h2>{"".join(figs)}
+</body></html>
+"""

@@ -1,0 +1,568 @@
+"""Exact methods: the covering tour / covering path MILP (cvxpy + HiGHS or SCIP) and an
+exact A* dynamic program over (covered pairs, configuration).
+
+The covering tour problem on an explicit symmetric matrix C with cover sets: choose
+nodes y_i and tour edges x_ij (undirected) of least total cost such that every
+element is covered by a chosen node.  The TSP (every node its own element) and the
+generalized TSP (every node covers its cluster) are special cases; the radio-map
+exploration is the case where the nodes are the configurations of G_k and the
+elements the L1 pairs.  An *open path* from a fixed start is a tour through a
+zero-cost dummy node fixed next to the start (networkx's ``cycle=False`` only drops
+the heaviest edge of a tour, which is not the same).
+
+Formulation (undirected, Dantzig–Fulkerson–Johnson style)::
+
+    min Σ c_e x_e
+    Σ_{e ∋ i} x_e = 2 y_i                     (degree)
+    Σ_{i covers t} y_i ≥ 1                     (every element covered)
+    y_root = 1                                 (the start, when there is one)
+    x(δ(S)) ≥ 2 y_i       root ∉ S, i ∈ S      (generalized subtour elimination, rooted)
+    x(δ(S)) ≥ 2 (y_i + y_j − 1)  i ∈ S, j ∉ S  (the same without a root)
+
+cvxpy has no lazy-constraint callbacks, so the cuts are added in rounds: the LP
+relaxation is strengthened first (cuts from the components of the fractional
+support), then the MILP is re-solved with the cuts violated by its integer
+solution until one connected tour remains.  Every round solved to optimality is a
+relaxation, so its objective is a proven lower bound; every integer solution is
+patched into a feasible tour (nearest neighbour + 2-opt on its chosen nodes), an
+upper bound.  Optimality is claimed only when the solver reports ``optimal`` for a
+round whose solution is a single tour.
+"""
+
+from __future__ import annotations
+
+import heapq
+import time
+from dataclasses import dataclass, field
+
+import cvxpy as cp
+import networkx as nx
+import numpy as np
+import scipy.sparse as sps
+
+from .errors import PlannerError
+from .exploration import ExplorationGraph
+from .plan import Plan, covers_all, plan_cost
+
+SOLVERS = {"highs": cp.HIGHS, "scip": "SCIP"}
+
+
+@dataclass
+class TourResult:
+    """A tour (node order, starting at the root when there is one) with its status."""
+
+    order: list[int]
+    cost: float
+    status: str
+    lower_bound: float | None
+    rounds: int = 0
+    cuts: int = 0
+    seconds: float = 0.0
+    log: list[str] = field(default_factory=list)
+
+
+def tour_cost(C: np.ndarray, order: list[int], closed: bool = True) -> float:
+    if len(order) < 2:
+        return 0.0
+    tot = float(sum(C[a, b] for a, b in zip(order, order[1:], strict=False)))
+    return tot + (float(C[order[-1], order[0]]) if closed else 0.0)
+
+
+def two_opt(
+    C: np.ndarray,
+    order: list[int],
+    fixed_first: bool = True,
+    closed: bool = True,
+    max_rounds: int = 50,
+) -> list[int]:
+    """Plain 2-opt improvement of a tour (or open path) -- used to patch upper bounds."""
+    best = list(order)
+    n = len(best)
+    if n < 4:
+        return best
+    for _ in range(max_rounds):
+        improved = False
+        for i in range(1 if fixed_first else 0, n - 1):
+            for j in range(i + 1, n if closed else n - 1):
+                a, b = best[i - 1], best[i]
+                c, d = best[j], best[(j + 1) % n]
+                if not closed and j == n - 1:
+                    continue
+                delta = C[a, c] + C[b, d] - C[a, b] - C[c, d]
+                if delta < -1e-9:
+                    best[i : j + 1] = reversed(best[i : j + 1])
+                    improved = True
+        if not improved:
+            break
+    return best
+
+
+def nearest_neighbour(C: np.ndarray, nodes: list[int], first: int) -> list[int]:
+    rest = set(nodes) - {first}
+    order = [first]
+    while rest:
+        cur = order[-1]
+        nxt = min(rest, key=lambda j: (C[cur, j], j))
+        order.append(nxt)
+        rest.remove(nxt)
+    return order
+
+
+def covering_tour_milp(
+    C: np.ndarray,
+    covers: list[list[int]],
+    *,
+    root: int | None = None,
+    time_limit: float = 60.0,
+    solver: str = "highs",
+    warm_order: list[int] | None = None,
+    verbose: bool = False,
+    force_edges: list[tuple[int, int]] | None = None,
+    partition: bool = False,
+) -> TourResult:
+    """Solve the covering tour problem exactly (see the module docstring).
+
+    ``partition=True`` (the GTSP: the cover sets partition the nodes and, costs being
+    metric, each is visited exactly once) uses Σ_{i∈K} y_i = 1 and cluster-aggregated
+    cuts x(δ(S)) ≥ 2 (Σ_{i∈S∩K} y_i + Σ_{j∈K0∖S} y_j − 1) with K0 the smallest cluster
+    as the "root".
+    """
+    t0 = time.perf_counter()
+    n = C.shape[0]
+    if solver not in SOLVERS:
+        raise PlannerError(f"solver must be one of {sorted(SOLVERS)}, got {solver!r}")
+    if solver == "scip" and "SCIP" not in cp.installed_solvers():
+        raise PlannerError("SCIP is not installed for cvxpy: pip install pyscipopt")
+    iu, ju = np.triu_indices(n, 1)
+    m = len(iu)
+    cost = C[iu, ju]
+    inc = sps.csr_matrix(
+        (np.ones(2 * m), (np.r_[iu, ju], np.r_[np.arange(m), np.arange(m)])), shape=(n, m)
+    )
+    cov_rows, cov_cols = [], []
+    for t, nodes in enumerate(covers):
+        if not nodes:
+            raise PlannerError(f"element {t} can be covered by no node: the instance is infeasible")
+        cov_rows += [t] * len(nodes)
+        cov_cols += list(nodes)
+    A_cov = sps.csr_matrix((np.ones(len(cov_rows)), (cov_rows, cov_cols)), shape=(len(covers), n))
+    edge_index = {(int(a), int(b)): e for e, (a, b) in enumerate(zip(iu, ju, strict=True))}
+
+    def delta(S: set[int]) -> np.ndarray:
+        Sa = np.zeros(n, dtype=bool)
+        Sa[list(S)] = True
+        return np.nonzero(Sa[iu] != Sa[ju])[0]
+
+    cut_x: list[np.ndarray] = []
+    cut_y: list[dict[int, float]] = []
+    cut_c: list[float] = []
+    seen: set[tuple[object, ...]] = set()
+
+    root_set = min(covers, key=len) if (partition and root is None) else None
+
+    def add_cuts(x: np.ndarray, y: np.ndarray, comps: list[set[int]]) -> int:
+        added = 0
+        if root_set is not None:
+            for S in comps:
+                d = delta(S)
+                outside_root = [j for j in root_set if j not in S]
+                for t, K in enumerate(covers):
+                    inS = [i for i in K if i in S]
+                    if not inS:
+                        continue
+                    rhs = 2 * (sum(y[i] for i in inS) + sum(y[j] for j in outside_root) - 1)
+                    key: tuple[object, ...] = (frozenset(S), "K", t)
+                    if key in seen or x[d].sum() >= rhs - 1e-6:
+                        continue
+                    seen.add(key)
+                    coef: dict[int, float] = {}
+                    for i in inS:
+                        coef[i] = coef.get(i, 0.0) + 2.0
+                    for j in outside_root:
+                        coef[j] = coef.get(j, 0.0) + 2.0
+                    cut_x.append(d)
+                    cut_y.append(coef)
+                    cut_c.append(-2.0)
+                    added += 1
+            return added
+        chosen = [i for i in range(n) if y[i] > 0.5]
+        for S in comps:
+            if root is not None and root in S:
+                continue
+            d = delta(S)
+            for i in S:
+                if y[i] <= 1e-6:
+                    continue
+                if root is not None:
+                    key = (frozenset(S), i)  # type: ignore[assignment]
+                    if key in seen or x[d].sum() >= 2 * y[i] - 1e-6:
+                        continue
+                    seen.add(key)
+                    cut_x.append(d)
+                    cut_y.append({i: 2.0})
+                    cut_c.append(0.0)
+                    added += 1
+                else:
+                    outside = [j for j in chosen if j not in S]
+                    if not outside:
+                        continue
+                    j = outside[0]
+                    key = (frozenset(S), i, j)  # type: ignore[assignment]
+                    if key in seen or x[d].sum() >= 2 * (y[i] + y[j] - 1) - 1e-6:
+                        continue
+                    seen.add(key)
+                    cut_x.append(d)
+                    cut_y.append({i: 2.0, j: 2.0})
+                    cut_c.append(-2.0)
+                    added += 1
+        return added
+
+    def build(integer: bool) -> tuple[cp.Problem, cp.Variable, cp.Variable]:
+        x = cp.Variable(m, boolean=integer)
+        y = cp.Variable(n, boolean=integer)
+        cons = [inc @ x == 2 * y, (A_cov @ y == 1) if partition else (A_cov @ y >= 1)]
+        if not integer:
+            cons += [x >= 0, x <= 1, y >= 0, y <= 1]
+        if root is not None:
+            cons.append(y[root] == 1)
+        for a, b in force_edges or []:
+            cons.append(x[edge_index[(min(a, b), max(a, b))]] == 1)
+        if cut_x:
+            rows, cols, vals = [], [], []
+            yr, yc, yv = [], [], []
+            for r, (d, yy) in enumerate(zip(cut_x, cut_y, strict=True)):
+                rows += [r] * len(d)
+                cols += list(d)
+                vals += [1.0] * len(d)
+                for i, v in yy.items():
+                    yr.append(r)
+                    yc.append(i)
+                    yv.append(v)
+            G = sps.csr_matrix((vals, (rows, cols)), shape=(len(cut_x), m))
+            H = sps.csr_matrix((yv, (yr, yc)), shape=(len(cut_x), n))
+            cons.append(G @ x - H @ y >= np.array(cut_c))
+        return cp.Problem(cp.Minimize(cost @ x), cons), x, y
+
+    def components(xv: np.ndarray, yv: np.ndarray, thr: float) -> list[set[int]]:
+        gr = nx.Graph()
+        gr.add_nodes_from(i for i in range(n) if yv[i] > 1e-6)
+        for e in np.nonzero(xv > thr)[0]:
+            gr.add_edge(int(iu[e]), int(ju[e]))
+        return [set(c) for c in nx.connected_components(gr)]
+
+    path_end = None
+    if force_edges and root is not None:
+        a, b = force_edges[0]
+        path_end = b if a == root else a  # the dummy of an open path
+
+    def patch(chosen: list[int]) -> list[int]:
+        first = root if root is not None else min(chosen)
+        if path_end is not None:  # an open path from the root, closed through the dummy
+            body = [i for i in chosen if i != path_end]
+            order = nearest_neighbour(C, body, first)
+            return two_opt(C, order, fixed_first=True, closed=False) + [path_end]
+        order = nearest_neighbour(C, chosen, first)
+        return two_opt(C, order, fixed_first=True)
+
+    best_order = list(warm_order) if warm_order else None
+    best_cost = tour_cost(C, best_order) if best_order else np.inf
+    lb: float | None = None
+    log: list[str] = []
+    rounds = 0
+
+    def left() -> float:
+        return time_limit - (time.perf_counter() - t0)
+
+    opts = {"verbose": verbose}
+    # LP phase: strengthen the relaxation with component cuts of fractional solutions
+    for _ in range(30):
+        if left() <= 0:
+            break
+        prob, x, y = build(False)
+        try:
+            prob.solve(solver=SOLVERS[solver] if solver == "highs" else cp.HIGHS, **opts)
+        except cp.error.SolverError as exc:
+            log.append(f"LP failed: {exc}")
+            break
+        rounds += 1
+        if prob.status != "optimal":
+            log.append(f"LP status {prob.status}")
+            break
+        lb = max(lb or -np.inf, float(prob.value))
+        xv, yv = np.asarray(x.value), np.asarray(y.value)
+        added = 0
+        for thr in (1e-6, 0.3, 0.5, 0.7):
+            comps = components(xv, yv, thr)
+            if len(comps) > 1:
+                added += add_cuts(xv, yv, comps)
+        if added == 0:
+            break
+    log.append(f"LP phase: bound {lb}, {len(cut_x)} cuts")
+    status = "time_limit"
+    while left() > 0:
+        prob, x, y = build(True)
+        kw: dict = dict(opts)
+        if solver == "highs":
+            kw["time_limit"] = max(left(), 0.5)
+        else:
+            kw["scip_params"] = {"limits/time": max(left(), 0.5)}
+        try:
+            prob.solve(solver=SOLVERS[solver], **kw)
+        except cp.error.SolverError as exc:
+            log.append(f"MILP failed: {exc}")
+            status = "failed" if best_order is None else "time_limit"
+            break
+        rounds += 1
+        if prob.status not in ("optimal", "optimal_inaccurate", "user_limit"):
+            log.append(f"MILP status {prob.status}")
+            status = "failed" if prob.status in ("infeasible", "unbounded") else "time_limit"
+            break
+        if x.value is None:
+            break
+        xv, yv = np.round(np.asarray(x.value)), np.round(np.asarray(y.value))
+        proven = prob.status == "optimal"
+        if proven:
+            lb = max(lb or -np.inf, float(prob.value))
+        chosen = [i for i in range(n) if yv[i] > 0.5]
+        if not chosen:
+            log.append(f"MILP returned no usable solution (status {prob.status})")
+            status = "time_limit"
+            break
+        order = patch(chosen)
+        oc = tour_cost(C, order)
+        if oc < best_cost - 1e-9:
+            best_order, best_cost = order, oc
+        comps = components(xv, yv, 0.5)
+        if len(comps) == 1 and proven:
+            if abs(oc - float(prob.value)) > 1e-6 * max(1.0, abs(oc)):
+                # the integer solution is one tour: its cost is the objective
+                order = _tour_from_edges(xv, iu, ju, chosen, root)
+                oc = tour_cost(C, order)
+                if oc < best_cost:
+                    best_order, best_cost = order, oc
+            status = "optimal"
+            best_cost = min(best_cost, oc)
+            break
+        if not proven:
+            log.append(f"MILP hit the time limit with status {prob.status}")
+            status = "time_limit"
+            break
+        add_cuts(xv, yv, comps)
+    if best_order is None:
+        return TourResult(
+            [], np.inf, "failed", lb, rounds, len(cut_x), time.perf_counter() - t0, log
+        )
+    if status == "optimal" and lb is not None and best_cost > lb + 1e-6 * max(1, abs(lb)):
+        status = "time_limit"  # defensive: never claim optimal without matching bound
+    if status == "optimal":
+        lb = best_cost
+    if root is not None and best_order[0] != root:
+        k = best_order.index(root)
+        best_order = best_order[k:] + best_order[:k]
+    return TourResult(
+        best_order, best_cost, status, lb, rounds, len(cut_x), time.perf_counter() - t0, log
+    )
+
+
+def _tour_from_edges(
+    xv: np.ndarray, iu: np.ndarray, ju: np.ndarray, chosen: list[int], root: int | None
+) -> list[int]:
+    gr = nx.Graph()
+    for e in np.nonzero(xv > 0.5)[0]:
+        gr.add_edge(int(iu[e]), int(ju[e]))
+    start = root if root is not None else chosen[0]
+    if gr.number_of_nodes() < 3:
+        return list(gr.nodes) or [start]
+    cyc = [u for u, _ in nx.find_cycle(gr, source=start)]
+    return cyc
+
+
+# -- the exploration problem -------------------------------------------------------------
+
+
+def _reduce(g: ExplorationGraph) -> list[int]:
+    """Configurations worth visiting: those that measure a pair the start does not."""
+    s = g.cover[g.start]
+    return [c for c in range(len(g.configs)) if c == g.start or (g.cover[c] & ~s)]
+
+
+def solve_milp(
+    g: ExplorationGraph, time_limit: float = 60.0, solver: str = "highs", warm: Plan | None = None
+) -> Plan:
+    """Least-cost covering path (or tour, with ``return_to_start``) on G_k by the MILP."""
+    t0 = time.perf_counter()
+    if g.cover[g.start] == g.full:
+        return Plan(
+            "milp",
+            [g.start],
+            0.0,
+            "optimal",
+            0.0,
+            time.perf_counter() - t0,
+            {"note": "the start configuration measures every pair"},
+        )
+    keep = _reduce(g)
+    C = g.cost_matrix()[np.ix_(keep, keep)]
+    root = keep.index(g.start)
+    open_path = not g.instance.return_to_start
+    if open_path:  # a zero-cost dummy node next to the start turns the path into a tour
+        n = len(keep)
+        C2 = np.zeros((n + 1, n + 1))
+        C2[:n, :n] = C
+        C = C2
+        dummy = n
+    covers = [
+        [i for i, c in enumerate(keep) if g.cover[c] >> t & 1]
+        for t in range(len(g.pairs))
+        if not (g.cover[g.start] >> t & 1)
+    ]
+    if open_path:
+        covers.append([dummy])  # the dummy is always on the tour
+    warm_order = None
+    if warm is not None and warm.sequence and all(c in keep for c in warm.sequence):
+        warm_order = [keep.index(c) for c in warm.sequence] + ([dummy] if open_path else [])
+    res = covering_tour_milp(
+        C,
+        covers,
+        root=root,
+        time_limit=time_limit,
+        solver=solver,
+        warm_order=warm_order,
+        force_edges=[(root, dummy)] if open_path else [],
+    )
+    if res.status == "failed" or not res.order:
+        if warm is not None:
+            return Plan(
+                "milp",
+                warm.sequence,
+                warm.cost,
+                "time_limit",
+                res.lower_bound,
+                time.perf_counter() - t0,
+                {"log": res.log, "note": "kept warm start"},
+            )
+        raise PlannerError(f"the MILP found no plan in {time_limit} s: {res.log[-1:]}")
+    order = res.order
+    if open_path:
+        k = order.index(dummy)
+        order = order[k + 1 :] + order[:k]
+        if order[0] != root:
+            order = order[::-1]
+    seq = [keep[i] for i in order]
+    cost = plan_cost(g, seq)
+    if not covers_all(g, seq):  # pragma: no cover - defensive
+        raise PlannerError("internal error: the MILP plan does not cover every pair")
+    return Plan(
+        f"milp-{solver}",
+        seq,
+        cost,
+        res.status,
+        res.lower_bound,
+        time.perf_counter() - t0,
+        {"rounds": res.rounds, "cuts": res.cuts, "nodes_in_model": len(keep), "log": res.log},
+    )
+
+
+def solve_dp(g: ExplorationGraph, time_limit: float = 60.0, max_states: int = 5_000_000) -> Plan:
+    """Exact A* over (covered pairs, configuration) with an admissible bound.
+
+    h(c, mask) = max over uncovered pairs t of the cheapest move from c to a configuration
+    covering t (every plan must make such a move; with ``return_to_start`` the cheapest
+    detour c → d → start, and at least the way home).  Costs are metric, so h is
+    admissible and the first complete state taken from the queue is optimal.
+    """
+    t0 = time.perf_counter()
+    C = g.cost_matrix()
+    keep = _reduce(g)
+    P = len(g.pairs)
+    cover = g.cover
+    cover_nodes = [[c for c in keep if cover[c] >> t & 1] for t in range(P)]
+    reach = np.stack(
+        [C[:, cn].min(axis=1) if cn else np.full(C.shape[0], np.inf) for cn in cover_nodes]
+    )  # (P, n_configs)
+    back = g.instance.return_to_start
+    if back:  # the plan must still reach a cover of t *and* come home: C[c,d] + C[d,start]
+        reach = np.stack(
+            [
+                (C[:, cn] + C[cn, g.start][None, :]).min(axis=1)
+                if cn
+                else np.full(C.shape[0], np.inf)
+                for cn in cover_nodes
+            ]
+        )
+
+    def h(c: int, mask: int) -> float:
+        un = [t for t in range(P) if not mask >> t & 1]
+        home = float(C[c, g.start]) if back else 0.0
+        if not un:
+            return home
+        return max(home, float(reach[un, c].max()))
+
+    start = (g.cover[g.start], g.start)
+    best: dict[tuple[int, int], float] = {start: 0.0}
+    parent: dict[tuple[int, int], tuple[int, int] | None] = {start: None}
+    heap = [(h(g.start, start[0]), 0.0, start)]
+    expanded = 0
+    while heap:
+        if time.perf_counter() - t0 > time_limit or len(best) > max_states:
+            lbound = heap[0][0]
+            return Plan(
+                "dp",
+                [g.start],
+                np.inf,
+                "time_limit",
+                lbound,
+                time.perf_counter() - t0,
+                {"expanded": expanded, "note": "A* stopped; bound = frontier"},
+            )
+        f, cst, (mask, c) = heapq.heappop(heap)
+        if cst > best.get((mask, c), np.inf) + 1e-12:
+            continue
+        if mask == g.full:
+            total = cst + (float(C[c, g.start]) if back else 0.0)
+            if back and f < total - 1e-9:
+                heapq.heappush(heap, (total, total, (mask | (1 << P), c)))
+                continue
+            seq = []
+            node: tuple[int, int] | None = (mask, c)
+            while node is not None:
+                seq.append(node[1])
+                node = parent[node]
+            seq.reverse()
+            return Plan(
+                "dp",
+                seq,
+                plan_cost(g, seq),
+                "optimal",
+                plan_cost(g, seq),
+                time.perf_counter() - t0,
+                {"expanded": expanded, "states": len(best)},
+            )
+        if mask >> P & 1:  # terminal state of a return-to-start plan
+            seq = []
+            node = (mask & ~(1 << P), c)
+            while node is not None:
+                seq.append(node[1])
+                node = parent[node]
+            seq.reverse()
+            return Plan(
+                "dp",
+                seq,
+                plan_cost(g, seq),
+                "optimal",
+                plan_cost(g, seq),
+                time.perf_counter() - t0,
+                {"expanded": expanded, "states": len(best)},
+            )
+        expanded += 1
+        for d in keep:
+            new = mask | cover[d]
+            if new == mask:
+                continue
+            nc = cst + float(C[c, d])
+            key = (new, d)
+            if nc < best.get(key, np.inf) - 1e-12:
+                best[key] = nc
+                parent[key] = (mask, c)
+                heapq.heappush(heap, (nc + h(d, new), nc, key))
+    raise PlannerError("the dynamic program found no plan (is some pair uncoverable?)")

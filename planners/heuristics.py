@@ -1,0 +1,242 @@
+"""Heuristics: the seed's greedy rule, TSP heuristics for k = 2, a two-phase method for k ≥ 3.
+
+* :func:`greedy` — Sec. 3.1.2: "at any configuration, the next configuration chosen is the
+  one that increases the number of edges measured in L1 and requires the least amount of
+  moves to reach".  Ties are broken by more new pairs, then by the lowest configuration
+  index (deterministic).  ``weighted=True`` instead minimises move cost per new pair.
+* :func:`tsp_path` — k = 2 (Algorithm 1): the open-path TSP over the L1 pairs from the
+  start, with LKH-3 (``elkai``), OR-Tools routing, or networkx's Christofides.  The open
+  path from a fixed start is solved properly: a dummy node d with cost 0 to the start and
+  the same large cost B to every other node, so that every optimal tour enters d from the
+  start and leaves it to the path's end (the constant B is paid once by every such tour).
+* :func:`two_phase` — k ≥ 3: a greedy set cover of the L1 pairs by configurations, then a
+  TSP order of the chosen configurations by the same heuristics.
+"""
+
+from __future__ import annotations
+
+import time
+
+import networkx as nx
+import numpy as np
+
+from .errors import PlannerError
+from .exact import nearest_neighbour, two_opt
+from .exploration import ExplorationGraph
+from .plan import Plan, covers_all, plan_cost
+
+
+def greedy(g: ExplorationGraph, weighted: bool = False) -> Plan:
+    """The seed's greedy rule (see the module docstring)."""
+    t0 = time.perf_counter()
+    C = g.cost_matrix()
+    mask, cur, seq = g.cover[g.start], g.start, [g.start]
+    while mask != g.full:
+        best = None
+        for d in range(len(g.configs)):
+            gain = bin(g.cover[d] & ~mask).count("1")
+            if gain == 0:
+                continue
+            key = (C[cur, d] / gain, -gain, d) if weighted else (C[cur, d], -gain, d)
+            if best is None or key < best[0]:
+                best = (key, d)
+        if best is None:
+            raise PlannerError("greedy: some pair can be measured by no configuration")
+        cur = best[1]
+        seq.append(cur)
+        mask |= g.cover[cur]
+    name = "greedy-weighted" if weighted else "greedy"
+    return Plan(
+        name,
+        seq,
+        plan_cost(g, seq),
+        "heuristic",
+        None,
+        time.perf_counter() - t0,
+        {
+            "tie_break": "least move cost, then most new pairs, then lowest index"
+            if not weighted
+            else "least cost per new pair, then most new pairs"
+        },
+    )
+
+
+# -- TSP heuristics on an explicit matrix --------------------------------------------------
+
+
+def _scale(C: np.ndarray) -> tuple[np.ndarray, float]:
+    """Integer matrix for solvers that need integers (scaled so that rounding is tiny)."""
+    mx = float(np.max(C)) if C.size else 1.0
+    s = 1.0 if np.allclose(C, np.round(C)) else 1e6 / max(mx, 1e-9)
+    return np.round(C * s).astype(np.int64), s
+
+
+def order_tour(
+    C: np.ndarray,
+    method: str,
+    start: int | None = 0,
+    open_path: bool = False,
+    seed: int = 0,
+    time_limit: float = 10.0,
+) -> list[int]:
+    """A heuristic tour (closed) or open path from ``start`` over all nodes of C.
+
+    For an open path a dummy node d is added with cost 0 to ``start`` and a constant
+    B > n·max(C) to every other node; an optimal tour then uses d–start and one d–end edge,
+    and cutting it at d gives the optimal open path (dropping the heaviest edge of a tour,
+    as networkx's ``cycle=False`` does, is not the same).
+    """
+    n = C.shape[0]
+    if n <= 2:
+        order = list(range(n))
+        if start is not None and order and order[0] != start:
+            order.remove(start)
+            order.insert(0, start)
+        return order
+    if open_path:
+        s0 = start if start is not None else 0
+        big = n * float(np.max(C)) + 1.0
+        M = np.full((n + 1, n + 1), big)
+        M[:n, :n] = C
+        M[n, n] = 0.0
+        M[n, s0] = M[s0, n] = 0.0
+        dummy = n
+    else:
+        M, dummy = C, None
+    if method == "lkh":
+        import elkai
+
+        Mi, _ = _scale(M)
+        tour = elkai.DistanceMatrix(Mi.tolist()).solve_tsp(runs=10)
+        tour = tour[:-1] if len(tour) > 1 and tour[0] == tour[-1] else tour
+    elif method == "ortools":
+        tour = _ortools(M, time_limit, seed)
+    elif method == "christofides":
+        gr = nx.Graph()
+        for i in range(M.shape[0]):
+            for j in range(i + 1, M.shape[0]):
+                gr.add_edge(i, j, weight=float(M[i, j]))
+        tour = nx.approximation.christofides(gr, weight="weight")[:-1]
+    elif method == "nn2opt":
+        tour = two_opt(
+            M, nearest_neighbour(M, list(range(M.shape[0])), start if start is not None else 0)
+        )
+    else:
+        raise PlannerError(
+            f"unknown TSP heuristic {method!r}; use lkh, ortools, christofides or nn2opt"
+        )
+    tour = [int(v) for v in tour]
+    if dummy is not None:
+        k = tour.index(dummy)
+        tour = tour[k + 1 :] + tour[:k]
+        if start is not None and tour[0] != start:
+            if tour[-1] == start:
+                tour = tour[::-1]
+            else:  # a heuristic left the start away from the dummy: repair by 2-opt
+                k = tour.index(start)
+                tour = two_opt(C, tour[k:] + tour[:k], fixed_first=True, closed=False)
+    elif start is not None:
+        k = tour.index(start)
+        tour = tour[k:] + tour[:k]
+    return tour
+
+
+def _path_cost(C: np.ndarray, t: list[int]) -> float:
+    return float(sum(C[a, b] for a, b in zip(t, t[1:], strict=False)))
+
+
+def _ortools(M: np.ndarray, time_limit: float, seed: int) -> list[int]:
+    from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+
+    Mi, _ = _scale(M)
+    n = M.shape[0]
+    mgr = pywrapcp.RoutingIndexManager(n, 1, 0)
+    routing = pywrapcp.RoutingModel(mgr)
+
+    def dist(i: int, j: int) -> int:
+        return int(Mi[mgr.IndexToNode(i), mgr.IndexToNode(j)])
+
+    cb = routing.RegisterTransitCallback(dist)
+    routing.SetArcCostEvaluatorOfAllVehicles(cb)
+    params = pywrapcp.DefaultRoutingSearchParameters()
+    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    params.local_search_metaheuristic = (
+        routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
+    )
+    params.time_limit.FromMilliseconds(int(1000 * time_limit))
+    sol = routing.SolveWithParameters(params)
+    if sol is None:
+        raise PlannerError("OR-Tools found no tour")
+    idx, tour = routing.Start(0), []
+    while not routing.IsEnd(idx):
+        tour.append(mgr.IndexToNode(idx))
+        idx = sol.Value(routing.NextVar(idx))
+    return tour
+
+
+def tsp_path(g: ExplorationGraph, method: str = "lkh", time_limit: float = 5.0) -> Plan:
+    """k = 2 (Algorithm 1): the open-path TSP over the configurations of the L1 pairs."""
+    t0 = time.perf_counter()
+    if g.k != 2:
+        raise PlannerError(
+            f"tsp_path is the k = 2 method (Algorithm 1); this instance has "
+            f"k = {g.k}: use two_phase"
+        )
+    s = g.cover[g.start]
+    nodes = [g.start] + [
+        c
+        for c in range(len(g.configs))
+        if c != g.start and bin(g.cover[c]).count("1") == 1 and not g.cover[c] & s
+    ]
+    C = g.cost_matrix()[np.ix_(nodes, nodes)]
+    order = order_tour(
+        C, method, start=0, open_path=not g.instance.return_to_start, time_limit=time_limit
+    )
+    seq = [nodes[i] for i in order]
+    return Plan(
+        f"tsp-{method}",
+        seq,
+        plan_cost(g, seq),
+        "heuristic",
+        None,
+        time.perf_counter() - t0,
+        {"nodes": len(nodes)},
+    )
+
+
+def two_phase(g: ExplorationGraph, method: str = "lkh", time_limit: float = 5.0) -> Plan:
+    """k ≥ 3: greedy set cover of the pairs by configurations, then a TSP order."""
+    t0 = time.perf_counter()
+    C = g.cost_matrix()
+    mask = g.cover[g.start]
+    chosen: list[int] = []
+    while mask != g.full:
+        best = None
+        for d in range(len(g.configs)):
+            gain = bin(g.cover[d] & ~mask).count("1")
+            if gain:
+                # most new pairs; ties by distance to the configurations chosen so far
+                near = min(C[d, c] for c in [g.start, *chosen])
+                key = (-gain, near, d)
+                if best is None or key < best[0]:
+                    best = (key, d)
+        if best is None:
+            raise PlannerError("two-phase: some pair can be measured by no configuration")
+        chosen.append(best[1])
+        mask |= g.cover[best[1]]
+    nodes = [g.start, *chosen]
+    sub = C[np.ix_(nodes, nodes)]
+    order = order_tour(
+        sub, method, start=0, open_path=not g.instance.return_to_start, time_limit=time_limit
+    )
+    seq = [nodes[i] for i in order]
+    assert covers_all(g, seq)
+    return Plan(
+        f"two-phase-{method}",
+        seq,
+        plan_cost(g, seq),
+        "heuristic",
+        None,
+        time.perf_counter() - t0,
+        {"set_cover_size": len(chosen)},
+    )

@@ -1,0 +1,72 @@
+"""Plans: a sequence of configurations with its cost, proof status and bounds."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from .exploration import ExplorationGraph, per_robot_travel, robot_waypoints
+
+#: Status words.  Only ``optimal`` claims optimality, and only when a solver proved it
+#: (or the exact dynamic program finished).
+STATUSES = ("optimal", "feasible", "time_limit", "heuristic", "failed")
+
+
+@dataclass
+class Plan:
+    method: str
+    sequence: list[int]
+    cost: float
+    status: str
+    lower_bound: float | None = None
+    seconds: float = 0.0
+    details: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def gap(self) -> float | None:
+        """Relative gap (cost − bound)/cost, when a bound is known."""
+        if self.lower_bound is None:
+            return None
+        if self.cost <= 0:
+            return 0.0
+        return max(0.0, (self.cost - self.lower_bound) / self.cost)
+
+    def describe(self) -> str:
+        if self.status == "optimal":
+            return f"{self.method}: cost {self.cost:.6g}, proven optimal"
+        if self.lower_bound is not None:
+            return (
+                f"{self.method}: best found {self.cost:.6g}, bound {self.lower_bound:.6g}, "
+                f"gap {100 * (self.gap or 0):.2f} % ({self.status})"
+            )
+        return f"{self.method}: cost {self.cost:.6g} ({self.status}, no bound)"
+
+    def to_json(self, g: ExplorationGraph) -> dict[str, Any]:
+        wps = robot_waypoints(g, self.sequence)
+        return {
+            "method": self.method,
+            "status": self.status,
+            "cost": self.cost,
+            "lower_bound": self.lower_bound,
+            "gap": self.gap,
+            "seconds": round(self.seconds, 4),
+            "configurations": [list(g.label(c)) for c in self.sequence],
+            "robots": [{"start": w[0], "waypoints": w} for w in wps],
+            "per_robot_travel": per_robot_travel(g, wps),
+            "details": self.details,
+        }
+
+
+def plan_cost(g: ExplorationGraph, seq: list[int]) -> float:
+    C = g.cost_matrix()
+    tot = float(sum(C[a, b] for a, b in zip(seq, seq[1:], strict=False)))
+    if g.instance.return_to_start and seq:
+        tot += float(C[seq[-1], g.start])
+    return tot
+
+
+def covers_all(g: ExplorationGraph, seq: list[int]) -> bool:
+    m = 0
+    for c in seq:
+        m |= g.cover[c]
+    return m == g.full

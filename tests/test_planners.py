@@ -1,0 +1,267 @@
+"""Planners: G_k on hand-worked examples, exact = brute force, heuristics ≥ optimum, bad input."""
+
+from __future__ import annotations
+
+import itertools
+import json
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+import pytest
+from scipy.optimize import linear_sum_assignment
+
+from planners import exact, heuristics, tsplib
+from planners.errors import PlannerError
+from planners.exploration import assignment_costs, build, robot_waypoints
+from planners.instance import Instance, from_dict, load
+from planners.instances import MOUT_SEED_PLAN, mout, random_instance, seed_small
+from planners.plan import covers_all, plan_cost
+from planners.solve import solve
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+if not DATA.exists():
+    DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
+
+
+def brute_force(g) -> float:
+    """Least cost over all orders of all subsets of configurations (tiny instances only)."""
+    cands = [c for c in range(len(g.configs)) if c != g.start and g.cover[c]]
+    best = np.inf
+    for r in range(0, len(cands) + 1):
+        for sub in itertools.combinations(cands, r):
+            m = g.cover[g.start]
+            for c in sub:
+                m |= g.cover[c]
+            if m != g.full:
+                continue
+            for perm in itertools.permutations(sub):
+                best = min(best, plan_cost(g, [g.start, *perm]))
+    return best
+
+
+def tiny(seed: int, k: int, back: bool = False, n: int = 6, pairs: int = 3) -> Instance:
+    rng = np.random.default_rng(seed)
+    while True:
+        gr = nx.gnp_random_graph(n, 0.5, seed=int(rng.integers(1 << 30)))
+        if nx.is_connected(gr):
+            break
+    pts = {i: (float(rng.uniform(0, 10)), float(rng.uniform(0, 10))) for i in range(n)}
+    allp = list(itertools.combinations(range(n), 2))
+    L = [allp[i] for i in rng.choice(len(allp), pairs, replace=False)]
+    return Instance(
+        f"tiny{seed}",
+        k,
+        tuple(range(k)),
+        pts,
+        list(gr.edges()),
+        L,
+        cost="euclidean",
+        return_to_start=back,
+    )
+
+
+def test_gk_hand_worked_seed_example() -> None:
+    g2 = build(seed_small(2))
+    assert g2.size()["pairs"] == 4
+    # G2 of Algorithm 1: configurations are exactly the L1 pairs (plus nothing else)
+    assert sorted(tuple(sorted(g2.label(c))) for c in range(len(g2.configs))) == [
+        (1, 5),
+        (2, 3),
+        (2, 6),
+        (3, 4),
+    ]
+    idx = {tuple(sorted(g2.label(c))): c for c in range(len(g2.configs))}
+    assert g2.move_cost(idx[(2, 6)], idx[(1, 5)]) == 2  # "equal to 2" in the text
+    p2 = solve(g2, "exact")
+    assert p2.cost == 6 and p2.status == "optimal"  # {1',4',2',3'}, cost 6
+    g3 = build(seed_small(3))
+    for c in [(1, 5, 6), (2, 3, 6), (3, 4, 5), (3, 4, 6)]:
+        assert c in [tuple(sorted(g3.label(i))) for i in range(len(g3.configs))]
+    p3 = solve(g3, "exact")
+    assert p3.cost == 4 and [g3.label(c) for c in p3.sequence] == [(1, 5, 6), (2, 3, 6), (3, 4, 6)]
+
+
+def test_assignment_costs_match_linear_sum_assignment() -> None:
+    rng = np.random.default_rng(0)
+    D = rng.uniform(0, 10, (8, 8))
+    D = D + D.T
+    np.fill_diagonal(D, 0)
+    confs = np.array(list(itertools.combinations(range(8), 3))[:30])
+    A = assignment_costs(D, confs)
+    for i in range(0, 30, 7):
+        for j in range(0, 30, 5):
+            sub = D[np.ix_(confs[i], confs[j])]
+            r, c = linear_sum_assignment(sub)
+            assert A[i, j] == pytest.approx(sub[r, c].sum())
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("k", [2, 3])
+def test_exact_matches_brute_force(seed: int, k: int) -> None:
+    inst = tiny(seed, k, back=seed % 2 == 1)
+    g = build(inst)
+    bf = brute_force(g)
+    dp = exact.solve_dp(g)
+    assert dp.status == "optimal" and dp.cost == pytest.approx(bf)
+    milp = exact.solve_milp(g, time_limit=8)
+    assert milp.cost >= bf - 1e-6
+    if milp.status == "optimal":
+        assert milp.cost == pytest.approx(bf)
+    for p in (dp, milp):
+        assert covers_all(g, p.sequence) and p.sequence[0] == g.start
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_k2_against_held_karp(seed: int) -> None:
+    """k = 2 is an open-path TSP over the pairs: compare with a Held–Karp DP."""
+    inst = tiny(seed, 2, pairs=5, n=7)
+    g = build(inst)
+    s = g.cover[g.start]
+    nodes = [c for c in range(len(g.configs)) if c != g.start and g.cover[c] & ~s]
+    C = g.cost_matrix()
+    # Held–Karp over the pair-configurations, open path from the start
+    best = {(1 << i, i): C[g.start, nodes[i]] for i in range(len(nodes))}
+    for size in range(2, len(nodes) + 1):
+        for sub in itertools.combinations(range(len(nodes)), size):
+            m = sum(1 << i for i in sub)
+            for j in sub:
+                best[(m, j)] = min(
+                    best[(m ^ (1 << j), i)] + C[nodes[i], nodes[j]] for i in sub if i != j
+                )
+    full = (1 << len(nodes)) - 1
+    hk = min(best[(full, j)] for j in range(len(nodes)))
+    assert solve(g, "exact").cost == pytest.approx(hk)
+    assert exact.solve_milp(g, 60).cost == pytest.approx(hk)
+
+
+def test_heuristics_never_beat_the_optimum() -> None:
+    for inst in [
+        seed_small(2),
+        seed_small(3),
+        mout(12),
+        tiny(3, 3, n=7, pairs=4),
+        random_instance("grid", 9, 2, pairs=6, seed=1),
+    ]:
+        g = build(inst)
+        opt = solve(g, "exact", time_limit=60)
+        assert opt.status == "optimal"
+        methods = ["greedy", "greedy-weighted"] + (
+            ["tsp-lkh", "tsp-ortools", "tsp-christofides"]
+            if inst.robots == 2
+            else [
+                "two-phase-lkh",
+                "two-phase-ortools",
+                "two-phase-christofides",
+                "two-phase-nn2opt",
+            ]
+        )
+        for m in methods:
+            p = solve(g, m)
+            assert covers_all(g, p.sequence), m
+            assert p.cost >= opt.cost - 1e-6, (inst.name, m, p.cost, opt.cost)
+            assert p.status == "heuristic"
+
+
+def test_mout_instance_and_seed_plan() -> None:
+    g = build(mout(16))
+    idx = {tuple(sorted(g.label(c))): c for c in range(len(g.configs))}
+    seed_seq = [idx[c] for c in MOUT_SEED_PLAN]
+    assert covers_all(g, seed_seq)  # the published sequence measures our radiomap
+    opt = solve(g, "exact", time_limit=60)
+    assert opt.status == "optimal"
+    assert opt.cost <= plan_cost(g, seed_seq) + 1e-9
+    wps = robot_waypoints(g, opt.sequence)
+    assert [w[0] for w in wps] == [1, 2, 3]
+    assert sum(opt.to_json(g)["per_robot_travel"]) == pytest.approx(opt.cost)
+
+
+def test_return_to_start_waypoints() -> None:
+    g = build(mout(12, return_to_start=True))
+    p = solve(g, "greedy")
+    for w in robot_waypoints(g, p.sequence):
+        assert w[-1] == w[0]
+    assert sum(p.to_json(g)["per_robot_travel"]) == pytest.approx(p.cost)
+
+
+def test_exact_tsp_and_gtsp_small_files() -> None:
+    t = tsplib.read(DATA / "tsplib" / "burma14.tsp")
+    r = exact.covering_tour_milp(t.matrix(), [[i] for i in range(14)], root=0, time_limit=60)
+    assert r.status == "optimal" and r.cost == 3323 and r.lower_bound == 3323
+    t = tsplib.read(DATA / "tsplib" / "ulysses16.tsp")
+    r = exact.covering_tour_milp(t.matrix(), [[i] for i in range(16)], root=0, time_limit=60)
+    assert r.status == "optimal" and r.cost == 6859
+    # LKH and Christofides on the same matrix never beat the proven optimum
+    for m in ("lkh", "christofides"):
+        order = heuristics.order_tour(t.matrix(), m, start=0)
+        assert exact.tour_cost(t.matrix(), order) >= 6859
+    g = tsplib.read(DATA / "gtsplib" / "11eil51.gtsp")
+    assert g.clusters is not None and len(g.clusters) == 11
+
+
+def test_time_limit_reports_gap_not_optimal() -> None:
+    g = build(random_instance("urban", 16, 3, pairs=16, seed=2))
+    p = exact.solve_milp(g, time_limit=2.0, warm=heuristics.greedy(g))
+    assert p.status in ("time_limit", "optimal")
+    if p.status != "optimal":
+        assert p.cost < np.inf and covers_all(g, p.sequence)  # the best plan is kept
+
+
+BAD = {
+    "name": "b",
+    "robots": 3,
+    "start": [1, 2, 3],
+    "cost": "hops",
+    "nodes": [{"id": i, "x": i, "y": 0} for i in range(1, 6)],
+    "roadmap": [[1, 2], [2, 3], [3, 4], [4, 5]],
+    "radiomap": [[1, 5], [2, 4]],
+}
+
+
+@pytest.mark.parametrize(
+    "change,needle",
+    [
+        ({"roadmap": [[1, 2], [2, 3], [4, 5]]}, "disconnected"),
+        ({"radiomap": [[1, 9]]}, "unknown node 9"),
+        ({"radiomap": [[2, 2]]}, "with itself"),
+        ({"robots": 9, "start": list(range(1, 10))}, "only 5 nodes"),
+        ({"robots": 1, "start": [1]}, "k ≥ 2"),
+        ({"start": [1, 1, 2]}, "repeats a node"),
+        ({"start": [1, 2, 7]}, "unknown node 7"),
+        ({"start": [1, 2]}, "start has 2 nodes"),
+        ({"cost": "miles"}, "cost must be"),
+    ],
+)
+def test_bad_instances_are_refused(change: dict, needle: str) -> None:
+    with pytest.raises(PlannerError, match=needle):
+        from_dict({**BAD, **change}, "bad.json")
+
+
+def test_json_round_trip_and_cli(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from shapeverify.cli import app
+
+    f = tmp_path / "i.json"
+    f.write_text(json.dumps(seed_small(3).to_json()))
+    assert load(f).pairs() == seed_small(3).pairs()
+    res = CliRunner().invoke(
+        app,
+        [
+            "plan",
+            "solve",
+            str(f),
+            "-o",
+            str(tmp_path / "p.json"),
+            "--plot",
+            str(tmp_path / "p.png"),
+        ],
+    )
+    assert res.exit_code == 0, res.output
+    assert "proven optimal" in res.output and (tmp_path / "p.png").exists()
+    plan = json.loads((tmp_path / "p.json").read_text())["plan"]
+    assert plan["status"] == "optimal" and plan["cost"] == 4
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({**BAD, "radiomap": [[1, 9]]}))
+    res = CliRunner().invoke(app, ["plan", "solve", str(bad)])
+    assert res.exit_code == 2 and "unknown node 9" in res.output
