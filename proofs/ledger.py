@@ -12,6 +12,7 @@ from . import (
     ch4_switching,
     ch5_analysis,
     ch5_potentials,
+    regions,
 )
 
 MODULES = (
@@ -22,6 +23,7 @@ MODULES = (
     ch4_extension,
     ch5_potentials,
     ch5_analysis,
+    regions,
 )
 
 

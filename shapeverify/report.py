@@ -94,6 +94,41 @@ def _figure_png() -> str:
     return base64.b64encode(buf.getvalue()).decode()
 
 
+def certificate_path(out_dir: Path, claim_id: str) -> Path:
+    safe = "".join(ch if ch.isalnum() or ch in "-._" else "_" for ch in claim_id)
+    return out_dir / "certificates" / f"{safe}.json"
+
+
+def save_certificates(
+    results: list[Result], out_dir: Path, data: dict[str, Any], draw: bool = True
+) -> dict[str, str]:
+    """Write each branch-and-bound certificate beside the report (and a picture of 2-D
+    subdivisions, returned base64-encoded for the HTML)."""
+    from .engine.certified import draw_certificate
+
+    pics: dict[str, str] = {}
+    by_id = {c["id"]: c for c in data["claims"]}
+    for r in results:
+        d = r.derivation
+        if d is None or d.strategy != "certified-bnb":
+            continue
+        cert = d.replay["certificate"]
+        p = certificate_path(out_dir, r.claim.id)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(json.dumps(cert) + "\n", encoding="utf-8")
+        by_id[r.claim.id]["certificate"] = {
+            "file": str(p.relative_to(out_dir)),
+            "boxes": cert["leaves"],
+            "depth": cert["depth"],
+            "seconds": cert["seconds"],
+        }
+        if draw and len(cert["variables"]) == 2:
+            png = p.with_suffix(".png")
+            draw_certificate(cert, png, title=f"{r.claim.id}: {cert['leaves']} boxes")
+            pics[r.claim.id] = base64.b64encode(png.read_bytes()).decode()
+    return pics
+
+
 def _env() -> Environment:
     return Environment(
         loader=PackageLoader("shapeverify", "templates"),
@@ -118,6 +153,7 @@ def write_reports(
     out_dir.mkdir(parents=True, exist_ok=True)
     el = elapsed if elapsed is not None else sum(r.seconds for r in results)
     data = report_dict(results, title=title, seed=seed, elapsed=el)
+    pictures = save_certificates(results, out_dir, data, draw=figures)
     paths = []
     pj = out_dir / f"{stem}.json"
     pj.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
@@ -132,6 +168,7 @@ def write_reports(
         d=data,
         mathml=mathml,
         figure=_figure_png() if figures else None,
+        pictures=pictures,
         generated=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         esc=html.escape,
     )

@@ -76,7 +76,19 @@ def _enc(e: sp.Expr) -> flint.arb:
     if isinstance(e, sp.atan2):
         return flint.arb.atan2(_enc(e.args[0]), _enc(e.args[1]))
     if isinstance(e, sp.Abs):
-        return abs(_enc(e.args[0]))
+        a = _enc(e.args[0])
+        if a >= 0:
+            return a
+        if a <= 0:
+            return -a
+        return flint.arb(0).union(-a.lower() if -a.lower() > a.upper() else a.upper())
+    if isinstance(e, sp.sign):
+        a = _enc(e.args[0])
+        if a > 0:
+            return flint.arb(1)
+        if a < 0:
+            return flint.arb(-1)
+        raise NotEnclosable("sign of a ball containing 0")
     raise NotEnclosable(f"cannot enclose {type(e).__name__}: {str(e)[:80]}")
 
 

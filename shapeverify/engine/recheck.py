@@ -117,6 +117,11 @@ def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool
         if d2 is None:
             return False, "certificate does not re-verify"
         return True, f"certificate re-verified: {len(claim.certificate or [])} rank-one terms"
+    if d.strategy == "certified-bnb":
+        from .certified import RegionSign, check_certificate
+
+        assert isinstance(claim, RegionSign)
+        return check_certificate(claim, d.replay["certificate"])
     if d.strategy == "psd-minors":
         assert isinstance(claim, PSD)
         return (prove_psd_minors(claim) is not None), "principal minors recomputed and re-signed"
@@ -165,6 +170,18 @@ def recheck_counterexample(claim: Claim, cex: Counterexample) -> tuple[bool, str
         return limits_differ(L, claim.value), (
             f"recomputed limit {L}; differs from the claimed {claim.value}"
         )
+    from .certified import RegionSign, compile_arb
+
+    if isinstance(claim, RegionSign):
+        syms = list(claim.variables)
+        vals = [parse_expression(cex.point[s.name], {}) for s in syms]
+        import flint
+
+        args = [flint.arb(flint.fmpq(int(sp.Rational(v).p), int(sp.Rational(v).q))) for v in vals]
+        inside = all(compile_arb(g, syms)(args) > 0 for g in claim.constraints)
+        b = compile_arb(claim.expr, syms)(args)
+        bad = {">0": b.upper() <= 0, ">=0": b < 0, "<0": b.lower() >= 0, "<=0": b > 0}[claim.rel]
+        return bool(inside and bad), f"re-enclosed at the point: {b}"
     pt = rebuild_point(claim, cex)
     if not claim.domain.contains_exact(pt):
         return False, "counterexample point is not in the claim's domain"

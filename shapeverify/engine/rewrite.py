@@ -57,6 +57,27 @@ def _simplify(e: sp.Expr) -> sp.Expr:
     return sp.simplify(e)
 
 
+def _abs_split(e: sp.Expr) -> sp.Expr:
+    """|u|**(2m + f) → u**(2m) |u|**f for real u, rational exponent, 0 ≤ f < 2 (equal for
+    every real u; sympy writes |u|**2 as u**2, so this puts both forms on one footing)."""
+
+    def is_abs_pow(p: sp.Basic) -> bool:
+        return (
+            isinstance(p, sp.Pow)
+            and isinstance(p.base, sp.Abs)
+            and p.exp.is_Rational
+            and p.exp > 2
+            and bool(p.base.args[0].is_real)
+        )
+
+    def split(p: sp.Expr) -> sp.Expr:
+        m = int(p.exp // 2)
+        u = p.base.args[0]
+        return u ** (2 * m) * sp.Abs(u) ** (p.exp - 2 * m)
+
+    return e.replace(is_abs_pow, split)
+
+
 def _numer(e: sp.Expr) -> sp.Expr:
     """Keep the numerator of together(e): e == 0 iff numerator == 0 where e is defined."""
     return sp.fraction(sp.together(e))[0]
@@ -74,6 +95,7 @@ OPS: dict[str, Callable[[sp.Expr], sp.Expr]] = {
     "powsimp": _powsimp,
     "factor_terms": _factor_terms,
     "numerator": _numer,
+    "abs_split": _abs_split,
     "simplify": _simplify,
 }
 
@@ -85,6 +107,7 @@ IDENTITY_PIPELINES: list[list[str]] = [
     ["doit", "numerator", "expand_trig", "expand", "trigsimp", "expand"],
     ["doit", "radsimp", "together", "cancel"],
     ["doit", "simplify"],
+    ["doit", "abs_split", "simplify", "abs_split", "expand"],
 ]
 
 

@@ -20,6 +20,7 @@ import sympy as sp
 
 from .arb_eval import ball_str
 from .budget import run_with_budget
+from .certified import RegionSign, branch_and_bound, refute_from_undecided
 from .claims import PSD, Claim, Identity, Limit, Sign, ZeroSet
 from .recheck import recheck_counterexample, recheck_derivation
 from .search import describe, search_psd, search_scalar
@@ -34,7 +35,7 @@ from .strategies import (
     prove_zeroset,
     split_atoms,
 )
-from .verdict import Attempt, Counterexample, Derivation, Result, Verdict
+from .verdict import Attempt, Counterexample, Derivation, Result, Step, Verdict
 
 
 def _exact_chain(claim: Claim) -> list[tuple[str, Callable[[Any], Any]]]:
@@ -69,6 +70,9 @@ def verify(claim: Claim, budget: float = 8.0, seed: int = 0) -> Result:
         return Result(
             claim, verdict, summary, attempts=attempts, seconds=time.perf_counter() - t0, **kw
         )
+
+    if isinstance(claim, RegionSign):
+        return _verify_region(claim, budget, attempts, done)
 
     if isinstance(claim, Limit):
         out = run_with_budget(prove_limit, (claim,), budget)
@@ -167,6 +171,63 @@ def verify(claim: Claim, budget: float = 8.0, seed: int = 0) -> Result:
             )
     tried = ", ".join(f"{a.strategy}: {a.outcome}" for a in attempts) or "nothing applies"
     return done(Verdict.UNKNOWN, f"not decided ({tried})")
+
+
+def _verify_region(
+    claim: RegionSign, budget: float, attempts: list[Attempt], done: Callable[..., Result]
+) -> Result:
+    """Certified branch-and-bound for a region sign claim."""
+    out = run_with_budget(branch_and_bound, (claim, max(0.5, 0.9 * budget)), budget + 5.0)
+    if not out.ok:
+        attempts.append(
+            Attempt(
+                "certified-bnb",
+                "timeout" if out.timed_out else "error",
+                out.seconds,
+                out.error[:300],
+            )
+        )
+        return done(Verdict.UNKNOWN, f"branch-and-bound did not finish ({out.error[:80]})")
+    cert = out.value
+    detail = (
+        f"{cert.leaves} boxes, depth {cert.depth}, {len(cert.undecided)} undecided "
+        f"(volume {float(cert.undecided_volume):.3g})"
+    )
+    if not cert.undecided:
+        d = Derivation(
+            "certified-bnb",
+            [Step("branch-and-bound", detail, f"{cert.leaves:016d}")],
+            f"every box of the region shows the sign ({cert.leaves} boxes, depth "
+            f"{cert.depth}); certificate re-checked",
+            [detail, f"{cert.seconds:.3f} s"],
+            replay={"certificate": cert.to_json()},
+        )
+        ok, msg = _safe(recheck_derivation, claim, d)
+        attempts.append(
+            Attempt(
+                "certified-bnb", "proved" if ok else "certificate rejected", out.seconds, detail
+            )
+        )
+        if ok:
+            return done(Verdict.PROVED, d.conclusion, derivation=d, recheck=msg)
+        return done(Verdict.UNKNOWN, f"certificate rejected by the checker: {msg}")
+    pt = refute_from_undecided(claim, cert.undecided)
+    if pt is not None:
+        value = pt.pop("_value")
+        cex = Counterexample(
+            point=pt,
+            functions={},
+            value=value,
+            precision_digits=30,
+            explanation=f"at this exact point inside the region the value is "
+            f"{value}, which violates {claim.rel}",
+        )
+        ok, msg = _safe(recheck_counterexample, claim, cex)
+        attempts.append(Attempt("certified-bnb", "counterexample", out.seconds, detail))
+        if ok:
+            return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
+    attempts.append(Attempt("certified-bnb", "undecided boxes remain", out.seconds, detail))
+    return done(Verdict.UNKNOWN, f"not decided: {detail}")
 
 
 def claim_seed(seed: int, claim: Claim) -> int:

@@ -1,0 +1,522 @@
+"""Certified region checks: interval branch-and-bound with Arb balls (python-flint).
+
+A :class:`RegionSign` claim says ``expr > 0`` (or ``≥``, ``<``, ``≤``) at every point
+of a region R = {x ∈ B : g_k(x) ≥ 0 for all k} (B a box in ℝⁿ; the g_k describe disks,
+annuli, "W minus a tube around ∂S", …).  :func:`branch_and_bound` bisects B; on each
+box it encloses every g_k and ``expr`` rigorously with Arb ball arithmetic (every
+operation rounds outward, so the ball contains every value the expression takes on
+the box).  A box is settled when some g_k < 0 on all of it (outside R) or when the
+enclosure of ``expr`` has the claimed sign.  The result is a **certificate**: the
+subdivision tree with, on each leaf, why it is settled and the enclosure that shows
+it.  :func:`check_certificate` is a small independent checker that does no search:
+it verifies that the tree tiles B (each split is an exact halving, with rational
+coordinates), re-encloses each leaf from scratch and compares it with the recorded
+enclosure.  Undecided boxes give UNKNOWN with their total area; a point of an
+undecided box where ``expr`` has the wrong sign rigorously (and which lies in R
+rigorously) refutes the claim.
+
+Floating-point sampling is never used to decide anything here.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+from pathlib import Path
+from typing import Any, ClassVar
+
+import flint
+import sympy as sp
+
+from ..errors import ClaimError
+from .claims import RELATIONS, Claim
+
+Box = tuple[tuple[Fraction, Fraction], ...]
+DPS = 30
+
+
+# -- interval evaluation ------------------------------------------------------------------
+
+
+def _arb_q(q: Fraction) -> flint.arb:
+    return flint.arb(flint.fmpq(q.numerator, q.denominator))
+
+
+def _arb_interval(lo: Fraction, hi: Fraction) -> flint.arb:
+    return _arb_q(lo).union(_arb_q(hi))
+
+
+def compile_arb(expr: sp.Expr, syms: Sequence[sp.Symbol]) -> Callable[[list[flint.arb]], flint.arb]:
+    """Compile ``expr`` to a function of Arb balls (one per symbol)."""
+    pos = {s: i for i, s in enumerate(syms)}
+
+    def build(e: sp.Basic) -> Callable[[list[flint.arb]], flint.arb]:
+        if isinstance(e, sp.Symbol):
+            if e not in pos:
+                raise ClaimError(f"symbol {e} has no interval in the region")
+            k = pos[e]
+            return lambda v: v[k]
+        if e.is_Integer:
+            c = flint.arb(int(e))
+            return lambda v: c
+        if e.is_Rational:
+            c = flint.arb(flint.fmpq(int(e.p), int(e.q)))
+            return lambda v: c
+        if isinstance(e, sp.Float):
+            c = flint.arb(str(e))
+            return lambda v: c
+        if e is sp.pi:
+            return lambda v: flint.arb.pi()
+        if e is sp.E:
+            return lambda v: flint.arb(1).exp()
+        if isinstance(e, sp.Add):
+            fs = [build(a) for a in e.args]
+
+            def add(v: list[flint.arb]) -> flint.arb:
+                acc = fs[0](v)
+                for f in fs[1:]:
+                    acc = acc + f(v)
+                return acc
+
+            return add
+        if isinstance(e, sp.Mul):
+            fs = [build(a) for a in e.args]
+
+            def mul(v: list[flint.arb]) -> flint.arb:
+                acc = fs[0](v)
+                for f in fs[1:]:
+                    acc = acc * f(v)
+                return acc
+
+            return mul
+        if isinstance(e, sp.Pow):
+            fb = build(e.base)
+            x = e.exp
+            if x.is_Integer:
+                n = int(x)
+                if n >= 0:
+                    return lambda v: fb(v) ** n
+                return lambda v: flint.arb(1) / (fb(v) ** (-n))
+            if x == sp.Rational(1, 2):
+                return lambda v: fb(v).sqrt()
+            if x == sp.Rational(-1, 2):
+                return lambda v: flint.arb(1) / fb(v).sqrt()
+            if x.is_Rational and x > 0:
+                ex = flint.arb(flint.fmpq(int(x.p), int(x.q)))
+                nonneg = bool(e.base.is_nonnegative)
+
+                def mono(v: list[flint.arb]) -> flint.arb:
+                    b = fb(v)
+                    if b > 0:
+                        return b**ex
+                    if nonneg and b.upper() >= 0:
+                        # the base is ≥ 0 by construction (sympy's assumptions), so its
+                        # values lie in [0, upper]; t ↦ t^e is increasing on [0, ∞)
+                        return flint.arb(0).union(b.upper() ** ex)
+                    return flint.arb("nan")
+
+                return mono
+            fx = build(x)
+            return lambda v: (fx(v) * fb(v).log()).exp()
+        unary = {
+            sp.exp: "exp",
+            sp.log: "log",
+            sp.sin: "sin",
+            sp.cos: "cos",
+            sp.tan: "tan",
+            sp.atan: "atan",
+            sp.sinh: "sinh",
+            sp.cosh: "cosh",
+            sp.tanh: "tanh",
+        }
+        for cls, name in unary.items():
+            if isinstance(e, cls):
+                fa = build(e.args[0])
+                return lambda v, name=name, fa=fa: getattr(fa(v), name)()
+        if isinstance(e, sp.Abs):
+            fa = build(e.args[0])
+
+            def absval(v: list[flint.arb]) -> flint.arb:
+                a = fa(v)
+                if a >= 0:
+                    return a
+                if a <= 0:
+                    return -a
+                m = -a.lower() if -a.lower() > a.upper() else a.upper()
+                return flint.arb(0).union(m)  # |a| ∈ [0, max(−lo, hi)]
+
+            return absval
+        if isinstance(e, sp.sign):
+            fa = build(e.args[0])
+
+            def sgn(v: list[flint.arb]) -> flint.arb:
+                a = fa(v)
+                if a > 0:
+                    return flint.arb(1)
+                if a < 0:
+                    return flint.arb(-1)
+                return flint.arb(0, 1)
+
+            return sgn
+        if isinstance(e, sp.atan2):
+            fy, fx2 = build(e.args[0]), build(e.args[1])
+            return lambda v: flint.arb.atan2(fy(v), fx2(v))
+        raise ClaimError(f"cannot enclose {type(e).__name__} rigorously: {str(e)[:60]}")
+
+    f = build(expr)
+
+    def run(v: list[flint.arb]) -> flint.arb:
+        old = flint.ctx.dps
+        flint.ctx.dps = DPS
+        try:
+            return f(v)
+        except (ZeroDivisionError, ValueError):
+            return flint.arb("nan")
+        finally:
+            flint.ctx.dps = old
+
+    return run
+
+
+def _ok_sign(b: flint.arb, rel: str) -> bool:
+    if not b.is_finite():
+        return False
+    return {">0": b > 0, ">=0": b >= 0, "<0": b < 0, "<=0": b <= 0}[rel]
+
+
+def _bad_sign(b: flint.arb, rel: str) -> bool:
+    if not b.is_finite():
+        return False
+    return {
+        ">0": b <= 0 and b.upper() <= 0 and not (b > 0),
+        ">=0": b < 0,
+        "<0": b.lower() >= 0,
+        "<=0": b > 0,
+    }[rel]
+
+
+# -- the claim ----------------------------------------------------------------------------
+
+
+@dataclass
+class RegionSign(Claim):
+    """``expr rel 0`` on {x ∈ box : every constraint ≥ 0}, decided by interval B&B."""
+
+    expr: sp.Expr = sp.Integer(0)
+    rel: str = ">0"
+    variables: tuple[sp.Symbol, ...] = ()
+    box: tuple[tuple[object, object], ...] = ()
+    constraints: tuple[sp.Expr, ...] = ()
+    max_boxes: int = 200_000
+    min_width: float = 1e-6
+    kind: ClassVar[str] = "region-sign"
+
+    def __post_init__(self) -> None:
+        self.expr = sp.S(self.expr)
+
+    def check(self) -> None:
+        super().check()
+        if self.rel not in RELATIONS:
+            raise ClaimError(f"claim {self.id}: relation must be one of {RELATIONS}")
+        if len(self.variables) != len(self.box):
+            raise ClaimError(f"claim {self.id}: one interval per variable is needed")
+
+    def exprs(self) -> list[sp.Expr]:
+        return [self.expr, *self.constraints]
+
+    def relation(self) -> sp.Basic | None:
+        cls = {
+            ">=0": sp.GreaterThan,
+            ">0": sp.StrictGreaterThan,
+            "<=0": sp.LessThan,
+            "<0": sp.StrictLessThan,
+        }[self.rel]
+        return cls(self.expr, 0, evaluate=False)
+
+    def latex(self) -> str:
+        op = {">=0": r"\ge", ">0": ">", "<=0": r"\le", "<0": "<"}[self.rel]
+        return f"{sp.latex(self.expr)} {op} 0 \\text{{ on the region}}"
+
+    def root_box(self) -> Box:
+        return tuple((Fraction(str(lo)), Fraction(str(hi))) for lo, hi in self.box)
+
+
+@dataclass
+class Certificate:
+    claim_id: str
+    rel: str
+    variables: list[str]
+    tree: dict[str, Any]
+    leaves: int
+    depth: int
+    seconds: float
+    undecided: list[Box] = field(default_factory=list)
+    undecided_volume: Fraction = Fraction(0)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "claim": self.claim_id,
+            "relation": self.rel,
+            "variables": self.variables,
+            "leaves": self.leaves,
+            "depth": self.depth,
+            "seconds": round(self.seconds, 3),
+            "undecided": [[[str(a), str(b)] for a, b in bx] for bx in self.undecided],
+            "undecided_volume": str(self.undecided_volume),
+            "tree": self.tree,
+        }
+
+    def save(self, path: Path) -> Path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(self.to_json()) + "\n")
+        return path
+
+
+def _enclose_box(fn: Callable, box: Box) -> flint.arb:
+    return fn([_arb_interval(lo, hi) for lo, hi in box])
+
+
+def _ball_text(b: flint.arb) -> str:
+    old = flint.ctx.dps
+    flint.ctx.dps = DPS
+    try:
+        return b.str(12, radius=True)
+    finally:
+        flint.ctx.dps = old
+
+
+def branch_and_bound(claim: RegionSign, time_limit: float = 10.0) -> Certificate:
+    """Subdivide until every box is settled, or the budget runs out."""
+    t0 = time.perf_counter()
+    syms = list(claim.variables)
+    f = compile_arb(claim.expr, syms)
+    gs = [compile_arb(g, syms) for g in claim.constraints]
+    count = [0]
+    maxdepth = [0]
+    undecided: list[Box] = []
+
+    def settle(box: Box, depth: int) -> dict[str, Any]:
+        count[0] += 1
+        maxdepth[0] = max(maxdepth[0], depth)
+        for k, g in enumerate(gs):
+            b = _enclose_box(g, box)
+            if b.is_finite() and b < 0:
+                return {
+                    "box": _box_text(box),
+                    "leaf": "outside",
+                    "constraint": k,
+                    "enclosure": _ball_text(b),
+                }
+        b = _enclose_box(f, box)
+        if _ok_sign(b, claim.rel):
+            return {"box": _box_text(box), "leaf": "sign", "enclosure": _ball_text(b)}
+        widest = max(range(len(box)), key=lambda i: box[i][1] - box[i][0])
+        w = box[widest][1] - box[widest][0]
+        if (
+            w < claim.min_width
+            or count[0] > claim.max_boxes
+            or time.perf_counter() - t0 > time_limit
+        ):
+            undecided.append(box)
+            return {"box": _box_text(box), "leaf": "undecided", "enclosure": _ball_text(b)}
+        mid = (box[widest][0] + box[widest][1]) / 2
+        left = tuple((lo, mid) if i == widest else (lo, hi) for i, (lo, hi) in enumerate(box))
+        right = tuple((mid, hi) if i == widest else (lo, hi) for i, (lo, hi) in enumerate(box))
+        return {
+            "box": _box_text(box),
+            "split": widest,
+            "at": str(mid),
+            "children": [settle(left, depth + 1), settle(right, depth + 1)],
+        }
+
+    import sys
+
+    old = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(old, 10_000))
+    try:
+        tree = settle(claim.root_box(), 0)
+    finally:
+        sys.setrecursionlimit(old)
+    vol = sum((_volume(b) for b in undecided), Fraction(0))
+    return Certificate(
+        claim.id,
+        claim.rel,
+        [s.name for s in syms],
+        tree,
+        count[0],
+        maxdepth[0],
+        time.perf_counter() - t0,
+        undecided,
+        vol,
+    )
+
+
+def _box_text(box: Box) -> list[list[str]]:
+    return [[str(lo), str(hi)] for lo, hi in box]
+
+
+def _volume(box: Box) -> Fraction:
+    v = Fraction(1)
+    for lo, hi in box:
+        v *= hi - lo
+    return v
+
+
+def check_certificate(claim: RegionSign, cert: dict[str, Any]) -> tuple[bool, str]:
+    """Independent check of a certificate (no search): tiling + fresh enclosures.
+
+    ``cert`` is the JSON form (as saved).  Returns (ok, message).
+    """
+    syms = list(claim.variables)
+    if cert.get("variables") != [s.name for s in syms] or cert.get("relation") != claim.rel:
+        return False, "certificate is for other variables or another relation"
+    f = compile_arb(claim.expr, syms)
+    gs = [compile_arb(g, syms) for g in claim.constraints]
+    root = claim.root_box()
+    stats = {"leaves": 0, "outside": 0, "sign": 0}
+
+    def parse(bt: list[list[str]]) -> Box:
+        return tuple((Fraction(a), Fraction(b)) for a, b in bt)
+
+    def visit(node: dict[str, Any], expect: Box) -> str | None:
+        box = parse(node["box"])
+        if box != expect:
+            return f"box {node['box']} is not the expected part of its parent"
+        if "children" in node:
+            i = int(node["split"])
+            mid = (expect[i][0] + expect[i][1]) / 2
+            if Fraction(node["at"]) != mid or len(node["children"]) != 2:
+                return f"split of {node['box']} is not an exact halving"
+            left = tuple((lo, mid) if k == i else (lo, hi) for k, (lo, hi) in enumerate(expect))
+            right = tuple((mid, hi) if k == i else (lo, hi) for k, (lo, hi) in enumerate(expect))
+            return visit(node["children"][0], left) or visit(node["children"][1], right)
+        stats["leaves"] += 1
+        kind = node.get("leaf")
+        if kind == "outside":
+            k = int(node["constraint"])
+            if not 0 <= k < len(gs):
+                return f"leaf {node['box']} names constraint {k}, which does not exist"
+            b = _enclose_box(gs[k], box)
+            if not (b.is_finite() and b < 0):
+                return f"leaf {node['box']}: constraint {k} is not negative on the box"
+        elif kind == "sign":
+            b = _enclose_box(f, box)
+            if not _ok_sign(b, claim.rel):
+                return f"leaf {node['box']}: the enclosure does not show the sign"
+        else:
+            return f"leaf {node['box']} is {kind!r}: the certificate is incomplete"
+        if node.get("enclosure") != _ball_text(b):
+            return f"leaf {node['box']}: recorded enclosure differs from the recomputed one"
+        stats[kind] += 1
+        return None
+
+    err = visit(cert["tree"], root)
+    if err:
+        return False, err
+    return True, (
+        f"tree tiles the box exactly; {stats['leaves']} leaves re-enclosed "
+        f"({stats['sign']} by sign, {stats['outside']} outside the region)"
+    )
+
+
+def refute_from_undecided(claim: RegionSign, undecided: Sequence[Box]) -> dict[str, str] | None:
+    """A rigorous counterexample at the centre of an undecided box, if there is one."""
+    syms = list(claim.variables)
+    f = compile_arb(claim.expr, syms)
+    gs = [compile_arb(g, syms) for g in claim.constraints]
+    for box in sorted(undecided, key=_volume)[:200]:
+        pt = [(lo + hi) / 2 for lo, hi in box]
+        v = [_arb_q(q) for q in pt]
+        if not all((g(v) > 0) for g in gs):
+            continue
+        b = f(v)
+        if _bad_sign(b, claim.rel):
+            return {s.name: str(q) for s, q in zip(syms, pt, strict=True)} | {
+                "_value": _ball_text(b)
+            }
+    return None
+
+
+def bracket_min(
+    expr: sp.Expr,
+    var: sp.Symbol,
+    lo: object,
+    hi: object,
+    tol: float = 1e-4,
+    time_limit: float = 5.0,
+) -> tuple[float, float]:
+    """A rigorous bracket [L, U] of min expr over [lo, hi] (1-D branch-and-bound).
+
+    L is the least lower end of the enclosures of the boxes kept; U the least value
+    at a box centre (rigorously enclosed).  U − L ≤ tol (relative) unless the budget
+    runs out.
+    """
+    f = compile_arb(expr, [var])
+    t0 = time.perf_counter()
+    boxes = [(Fraction(str(lo)), Fraction(str(hi)))]
+    upper = float("inf")
+    lower = float("-inf")
+    while boxes and time.perf_counter() - t0 < time_limit:
+        encl = []
+        for a, b in boxes:
+            e = f([_arb_interval(a, b)])
+            c = f([_arb_q((a + b) / 2)])
+            if c.is_finite():
+                upper = min(upper, float(c.upper()))
+            encl.append(((a, b), float(e.lower()) if e.is_finite() else float("-inf")))
+        lower = min(v for _, v in encl)
+        if upper - lower <= tol * max(1.0, abs(upper)):
+            break
+        keep = [bx for bx, v in encl if v <= upper]
+        boxes = []
+        for a, b in keep:
+            m = (a + b) / 2
+            boxes += [(a, m), (m, b)]
+        if len(boxes) > 20000:
+            break
+    return lower, upper
+
+
+def draw_certificate(cert: dict[str, Any], path: Path, title: str = "") -> Path:
+    """Picture of a 2-D subdivision: settled-by-sign, outside, undecided boxes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    fig, ax = plt.subplots(figsize=(6, 6))
+    colours = {"sign": "#8fd19e", "outside": "#dddddd", "undecided": "#e06666"}
+
+    def visit(node: dict[str, Any]) -> None:
+        if "children" in node:
+            for c in node["children"]:
+                visit(c)
+            return
+        (x0, x1), (y0, y1) = ((float(Fraction(a)), float(Fraction(b))) for a, b in node["box"])
+        ax.add_patch(
+            Rectangle(
+                (x0, y0),
+                x1 - x0,
+                y1 - y0,
+                facecolor=colours[node["leaf"]],
+                edgecolor="k",
+                linewidth=0.15,
+            )
+        )
+
+    visit(cert["tree"])
+    (x0, x1), (y0, y1) = ((float(Fraction(a)), float(Fraction(b))) for a, b in cert["tree"]["box"])
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.set_title(
+        title or f"{cert['claim']}: {cert['leaves']} boxes, depth {cert['depth']}", fontsize=9
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
