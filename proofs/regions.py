@@ -66,7 +66,7 @@ def claims() -> list[Claim]:
         )
     rr = sp.Symbol("r", positive=True)
     t = sp.Symbol("t", real=True)
-    for c0, (scen, R) in STARS.items():
+    for c0, (scen, _R) in STARS.items():
         c = int(c0)
         gam = sp.sqrt(x**2 + y**2) - 20 - sp.expand_trig(sp.cos(c * sp.atan2(y, x)))
         bb = 2500 - x**2 - y**2

@@ -135,7 +135,15 @@ def compile_arb(expr: sp.Expr, syms: Sequence[sp.Symbol]) -> Callable[[list[flin
         for cls, name in unary.items():
             if isinstance(e, cls):
                 fa = build(e.args[0])
-                return lambda v, name=name, fa=fa: getattr(fa(v), name)()
+
+                def unary_fn(
+                    v: list[flint.arb],
+                    name: str = name,
+                    fa: Callable[[list[flint.arb]], flint.arb] = fa,
+                ) -> flint.arb:
+                    return getattr(fa(v), name)()
+
+                return unary_fn
         if isinstance(e, sp.Abs):
             fa = build(e.args[0])
 
