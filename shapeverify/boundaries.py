@@ -210,21 +210,24 @@ def from_expression(
     return b
 
 
-def union(parts: Sequence[Boundary]) -> Boundary:
+def union(parts: Sequence[Boundary], scale: float = 10.0) -> Boundary:
     """Union of disjoint convex regions (Sec. 5.4, Fig. 5.4).
 
-    The shape function is formed as the product γ = Π_k γ_k of the parts' γ's:
-    it is smooth, zero exactly on the union of the boundaries, negative inside
-    exactly one region and positive outside all of them -- provided the regions
-    are disjoint (inside two at once the product would be positive).  The price:
-    gradients far from the curves scale with the product of the other factors.
+    The shape function is formed as the *saturated product*
+    γ = Π_k γ_k / √(L² + γ_k²) (L = ``scale``, a length comparable to the gaps between
+    the regions) of the parts' γ's: it is smooth, zero exactly on the
+    union of the boundaries, negative inside exactly one region and positive
+    outside all of them -- provided the regions are disjoint (inside two at once
+    the product would be positive).  Each factor lies in (−1, 1), so, unlike the
+    plain product Π γ_k, the gradients stay bounded far from the curves (the plain
+    product reaches 10¹² on Fig. 5.4's workspace and makes Eq. (5.3) explode).
     The centre reported is the first part's centre.
     """
     if len(parts) < 2:
         raise ModelError("a union needs at least two parts")
     prod = sp.Integer(1)
     for p in parts:
-        prod = prod * p.gamma
+        prod = prod * p.gamma / sp.sqrt(_exact(scale) ** 2 + p.gamma**2)
     return Boundary(
         "union",
         prod,

@@ -104,6 +104,43 @@ def scenario_list() -> None:
         typer.echo(f"{name:12s} {sc.meta.figure or '':14s} {sc.meta.description or ''}")
 
 
+@app.command("simulate")
+def simulate_cmd(
+    scenario: str = typer.Argument(..., help="scenario file or shipped name (fig4_8, fig5_3_iv…)"),
+    out_dir: Path = typer.Option(Path("runs"), "-o", "--out-dir", help="results folder"),
+    t_final: float = typer.Option(None, help="override the scenario's t_final"),
+    dt: float = typer.Option(None, help="override the scenario's step"),
+    neighbours: int = typer.Option(8, "--max-neighbors", help="neighbour buffer K"),
+) -> None:
+    """Simulate a scenario (Eq. (4.3) or (5.3)): JSON metrics and a trajectory plot."""
+    import json as _json
+
+    from .scenario import load_scenario, resolve_scenario
+    from .simulate import plot_run, simulate
+
+    try:
+        sc = load_scenario(resolve_scenario(scenario))
+        res = simulate(sc, t_final=t_final, dt=dt, K=neighbours, record_every=10)
+    except ShapeverifyError as exc:
+        _fail(exc)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    pj = out_dir / f"{sc.meta.name}.json"
+    pj.write_text(_json.dumps(res.to_json(), indent=1) + "\n")
+    pp = plot_run(res, sc, out_dir / f"{sc.meta.name}.png")
+    conv = (
+        f"converged at t = {res.converged_at:.4g}"
+        if res.converged_at is not None
+        else "not converged within t_final"
+    )
+    typer.echo(
+        f"{sc.meta.name}: {res.steps} steps in {res.seconds:.2f} s; {conv}; "
+        f"min d_ij = {min(res.metrics['min_gap']):.4g}"
+    )
+    for e in res.events:
+        typer.echo(f"  SAFETY: {e['message']}")
+    typer.echo(f"wrote {pj} and {pp}")
+
+
 @app.command("prove")
 def prove(
     out_dir: Path = typer.Option(Path("reports"), "-o", "--out-dir", help="report folder"),

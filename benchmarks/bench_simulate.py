@@ -1,0 +1,155 @@
+"""Benchmark: robot-steps per second of the Eq. (4.3) team, CasADi + cKDTree versus a
+straightforward all-pairs NumPy implementation of the same law, in one run.
+
+Writes ``benchmarks/results/simulate.json``.  One "robot-step" is one RK4 step of one
+robot (four evaluations of its control law).  The NumPy baseline evaluates Eq. (4.3)
+with all-pairs distances (in row blocks, to bound memory) and the same φ, ∇φ, ∇×ψ
+lambdified from the sympy model; both use the corrected σ₋, p1 = 2, t1 = t2 = 2.
+Targets of the issue: ≥ 10⁶ robot-steps/s at N = 10⁴ and ≥ 50× the baseline; cost
+close to N log N.  Run: ``python benchmarks/bench_simulate.py [--sizes 100,1000,10000]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+
+from shapeverify import boundaries as bd
+from shapeverify.navigation import ShapeModel
+from shapeverify.scenario import scenario_from_dict
+from shapeverify.simulate import _neighbours, _Team43
+
+
+def _scenario(n: int, R0: float):
+    return scenario_from_dict(
+        {
+            "format": 1,
+            "meta": {"name": f"bench{n}"},
+            "boundary": {"type": "star"},
+            "workspace": {"R0": R0},
+            "robots": {
+                "count": n,
+                "radius": 0.5,
+                "influence_range": 2.0,
+                "positions": [[0, 0]] * n,
+            },
+            "controller": {"law": "4.3"},
+        }
+    )
+
+
+def positions(n: int, seed: int = 0) -> tuple[np.ndarray, float]:
+    rng = np.random.default_rng(seed)
+    rad = max(40.0, 2.2 * math.sqrt(n))
+    r = np.sqrt(rng.uniform(25**2, rad**2, n))
+    t = rng.uniform(0, 2 * np.pi, n)
+    return np.column_stack([r * np.cos(t), r * np.sin(t)]), rad * 1.05
+
+
+def rk4_casadi(team: _Team43, P: np.ndarray, steps: int, h: float) -> float:
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        nb = _neighbours(P, team.R + 1.0, team.K)
+        k1 = team.rates(P, *nb)
+        k2 = team.rates(P + 0.5 * h * k1, *nb)
+        k3 = team.rates(P + 0.5 * h * k2, *nb)
+        k4 = team.rates(P + h * k3, *nb)
+        P = P + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return time.perf_counter() - t0
+
+
+def make_numpy(R0: float, R: float, r: float):
+    m = ShapeModel(bd.star(), bd.Workspace.of(R0))
+    x, y = bd.X, bd.Y
+    phi = sp.lambdify((x, y), m.phi, "numpy")
+    gphi = sp.lambdify((x, y), list(m.grad_phi()), "numpy")
+    cpsi = sp.lambdify((x, y), list(m.curl_psi()), "numpy")
+
+    def sig(w: np.ndarray) -> np.ndarray:
+        return 1.0 / (1.0 + np.exp(-2.0 * (w + 2.0)))
+
+    def rates(P: np.ndarray) -> np.ndarray:
+        n = len(P)
+        ph = phi(P[:, 0], P[:, 1])
+        th = np.mod(np.arctan2(P[:, 1], P[:, 0]), 2 * np.pi)
+        N = np.zeros(n)
+        T = np.zeros(n)
+        for a in range(0, n, 1000):
+            b = min(n, a + 1000)
+            D = np.linalg.norm(P[a:b, None, :] - P[None, :, :], axis=2)
+            d = D - 2 * r
+            near = (D <= R + 1.0) & (D > 0)
+            with np.errstate(divide="ignore"):
+                term = np.where(near, -1.0 / d**2, 0.0)
+            N[a:b] = np.sum(np.where(ph[None, :] < ph[a:b, None], term, 0.0), axis=1)
+            T[a:b] = np.sum(np.where(th[None, :] > th[a:b, None], term, 0.0), axis=1)
+        g = np.array(gphi(P[:, 0], P[:, 1]))
+        c = np.array(cpsi(P[:, 0], P[:, 1]))
+        return (-g * sig(N) - c * sig(T)).T
+
+    return rates
+
+
+def rk4_numpy(rates, P: np.ndarray, steps: int, h: float) -> float:
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        k1 = rates(P)
+        k2 = rates(P + 0.5 * h * k1)
+        k3 = rates(P + 0.5 * h * k2)
+        k4 = rates(P + h * k3)
+        P = P + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--sizes", default="100,1000,10000")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "simulate.json")
+    a = ap.parse_args()
+    rows = []
+    for n in (int(s) for s in a.sizes.split(",")):
+        P, R0 = positions(n)
+        sc = _scenario(n, R0)
+        team = _Team43(sc, sc.build_boundary(), sc.build_workspace(), K=8)
+        steps = max(2, int(20000 / n))
+        team.rates(P, *_neighbours(P, team.R + 1.0, 8))  # build the map once
+        ct = [rk4_casadi(team, P, steps, 0.01) for _ in range(a.repeats)]
+        rates = make_numpy(R0, team.R, 0.5)
+        nsteps = max(1, min(steps, int(2000 / max(1, n // 100))))
+        nt = [rk4_numpy(rates, P, nsteps, 0.01) for _ in range(a.repeats)]
+        c_rate = n * steps / statistics.median(ct)
+        n_rate = n * nsteps / statistics.median(nt)
+        rows.append(
+            {
+                "N": n,
+                "casadi_steps": steps,
+                "numpy_steps": nsteps,
+                "casadi_robot_steps_per_s": round(c_rate),
+                "numpy_all_pairs_robot_steps_per_s": round(n_rate),
+                "speedup": round(c_rate / n_rate, 2),
+            }
+        )
+        print(rows[-1], flush=True)
+    out = {
+        "benchmark": "simulate",
+        "machine": platform.platform(),
+        "law": "Eq. (4.3)",
+        "K": 8,
+        "targets": {"robot_steps_per_s_at_1e4": 1e6, "speedup_at_1e4": 50},
+        "rows": rows,
+    }
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    a.out.write_text(json.dumps(out, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()

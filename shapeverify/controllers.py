@@ -1,0 +1,194 @@
+"""Per-robot controllers as CasADi functions, produced from the sympy model.
+
+Every expression here comes from :mod:`shapeverify.navigation` (φ, ψ, σ₋ of Eq. (4.2) and
+Sec. 4.2.3) or is written once in sympy in this module (the pair terms of Eqs. (4.4)–(4.5)
+and the potentials of Eqs. (5.4)–(5.5)) and then *translated* by
+:func:`shapeverify.casadi_bridge.to_casadi`.  The neighbour sums and the priority
+conditions (φ_j < φ_i in Eq. (4.4), θ_j > θ_i in Eq. (4.5)) are assembled in CasADi over
+a fixed buffer of K neighbours with a validity mask.
+
+Functions (one robot each; ``.map(N)`` evaluates the team):
+
+``law_43(q, Qx, Qy, mask, rj, ri, p) -> (u, N_i, T_i)``
+    Eq. (4.3) with f = σ₋(N_i), g = σ₋(T_i) (Eqs. (4.4)–(4.7)); ``p = [t1, t2, gain]``.
+``law_53(q, v, Rx, Ry, rmask, Ax, Ay, amask, p) -> u``
+    Eq. (5.3): −∇f − c v − Σ ∇_i g_ij, with repulsive neighbours (Eq. (5.4)) in the R
+    buffer and attractive graph neighbours (Eq. (5.5)) in the A buffer; ``p = [c, Delta]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import sympy as sp
+
+from .boundaries import Boundary, Workspace, X, Y
+from .casadi_bridge import to_casadi
+from .navigation import ShapeModel, sigma_minus
+
+XI, YI, XJ, YJ = sp.symbols("x_i y_i x_j y_j", real=True)
+RI, RJ = sp.symbols("r_i r_j", positive=True)
+W, T1, T2 = (
+    sp.Symbol("w", real=True),
+    sp.Symbol("t_1", positive=True),
+    sp.Symbol("t_2", positive=True),
+)
+DELTA = sp.Symbol("Delta", positive=True)
+_CACHE: dict[tuple, ca.Function] = {}
+
+
+def pair_term(p1: int) -> sp.Expr:
+    """−1/d_ij^{p1} with d_ij = ‖q_i − q_j‖ − (r_i + r_j) (Eqs. (4.4)–(4.5))."""
+    d = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2) - (RI + RJ)
+    return -1 / d**p1
+
+
+def potential(kind: str, k: int) -> sp.Expr:
+    """g_ij of Eq. (5.4) (``"5.4"``: 1/r^k) or Eq. (5.5) (``"5.5"``: 1/(Δ − r)^k)."""
+    r = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2)
+    return 1 / r**k if kind == "5.4" else 1 / (DELTA - r) ** k
+
+
+@dataclass(frozen=True)
+class Law43:
+    """Eq. (4.3) for one boundary; ``sigma`` selects the literal or corrected σ₋."""
+
+    boundary: Boundary
+    workspace: Workspace
+    K: int = 8
+    p1: int = 2
+    sigma: str = "corrected"
+    clockwise: bool = False
+
+    @property
+    def model(self) -> ShapeModel:
+        return ShapeModel(self.boundary, self.workspace)
+
+    def function(self) -> ca.Function:
+        key = (
+            "43",
+            sp.srepr(self.boundary.gamma),
+            self.boundary.center,
+            str(self.workspace.R0),
+            self.K,
+            self.p1,
+            self.sigma,
+            self.clockwise,
+        )
+        if key not in _CACHE:
+            _CACHE[key] = _law43(
+                self.boundary, self.workspace, self.K, self.p1, self.sigma, self.clockwise
+            )
+        return _CACHE[key]
+
+    def phi_function(self) -> ca.Function:
+        q = ca.SX.sym("q", 2)
+        phi = to_casadi(self.model.phi, {X: q[0], Y: q[1]})
+        return ca.Function("phi", [q], [phi], ["q"], ["phi"])
+
+
+def _law43(
+    boundary: Boundary, ws: Workspace, K: int, p1: int, sigma: str, clockwise: bool
+) -> ca.Function:
+    m = ShapeModel(boundary, ws)
+    q = ca.SX.sym("q", 2)
+    Qx, Qy = ca.SX.sym("Qx", K), ca.SX.sym("Qy", K)
+    mask, rj = ca.SX.sym("mask", K), ca.SX.sym("rj", K)
+    ri = ca.SX.sym("ri")
+    p = ca.SX.sym("p", 3)  # t1, t2, gain
+    own = {X: q[0], Y: q[1]}
+    gphi = to_casadi(m.grad_phi(), own)
+    cpsi = to_casadi(m.curl_psi(), own)
+    phi_sym = m.phi
+    cx, cy = (float(c) for c in boundary.center)
+
+    def theta(x: ca.SX, y: ca.SX) -> ca.SX:
+        t = ca.atan2(y - cy, x - cx)
+        return ca.if_else(t < 0, t + 2 * ca.pi, t)
+
+    phi_i = to_casadi(phi_sym, own)
+    th_i = theta(q[0], q[1])
+    term = pair_term(p1)
+    Ni: ca.SX = ca.SX(0)
+    Ti: ca.SX = ca.SX(0)
+    for k in range(K):
+        phi_j = to_casadi(phi_sym, {X: Qx[k], Y: Qy[k]})
+        th_j = theta(Qx[k], Qy[k])
+        tk = to_casadi(term, {XI: q[0], YI: q[1], XJ: Qx[k], YJ: Qy[k], RI: ri, RJ: rj[k]})
+        Ni = Ni + mask[k] * ca.if_else(phi_j < phi_i, tk, 0)
+        Ti = Ti + mask[k] * ca.if_else(th_j > th_i, tk, 0)
+    sig = sigma_minus(W, T1, T2, corrected=(sigma == "corrected"))
+    fN = to_casadi(sig, {W: Ni, T1: p[0], T2: p[1]})
+    gT = to_casadi(sig, {W: Ti, T1: p[0], T2: p[1]})
+    sign = 1.0 if clockwise else -1.0
+    u = p[2] * (-gphi * fN + sign * cpsi * gT)
+    return ca.Function(
+        "law_43",
+        [q, Qx, Qy, mask, rj, ri, p],
+        [u, Ni, Ti],
+        ["q", "Qx", "Qy", "mask", "rj", "ri", "p"],
+        ["u", "N", "T"],
+    )
+
+
+@dataclass(frozen=True)
+class Law53:
+    """Eq. (5.3) for one boundary: repulsive (5.4) and/or attractive (5.5) neighbours."""
+
+    boundary: Boundary
+    KR: int = 8
+    KA: int = 2
+    k1: int = 4
+    k2: int = 4
+    repulsive: bool = True
+    attractive: bool = False
+
+    def function(self) -> ca.Function:
+        key = (
+            "53",
+            sp.srepr(self.boundary.gamma),
+            self.KR,
+            self.KA,
+            self.k1,
+            self.k2,
+            self.repulsive,
+            self.attractive,
+        )
+        if key not in _CACHE:
+            _CACHE[key] = _law53(
+                self.boundary, self.KR, self.KA, self.k1, self.k2, self.repulsive, self.attractive
+            )
+        return _CACHE[key]
+
+
+def _law53(
+    boundary: Boundary, KR: int, KA: int, k1: int, k2: int, repulsive: bool, attractive: bool
+) -> ca.Function:
+    f = boundary.gamma**2  # the shape function of Sec. 5.2.2
+    q, v = ca.SX.sym("q", 2), ca.SX.sym("v", 2)
+    Rx, Ry, rmask = ca.SX.sym("Rx", KR), ca.SX.sym("Ry", KR), ca.SX.sym("rmask", KR)
+    Ax, Ay, amask = ca.SX.sym("Ax", KA), ca.SX.sym("Ay", KA), ca.SX.sym("amask", KA)
+    p = ca.SX.sym("p", 2)  # c, Delta
+    own = {X: q[0], Y: q[1]}
+    gf = to_casadi(sp.Matrix([sp.diff(f, X), sp.diff(f, Y)]), own)
+    u = -gf - p[0] * v
+    if repulsive:
+        g = potential("5.4", k1)
+        gi = [sp.diff(g, XI), sp.diff(g, YI)]
+        for k in range(KR):
+            mp = {XI: q[0], YI: q[1], XJ: Rx[k], YJ: Ry[k]}
+            u = u - rmask[k] * ca.vertcat(to_casadi(gi[0], mp), to_casadi(gi[1], mp))
+    if attractive:
+        g = potential("5.5", k2)
+        gi = [sp.diff(g, XI), sp.diff(g, YI)]
+        for k in range(KA):
+            mp = {XI: q[0], YI: q[1], XJ: Ax[k], YJ: Ay[k], DELTA: p[1]}
+            u = u - amask[k] * ca.vertcat(to_casadi(gi[0], mp), to_casadi(gi[1], mp))
+    return ca.Function(
+        "law_53",
+        [q, v, Rx, Ry, rmask, Ax, Ay, amask, p],
+        [u],
+        ["q", "v", "Rx", "Ry", "rmask", "Ax", "Ay", "amask", "p"],
+        ["u"],
+    )

@@ -1,0 +1,419 @@
+"""Team simulation of the seed's controllers (Eqs. (4.1)/(4.3) and (5.1)/(5.3)).
+
+The whole team is integrated with fixed-step RK4; each step the neighbours within each
+robot's influence (or sensing) range are found with :class:`scipy.spatial.cKDTree` and
+kept for the four stages; the per-robot CasADi function of
+:mod:`shapeverify.controllers` is evaluated for all robots at once (``Function.map``).
+A contact (d_ij = ‖q_i − q_j‖ − (r_i + r_j) ≤ 0) is never integrated through: the step
+is halved (up to 12 times) and, if the contact persists, the run stops and reports a
+safety violation with its time and robots.  Results are JSON-ready dicts.
+
+Implemented laws: Eq. (4.3) (``law = "4.3"``) and Eq. (5.3) (``law = "5.3"``).  Eq. (4.8)
+and the hybrid controller of Fig. 4.13 are not implemented yet: their scenarios are
+refused with a clear error.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .boundaries import Boundary, Workspace
+from .controllers import Law43, Law53
+from .errors import ModelError, ScenarioError
+from .navigation import ShapeModel
+from .scenario import Scenario
+
+
+@dataclass
+class SimResult:
+    scenario: str
+    law: str
+    t: np.ndarray
+    traj: np.ndarray  # (steps, N, 2)
+    metrics: dict[str, list[float]]
+    events: list[dict[str, Any]] = field(default_factory=list)
+    converged_at: float | None = None
+    seconds: float = 0.0
+    steps: int = 0
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "scenario": self.scenario,
+            "law": self.law,
+            "steps": self.steps,
+            "wall_seconds": round(self.seconds, 3),
+            "robot_steps_per_second": round(
+                self.steps * self.traj.shape[1] / max(self.seconds, 1e-9)
+            ),
+            "converged_at": self.converged_at,
+            "events": self.events,
+            "settings": self.settings,
+            "final_positions": self.traj[-1].round(6).tolist(),
+            "metrics": {k: [round(float(x), 8) for x in v] for k, v in self.metrics.items()},
+            "t": [round(float(x), 6) for x in self.t],
+        }
+
+
+def _neighbours(P: np.ndarray, R: float, K: int) -> tuple[np.ndarray, np.ndarray]:
+    """Indices (N, K) of up to K nearest neighbours within R (−1 = none), and the mask."""
+    n = len(P)
+    if n < 2:
+        return np.full((n, K), -1), np.zeros((n, K))
+    tree = cKDTree(P)
+    k = min(K + 1, n)
+    dist, idx = tree.query(P, k=k, distance_upper_bound=R)
+    dist, idx = dist[:, 1:], idx[:, 1:]  # drop self
+    ok = np.isfinite(dist)
+    idx = np.where(ok, idx, -1)
+    if idx.shape[1] < K:
+        pad = K - idx.shape[1]
+        idx = np.hstack([idx, np.full((n, pad), -1)])
+        ok = np.hstack([ok, np.zeros((n, pad), dtype=bool)])
+    return idx, ok.astype(float)
+
+
+#: Empty neighbour slots are placed this far from their robot: every pair term is then
+#: finite (and multiplied by a zero mask), so no 0·∞ = NaN can arise.
+FAR = 1.0e6
+
+
+def _padded(P: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    safe = np.where(idx >= 0, idx, 0)
+    Qx = np.where(idx >= 0, P[safe, 0], P[:, 0:1] + FAR)
+    Qy = np.where(idx >= 0, P[safe, 1], P[:, 1:2] + FAR)
+    return Qx, Qy
+
+
+def min_gap(P: np.ndarray, radii: np.ndarray) -> tuple[float, tuple[int, int] | None]:
+    """The least d_ij = ‖q_i − q_j‖ − (r_i + r_j) over the team, and that pair.
+
+    Uses each robot's 8 nearest neighbours (exact for equal radii, and for any radii
+    whenever the closest pair is among them, which the disks' sizes make the rule)."""
+    n = len(P)
+    if n < 2:
+        return math.inf, None
+    k = min(9, n)
+    dist, idx = cKDTree(P).query(P, k=k)
+    d = dist[:, 1:] - radii[:, None] - radii[idx[:, 1:]]
+    i, j = np.unravel_index(int(np.argmin(d)), d.shape)
+    return float(d[i, j]), (int(i), int(idx[i, j + 1]))
+
+
+class _Team43:
+    def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
+        c = sc.controller
+        self.law = Law43(b, ws, K=K, p1=c.p1, sigma=c.sigma, clockwise=c.clockwise)
+        self.f = self.law.function()
+        self.K = K
+        self.radii = np.full(sc.robots.count, float(sc.robots.radius))
+        R = (
+            sc.robots.influence_range
+            if sc.robots.influence_range is not None
+            else 4 * float(sc.robots.radius)
+        )
+        self.R = float(R)
+        gain = float(sc.simulation.get("gain", 1.0))
+        self.p = np.array([float(c.t1), float(c.t2), gain])
+        self._maps: dict[int, Any] = {}
+
+    def rates(self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        n = len(P)
+        if n not in self._maps:
+            self._maps[n] = self.f.map(n, "serial")
+        safe = np.where(idx >= 0, idx, 0)
+        Qx, Qy = _padded(P, idx)
+        rj = self.radii[safe]
+        u, _, _ = self._maps[n](
+            P.T,
+            Qx.T,
+            Qy.T,
+            mask.T,
+            rj.T,
+            self.radii[None, :],
+            np.repeat(self.p[:, None], n, axis=1),
+        )
+        return np.asarray(u).T
+
+
+def simulate(
+    sc: Scenario,
+    t_final: float | None = None,
+    dt: float | None = None,
+    record_every: int = 5,
+    K: int = 8,
+    progress: bool = False,
+) -> SimResult:
+    """Run a scenario; see the module docstring."""
+    law = sc.controller.law
+    if law in ("4.8", "hybrid"):
+        raise ScenarioError(
+            f"{sc.meta.name}: controller law {law!r} (Eq. (4.8) / Fig. 4.13) is "
+            "not implemented in the simulator yet; Eq. (4.3) and Eq. (5.3) are"
+        )
+    b, ws = sc.build_boundary(), sc.build_workspace()
+    P = sc.initial_positions().astype(float)
+    check_start(sc, b, ws, P)
+    simcfg = sc.simulation
+    T = float(t_final if t_final is not None else simcfg.get("t_final", 200.0))
+    h0 = float(dt if dt is not None else simcfg.get("dt", 0.1))
+    n = len(P)
+    radii = np.full(n, float(sc.robots.radius))
+    model = ShapeModel(b, ws)
+    import sympy as sp
+
+    gamma_np = sp.lambdify((sp.Symbol("x", real=True), sp.Symbol("y", real=True)), b.gamma, "numpy")
+    phi_np = sp.lambdify((sp.Symbol("x", real=True), sp.Symbol("y", real=True)), model.phi, "numpy")
+    curve = np.vstack(b.curves(1500))
+    ctree = cKDTree(curve)
+    second = law == "5.3"
+    V = np.zeros_like(P)
+    if second:
+        team53 = _Team53(sc, b, K)
+    else:
+        team43 = _Team43(sc, b, ws, K)
+    t = 0.0
+    ts, traj = [0.0], [P.copy()]
+    met: dict[str, list[float]] = {
+        "V": [],
+        "E": [],
+        "min_gap": [],
+        "max_dist_to_boundary": [],
+        "mean_tangential_speed": [],
+    }
+    events: list[dict[str, Any]] = []
+    converged_at = None
+    tol = float(simcfg.get("converge_tol", 0.5 * float(sc.robots.radius)))
+    t0 = time.perf_counter()
+    steps = 0
+
+    def record(P: np.ndarray, V: np.ndarray, U: np.ndarray) -> None:
+        with np.errstate(all="ignore"):
+            met["V"].append(float(np.sum(phi_np(P[:, 0], P[:, 1]))))
+            g = np.asarray(gamma_np(P[:, 0], P[:, 1]), dtype=float)
+        met["E"].append(float(np.sum(g**2) + 0.5 * np.sum(V**2)) if second else float("nan"))
+        met["min_gap"].append(min_gap(P, radii)[0])
+        d, k = ctree.query(P)
+        met["max_dist_to_boundary"].append(float(np.max(d)))
+        tang = curve[(k + 1) % len(curve)] - curve[(k - 1) % len(curve)]
+        tang /= np.linalg.norm(tang, axis=1)[:, None] + 1e-15
+        vel = V if second else U
+        met["mean_tangential_speed"].append(float(np.mean(np.sum(vel * tang, axis=1))))
+
+    def deriv(P: np.ndarray, V: np.ndarray, nb: Any) -> tuple[np.ndarray, np.ndarray]:
+        if second:
+            return V, team53.accel(P, V, nb)
+        return team43.rates(P, *nb), np.zeros_like(P)
+
+    def neighbours(P: np.ndarray) -> Any:
+        if second:
+            return team53.neighbours(P)
+        return _neighbours(P, team43.R + 2 * float(radii.max()), K)
+
+    nb = neighbours(P)
+    U, _ = deriv(P, V, nb)
+    record(P, V, U)
+    stop = False
+    while t < T - 1e-12 and not stop:
+        h = min(h0, T - t)
+        nb = neighbours(P)
+        for _halving in range(13):
+            k1p, k1v = deriv(P, V, nb)
+            k2p, k2v = deriv(P + 0.5 * h * k1p, V + 0.5 * h * k1v, nb)
+            k3p, k3v = deriv(P + 0.5 * h * k2p, V + 0.5 * h * k2v, nb)
+            k4p, k4v = deriv(P + h * k3p, V + h * k3v, nb)
+            Pn = P + h / 6 * (k1p + 2 * k2p + 2 * k3p + k4p)
+            Vn = V + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+            if not (np.all(np.isfinite(Pn)) and np.all(np.isfinite(Vn))):
+                gap, pair = -math.inf, None
+                h /= 2
+                continue
+            gap, pair = min_gap(Pn, radii)
+            if gap > 0:
+                break
+            h /= 2
+        else:
+            kind = "contact" if pair is not None else "non-finite state"
+            events.append(
+                {
+                    "kind": kind,
+                    "t": t,
+                    "robots": list(pair) if pair else None,
+                    "d_ij": gap,
+                    "message": (
+                        f"contact d_ij = {gap:.3g} ≤ 0 between robots {pair} at "
+                        f"t = {t:.4g}: a safety violation"
+                        if pair is not None
+                        else f"the state became non-finite at t = {t:.4g} even with dt = {h:.2g}"
+                    ),
+                }
+            )
+            stop = True
+            break
+        P, V, t = Pn, Vn, t + h
+        steps += 1
+        if steps % record_every == 0 or t >= T - 1e-12:
+            U, _ = deriv(P, V, nb)
+            ts.append(t)
+            traj.append(P.copy())
+            record(P, V, U)
+            if converged_at is None and met["max_dist_to_boundary"][-1] < tol:
+                converged_at = t
+    res = SimResult(
+        sc.meta.name,
+        law,
+        np.array(ts),
+        np.array(traj),
+        met,
+        events,
+        converged_at,
+        time.perf_counter() - t0,
+        steps,
+        {
+            "t_final": T,
+            "dt": h0,
+            "K": K,
+            "record_every": record_every,
+            "gain": float(simcfg.get("gain", 1.0)),
+            "converge_tol": tol,
+            "sigma": sc.controller.sigma if law == "4.3" else None,
+        },
+    )
+    return res
+
+
+class _Team53:
+    def __init__(self, sc: Scenario, b: Boundary, K: int) -> None:
+        c = sc.controller
+        rep = c.interaction in ("5.4", "sum")
+        att = c.interaction in ("5.5", "sum")
+        self.law = Law53(b, KR=K, KA=2, k1=c.k1, k2=c.k2, repulsive=rep, attractive=att)
+        self.f = self.law.function()
+        self.K = K
+        self.R = float(sc.robots.sensing_range or float(c.delta) * 2)
+        self.p = np.array([float(c.c), float(c.Delta)])
+        n = sc.robots.count
+        self.A = np.full((n, 2), -1)
+        if att:
+            if c.graph == "path" or c.graph == "none":
+                for i in range(n):
+                    if i > 0:
+                        self.A[i, 0] = i - 1
+                    if i < n - 1:
+                        self.A[i, 1] = i + 1
+            elif isinstance(c.graph, list):
+                deg = np.zeros(n, dtype=int)
+                for a, b2 in c.graph:
+                    for u, w in ((a, b2), (b2, a)):
+                        if deg[u] >= 2:
+                            raise ScenarioError("explicit graphs with degree > 2 need KA > 2")
+                        self.A[u, deg[u]] = w
+                        deg[u] += 1
+        self.amask = (self.A >= 0).astype(float)
+        self._maps: dict[int, Any] = {}
+
+    def neighbours(self, P: np.ndarray) -> Any:
+        return _neighbours(P, self.R, self.K)
+
+    def accel(self, P: np.ndarray, V: np.ndarray, nb: Any) -> np.ndarray:
+        idx, mask = nb
+        n = len(P)
+        if n not in self._maps:
+            self._maps[n] = self.f.map(n, "serial")
+        Rx, Ry = _padded(P, idx)
+        Ax, Ay = _padded(P, self.A)
+        u = self._maps[n](
+            P.T,
+            V.T,
+            Rx.T,
+            Ry.T,
+            mask.T,
+            Ax.T,
+            Ay.T,
+            self.amask.T,
+            np.repeat(self.p[:, None], n, axis=1),
+        )
+        return np.asarray(u).T
+
+
+def check_start(sc: Scenario, b: Boundary, ws: Workspace, P: np.ndarray) -> None:
+    """Refuse starts the seed's analysis excludes: overlapped robots, robots outside W."""
+    r = float(sc.robots.radius)
+    R0 = float(ws.R0)
+    out = np.nonzero(np.hypot(P[:, 0], P[:, 1]) > R0)[0]
+    if len(out):
+        i = int(out[0])
+        raise ScenarioError(
+            f"{sc.meta.name}: robot {i} starts at {P[i].round(3).tolist()}, "
+            f"outside the workspace ‖q‖ ≤ R0 = {R0} by "
+            f"{np.hypot(*P[i]) - R0:.3g}"
+        )
+    gap, pair = min_gap(P, np.full(len(P), r))
+    if gap <= 0:
+        raise ScenarioError(
+            f"{sc.meta.name}: robots {pair} start overlapped (d_ij = {gap:.3g} "
+            "≤ 0); the seed's analysis assumes disjoint disks"
+        )
+
+
+def plot_run(res: SimResult, sc: Scenario, out: Path) -> Path:
+    """Trajectory plot drawn like the seed's figures, plus time series of the metrics."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle, Polygon
+
+    b = sc.build_boundary()
+    r = float(sc.robots.radius)
+    fig = plt.figure(figsize=(13, 6.2))
+    ax = fig.add_subplot(1, 2, 1)
+    for c in b.curves(800):
+        ax.plot(np.r_[c[:, 0], c[0, 0]], np.r_[c[:, 1], c[0, 1]], "k--", lw=1.2)
+    tr = res.traj
+    for i in range(tr.shape[1]):
+        ax.plot(tr[:, i, 0], tr[:, i, 1], "-", lw=0.8, color="tab:blue", alpha=0.7)
+        ax.plot(tr[0, i, 0], tr[0, i, 1], "x", color="k", ms=4)
+        p = tr[-1, i]
+        ax.add_patch(Circle(p, r, fill=False, color="tab:red", lw=0.8))
+        d = tr[-1, i] - tr[-2, i] if len(tr) > 1 else np.array([1.0, 0.0])
+        nd = np.linalg.norm(d)
+        if nd > 1e-12:
+            d = d / nd
+            nrm = np.array([-d[1], d[0]])
+            tri = [
+                p + 0.9 * r * d,
+                p - 0.5 * r * d + 0.5 * r * nrm,
+                p - 0.5 * r * d - 0.5 * r * nrm,
+            ]
+            ax.add_patch(Polygon(tri, closed=True, color="tab:red"))
+    ax.set_aspect("equal")
+    ax.set_title(f"{sc.meta.name} ({sc.meta.figure or ''}): Eq. ({res.law})", fontsize=10)
+    for k, (key, label) in enumerate(
+        (
+            ("V", "V (Eq. 4.9)" if res.law == "4.3" else "V"),
+            ("min_gap", "min d_ij"),
+            ("max_dist_to_boundary", "max distance to ∂S"),
+        )
+    ):
+        a2 = fig.add_subplot(3, 2, 2 * (k + 1))
+        if res.law == "5.3" and key == "V":
+            key, label = "E", "E = Σf + ½vᵀv (no pair terms)"
+        a2.plot(res.t, res.metrics[key], lw=1.2)
+        a2.set_ylabel(label, fontsize=8)
+        a2.grid(alpha=0.3)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return out
+
+
+__all__ = ["ModelError", "SimResult", "check_start", "min_gap", "plot_run", "simulate"]

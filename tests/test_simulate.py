@@ -1,0 +1,163 @@
+"""Controllers from the one model (sympy = CasADi), simulation, contact detection, bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+from typer.testing import CliRunner
+
+from shapeverify import boundaries as bd
+from shapeverify.cli import app
+from shapeverify.controllers import XI, XJ, YI, YJ, Law43, Law53, pair_term, potential
+from shapeverify.errors import ScenarioError
+from shapeverify.navigation import ShapeModel, sigma_minus
+from shapeverify.scenario import load_scenario, resolve_scenario, scenario_from_dict
+from shapeverify.simulate import min_gap, simulate
+
+
+def _sympy_43(q, nbrs, r, t1=2, t2=2, corrected=True):
+    """Eq. (4.3) evaluated directly from the sympy model (high precision)."""
+    m = ShapeModel(bd.star(), bd.Workspace.of(50))
+    X, Y = bd.X, bd.Y
+    at = {X: sp.Rational(q[0]), Y: sp.Rational(q[1])}
+    phi_i = m.phi.subs(at)
+    th = lambda x, y: sp.atan2(y, x) % (2 * sp.pi)  # noqa: E731
+    th_i = th(*at.values())
+    term = pair_term(2)
+    N = T = sp.Integer(0)
+    for xj, yj in nbrs:
+        xj, yj = sp.Rational(xj), sp.Rational(yj)
+        tk = term.subs(
+            {
+                XI: at[X],
+                YI: at[Y],
+                XJ: xj,
+                YJ: yj,
+                sp.Symbol("r_i", positive=True): r,
+                sp.Symbol("r_j", positive=True): r,
+            }
+        )
+        if sp.N(m.phi.subs({X: xj, Y: yj}) - phi_i, 50) < 0:
+            N += tk
+        if sp.N(th(xj, yj) - th_i, 50) > 0:
+            T += tk
+    w = sp.Symbol("w", real=True)
+    s = sigma_minus(w, sp.Integer(t1), sp.Integer(t2), corrected=corrected)
+    u = -m.grad_phi().subs(at) * s.subs(w, N) - m.curl_psi().subs(at) * s.subs(w, T)
+    return np.array([float(sp.N(c, 30)) for c in u])
+
+
+@pytest.mark.parametrize("corrected", [True, False])
+def test_casadi_law_43_equals_sympy_model(corrected: bool) -> None:
+    f = Law43(
+        bd.star(), bd.Workspace.of(50), K=4, sigma="corrected" if corrected else "literal"
+    ).function()
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        q = rng.uniform(-40, 40, 2).round(3)
+        nb = [(q + rng.uniform(-6, 6, 2)).round(3) for _ in range(3)]
+        Qx = np.array([p[0] for p in nb] + [0.0])
+        Qy = np.array([p[1] for p in nb] + [0.0])
+        mask = np.array([1, 1, 1, 0.0])
+        u, _, _ = f(q, Qx, Qy, mask, np.full(4, 0.5), 0.5, [2, 2, 1])
+        ref = _sympy_43(
+            [str(v) for v in q],
+            [(str(a), str(b)) for a, b in nb],
+            sp.Rational(1, 2),
+            corrected=corrected,
+        )
+        assert np.allclose(np.asarray(u).ravel(), ref, rtol=1e-9, atol=1e-14)
+
+
+def test_casadi_law_53_equals_sympy_model() -> None:
+    b = bd.star()
+    f = Law53(b, KR=2, KA=1, repulsive=True, attractive=True).function()
+    q, v = np.array([25.0, 3.0]), np.array([0.3, -0.2])
+    R = np.array([[26.5, 4.0], [1e6, 1e6]])
+    A = np.array([[22.0, 1.0]])
+    u = np.asarray(f(q, v, R[:, 0], R[:, 1], [1, 0], A[:, 0], A[:, 1], [1], [2.0, 10.0])).ravel()
+    X, Y = bd.X, bd.Y
+    fsh = b.gamma**2
+    at = {X: 25, Y: 3}
+    ref = -np.array([float(sp.N(sp.diff(fsh, s).subs(at), 30)) for s in (X, Y)]) - 2.0 * v
+    for kind, (xj, yj) in (("5.4", R[0]), ("5.5", A[0])):
+        g = potential(kind, 4).subs(sp.Symbol("Delta", positive=True), 10)
+        mp = {XI: 25, YI: 3, XJ: sp.Rational(str(xj)), YJ: sp.Rational(str(yj))}
+        ref -= np.array([float(sp.N(sp.diff(g, s).subs(mp), 30)) for s in (XI, YI)])
+    assert np.allclose(u, ref, rtol=1e-10)
+
+
+def test_fig4_8_converges_towards_the_star() -> None:
+    sc = load_scenario(resolve_scenario("fig4_8"))
+    res = simulate(sc, t_final=200, dt=0.5, record_every=20)
+    d = res.metrics["max_dist_to_boundary"]
+    assert d[-1] < 0.5 * d[0]
+    V = res.metrics["V"]
+    assert V[-1] < V[0]
+    assert all(np.isfinite(V))
+
+
+def test_fig5_3_converges_and_energy_decreases() -> None:
+    sc = load_scenario(resolve_scenario("fig5_3_i"))
+    res = simulate(sc, record_every=10)
+    assert res.converged_at is not None and not res.events
+    E = np.array(res.metrics["E"])
+    assert np.all(np.diff(E) <= 1e-9 * max(1.0, E[0]))  # Ė = −c vᵀv ≤ 0 with g_ij = 0
+
+
+def test_contact_is_detected_not_integrated_through() -> None:
+    # two robots of radius 1 pulled onto a circle of radius 0.5 from opposite sides: the
+    # second-order law without interaction drives them into each other
+    data = {
+        "format": 1,
+        "meta": {"name": "crash"},
+        "boundary": {"type": "circle", "radius": 0.5},
+        "workspace": {"R0": 30},
+        "robots": {
+            "count": 2,
+            "radius": 1,
+            "model": "double_integrator",
+            "positions": [[-5, 0], [5, 0]],
+            "sensing_range": 3,
+        },
+        "controller": {"law": "5.3", "c": 0.01, "interaction": "none"},
+        "simulation": {"t_final": 20, "dt": 0.05},
+    }
+    sc = scenario_from_dict(data)
+    res = simulate(sc, t_final=20, dt=0.05)
+    assert res.events and res.events[0]["kind"] == "contact"
+    assert res.events[0]["robots"] is not None
+    assert min(res.metrics["min_gap"]) > 0  # every recorded state is contact-free
+
+
+def test_bad_scenarios_are_refused(tmp_path: Path) -> None:
+    base = {
+        "format": 1,
+        "meta": {"name": "bad"},
+        "boundary": {"type": "star"},
+        "workspace": {"R0": 50},
+        "robots": {"count": 2, "radius": 2, "positions": [[30, 0], [31, 0]]},
+        "controller": {"law": "4.3"},
+    }
+    with pytest.raises(ScenarioError, match="start overlapped"):
+        simulate(scenario_from_dict(base))
+    outside = dict(base, robots={"count": 2, "radius": 1, "positions": [[30, 0], [60, 0]]})
+    with pytest.raises(ScenarioError, match="outside the workspace"):
+        simulate(scenario_from_dict(outside))
+    with pytest.raises(ScenarioError, match="not implemented"):
+        simulate(load_scenario(resolve_scenario("fig4_10")))
+
+
+def test_min_gap() -> None:
+    P = np.array([[0.0, 0.0], [3.0, 0.0], [10.0, 0.0]])
+    g, pair = min_gap(P, np.ones(3))
+    assert g == pytest.approx(1.0) and set(pair) == {0, 1}
+
+
+def test_cli_simulate(tmp_path: Path) -> None:
+    res = CliRunner().invoke(app, ["simulate", "fig5_3_iv", "-o", str(tmp_path), "--t-final", "4"])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "fig5_3_iv.json").exists() and (tmp_path / "fig5_3_iv.png").exists()
