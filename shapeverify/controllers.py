@@ -60,6 +60,7 @@ class Law43:
     p1: int = 2
     sigma: str = "corrected"
     clockwise: bool = False
+    theta_order: str = "literal"
 
     @property
     def model(self) -> ShapeModel:
@@ -75,11 +76,57 @@ class Law43:
             self.p1,
             self.sigma,
             self.clockwise,
+            self.theta_order,
         )
         if key not in _CACHE:
             _CACHE[key] = _law43(
-                self.boundary, self.workspace, self.K, self.p1, self.sigma, self.clockwise
+                self.boundary,
+                self.workspace,
+                self.K,
+                self.p1,
+                self.sigma,
+                self.clockwise,
+                circular=self.theta_order == "circular",
             )
+        return _CACHE[key]
+
+    def team_function(self) -> ca.Function:
+        """The same law with the neighbours' φ_j and θ_j given as inputs (computed once
+        per robot and shared), for team simulation: ``(q, Qx, Qy, phij, thj, mask, rj, ri,
+        p) -> u``.  Same sympy pieces as :meth:`function`."""
+        key = (
+            "43team",
+            sp.srepr(self.boundary.gamma),
+            self.boundary.center,
+            str(self.workspace.R0),
+            self.K,
+            self.p1,
+            self.sigma,
+            self.clockwise,
+            self.theta_order,
+        )
+        if key not in _CACHE:
+            _CACHE[key] = _law43(
+                self.boundary,
+                self.workspace,
+                self.K,
+                self.p1,
+                self.sigma,
+                self.clockwise,
+                shared=True,
+                circular=self.theta_order == "circular",
+            )
+        return _CACHE[key]
+
+    def phi_theta_function(self) -> ca.Function:
+        """(q) -> (φ(q), θ(q)) with θ ∈ [0, 2π) about the boundary's centre."""
+        key = ("phith", sp.srepr(self.boundary.gamma), self.boundary.center, str(self.workspace.R0))
+        if key not in _CACHE:
+            q = ca.SX.sym("q", 2)
+            phi = to_casadi(self.model.phi, {X: q[0], Y: q[1]})
+            cx, cy = (float(c) for c in self.boundary.center)
+            t = ca.atan2(q[1] - cy, q[0] - cx)
+            _CACHE[key] = ca.Function("phi_theta", [q], [phi, ca.if_else(t < 0, t + 2 * ca.pi, t)])
         return _CACHE[key]
 
     def phi_function(self) -> ca.Function:
@@ -89,7 +136,14 @@ class Law43:
 
 
 def _law43(
-    boundary: Boundary, ws: Workspace, K: int, p1: int, sigma: str, clockwise: bool
+    boundary: Boundary,
+    ws: Workspace,
+    K: int,
+    p1: int,
+    sigma: str,
+    clockwise: bool,
+    shared: bool = False,
+    circular: bool = False,
 ) -> ca.Function:
     m = ShapeModel(boundary, ws)
     q = ca.SX.sym("q", 2)
@@ -112,17 +166,34 @@ def _law43(
     term = pair_term(p1)
     Ni: ca.SX = ca.SX(0)
     Ti: ca.SX = ca.SX(0)
+    phij, thj = ca.SX.sym("phij", K), ca.SX.sym("thj", K)
     for k in range(K):
-        phi_j = to_casadi(phi_sym, {X: Qx[k], Y: Qy[k]})
-        th_j = theta(Qx[k], Qy[k])
+        if shared:
+            phi_j, th_j = phij[k], thj[k]
+        else:
+            phi_j = to_casadi(phi_sym, {X: Qx[k], Y: Qy[k]})
+            th_j = theta(Qx[k], Qy[k])
         tk = to_casadi(term, {XI: q[0], YI: q[1], XJ: Qx[k], YJ: Qy[k], RI: ri, RJ: rj[k]})
         Ni = Ni + mask[k] * ca.if_else(phi_j < phi_i, tk, 0)
-        Ti = Ti + mask[k] * ca.if_else(th_j > th_i, tk, 0)
+        if circular:  # j is ahead when (θ_j − θ_i) mod 2π lies in (0, π)
+            dth = ca.fmod(th_j - th_i + 4 * ca.pi, 2 * ca.pi)
+            ahead = ca.logic_and(dth > 0, dth < ca.pi)
+        else:  # as printed: θ ∈ [0, 2π) compared as numbers (wrong across θ = 0)
+            ahead = th_j > th_i
+        Ti = Ti + mask[k] * ca.if_else(ahead, tk, 0)
     sig = sigma_minus(W, T1, T2, corrected=(sigma == "corrected"))
     fN = to_casadi(sig, {W: Ni, T1: p[0], T2: p[1]})
     gT = to_casadi(sig, {W: Ti, T1: p[0], T2: p[1]})
     sign = 1.0 if clockwise else -1.0
     u = p[2] * (-gphi * fN + sign * cpsi * gT)
+    if shared:
+        return ca.Function(
+            "law_43_team",
+            [q, Qx, Qy, phij, thj, mask, rj, ri, p],
+            [u],
+            ["q", "Qx", "Qy", "phij", "thj", "mask", "rj", "ri", "p"],
+            ["u"],
+        )
     return ca.Function(
         "law_43",
         [q, Qx, Qy, mask, rj, ri, p],

@@ -233,6 +233,9 @@ class ControllerSpec(_Strict):
     t1: Number = 2
     t2: Number = 2
     sigma: Literal["literal", "corrected"] = "corrected"
+    #: tangential priority of Eq. (4.5): "literal" compares θ ∈ [0, 2π) as numbers (as
+    #: printed); "circular" says j is ahead when (θ_j − θ_i) mod 2π ∈ (0, π)
+    theta_order: Literal["literal", "circular"] = "literal"
     clockwise: bool = False
     # Eq. (5.3)
     c: Number = 1.0

@@ -110,8 +110,11 @@ def min_gap(P: np.ndarray, radii: np.ndarray) -> tuple[float, tuple[int, int] | 
 class _Team43:
     def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
         c = sc.controller
-        self.law = Law43(b, ws, K=K, p1=c.p1, sigma=c.sigma, clockwise=c.clockwise)
-        self.f = self.law.function()
+        self.law = Law43(
+            b, ws, K=K, p1=c.p1, sigma=c.sigma, clockwise=c.clockwise, theta_order=c.theta_order
+        )
+        self.f = self.law.team_function()
+        self.pt = self.law.phi_theta_function()
         self.K = K
         self.radii = np.full(sc.robots.count, float(sc.robots.radius))
         R = (
@@ -127,14 +130,19 @@ class _Team43:
     def rates(self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
         n = len(P)
         if n not in self._maps:
-            self._maps[n] = self.f.map(n, "serial")
+            self._maps[n] = (self.f.map(n, "thread", 2), self.pt.map(n, "thread", 2))
+        F, PT = self._maps[n]
         safe = np.where(idx >= 0, idx, 0)
         Qx, Qy = _padded(P, idx)
         rj = self.radii[safe]
-        u, _, _ = self._maps[n](
+        ph, th = PT(P.T)  # φ_j, θ_j once per robot, shared by its neighbours
+        ph, th = np.asarray(ph).ravel(), np.asarray(th).ravel()
+        u = F(
             P.T,
             Qx.T,
             Qy.T,
+            ph[safe].T,
+            th[safe].T,
             mask.T,
             rj.T,
             self.radii[None, :],
@@ -284,6 +292,7 @@ def simulate(
             "gain": float(simcfg.get("gain", 1.0)),
             "converge_tol": tol,
             "sigma": sc.controller.sigma if law == "4.3" else None,
+            "theta_order": sc.controller.theta_order if law == "4.3" else None,
         },
     )
     return res

@@ -161,3 +161,30 @@ def test_cli_simulate(tmp_path: Path) -> None:
     res = CliRunner().invoke(app, ["simulate", "fig5_3_iv", "-o", str(tmp_path), "--t-final", "4"])
     assert res.exit_code == 0, res.output
     assert (tmp_path / "fig5_3_iv.json").exists() and (tmp_path / "fig5_3_iv.png").exists()
+
+
+def test_team_function_equals_self_contained_law() -> None:
+    law = Law43(bd.star(), bd.Workspace.of(50), K=3)
+    f, ft, pt = law.function(), law.team_function(), law.phi_theta_function()
+    q = np.array([28.0, -6.0])
+    Q = np.array([[30.0, -4.0], [25.0, -9.0], [27.0, -2.0]])
+    ph = np.array([float(pt(p)[0]) for p in Q])
+    th = np.array([float(pt(p)[1]) for p in Q])
+    a = np.asarray(f(q, Q[:, 0], Q[:, 1], np.ones(3), np.full(3, 1.0), 1.0, [2, 2, 1])[0])
+    b = np.asarray(ft(q, Q[:, 0], Q[:, 1], ph, th, np.ones(3), np.full(3, 1.0), 1.0, [2, 2, 1]))
+    assert np.allclose(a, b, rtol=1e-13)
+
+
+def test_printed_theta_priority_collides_across_the_seam() -> None:
+    """Prop. 4.3.1 under Eq. (4.5) as printed: θ ∈ [0, 2π) compared as numbers lets two
+    robots meet across θ = 0 (a replayable counterexample); the circular order does not."""
+    seam = simulate(load_scenario(resolve_scenario("fig4_8_seam")), record_every=20)
+    assert seam.events and seam.events[0]["kind"] == "contact"
+    i, j = seam.events[0]["robots"]
+    P = seam.traj[-1]
+    th = np.mod(np.degrees(np.arctan2(P[[i, j], 1], P[[i, j], 0])), 360)
+    assert min(th) < 20 and max(th) > 340  # one just below 360°, one just above 0°
+    again = simulate(load_scenario(resolve_scenario("fig4_8_seam")), record_every=20)
+    assert again.events[0]["t"] == seam.events[0]["t"]  # replays exactly
+    fixed = simulate(load_scenario(resolve_scenario("fig4_8")), t_final=320, record_every=20)
+    assert not fixed.events and min(fixed.metrics["min_gap"]) > 0
