@@ -503,6 +503,26 @@ def solve_dp(g: ExplorationGraph, time_limit: float = 60.0, max_states: int = 5_
     parent: dict[tuple[int, int], tuple[int, int] | None] = {start: None}
     heap = [(h(g.start, start[0]), 0.0, start)]
     expanded = 0
+
+    def finish(last: tuple[int, int]) -> Plan:
+        """The optimal plan: follow the parents back from the goal state."""
+        seq: list[int] = []
+        node: tuple[int, int] | None = last
+        while node is not None:
+            seq.append(node[1])
+            node = parent[node]
+        seq.reverse()
+        cost = plan_cost(g, seq)
+        return Plan(
+            "dp",
+            seq,
+            cost,
+            "optimal",
+            cost,
+            time.perf_counter() - t0,
+            {"expanded": expanded, "states": len(best)},
+        )
+
     while heap:
         if time.perf_counter() - t0 > time_limit or len(best) > max_states:
             lbound = heap[0][0]
@@ -523,37 +543,9 @@ def solve_dp(g: ExplorationGraph, time_limit: float = 60.0, max_states: int = 5_
             if back and f < total - 1e-9:
                 heapq.heappush(heap, (total, total, (mask | (1 << P), c)))
                 continue
-            seq = []
-            node: tuple[int, int] | None = (mask, c)
-            while node is not None:
-                seq.append(node[1])
-                node = parent[node]
-            seq.reverse()
-            return Plan(
-                "dp",
-                seq,
-                plan_cost(g, seq),
-                "optimal",
-                plan_cost(g, seq),
-                time.perf_counter() - t0,
-                {"expanded": expanded, "states": len(best)},
-            )
+            return finish((mask, c))
         if mask >> P & 1:  # terminal state of a return-to-start plan
-            seq = []
-            node = (mask & ~(1 << P), c)
-            while node is not None:
-                seq.append(node[1])
-                node = parent[node]
-            seq.reverse()
-            return Plan(
-                "dp",
-                seq,
-                plan_cost(g, seq),
-                "optimal",
-                plan_cost(g, seq),
-                time.perf_counter() - t0,
-                {"expanded": expanded, "states": len(best)},
-            )
+            return finish((mask & ~(1 << P), c))
         expanded += 1
         for d in keep:
             new = mask | cover[d]

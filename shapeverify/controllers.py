@@ -66,9 +66,10 @@ class Law43:
     def model(self) -> ShapeModel:
         return ShapeModel(self.boundary, self.workspace)
 
-    def function(self) -> ca.Function:
+    def _cached(self, shared: bool) -> ca.Function:
         key = (
             "43",
+            shared,
             sp.srepr(self.boundary.gamma),
             self.boundary.center,
             str(self.workspace.R0),
@@ -86,37 +87,20 @@ class Law43:
                 self.p1,
                 self.sigma,
                 self.clockwise,
+                shared=shared,
                 circular=self.theta_order == "circular",
             )
         return _CACHE[key]
+
+    def function(self) -> ca.Function:
+        """The self-contained per-robot law (neighbour positions only): for code generation."""
+        return self._cached(shared=False)
 
     def team_function(self) -> ca.Function:
         """The same law with the neighbours' φ_j and θ_j given as inputs (computed once
         per robot and shared), for team simulation: ``(q, Qx, Qy, phij, thj, mask, rj, ri,
         p) -> u``.  Same sympy pieces as :meth:`function`."""
-        key = (
-            "43team",
-            sp.srepr(self.boundary.gamma),
-            self.boundary.center,
-            str(self.workspace.R0),
-            self.K,
-            self.p1,
-            self.sigma,
-            self.clockwise,
-            self.theta_order,
-        )
-        if key not in _CACHE:
-            _CACHE[key] = _law43(
-                self.boundary,
-                self.workspace,
-                self.K,
-                self.p1,
-                self.sigma,
-                self.clockwise,
-                shared=True,
-                circular=self.theta_order == "circular",
-            )
-        return _CACHE[key]
+        return self._cached(shared=True)
 
     def phi_theta_function(self) -> ca.Function:
         """(q) -> (φ(q), θ(q)) with θ ∈ [0, 2π) about the boundary's centre."""
