@@ -247,3 +247,131 @@ def _law53(
         ["q", "v", "Rx", "Ry", "rmask", "Ax", "Ay", "amask", "p"],
         ["u"],
     )
+
+
+def beta_obstacle(literal: bool) -> sp.Expr:
+    """β_j = d_ij/√(d_ij² + β0) of Eq. (4.8); β0 = R0² − ‖q_i‖² as printed (``literal``) or
+    R0² − ‖q_j‖² (β0 at the immobile robot, the corrected form of the ledger's
+    4.3.1/vorticity-perpendicular)."""
+    d = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2) - (RI + RJ)
+    R0s = sp.Symbol("R_0", positive=True)
+    b0 = R0s**2 - (XI**2 + YI**2 if literal else XJ**2 + YJ**2)
+    return d / sp.sqrt(d**2 + b0)
+
+
+@dataclass(frozen=True)
+class Law48:
+    """Eq. (4.8): Eq. (4.3) plus the vorticity term around immobile neighbours.
+
+    ``beta`` selects β0 at q_i (``"literal"``) or at the immobile robot (``"corrected"``);
+    ``nbar`` selects N̄_i with d_ij as printed (``"literal"``) or d_ik (``"corrected"``).
+    Team form: ``(q, Qx, Qy, phij, thj, mask, imm, rj, ri, p) -> u`` with
+    ``p = [t1, t2, gain, p2]``; ``imm`` flags immobile neighbours (zero velocity).
+    """
+
+    boundary: Boundary
+    workspace: Workspace
+    K: int = 8
+    p1: int = 2
+    sigma: str = "corrected"
+    theta_order: str = "literal"
+    beta: str = "corrected"
+    nbar: str = "corrected"
+
+    def team_function(self) -> ca.Function:
+        key = (
+            "48",
+            sp.srepr(self.boundary.gamma),
+            self.boundary.center,
+            str(self.workspace.R0),
+            self.K,
+            self.p1,
+            self.sigma,
+            self.theta_order,
+            self.beta,
+            self.nbar,
+        )
+        if key not in _CACHE:
+            _CACHE[key] = _law48(self)
+        return _CACHE[key]
+
+
+def _law48(L: Law48) -> ca.Function:
+    from .navigation import sigma_plus
+
+    m = ShapeModel(L.boundary, L.workspace)
+    K = L.K
+    q = ca.SX.sym("q", 2)
+    Qx, Qy = ca.SX.sym("Qx", K), ca.SX.sym("Qy", K)
+    phij, thj = ca.SX.sym("phij", K), ca.SX.sym("thj", K)
+    mask, imm, rj = ca.SX.sym("mask", K), ca.SX.sym("imm", K), ca.SX.sym("rj", K)
+    ri = ca.SX.sym("ri")
+    p = ca.SX.sym("p", 4)  # t1, t2, gain, p2
+    own = {X: q[0], Y: q[1]}
+    gphi = to_casadi(m.grad_phi(), own)
+    cpsi = to_casadi(m.curl_psi(), own)
+    phi_i = to_casadi(m.phi, own)
+    cx, cy = (float(c) for c in L.boundary.center)
+    t = ca.atan2(q[1] - cy, q[0] - cx)
+    th_i = ca.if_else(t < 0, t + 2 * ca.pi, t)
+    term = pair_term(L.p1)
+    d_sym = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2) - (RI + RJ)
+    beta = beta_obstacle(L.beta == "literal")
+    curl_beta = [sp.diff(beta, YI), -sp.diff(beta, XI)]
+    sig = sigma_minus(W, T1, T2, corrected=(L.sigma == "corrected"))
+    sigp = sigma_plus(W, T1, T2)
+    R0s = sp.Symbol("R_0", positive=True)
+
+    def s_minus(w: ca.SX) -> ca.SX:
+        return to_casadi(sig, {W: w, T1: p[0], T2: p[1]})
+
+    def s_plus(w: ca.SX) -> ca.SX:
+        return to_casadi(sigp, {W: w, T1: p[0], T2: p[1]})
+
+    terms, ahead = [], []
+    Ni: ca.SX = ca.SX(0)
+    Ti: ca.SX = ca.SX(0)
+    for k in range(K):
+        mp = {XI: q[0], YI: q[1], XJ: Qx[k], YJ: Qy[k], RI: ri, RJ: rj[k]}
+        tk = to_casadi(term, mp)
+        terms.append(tk)
+        if L.theta_order == "circular":
+            dth = ca.fmod(thj[k] - th_i + 4 * ca.pi, 2 * ca.pi)
+            a = ca.logic_and(dth > 0, dth < ca.pi)
+        else:
+            a = thj[k] > th_i
+        ahead.append(a)
+        Ni = Ni + mask[k] * ca.if_else(phij[k] < phi_i, tk, 0)
+        Ti = Ti + mask[k] * ca.if_else(a, tk, 0)
+    fN, gT = s_minus(Ni), s_minus(Ti)
+    u = p[2] * (-gphi * fN - cpsi * gT)
+    for j in range(K):  # vorticity around each immobile neighbour j
+        Nbar: ca.SX = ca.SX(0)
+        for k in range(K):
+            if k == j:
+                continue
+            tk = terms[k] if L.nbar == "corrected" else terms[j]  # printed: d_ij for every k
+            Nbar = Nbar + mask[k] * ca.if_else(phij[k] > phi_i, tk, 0)
+        phi_ij = phi_i - phij[j]
+        th_ij = th_i - thj[j]
+        h = s_minus(Nbar) * s_minus(phi_ij) - fN * s_plus(th_ij) * s_plus(phi_ij)
+        mp = {
+            XI: q[0],
+            YI: q[1],
+            XJ: Qx[j],
+            YJ: Qy[j],
+            RI: ri,
+            RJ: rj[j],
+            R0s: float(L.workspace.R0),
+        }
+        cb = ca.vertcat(to_casadi(curl_beta[0], mp), to_casadi(curl_beta[1], mp))
+        dj = to_casadi(d_sym, mp)
+        # if_else, not a product with the mask: an empty slot may be NaN and 0·NaN = NaN
+        u = u - ca.if_else(mask[j] * imm[j] > 0, p[2] * cb / ca.power(dj, p[3]) * h, 0)
+    return ca.Function(
+        "law_48_team",
+        [q, Qx, Qy, phij, thj, mask, imm, rj, ri, p],
+        [u],
+        ["q", "Qx", "Qy", "phij", "thj", "mask", "imm", "rj", "ri", "p"],
+        ["u"],
+    )

@@ -237,6 +237,9 @@ class ControllerSpec(_Strict):
     #: printed); "circular" says j is ahead when (θ_j − θ_i) mod 2π ∈ (0, π)
     theta_order: Literal["literal", "circular"] = "literal"
     clockwise: bool = False
+    # Eq. (4.8): β0 at q_i as printed, or at the immobile robot; N̄_i with d_ij or d_ik
+    beta: Literal["literal", "corrected"] = "corrected"
+    nbar: Literal["literal", "corrected"] = "corrected"
     # Eq. (5.3)
     c: Number = 1.0
     interaction: Literal["none", "5.4", "5.5", "sum"] = "none"

@@ -8,9 +8,11 @@ A contact (d_ij = ‖q_i − q_j‖ − (r_i + r_j) ≤ 0) is never integrated t
 is halved (up to 12 times) and, if the contact persists, the run stops and reports a
 safety violation with its time and robots.  Results are JSON-ready dicts.
 
-Implemented laws: Eq. (4.3) (``law = "4.3"``) and Eq. (5.3) (``law = "5.3"``).  Eq. (4.8)
-and the hybrid controller of Fig. 4.13 are not implemented yet: their scenarios are
-refused with a clear error.
+Implemented laws: Eq. (4.3) (``law = "4.3"``), Eq. (4.8) with immobile (failed) robots
+(``law = "4.8"``; a robot is immobile from its ``at_time``, which is what "‖v_j‖ = 0" tells
+its neighbours) and Eq. (5.3) (``law = "5.3"``).  A ``[[schedule]]`` switches the boundary
+at given times (Fig. 4.11).  The hybrid controller of Fig. 4.13 is not implemented yet:
+its scenarios are refused with a clear error.
 """
 
 from __future__ import annotations
@@ -160,33 +162,48 @@ def simulate(
     progress: bool = False,
 ) -> SimResult:
     """Run a scenario; see the module docstring."""
+    import sympy as sp
+
     law = sc.controller.law
-    if law in ("4.8", "hybrid"):
+    if law == "hybrid":
         raise ScenarioError(
-            f"{sc.meta.name}: controller law {law!r} (Eq. (4.8) / Fig. 4.13) is "
-            "not implemented in the simulator yet; Eq. (4.3) and Eq. (5.3) are"
+            f"{sc.meta.name}: the hybrid controller of Fig. 4.13 is not implemented in the "
+            "simulator yet; Eqs. (4.3), (4.8) and (5.3) are"
         )
     b, ws = sc.build_boundary(), sc.build_workspace()
     P = sc.initial_positions().astype(float)
+    for fspec in sc.failed:  # a failed robot given a position is placed there
+        if fspec.position is not None:
+            P[fspec.index] = [float(fspec.position[0]), float(fspec.position[1])]
     check_start(sc, b, ws, P)
     simcfg = sc.simulation
     T = float(t_final if t_final is not None else simcfg.get("t_final", 200.0))
     h0 = float(dt if dt is not None else simcfg.get("dt", 0.1))
     n = len(P)
     radii = np.full(n, float(sc.robots.radius))
-    model = ShapeModel(b, ws)
-    import sympy as sp
-
-    gamma_np = sp.lambdify((sp.Symbol("x", real=True), sp.Symbol("y", real=True)), b.gamma, "numpy")
-    phi_np = sp.lambdify((sp.Symbol("x", real=True), sp.Symbol("y", real=True)), model.phi, "numpy")
-    curve = np.vstack(b.curves(1500))
-    ctree = cKDTree(curve)
+    fail_time = np.full(n, np.inf)
+    for fspec in sc.failed:
+        fail_time[fspec.index] = float(fspec.at_time)
+    schedule = sorted(((float(e.t), e.boundary.build()) for e in sc.schedule), key=lambda e: e[0])
     second = law == "5.3"
+    xs, ys = sp.Symbol("x", real=True), sp.Symbol("y", real=True)
+    state: dict[str, Any] = {}
+
+    def use_boundary(bb: Boundary) -> None:
+        model = ShapeModel(bb, ws)
+        state["gamma_np"] = sp.lambdify((xs, ys), bb.gamma, "numpy")
+        state["phi_np"] = sp.lambdify((xs, ys), model.phi, "numpy")
+        state["curve"] = np.vstack(bb.curves(1500))
+        state["ctree"] = cKDTree(state["curve"])
+        if second:
+            state["team"] = _Team53(sc, bb, K)
+        elif law == "4.8":
+            state["team"] = _Team48(sc, bb, ws, K)
+        else:
+            state["team"] = _Team43(sc, bb, ws, K)
+
+    use_boundary(b)
     V = np.zeros_like(P)
-    if second:
-        team53 = _Team53(sc, b, K)
-    else:
-        team43 = _Team43(sc, b, ws, K)
     t = 0.0
     ts, traj = [0.0], [P.copy()]
     met: dict[str, list[float]] = {
@@ -202,41 +219,58 @@ def simulate(
     t0 = time.perf_counter()
     steps = 0
 
-    def record(P: np.ndarray, V: np.ndarray, U: np.ndarray) -> None:
+    def live(t: float) -> np.ndarray:
+        return fail_time > t
+
+    def record(P: np.ndarray, V: np.ndarray, U: np.ndarray, t: float) -> None:
+        ok = live(t)
         with np.errstate(all="ignore"):
-            met["V"].append(float(np.sum(phi_np(P[:, 0], P[:, 1]))))
-            g = np.asarray(gamma_np(P[:, 0], P[:, 1]), dtype=float)
+            met["V"].append(float(np.sum(state["phi_np"](P[ok, 0], P[ok, 1]))))
+            g = np.asarray(state["gamma_np"](P[:, 0], P[:, 1]), dtype=float)
         met["E"].append(float(np.sum(g**2) + 0.5 * np.sum(V**2)) if second else float("nan"))
         met["min_gap"].append(min_gap(P, radii)[0])
-        d, k = ctree.query(P)
-        met["max_dist_to_boundary"].append(float(np.max(d)))
+        curve = state["curve"]
+        d, k = state["ctree"].query(P[ok])
+        met["max_dist_to_boundary"].append(float(np.max(d)) if len(d) else 0.0)
         tang = curve[(k + 1) % len(curve)] - curve[(k - 1) % len(curve)]
         tang /= np.linalg.norm(tang, axis=1)[:, None] + 1e-15
-        vel = V if second else U
-        met["mean_tangential_speed"].append(float(np.mean(np.sum(vel * tang, axis=1))))
+        vel = (V if second else U)[ok]
+        met["mean_tangential_speed"].append(
+            float(np.mean(np.sum(vel * tang, axis=1))) if len(vel) else 0.0
+        )
 
-    def deriv(P: np.ndarray, V: np.ndarray, nb: Any) -> tuple[np.ndarray, np.ndarray]:
+    def deriv(P: np.ndarray, V: np.ndarray, nb: Any, t: float) -> tuple[np.ndarray, np.ndarray]:
+        team = state["team"]
         if second:
-            return V, team53.accel(P, V, nb)
-        return team43.rates(P, *nb), np.zeros_like(P)
+            return V, team.accel(P, V, nb)
+        if law == "4.8":
+            U = team.rates(P, *nb, immobile=~live(t))
+        else:
+            U = team.rates(P, *nb)
+        U[~live(t)] = 0.0  # failed robots do not move
+        return U, np.zeros_like(P)
 
     def neighbours(P: np.ndarray) -> Any:
+        team = state["team"]
         if second:
-            return team53.neighbours(P)
-        return _neighbours(P, team43.R + 2 * float(radii.max()), K)
+            return team.neighbours(P)
+        return _neighbours(P, team.R + 2 * float(radii.max()), K)
 
     nb = neighbours(P)
-    U, _ = deriv(P, V, nb)
-    record(P, V, U)
+    U, _ = deriv(P, V, nb, t)
+    record(P, V, U, t)
     stop = False
     while t < T - 1e-12 and not stop:
-        h = min(h0, T - t)
+        if schedule and t >= schedule[0][0] - 1e-12:
+            use_boundary(schedule.pop(0)[1])
+            converged_at = None
+        h = min(h0, T - t, (schedule[0][0] - t) if schedule else np.inf)
         nb = neighbours(P)
         for _halving in range(13):
-            k1p, k1v = deriv(P, V, nb)
-            k2p, k2v = deriv(P + 0.5 * h * k1p, V + 0.5 * h * k1v, nb)
-            k3p, k3v = deriv(P + 0.5 * h * k2p, V + 0.5 * h * k2v, nb)
-            k4p, k4v = deriv(P + h * k3p, V + h * k3v, nb)
+            k1p, k1v = deriv(P, V, nb, t)
+            k2p, k2v = deriv(P + 0.5 * h * k1p, V + 0.5 * h * k1v, nb, t)
+            k3p, k3v = deriv(P + 0.5 * h * k2p, V + 0.5 * h * k2v, nb, t)
+            k4p, k4v = deriv(P + h * k3p, V + h * k3v, nb, t)
             Pn = P + h / 6 * (k1p + 2 * k2p + 2 * k3p + k4p)
             Vn = V + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
             if not (np.all(np.isfinite(Pn)) and np.all(np.isfinite(Vn))):
@@ -268,13 +302,14 @@ def simulate(
         P, V, t = Pn, Vn, t + h
         steps += 1
         if steps % record_every == 0 or t >= T - 1e-12:
-            U, _ = deriv(P, V, nb)
+            U, _ = deriv(P, V, nb, t)
             ts.append(t)
             traj.append(P.copy())
-            record(P, V, U)
+            record(P, V, U, t)
             if converged_at is None and met["max_dist_to_boundary"][-1] < tol:
                 converged_at = t
-    res = SimResult(
+    c = sc.controller
+    return SimResult(
         sc.meta.name,
         law,
         np.array(ts),
@@ -291,11 +326,57 @@ def simulate(
             "record_every": record_every,
             "gain": float(simcfg.get("gain", 1.0)),
             "converge_tol": tol,
-            "sigma": sc.controller.sigma if law == "4.3" else None,
-            "theta_order": sc.controller.theta_order if law == "4.3" else None,
+            "sigma": c.sigma if law != "5.3" else None,
+            "theta_order": c.theta_order if law != "5.3" else None,
+            "beta": c.beta if law == "4.8" else None,
+            "nbar": c.nbar if law == "4.8" else None,
+            "failed": [int(f.index) for f in sc.failed],
         },
     )
-    return res
+
+
+class _Team48(_Team43):
+    def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
+        super().__init__(sc, b, ws, K)
+        c = sc.controller
+        from .controllers import Law48
+
+        self.law48 = Law48(
+            b, ws, K=K, p1=c.p1, sigma=c.sigma, theta_order=c.theta_order, beta=c.beta, nbar=c.nbar
+        )
+        self.f48 = self.law48.team_function()
+        self.p48 = np.array([float(c.t1), float(c.t2), self.p[2], float(c.p2)])
+
+    def rates(
+        self,
+        P: np.ndarray,
+        idx: np.ndarray,
+        mask: np.ndarray,  # type: ignore[override]
+        immobile: np.ndarray | None = None,
+    ) -> np.ndarray:
+        n = len(P)
+        key = ("48", n)
+        if key not in self._maps:
+            self._maps[key] = (self.f48.map(n, "thread", 2), self.pt.map(n, "thread", 2))
+        F, PT = self._maps[key]
+        safe = np.where(idx >= 0, idx, 0)
+        Qx, Qy = _padded(P, idx)
+        ph, th = PT(P.T)
+        ph, th = np.asarray(ph).ravel(), np.asarray(th).ravel()
+        imm = (immobile if immobile is not None else np.zeros(n, dtype=bool))[safe] & (idx >= 0)
+        u = F(
+            P.T,
+            Qx.T,
+            Qy.T,
+            ph[safe].T,
+            th[safe].T,
+            mask.T,
+            imm.astype(float).T,
+            self.radii[safe].T,
+            self.radii[None, :],
+            np.repeat(self.p48[:, None], n, axis=1),
+        )
+        return np.asarray(u).T
 
 
 class _Team53:

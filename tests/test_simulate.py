@@ -148,7 +148,7 @@ def test_bad_scenarios_are_refused(tmp_path: Path) -> None:
     with pytest.raises(ScenarioError, match="outside the workspace"):
         simulate(scenario_from_dict(outside))
     with pytest.raises(ScenarioError, match="not implemented"):
-        simulate(load_scenario(resolve_scenario("fig4_10")))
+        simulate(load_scenario(resolve_scenario("fig4_14")))
 
 
 def test_min_gap() -> None:
@@ -188,3 +188,28 @@ def test_printed_theta_priority_collides_across_the_seam() -> None:
     assert again.events[0]["t"] == seam.events[0]["t"]  # replays exactly
     fixed = simulate(load_scenario(resolve_scenario("fig4_8")), t_final=320, record_every=20)
     assert not fixed.events and min(fixed.metrics["min_gap"]) > 0
+
+
+def test_law_48_without_immobile_neighbours_is_law_43() -> None:
+    from shapeverify.controllers import Law48
+
+    b, ws = bd.star(), bd.Workspace.of(50)
+    f43 = Law43(b, ws, K=3).team_function()
+    f48 = Law48(b, ws, K=3).team_function()
+    q, Qx, Qy = [28.0, -6.0], [30.0, 25.0, 27.0], [-4.0, -9.0, -2.0]
+    ph, th, mask, rj = [0.01, 0.02, 0.005], [6.1, 5.9, 6.2], [1, 1, 1], [1, 1, 1]
+    a = np.asarray(f43(q, Qx, Qy, ph, th, mask, rj, 1.0, [2, 2, 1])).ravel()
+    b0 = np.asarray(f48(q, Qx, Qy, ph, th, mask, [0, 0, 0], rj, 1.0, [2, 2, 1, 1])).ravel()
+    assert np.allclose(a, b0, rtol=1e-13)
+    b1 = np.asarray(f48(q, Qx, Qy, ph, th, mask, [1, 0, 0], rj, 1.0, [2, 2, 1, 1])).ravel()
+    assert np.all(np.isfinite(b1)) and not np.allclose(a, b1)
+
+
+def test_fig4_11_failed_robot_and_schedule() -> None:
+    sc = load_scenario(resolve_scenario("fig4_11"))
+    res = simulate(sc, record_every=10)
+    assert not res.events
+    assert np.allclose(res.traj[:, 3], res.traj[0, 3])  # the failed robot never moves
+    final = res.traj[-1, :3]
+    # after the switch at t = 60 the live robots end on the circle of radius 1 at (-2.5, 0)
+    assert np.allclose(np.hypot(final[:, 0] + 2.5, final[:, 1]), 1.0, atol=0.15)
