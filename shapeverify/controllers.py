@@ -362,7 +362,7 @@ def _law48(L: Law48) -> ca.Function:
             YJ: Qy[j],
             RI: ri,
             RJ: rj[j],
-            R0s: float(L.workspace.R0),
+            R0s: ca.SX(float(L.workspace.R0)),
         }
         cb = ca.vertcat(to_casadi(curl_beta[0], mp), to_casadi(curl_beta[1], mp))
         dj = to_casadi(d_sym, mp)

@@ -127,7 +127,7 @@ class _Team43:
         self.R = float(R)
         gain = float(sc.simulation.get("gain", 1.0))
         self.p = np.array([float(c.t1), float(c.t2), gain])
-        self._maps: dict[int, Any] = {}
+        self._maps: dict[Any, Any] = {}
 
     def rates(self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
         n = len(P)
@@ -407,7 +407,7 @@ class _Team53:
                         self.A[u, deg[u]] = w
                         deg[u] += 1
         self.amask = (self.A >= 0).astype(float)
-        self._maps: dict[int, Any] = {}
+        self._maps: dict[Any, Any] = {}
 
     def neighbours(self, P: np.ndarray) -> Any:
         return _neighbours(P, self.R, self.K)
