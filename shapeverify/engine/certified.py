@@ -32,7 +32,7 @@ import flint
 import sympy as sp
 
 from ..errors import ClaimError
-from .claims import RELATIONS, Claim
+from .claims import Sign
 
 Box = tuple[tuple[Fraction, Fraction], ...]
 DPS = 30
@@ -210,10 +210,13 @@ def _bad_sign(b: flint.arb, rel: str) -> bool:
 
 
 @dataclass
-class RegionSign(Claim):
-    """``expr rel 0`` on {x ∈ box : every constraint ≥ 0}, decided by interval B&B."""
+class RegionSign(Sign):
+    """``expr rel 0`` on {x ∈ box : every constraint ≥ 0}, decided by interval B&B.
 
-    expr: sp.Expr = sp.Integer(0)
+    A :class:`~shapeverify.engine.claims.Sign` claim whose domain is a box with
+    inequality constraints, so that it can be certified (not only sampled).
+    """
+
     rel: str = ">0"
     variables: tuple[sp.Symbol, ...] = ()
     box: tuple[tuple[object, object], ...] = ()
@@ -222,31 +225,16 @@ class RegionSign(Claim):
     min_width: float = 1e-6
     kind: ClassVar[str] = "region-sign"
 
-    def __post_init__(self) -> None:
-        self.expr = sp.S(self.expr)
-
     def check(self) -> None:
         super().check()
-        if self.rel not in RELATIONS:
-            raise ClaimError(f"claim {self.id}: relation must be one of {RELATIONS}")
         if len(self.variables) != len(self.box):
             raise ClaimError(f"claim {self.id}: one interval per variable is needed")
 
     def exprs(self) -> list[sp.Expr]:
         return [self.expr, *self.constraints]
 
-    def relation(self) -> sp.Basic | None:
-        cls = {
-            ">=0": sp.GreaterThan,
-            ">0": sp.StrictGreaterThan,
-            "<=0": sp.LessThan,
-            "<0": sp.StrictLessThan,
-        }[self.rel]
-        return cls(self.expr, 0, evaluate=False)
-
     def latex(self) -> str:
-        op = {">=0": r"\ge", ">0": ">", "<=0": r"\le", "<0": "<"}[self.rel]
-        return f"{sp.latex(self.expr)} {op} 0 \\text{{ on the region}}"
+        return super().latex() + r" \text{ on the region}"
 
     def root_box(self) -> Box:
         return tuple((Fraction(str(lo)), Fraction(str(hi))) for lo, hi in self.box)
