@@ -19,6 +19,7 @@ Functions (one robot each; ``.map(N)`` evaluates the team):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import sympy as sp
@@ -119,6 +120,73 @@ class Law43:
         return ca.Function("phi", [q], [phi], ["q"], ["phi"])
 
 
+@dataclass
+class _Syms:
+    """The CasADi inputs of one robot's first-order law (K neighbour slots)."""
+
+    K: int
+
+    def __post_init__(self) -> None:
+        K = self.K
+        self.q = ca.SX.sym("q", 2)
+        self.Qx, self.Qy = ca.SX.sym("Qx", K), ca.SX.sym("Qy", K)
+        self.phij, self.thj = ca.SX.sym("phij", K), ca.SX.sym("thj", K)
+        self.mask, self.rj = ca.SX.sym("mask", K), ca.SX.sym("rj", K)
+        self.imm = ca.SX.sym("imm", K)
+        self.ri = ca.SX.sym("ri")
+
+
+def _priority_part(
+    m: ShapeModel, S: _Syms, p1: int, circular: bool, shared: bool
+) -> dict[str, Any]:
+    """What Eqs. (4.3) and (4.8) share: ∇φ_i, ∇×ψ_i, φ_i, θ_i, the pair terms −1/d_ij^{p1}
+    and the sums N_i (φ_j < φ_i, Eq. (4.4)) and T_i (j ahead in θ, Eq. (4.5)).
+
+    ``shared``: the neighbours' φ_j, θ_j are inputs (team simulation) instead of being
+    recomputed from their positions (the self-contained form for code generation).
+    ``circular``: j is ahead when (θ_j − θ_i) mod 2π ∈ (0, π); otherwise θ ∈ [0, 2π) is
+    compared as numbers, as printed (wrong across θ = 0).
+    """
+    q = S.q
+    own = {X: q[0], Y: q[1]}
+    cx, cy = (float(c) for c in m.boundary.center)
+
+    def theta(x: ca.SX, y: ca.SX) -> ca.SX:
+        t = ca.atan2(y - cy, x - cx)
+        return ca.if_else(t < 0, t + 2 * ca.pi, t)
+
+    phi_i = to_casadi(m.phi, own)
+    th_i = theta(q[0], q[1])
+    term = pair_term(p1)
+    Ni: ca.SX = ca.SX(0)
+    Ti: ca.SX = ca.SX(0)
+    terms = []
+    for k in range(S.K):
+        if shared:
+            phi_j, th_j = S.phij[k], S.thj[k]
+        else:
+            phi_j = to_casadi(m.phi, {X: S.Qx[k], Y: S.Qy[k]})
+            th_j = theta(S.Qx[k], S.Qy[k])
+        tk = to_casadi(term, {XI: q[0], YI: q[1], XJ: S.Qx[k], YJ: S.Qy[k], RI: S.ri, RJ: S.rj[k]})
+        terms.append(tk)
+        Ni = Ni + S.mask[k] * ca.if_else(phi_j < phi_i, tk, 0)
+        if circular:
+            dth = ca.fmod(th_j - th_i + 4 * ca.pi, 2 * ca.pi)
+            ahead = ca.logic_and(dth > 0, dth < ca.pi)
+        else:
+            ahead = th_j > th_i
+        Ti = Ti + S.mask[k] * ca.if_else(ahead, tk, 0)
+    return {
+        "gphi": to_casadi(m.grad_phi(), own),
+        "cpsi": to_casadi(m.curl_psi(), own),
+        "phi_i": phi_i,
+        "th_i": th_i,
+        "terms": terms,
+        "N": Ni,
+        "T": Ti,
+    }
+
+
 def _law43(
     boundary: Boundary,
     ws: Workspace,
@@ -130,58 +198,26 @@ def _law43(
     circular: bool = False,
 ) -> ca.Function:
     m = ShapeModel(boundary, ws)
-    q = ca.SX.sym("q", 2)
-    Qx, Qy = ca.SX.sym("Qx", K), ca.SX.sym("Qy", K)
-    mask, rj = ca.SX.sym("mask", K), ca.SX.sym("rj", K)
-    ri = ca.SX.sym("ri")
+    S = _Syms(K)
     p = ca.SX.sym("p", 3)  # t1, t2, gain
-    own = {X: q[0], Y: q[1]}
-    gphi = to_casadi(m.grad_phi(), own)
-    cpsi = to_casadi(m.curl_psi(), own)
-    phi_sym = m.phi
-    cx, cy = (float(c) for c in boundary.center)
-
-    def theta(x: ca.SX, y: ca.SX) -> ca.SX:
-        t = ca.atan2(y - cy, x - cx)
-        return ca.if_else(t < 0, t + 2 * ca.pi, t)
-
-    phi_i = to_casadi(phi_sym, own)
-    th_i = theta(q[0], q[1])
-    term = pair_term(p1)
-    Ni: ca.SX = ca.SX(0)
-    Ti: ca.SX = ca.SX(0)
-    phij, thj = ca.SX.sym("phij", K), ca.SX.sym("thj", K)
-    for k in range(K):
-        if shared:
-            phi_j, th_j = phij[k], thj[k]
-        else:
-            phi_j = to_casadi(phi_sym, {X: Qx[k], Y: Qy[k]})
-            th_j = theta(Qx[k], Qy[k])
-        tk = to_casadi(term, {XI: q[0], YI: q[1], XJ: Qx[k], YJ: Qy[k], RI: ri, RJ: rj[k]})
-        Ni = Ni + mask[k] * ca.if_else(phi_j < phi_i, tk, 0)
-        if circular:  # j is ahead when (θ_j − θ_i) mod 2π lies in (0, π)
-            dth = ca.fmod(th_j - th_i + 4 * ca.pi, 2 * ca.pi)
-            ahead = ca.logic_and(dth > 0, dth < ca.pi)
-        else:  # as printed: θ ∈ [0, 2π) compared as numbers (wrong across θ = 0)
-            ahead = th_j > th_i
-        Ti = Ti + mask[k] * ca.if_else(ahead, tk, 0)
+    part = _priority_part(m, S, p1, circular, shared)
     sig = sigma_minus(W, T1, T2, corrected=(sigma == "corrected"))
-    fN = to_casadi(sig, {W: Ni, T1: p[0], T2: p[1]})
-    gT = to_casadi(sig, {W: Ti, T1: p[0], T2: p[1]})
+    fN = to_casadi(sig, {W: part["N"], T1: p[0], T2: p[1]})
+    gT = to_casadi(sig, {W: part["T"], T1: p[0], T2: p[1]})
     sign = 1.0 if clockwise else -1.0
-    u = p[2] * (-gphi * fN + sign * cpsi * gT)
+    u = p[2] * (-part["gphi"] * fN + sign * part["cpsi"] * gT)
     if shared:
         return ca.Function(
             "law_43_team",
-            [q, Qx, Qy, phij, thj, mask, rj, ri, p],
+            [S.q, S.Qx, S.Qy, S.phij, S.thj, S.mask, S.rj, S.ri, p],
             [u],
             ["q", "Qx", "Qy", "phij", "thj", "mask", "rj", "ri", "p"],
             ["u"],
         )
     return ca.Function(
         "law_43",
-        [q, Qx, Qy, mask, rj, ri, p],
-        [u, Ni, Ti],
+        [S.q, S.Qx, S.Qy, S.mask, S.rj, S.ri, p],
+        [u, part["N"], part["T"]],
         ["q", "Qx", "Qy", "mask", "rj", "ri", "p"],
         ["u", "N", "T"],
     )
@@ -300,21 +336,11 @@ def _law48(L: Law48) -> ca.Function:
     from .navigation import sigma_plus
 
     m = ShapeModel(L.boundary, L.workspace)
-    K = L.K
-    q = ca.SX.sym("q", 2)
-    Qx, Qy = ca.SX.sym("Qx", K), ca.SX.sym("Qy", K)
-    phij, thj = ca.SX.sym("phij", K), ca.SX.sym("thj", K)
-    mask, imm, rj = ca.SX.sym("mask", K), ca.SX.sym("imm", K), ca.SX.sym("rj", K)
-    ri = ca.SX.sym("ri")
+    S = _Syms(L.K)
     p = ca.SX.sym("p", 4)  # t1, t2, gain, p2
-    own = {X: q[0], Y: q[1]}
-    gphi = to_casadi(m.grad_phi(), own)
-    cpsi = to_casadi(m.curl_psi(), own)
-    phi_i = to_casadi(m.phi, own)
-    cx, cy = (float(c) for c in L.boundary.center)
-    t = ca.atan2(q[1] - cy, q[0] - cx)
-    th_i = ca.if_else(t < 0, t + 2 * ca.pi, t)
-    term = pair_term(L.p1)
+    part = _priority_part(m, S, L.p1, L.theta_order == "circular", shared=True)
+    q, terms = S.q, part["terms"]
+    phi_i, th_i = part["phi_i"], part["th_i"]
     d_sym = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2) - (RI + RJ)
     beta = beta_obstacle(L.beta == "literal")
     curl_beta = [sp.diff(beta, YI), -sp.diff(beta, XI)]
@@ -328,49 +354,34 @@ def _law48(L: Law48) -> ca.Function:
     def s_plus(w: ca.SX) -> ca.SX:
         return to_casadi(sigp, {W: w, T1: p[0], T2: p[1]})
 
-    terms, ahead = [], []
-    Ni: ca.SX = ca.SX(0)
-    Ti: ca.SX = ca.SX(0)
-    for k in range(K):
-        mp = {XI: q[0], YI: q[1], XJ: Qx[k], YJ: Qy[k], RI: ri, RJ: rj[k]}
-        tk = to_casadi(term, mp)
-        terms.append(tk)
-        if L.theta_order == "circular":
-            dth = ca.fmod(thj[k] - th_i + 4 * ca.pi, 2 * ca.pi)
-            a = ca.logic_and(dth > 0, dth < ca.pi)
-        else:
-            a = thj[k] > th_i
-        ahead.append(a)
-        Ni = Ni + mask[k] * ca.if_else(phij[k] < phi_i, tk, 0)
-        Ti = Ti + mask[k] * ca.if_else(a, tk, 0)
-    fN, gT = s_minus(Ni), s_minus(Ti)
-    u = p[2] * (-gphi * fN - cpsi * gT)
-    for j in range(K):  # vorticity around each immobile neighbour j
+    fN, gT = s_minus(part["N"]), s_minus(part["T"])
+    u = p[2] * (-part["gphi"] * fN - part["cpsi"] * gT)
+    for j in range(L.K):  # vorticity around each immobile neighbour j
         Nbar: ca.SX = ca.SX(0)
-        for k in range(K):
+        for k in range(L.K):
             if k == j:
                 continue
             tk = terms[k] if L.nbar == "corrected" else terms[j]  # printed: d_ij for every k
-            Nbar = Nbar + mask[k] * ca.if_else(phij[k] > phi_i, tk, 0)
-        phi_ij = phi_i - phij[j]
-        th_ij = th_i - thj[j]
+            Nbar = Nbar + S.mask[k] * ca.if_else(S.phij[k] > phi_i, tk, 0)
+        phi_ij = phi_i - S.phij[j]
+        th_ij = th_i - S.thj[j]
         h = s_minus(Nbar) * s_minus(phi_ij) - fN * s_plus(th_ij) * s_plus(phi_ij)
         mp = {
             XI: q[0],
             YI: q[1],
-            XJ: Qx[j],
-            YJ: Qy[j],
-            RI: ri,
-            RJ: rj[j],
+            XJ: S.Qx[j],
+            YJ: S.Qy[j],
+            RI: S.ri,
+            RJ: S.rj[j],
             R0s: ca.SX(float(L.workspace.R0)),
         }
         cb = ca.vertcat(to_casadi(curl_beta[0], mp), to_casadi(curl_beta[1], mp))
         dj = to_casadi(d_sym, mp)
         # if_else, not a product with the mask: an empty slot may be NaN and 0·NaN = NaN
-        u = u - ca.if_else(mask[j] * imm[j] > 0, p[2] * cb / ca.power(dj, p[3]) * h, 0)
+        u = u - ca.if_else(S.mask[j] * S.imm[j] > 0, p[2] * cb / ca.power(dj, p[3]) * h, 0)
     return ca.Function(
         "law_48_team",
-        [q, Qx, Qy, phij, thj, mask, imm, rj, ri, p],
+        [S.q, S.Qx, S.Qy, S.phij, S.thj, S.mask, S.imm, S.rj, S.ri, p],
         [u],
         ["q", "Qx", "Qy", "phij", "thj", "mask", "imm", "rj", "ri", "p"],
         ["u"],
