@@ -141,10 +141,6 @@ def order_tour(
     return tour
 
 
-def _path_cost(C: np.ndarray, t: list[int]) -> float:
-    return float(sum(C[a, b] for a, b in zip(t, t[1:], strict=False)))
-
-
 def _ortools(M: np.ndarray, time_limit: float, seed: int) -> list[int]:
     from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 

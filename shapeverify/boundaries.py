@@ -271,13 +271,3 @@ def check_inside_workspace(boundary: Boundary, ws: Workspace, n: int = 720) -> f
             f"(by {-margin:.3g}); enlarge R0"
         )
     return margin
-
-
-def substitute_point(expr: sp.Expr, point: Mapping[sp.Symbol, object]) -> sp.Expr:
-    """Substitute exact values for symbols (helper for tests and reports)."""
-    return expr.subs(
-        {
-            k: _exact(v) if not isinstance(v, sp.Expr) else v  # type: ignore[arg-type]
-            for k, v in point.items()
-        }
-    )

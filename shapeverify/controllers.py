@@ -114,11 +114,6 @@ class Law43:
             _CACHE[key] = ca.Function("phi_theta", [q], [phi, ca.if_else(t < 0, t + 2 * ca.pi, t)])
         return _CACHE[key]
 
-    def phi_function(self) -> ca.Function:
-        q = ca.SX.sym("q", 2)
-        phi = to_casadi(self.model.phi, {X: q[0], Y: q[1]})
-        return ca.Function("phi", [q], [phi], ["q"], ["phi"])
-
 
 @dataclass
 class _Syms:

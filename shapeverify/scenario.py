@@ -46,7 +46,6 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import sympy as sp
 from pydantic import (
     AfterValidator,
     BaseModel,
@@ -438,8 +437,3 @@ def resolve_scenario(name_or_path: str) -> Path:
         f"'{name_or_path}' is neither a file nor a shipped scenario; "
         f"shipped: {', '.join(shipped_scenarios())}"
     )
-
-
-def exact_parameter(v: Number, what: str) -> sp.Expr:
-    """An exact sympy value of a scenario number (for symbolic work)."""
-    return parse_exact(v, what=what)

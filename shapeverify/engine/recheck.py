@@ -23,7 +23,7 @@ from .arb_eval import ball_str, certain_sign, enclose
 from .claims import PSD, Claim, Identity, Limit, Sign, ZeroSet
 from .domain import rationalize
 from .rewrite import apply
-from .search import _exact_zero, at_point, instantiate
+from .search import _exact_zero, at_point, instantiate, sign_violates
 from .strategies import (
     compute_limit,
     limits_differ,
@@ -107,7 +107,7 @@ def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool
             return False, "re-derivation of the sign proof differs"
         for pt in _sample_exact(claim, 3, seed):
             s = certain_sign(at_point(instantiate(claim, claim.expr, _members(claim, seed)), pt))
-            bad = {">=0": s == -1, ">0": s == -1, "<=0": s == 1, "<0": s == 1}[claim.rel]
+            bad = sign_violates(s, claim.rel)
             if bad:
                 return False, f"sanity check failed at {pt}"
         return True, "sign proof re-derived identically; no sampled exact point contradicts it"
@@ -198,7 +198,7 @@ def recheck_counterexample(claim: Claim, cex: Counterexample) -> tuple[bool, str
     s = certain_sign(val, 100)
     if isinstance(claim, Identity):
         return s != 0, f"value enclosed at 100 digits: {ball_str(val, 40)} (≠ 0)"
-    bad = {">=0": s == -1, ">0": s == -1, "<=0": s == 1, "<0": s == 1}[claim.rel]
+    bad = sign_violates(s, claim.rel)
     return bad, f"value enclosed at 100 digits: {ball_str(val, 40)}"
 
 

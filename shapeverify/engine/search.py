@@ -28,7 +28,7 @@ from scipy.optimize import minimize
 from .arb_eval import ball_str, certain_sign
 from .claims import PSD, Claim, Identity, Sign
 from .domain import rationalize
-from .verdict import Counterexample, short
+from .verdict import Counterexample
 
 
 @dataclass
@@ -69,6 +69,11 @@ def _exact_confirms(kind: str, rel: str, value: sp.Expr) -> bool:
     s = certain_sign(value)
     if kind == "identity":
         return s != 0
+    return sign_violates(s, rel)
+
+
+def sign_violates(s: int, rel: str) -> bool:
+    """A rigorous sign s (+1 / −1 / 0 = undecided) contradicts ``expr rel 0``."""
     return {">=0": s == -1, ">0": s == -1, "<=0": s == 1, "<0": s == 1}[rel]
 
 
@@ -295,7 +300,3 @@ def describe(stats: SearchStats) -> str:
         f"{stats.candidates} candidate(s) checked exactly; worst float violation "
         f"{stats.worst:.3g}"
     )
-
-
-def value_text(e: sp.Expr) -> str:
-    return ball_str(e) if not e.free_symbols else short(e)

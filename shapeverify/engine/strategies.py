@@ -104,8 +104,6 @@ def prove_identity_split(claim: Identity) -> Derivation | None:
 
 # -- signs -------------------------------------------------------------------------------
 
-_SIGN_NAMES = {1: "positive", 0: "nonnegative"}
-
 
 def abstract_atoms(e: sp.Expr, functions: Sequence[FunctionSpec] = ()) -> tuple[sp.Expr, list[str]]:
     """Replace exp(a) and positive radicals by fresh signed symbols (a sound over-approximation).
