@@ -79,6 +79,11 @@ def to_casadi(expr: sp.Expr, mapping: Mapping[sp.Symbol, Any]) -> Any:
                 if n < 0:
                     return 1.0 / ca.constpow(tr(b), -n)
                 return ca.constpow(tr(b), n)
+            if x.is_Rational and x.q == 2:  # b^(p/2) = sqrt(b)^p: no pow() call
+                n = abs(int(x.p))
+                root = ca.sqrt(tr(b))
+                val = root if n == 1 else ca.constpow(root, n)
+                return 1.0 / val if x < 0 else val
             if x.is_Number:
                 return ca.power(tr(b), float(x))
             return ca.power(tr(b), tr(x))

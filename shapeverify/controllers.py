@@ -39,15 +39,21 @@ DELTA = sp.Symbol("Delta", positive=True)
 _CACHE: dict[tuple, ca.Function] = {}
 
 
-def pair_term(p1: int) -> sp.Expr:
-    """−1/d_ij^{p1} with d_ij = ‖q_i − q_j‖ − (r_i + r_j) (Eqs. (4.4)–(4.5))."""
-    d = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2) - (RI + RJ)
-    return -1 / d**p1
+def distance() -> sp.Expr:
+    """d_ij = ‖q_i − q_j‖ − (r_i + r_j) (Sec. 4.2.3)."""
+    return sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2) - (RI + RJ)
 
 
-def potential(kind: str, k: int) -> sp.Expr:
-    """g_ij of Eq. (5.4) (``"5.4"``: 1/r^k) or Eq. (5.5) (``"5.5"``: 1/(Δ − r)^k)."""
-    r = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2)
+def pair_term(p1: int, d: sp.Expr | None = None) -> sp.Expr:
+    """−1/d_ij^{p1} (Eqs. (4.4)–(4.5)); ``d`` defaults to :func:`distance`."""
+    return -1 / (distance() if d is None else d) ** p1
+
+
+def potential(kind: str, k: int, r: sp.Expr | None = None) -> sp.Expr:
+    """g_ij of Eq. (5.4) (``"5.4"``: 1/r^k) or Eq. (5.5) (``"5.5"``: 1/(Δ − r)^k), with
+    r = ‖q_i − q_j‖ unless given."""
+    if r is None:
+        r = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2)
     return 1 / r**k if kind == "5.4" else 1 / (DELTA - r) ** k
 
 
@@ -280,14 +286,22 @@ def _law53(
     )
 
 
+def beta0_obstacle(literal: bool) -> sp.Expr:
+    """β0 of Eq. (4.8)'s β_j: R0² − ‖q_i‖² as printed (``literal``) or R0² − ‖q_j‖²."""
+    R0s = sp.Symbol("R_0", positive=True)
+    return R0s**2 - (XI**2 + YI**2 if literal else XJ**2 + YJ**2)
+
+
+def beta_of(d: sp.Expr, b0: sp.Expr) -> sp.Expr:
+    """β_j = d_ij/√(d_ij² + β0) of Eq. (4.8) in terms of d_ij and β0."""
+    return d / sp.sqrt(d**2 + b0)
+
+
 def beta_obstacle(literal: bool) -> sp.Expr:
     """β_j = d_ij/√(d_ij² + β0) of Eq. (4.8); β0 = R0² − ‖q_i‖² as printed (``literal``) or
     R0² − ‖q_j‖² (β0 at the immobile robot, the corrected form of the ledger's
     4.3.1/vorticity-perpendicular)."""
-    d = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2) - (RI + RJ)
-    R0s = sp.Symbol("R_0", positive=True)
-    b0 = R0s**2 - (XI**2 + YI**2 if literal else XJ**2 + YJ**2)
-    return d / sp.sqrt(d**2 + b0)
+    return beta_of(distance(), beta0_obstacle(literal))
 
 
 @dataclass(frozen=True)

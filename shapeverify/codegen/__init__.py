@@ -1,0 +1,1 @@
+"""C code generation of the per-robot controllers (issue: embedded C)."""

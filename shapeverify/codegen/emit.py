@@ -1,0 +1,222 @@
+"""Write the C library of one scenario's controller: header, source, harness, vectors, build files.
+
+Entry point: :func:`generate`.  The kernels come from :mod:`.kernels` (translated from the
+sympy model), are printed by :mod:`.cprinter`, and composed by the templates in
+``shapeverify/templates/c``; the golden vectors by :mod:`.golden`.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from jinja2 import Environment, PackageLoader, StrictUndefined
+
+from .. import __version__
+from ..errors import ScenarioError
+from ..scenario import Scenario
+from .cprinter import Precision, print_function, used_math
+from .golden import Golden, make_golden
+from .kernels import D_MIN, R_MIN, KernelSet, kernels_43, kernels_48, kernels_53
+
+LAW_TITLES = {
+    "4.3": "Eq. (4.3): shape navigation with priority-modulated speeds",
+    "4.8": "Eq. (4.8): Eq. (4.3) plus vorticity around immobile robots",
+    "5.3": "Eq. (5.3): second-order pattern generation with damping",
+}
+STEP_TITLES = {"euler": "explicit Euler", "rk4": "classical Runge-Kutta (RK4)"}
+_TEMPLATES = Path(__file__).resolve().parent.parent / "templates" / "c"
+
+
+@dataclass
+class Generated:
+    """What :func:`generate` wrote."""
+
+    out_dir: Path
+    name: str
+    precision: str
+    K: int
+    step: str | None
+    target: str
+    kernelset: KernelSet
+    golden: Golden
+    files: list[Path] = field(default_factory=list)
+    math: list[str] = field(default_factory=list)
+
+    @property
+    def prefix(self) -> str:
+        return self.name.upper()
+
+
+def c_identifier(name: str) -> str:
+    """A C identifier for a scenario name (``fig4_9`` → ``fig4_9``, ``my-run`` → ``my_run``)."""
+    ident = re.sub(r"[^0-9A-Za-z_]", "_", name).lower()
+    if not ident or ident[0].isdigit():
+        ident = "sv_" + ident
+    return ident
+
+
+def kernels_for(sc: Scenario) -> KernelSet:
+    """The kernel set of a scenario's controller (parameters defaulting to the scenario's)."""
+    c = sc.controller
+    b, ws = sc.build_boundary(), sc.build_workspace()
+    gain = float(sc.simulation.get("gain", 1.0))
+    if c.law == "4.3":
+        return kernels_43(
+            b,
+            ws,
+            p1=c.p1,
+            sigma=c.sigma,
+            clockwise=c.clockwise,
+            theta_order=c.theta_order,
+            t1=float(c.t1),
+            t2=float(c.t2),
+            gain=gain,
+            radius=float(sc.robots.radius),
+        )
+    if c.law == "4.8":
+        return kernels_48(
+            b,
+            ws,
+            p1=c.p1,
+            sigma=c.sigma,
+            theta_order=c.theta_order,
+            beta=c.beta,
+            nbar=c.nbar,
+            t1=float(c.t1),
+            t2=float(c.t2),
+            gain=gain,
+            p2=float(c.p2),
+            radius=float(sc.robots.radius),
+        )
+    if c.law == "5.3":
+        return kernels_53(
+            b,
+            ws,
+            k1=c.k1,
+            k2=c.k2,
+            repulsive=c.interaction in ("5.4", "sum"),
+            attractive=c.interaction in ("5.5", "sum"),
+            c=float(c.c),
+            Delta=float(c.Delta),
+        )
+    raise ScenarioError(
+        f"scenario {sc.meta.name!r}: law {c.law!r} has no C code generator yet; "
+        "use a scenario with law 4.3, 4.8 or 5.3"
+    )
+
+
+def generate(
+    sc: Scenario,
+    out_dir: str | Path,
+    *,
+    precision: str = "double",
+    K: int = 8,
+    step: str | None = None,
+    target: str = "host",
+    seed: int = 20261212,
+    name: str | None = None,
+) -> Generated:
+    """Write the library of ``sc``'s controller into ``out_dir`` (created if missing)."""
+    if precision not in ("float", "double"):
+        raise ScenarioError(f"precision must be 'float' or 'double', got {precision!r}")
+    if not 1 <= K <= 1024:
+        raise ScenarioError(f"--max-neighbors must be between 1 and 1024, got {K}")
+    if step not in (None, "euler", "rk4"):
+        raise ScenarioError(f"--with-step must be 'euler' or 'rk4', got {step!r}")
+    if target not in ("host", "cortex-m4f"):
+        raise ScenarioError(f"--target must be 'host' or 'cortex-m4f', got {target!r}")
+    ident = c_identifier(name or sc.meta.name)
+    ks = kernels_for(sc)
+    prec = Precision(precision)
+    kernels = [
+        print_function(f, f"{ident}_k_{k}", prec, doc=ks.docs.get(k, k))
+        for k, f in ks.kernels.items()
+    ]
+    math = sorted(set().union(*(used_math(k, prec) for k in kernels)))
+    golden = make_golden(sc, ks, K, precision, step, seed)
+    out = Path(out_dir)
+    (out / "test").mkdir(parents=True, exist_ok=True)
+    env = Environment(
+        loader=PackageLoader("shapeverify", "templates/c"),
+        undefined=StrictUndefined,
+        keep_trailing_newline=True,
+        autoescape=False,
+    )
+    bits = ("uint32_t", 8) if precision == "float" else ("uint64_t", 16)
+    ctx = {
+        "name": ident,
+        "P": ident.upper(),
+        "scenario": sc.meta.name,
+        "version": __version__,
+        "law": ks.law,
+        "law_title": LAW_TITLES[ks.law],
+        "precision": precision,
+        "real": prec.ctype,
+        "K": K,
+        "order": ks.order,
+        "R0": float(sc.build_workspace().R0),
+        "center": [float(c) for c in sc.build_boundary().center],
+        "d_min": prec.literal(D_MIN),
+        "r_min": prec.literal(R_MIN),
+        "params": ks.params,
+        "param_defaults": ", ".join(prec.literal(p.default) for p in ks.params),
+        "step": step,
+        "step_title": STEP_TITLES.get(step or "", ""),
+        "step_doc": "Eq. (4.1): dq/dt = u; vx, vy receive u at the start of the step"
+        if ks.order == 1
+        else "Eq. (5.1): dq/dt = v, dv/dt = u",
+        "kernels": kernels,
+        "kernel_docs": ks.docs,
+        "zero": prec.literal(0.0),
+        "two": prec.literal(2.0),
+        "six": prec.literal(6.0),
+        "nbar_literal": ks.options.get("nbar") == "literal",
+        "repulsive": bool(ks.options.get("repulsive")),
+        "attractive": bool(ks.options.get("attractive")),
+        "math": math,
+        "bits_type": bits[0],
+        "hex_digits": bits[1],
+        "n_cases": len(golden.cases),
+        "cases": golden.c_rows(prec, K),
+    }
+    files = {
+        f"{ident}.h": "controller.h.j2",
+        f"{ident}.c": "controller.c.j2",
+        f"test/{ident}_harness.c": "harness.c.j2",
+        f"test/{ident}_vectors.h": "vectors.h.j2",
+        f"test/{ident}_vectors.c": "vectors.c.j2",
+        "test/footprint_main.c": "footprint_main.c.j2",
+        "CMakeLists.txt": "CMakeLists.txt.j2",
+        "README.md": "README.md.j2",
+    }
+    written: list[Path] = []
+    for rel, tpl in files.items():
+        text = env.get_template(tpl).render(**ctx)
+        path = out / rel
+        path.write_text(text)
+        written.append(path)
+    (out / "target").mkdir(exist_ok=True)
+    for fname in ("startup_mps2.c", "mps2_an386.ld", "toolchain-cortex-m4f.cmake"):
+        shutil.copyfile(_TEMPLATES / fname, out / "target" / fname)
+        written.append(out / "target" / fname)
+    meta = {
+        "generator": f"shapeverify {__version__}",
+        "scenario": sc.meta.name,
+        "name": ident,
+        "law": ks.law,
+        "precision": precision,
+        "K": K,
+        "step": step,
+        "target": target,
+        "seed": seed,
+        "options": {k: v for k, v in ks.options.items()},
+        "math": math,
+        "saturation": {"D_MIN": D_MIN, "R_MIN": R_MIN},
+    }
+    (out / "golden.json").write_text(json.dumps({"meta": meta, **golden.to_json()}, indent=1))
+    written.append(out / "golden.json")
+    return Generated(out, ident, precision, K, step, target, ks, golden, written, math)

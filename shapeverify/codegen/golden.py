@@ -1,0 +1,334 @@
+"""Golden vectors: seeded states (generic and edge cases) and the CasADi outputs for them.
+
+Inputs are rounded to the library's precision first, so that C and CasADi see the same
+numbers; the expected outputs are the CasADi (double) evaluation of
+:meth:`KernelSet.reference` (and :meth:`KernelSet.step_reference`) at those inputs.
+
+Comparison metric (:func:`compare`): per case, e = ‖y_C − y_ref‖∞ / max(‖y_ref‖∞, floor),
+with y the output vector (u, or the stepped state) and ``floor`` = 1e-12 (double) or 1e-6
+(float) in the output's units, so that outputs that vanish compare absolutely.
+
+Double: e ≤ 1e-12 on every case.  Float: the law itself can amplify single-precision
+rounding (σ₋ of Σ −1/d^{p1} near contact, φ_j < φ_i ties, the centre), so each case also
+records its *sensitivity* s: the largest relative change of the double reference when
+every input is perturbed by up to one single-precision ulp (2^-23 · max(|x|, 1), 8 seeded
+draws).  A float case passes when e ≤ max(1e-5, 10 s); cases with s > 1e-3 are
+ill-conditioned (a priority tie or the degenerate centre): their outputs must be finite
+and their return codes right, but they are not compared.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import ShapeverifyError
+from ..scenario import Scenario
+from .cprinter import Precision
+from .kernels import KernelSet
+
+VALID, IMMOBILE, LINKED = 1, 2, 4
+TOL = {"double": 1e-12, "float": 1e-5}
+FLOOR = {"double": 1e-12, "float": 1e-6}
+
+
+@dataclass
+class Case:
+    label: str
+    p: list[float]
+    s: list[float]
+    nb: list[tuple[float, float, float, int]]  # x, y, radius, flags (len ≤ K)
+    n: int
+    dt: float
+    rc: int = 0
+    u: list[float] = field(default_factory=list)
+    step: list[float] = field(default_factory=list)
+    sensitivity: float = 0.0
+
+
+@dataclass
+class Golden:
+    cases: list[Case]
+    precision: str
+    seed: int
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "precision": self.precision,
+            "seed": self.seed,
+            "metric": "max-norm error / max(max-norm of reference, floor)",
+            "tolerance": TOL[self.precision],
+            "floor": FLOOR[self.precision],
+            "cases": [c.__dict__ for c in self.cases],
+        }
+
+    def c_rows(self, prec: Precision, K: int) -> list[dict[str, str]]:
+        rows = []
+        for c in self.cases:
+            nb = list(c.nb) + [(0.0, 0.0, 0.0, 0)] * (K - len(c.nb))
+            rows.append(
+                {
+                    "label": c.label,
+                    "p": ", ".join(prec.literal(v) for v in c.p),
+                    "s": ", ".join(prec.literal(v) for v in c.s),
+                    "nb": ", ".join(
+                        "{ %s, %s, %s, %du }"
+                        % (prec.literal(x), prec.literal(y), prec.literal(r), f)
+                        for x, y, r, f in nb
+                    ),
+                    "n": str(c.n),
+                    "dt": prec.literal(c.dt),
+                }
+            )
+        return rows
+
+
+def _round(v: Any, precision: str) -> Any:
+    a = np.asarray(v, dtype=float)
+    return a.astype(np.float32).astype(float) if precision == "float" else a
+
+
+def _boundary_point(sc: Scenario, angle: float) -> tuple[float, float]:
+    """A point of ∂S on the ray from the centre at ``angle`` (bisection on γ)."""
+    b = sc.build_boundary()
+    g = b.gamma_numeric()
+    cx, cy = (float(c) for c in b.center)
+    d = np.array([math.cos(angle), math.sin(angle)])
+    lo, hi = 1e-6, float(sc.build_workspace().R0)
+    if not (g(cx + lo * d[0], cy + lo * d[1]) < 0 < g(cx + hi * d[0], cy + hi * d[1])):
+        return cx + 0.5 * hi * d[0], cy + 0.5 * hi * d[1]
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if g(cx + mid * d[0], cy + mid * d[1]) < 0:
+            lo = mid
+        else:
+            hi = mid
+    r = 0.5 * (lo + hi)
+    return float(cx + r * d[0]), float(cy + r * d[1])
+
+
+def make_golden(
+    sc: Scenario, ks: KernelSet, K: int, precision: str, step: str | None, seed: int
+) -> Golden:
+    """Seeded golden cases for the scenario's law, with the reference outputs filled in."""
+    rng = np.random.default_rng(seed)
+    ws = sc.build_workspace()
+    R0 = float(ws.R0)
+    cx, cy = (float(c) for c in sc.build_boundary().center)
+    r_own = float(sc.robots.radius)
+    rng_R = float(
+        sc.robots.influence_range
+        or sc.robots.sensing_range
+        or (4 * r_own if ks.order == 1 else 2 * float(sc.controller.Delta))
+    )
+    p0 = [prm.default for prm in ks.params]
+    dt = float(sc.simulation.get("dt", 0.01)) / 10
+    second = ks.order == 2
+    attractive = bool(ks.options.get("attractive"))
+
+    def flags(kind: str) -> int:
+        f = VALID
+        if ks.law == "4.8" and rng.random() < 0.4:
+            f |= IMMOBILE
+        if attractive and rng.random() < 0.5:
+            f |= LINKED
+        if kind == "holes" and rng.random() < 0.3:
+            f = 0
+        return f
+
+    def around(q: np.ndarray, m: int, kind: str = "") -> list[tuple[float, float, float, int]]:
+        out = []
+        for _ in range(m):
+            ang = rng.uniform(0, 2 * math.pi)
+            dist = rng.uniform(2 * r_own + 0.05, max(rng_R, 2 * r_own + 0.1))
+            out.append(
+                (q[0] + dist * math.cos(ang), q[1] + dist * math.sin(ang), r_own, flags(kind))
+            )
+        return out
+
+    def vel() -> list[float]:
+        return list(rng.normal(0, 1, 2)) if second else [0.0, 0.0]
+
+    def rand_q(rmax: float = 0.95) -> np.ndarray:
+        r = R0 * math.sqrt(rng.uniform(0.01, rmax**2))
+        a = rng.uniform(0, 2 * math.pi)
+        return np.array([r * math.cos(a), r * math.sin(a)])
+
+    cases: list[Case] = []
+
+    def add(label: str, q: Any, nb: list, n: int | None = None, p: list[float] | None = None) -> None:
+        cases.append(
+            Case(label, list(p or p0), [float(q[0]), float(q[1]), *vel()], nb, len(nb) if n is None else n, dt)
+        )
+
+    for i in range(3):
+        add(f"no neighbours #{i}", rand_q(), [])
+    for i in range(40):
+        q = rand_q()
+        add(f"generic #{i}", q, around(q, int(rng.integers(1, K + 1))))
+    for i in range(10):
+        q = rand_q()
+        add(f"full buffer with holes #{i}", q, around(q, K, "holes"))
+    for i in range(6):
+        q = rand_q()
+        add(f"other parameters #{i}", q, around(q, int(rng.integers(1, K + 1))),
+            p=[v * float(rng.uniform(0.5, 2.0)) for v in p0])  # fmt: skip
+    for i in range(4):
+        q = rand_q()
+        a = rng.uniform(0, 2 * math.pi)
+        rr = 2 * r_own
+        nb = [(q[0] + rr * math.cos(a), q[1] + rr * math.sin(a), r_own, flags(""))]
+        add(f"contact d_ij = 0 #{i}", q, nb + around(q, min(2, K - 1)))
+    for i in range(4):
+        q = rand_q()
+        a = rng.uniform(0, 2 * math.pi)
+        rr = 0.5 * r_own if i < 3 else 0.0
+        nb = [(q[0] + rr * math.cos(a), q[1] + rr * math.sin(a), r_own, flags(""))]
+        add(f"overlapped disks #{i}" if i < 3 else "coincident neighbour", q, nb)
+    add("at the centre", (cx, cy), [])
+    add("at the centre with neighbours", (cx, cy), around(np.array([cx, cy]), min(3, K)))
+    add("near the centre", (cx + 1e-5, cy - 2e-5), [])
+    for i in range(3):
+        a = rng.uniform(0, 2 * math.pi)
+        q = np.array([R0 * math.cos(a), R0 * math.sin(a)])
+        add(f"on the workspace boundary #{i}", q, around(q, min(2, K)))
+    add("outside the workspace", (1.3 * R0, 0.2 * R0), [])
+    for i in range(4):
+        q = np.array(_boundary_point(sc, rng.uniform(0, 2 * math.pi)))
+        add(f"on the boundary of S #{i}", q, around(q, min(3, K)))
+    add("angle seam: neighbour across theta = 0", (cx + 0.3 * R0, cy + 0.01),
+        [(cx + 0.3 * R0 + 0.2, cy - 2.5 * r_own, r_own, VALID)])  # fmt: skip
+    add("n out of range (n = K + 1)", rand_q(), [], n=K + 1)
+    add("n out of range (n = -1)", rand_q(), [], n=-1)
+    _evaluate(cases, ks, K, precision, step, seed)
+    return Golden(cases, precision, seed)
+
+
+def _sensitivity(ref: Any, stp: Any, args: tuple, c: Case, rng: np.random.Generator) -> float:
+    """Largest relative output change under one-ulp (single) perturbations of the inputs."""
+    floor = FLOOR["float"]
+    worst = 0.0
+    for _ in range(8):
+        pert = []
+        for k, a in enumerate(args):
+            if k == 4:  # flags are not perturbed
+                pert.append(a)
+                continue
+            d = rng.uniform(-1, 1, a.shape) * 2.0**-23 * np.maximum(np.abs(a), 1.0)
+            pert.append(a + d)
+        u = np.asarray(ref(*pert)).ravel()
+        worst = max(worst, _relerr(list(u), c.u, floor))
+        if stp is not None:
+            z = np.asarray(stp(*pert, c.dt)).ravel()
+            worst = max(worst, _relerr(list(z), c.step, floor))
+    return worst
+
+
+def _evaluate(
+    cases: list[Case], ks: KernelSet, K: int, precision: str, step: str | None, seed: int
+) -> None:
+    rng = np.random.default_rng(seed + 1)
+    ref = ks.reference(K)
+    stp = ks.step_reference(K, step) if step else None
+    for c in cases:
+        c.p = list(_round(c.p, precision))
+        c.s = list(_round(c.s, precision))
+        c.nb = [
+            (float(a), float(b), float(r), int(f))
+            for (a, b, r), f in zip(
+                (_round([x, y, r], precision) for x, y, r, _ in c.nb), (f for *_, f in c.nb), strict=True
+            )
+        ]
+        c.dt = float(_round(c.dt, precision))
+        if not 0 <= c.n <= K:
+            c.rc, c.u = -1, [0.0, 0.0]
+            c.step = list(c.s)
+            continue
+        used = c.nb[: c.n]
+        pad = used + [(0.0, 0.0, 0.0, 0)] * (K - len(used))
+        args = (
+            np.array(c.s),
+            np.array([x for x, *_ in pad]),
+            np.array([y for _, y, *_ in pad]),
+            np.array([r for *_, r, _ in pad]),
+            np.array([f for *_, f in pad], dtype=float),
+            np.array(c.p),
+        )
+        c.rc = sum(1 for *_, f in used if f & VALID)
+        c.u = [float(v) for v in np.asarray(ref(*args)).ravel()]
+        if not all(math.isfinite(v) for v in c.u):
+            raise ShapeverifyError(f"golden case {c.label!r}: the reference is not finite: {c.u}")
+        if stp is not None:
+            c.step = [float(v) for v in np.asarray(stp(*args, c.dt)).ravel()]
+        if precision == "float":
+            c.sensitivity = _sensitivity(ref, stp, args, c, rng)
+
+
+def parse_output(text: str, precision: str) -> list[dict[str, Any]]:
+    """The harness's lines, decoded from hex bits."""
+    dtype = np.dtype("<u4") if precision == "float" else np.dtype("<u8")
+    ftype = np.float32 if precision == "float" else np.float64
+
+    def val(h: str) -> float:
+        return float(np.array([int(h, 16)], dtype=dtype).view(ftype)[0])
+
+    rows = []
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    if not lines or lines[-1].strip() != "end":
+        raise ShapeverifyError(f"harness output is incomplete (no 'end' line); last: {lines[-1:]}")
+    for ln in lines[:-1]:
+        tok = ln.split()
+        if tok[0] != "u":
+            raise ShapeverifyError(f"unexpected harness line: {ln!r}")
+        row: dict[str, Any] = {"rc": int(tok[1]), "u": [val(tok[2]), val(tok[3])]}
+        if len(tok) > 4:
+            row["step_rc"] = int(tok[5])
+            row["step"] = [val(t) for t in tok[6:10]]
+        rows.append(row)
+    return rows
+
+
+def _relerr(got: list[float], ref: list[float], floor: float) -> float:
+    g, r = np.asarray(got), np.asarray(ref)
+    if not np.all(np.isfinite(g)):
+        return math.inf
+    return float(np.max(np.abs(g - r)) / max(float(np.max(np.abs(r))), floor))
+
+
+ILL_CONDITIONED = 1e-3
+
+
+def compare(golden: Golden, rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Per-case errors of the C outputs against the reference (metric in the module doc)."""
+    if len(rows) != len(golden.cases):
+        raise ShapeverifyError(f"harness printed {len(rows)} cases, expected {len(golden.cases)}")
+    tol, floor = TOL[golden.precision], FLOOR[golden.precision]
+    worst, bad, skipped = 0.0, [], []
+    for c, r in zip(golden.cases, rows, strict=True):
+        e = _relerr(r["u"], c.u, floor)
+        if c.step:
+            if "step" not in r:
+                raise ShapeverifyError("the harness printed no step results; regenerate it")
+            e = max(e, _relerr(r["step"], c.step, floor))
+        rc_ok = r["rc"] == c.rc and r.get("step_rc", c.rc) == c.rc
+        if golden.precision == "float" and c.sensitivity > ILL_CONDITIONED:
+            skipped.append({"case": c.label, "error": e, "sensitivity": c.sensitivity})
+            if not math.isfinite(e) or not rc_ok:
+                bad.append({"case": c.label, "error": e, "rc": r["rc"], "expected_rc": c.rc})
+            continue
+        bound = max(tol, 10 * c.sensitivity) if golden.precision == "float" else tol
+        worst = max(worst, e)
+        if e > bound or not rc_ok:
+            bad.append({"case": c.label, "error": e, "bound": bound, "rc": r["rc"], "expected_rc": c.rc})
+    return {
+        "ok": not bad,
+        "cases": len(rows),
+        "compared": len(rows) - len(skipped),
+        "worst": worst,
+        "tolerance": tol,
+        "failures": bad,
+        "ill_conditioned": skipped,
+    }

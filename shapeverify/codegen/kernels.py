@@ -1,0 +1,587 @@
+"""The per-robot controllers split into scalar kernels, for C code with a loop over neighbours.
+
+The sums of Eqs. (4.4), (4.5), (4.8) and (5.3) run over neighbours; unrolling them K
+times (what :class:`shapeverify.controllers.Law43` does for simulation) makes code size
+grow with K.  Here each law is cut into a few scalar CasADi functions, each *translated*
+from the sympy model (:mod:`shapeverify.navigation`, :mod:`shapeverify.controllers`):
+
+* ``self``: what depends on the robot alone (φ_i, its θ-key, ∇φ_i, ∇×ψ_i, or −∇f − c v),
+* ``nbr``: what a neighbour contributes on its own (φ_j and its θ-key),
+* ``pair``: one neighbour's terms (−1/d_ij^{p1} if φ_j < φ_i, Eq. (4.4); if j is ahead,
+  Eq. (4.5); −∇_i g_ij of Eqs. (5.4)/(5.5)),
+* ``out``: u_i from the sums (Eq. (4.3) with σ₋ of Sec. 4.2.3),
+
+and, for Eq. (4.8), ``nbar`` and ``vort`` (the vorticity term around one immobile
+neighbour).  The generated C and :meth:`KernelSet.reference` compose the *same* kernels:
+C with a loop, the reference (CasADi, unrolled over K slots) for the golden vectors.
+
+Rewrites on the way to C, all exact or documented saturations:
+
+* trigonometric functions of θ = atan2(y − c_y, x − c_x) with integer multiples
+  (the star's sin(c0 θ + d0)) are expanded into polynomials of cos θ = Δx/r,
+  sin θ = Δy/r (``sympy.expand_trig``), so no sinf/cosf/atan2f is needed;
+* the printed θ comparison of Eq. (4.5) (θ ∈ [0, 2π) compared as numbers) uses the
+  pseudo-angle key 1 − Δx/(|Δx| + |Δy|) (Δy ≥ 0) or 3 + Δx/(|Δx| + |Δy|) (Δy < 0),
+  a strictly increasing function of θ on [0, 2π): the same order, no atan2;
+* the circular order (``theta_order = "circular"``) is "j ahead of i" ⇔
+  (q_i − c) × (q_j − c) > 0, i.e. sin(θ_j − θ_i) > 0;
+* saturation (so that outputs stay finite): positions are projected into the closed
+  disk ‖q‖ ≤ R0 and out of the disk ‖q − c‖ < R_MIN about the star's centre (at the
+  centre itself, onto c + (R_MIN, 0)) before φ, ψ and f are evaluated; d_ij is
+  replaced by max(d_ij, D_MIN) (contact and overlapped disks give the large but finite
+  −1/D_MIN^{p1}); in Eq. (5.3) ‖q_i − q_j‖ is clamped into [R_MIN, Δ − D_MIN].
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+
+import casadi as ca
+import sympy as sp
+
+from ..boundaries import Boundary, Workspace, X, Y
+from ..casadi_bridge import to_casadi
+from ..controllers import (
+    DELTA,
+    RI,
+    RJ,
+    T1,
+    T2,
+    XI,
+    XJ,
+    YI,
+    YJ,
+    W,
+    beta0_obstacle,
+    beta_of,
+    distance,
+    pair_term,
+    potential,
+)
+from ..errors import ModelError
+from ..navigation import ShapeModel, curl_z, grad, sigma_minus, sigma_plus
+
+#: contact saturation: d_ij is evaluated as max(d_ij, D_MIN) (workspace units)
+D_MIN = 1e-3
+#: centre saturation: positions closer than R_MIN to the star's centre are projected out
+R_MIN = 1e-3
+#: Eq. (5.3): each component of u is clipped to [−U_MAX, U_MAX] (the saturated potentials
+#: reach ~1e15 otherwise, and one integration step would overflow single precision)
+U_MAX = 1e6
+
+
+def _safe_min(base: float, power: float) -> float:
+    """A lower bound for a distance raised to ``power`` in a denominator: at least ``base``,
+    and large enough that distance^(power + 2) stays a normal single-precision number."""
+    return max(base, 10.0 ** (-30.0 / (float(power) + 2.0)))
+
+
+@dataclass(frozen=True)
+class Param:
+    """One field of the generated parameter struct."""
+
+    name: str
+    default: float
+    doc: str
+
+
+@dataclass
+class KernelSet:
+    """The kernels of one law for one scenario, and how they compose."""
+
+    law: str  # "4.3" | "4.8" | "5.3"
+    order: int  # 1 (Eq. (4.1)) or 2 (Eq. (5.1))
+    kernels: dict[str, ca.Function]
+    docs: dict[str, str]
+    params: list[Param]
+    options: dict[str, object] = field(default_factory=dict)
+
+    def reference(self, K: int) -> ca.Function:
+        """The law composed from the kernels over K neighbour slots (CasADi, unrolled).
+
+        ``(s, Nx, Ny, Nr, Nf, p) -> u``: own state s = (x, y, vx, vy), neighbour positions,
+        radii and flags (bit 0 valid, bit 1 immobile, bit 2 linked), parameters in the
+        order of :attr:`params`.  This is what the generated C computes.
+        """
+        s = ca.SX.sym("s", 4)
+        Nx, Ny, Nr = ca.SX.sym("Nx", K), ca.SX.sym("Ny", K), ca.SX.sym("Nr", K)
+        Nf = ca.SX.sym("Nf", K)
+        p = ca.SX.sym("p", len(self.params))
+        P = {prm.name: p[i] for i, prm in enumerate(self.params)}
+        flags = [_flag_bits(Nf[k]) for k in range(K)]
+        u = _COMPOSE[self.law](self, s, Nx, Ny, Nr, flags, P, K)
+        return ca.Function("reference", [s, Nx, Ny, Nr, Nf, p], [u], ["s", "Nx", "Ny", "Nr", "Nf", "p"], ["u"])
+
+    def step_reference(self, K: int, method: str) -> ca.Function:
+        """One integration step with neighbours held: ``(s, Nx, Ny, Nr, Nf, p, dt) -> s+``.
+
+        First order (Eq. (4.1)): q̇ = u, and the returned velocity is u(q) at the start.
+        Second order (Eq. (5.1)): q̇ = v, v̇ = u.  ``method``: ``"euler"`` or ``"rk4"``.
+        """
+        ref = self.reference(K)
+        s = ca.SX.sym("s", 4)
+        Nx, Ny, Nr = ca.SX.sym("Nx", K), ca.SX.sym("Ny", K), ca.SX.sym("Nr", K)
+        Nf = ca.SX.sym("Nf", K)
+        p = ca.SX.sym("p", len(self.params))
+        dt = ca.SX.sym("dt")
+
+        def rate(z: ca.SX) -> ca.SX:
+            u = ref(z, Nx, Ny, Nr, Nf, p)
+            if self.order == 1:
+                return ca.vertcat(u, ca.SX.zeros(2))
+            return ca.vertcat(z[2], z[3], u)
+
+        if method == "euler":
+            nxt = s + dt * rate(s)
+        elif method == "rk4":
+            k1 = rate(s)
+            k2 = rate(s + dt / 2 * k1)
+            k3 = rate(s + dt / 2 * k2)
+            k4 = rate(s + dt * k3)
+            nxt = s + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        else:
+            raise ModelError(f"unknown step method {method!r}; use 'euler' or 'rk4'")
+        if self.order == 1:
+            u0 = ref(s, Nx, Ny, Nr, Nf, p)
+            nxt = ca.vertcat(nxt[0], nxt[1], u0)
+        return ca.Function("step", [s, Nx, Ny, Nr, Nf, p, dt], [nxt])
+
+
+def _flag_bits(f: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """(valid, immobile, linked) of a flag byte held as a real (bits 0, 1, 2)."""
+    b0 = ca.fmod(f, 2)
+    b1 = ca.fmod(ca.floor(f / 2), 2)
+    b2 = ca.fmod(ca.floor(f / 4), 2)
+    return b0 > 0.5, b1 > 0.5, b2 > 0.5
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def algebraic(boundary: Boundary) -> Boundary:
+    """The boundary with trig functions of θ expanded into Δx/r, Δy/r (exact rewrite)."""
+    if not boundary.s.has(sp.atan2):
+        return boundary
+    s2 = sp.expand_trig(boundary.s)
+    return replace(boundary, s=s2) if not s2.has(sp.atan2) else boundary
+
+
+def _radial_clamp(
+    cx: float, cy: float, x: ca.SX, y: ca.SX, lo: float | ca.SX | None, hi: float | ca.SX | None
+) -> tuple[ca.SX, ca.SX]:
+    """Project (x, y) radially about (cx, cy) into lo ≤ r ≤ hi (at r = 0: onto (cx + lo, cy))."""
+    dx, dy = x - cx, y - cy
+    r = ca.sqrt(dx * dx + dy * dy)
+    scale: ca.SX = ca.SX(1)
+    if hi is not None:
+        scale = ca.fmin(scale, hi / r)  # r = 0: hi/r = inf, scale stays 1
+    if lo is not None:
+        scale = ca.fmax(scale, lo / r)
+        return (
+            ca.if_else(r > 0, cx + dx * scale, cx + lo),
+            ca.if_else(r > 0, cy + dy * scale, cy),
+        )
+    return cx + dx * scale, cy + dy * scale
+
+
+def _project(m: ShapeModel, x: ca.SX, y: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """The position at which φ, ψ, f are evaluated: into ‖q‖ ≤ R0, out of ‖q − c‖ < R_MIN."""
+    x1, y1 = _radial_clamp(0.0, 0.0, x, y, None, float(m.workspace.R0))
+    cx, cy = (float(c) for c in m.boundary.center)
+    return _radial_clamp(cx, cy, x1, y1, R_MIN, None)
+
+
+def _theta_key(m: ShapeModel, x: ca.SX, y: ca.SX) -> ca.SX:
+    """Pseudo-angle: strictly increasing in θ ∈ [0, 2π), values in [0, 4)."""
+    cx, cy = (float(c) for c in m.boundary.center)
+    dx, dy = x - cx, y - cy
+    a = ca.fabs(dx) + ca.fabs(dy)
+    return ca.if_else(dy >= 0, 1 - dx / a, 3 + dx / a)
+
+
+def _theta(m: ShapeModel, x: ca.SX, y: ca.SX) -> ca.SX:
+    """θ ∈ [0, 2π) about the boundary's centre (Eq. (4.5))."""
+    cx, cy = (float(c) for c in m.boundary.center)
+    t = ca.atan2(y - cy, x - cx)
+    return ca.if_else(t < 0, t + 2 * math.pi, t)
+
+
+def _ahead(m: ShapeModel, xi: ca.SX, yi: ca.SX, xj: ca.SX, yj: ca.SX) -> ca.SX:
+    """j ahead of i on the circle: (q_i − c) × (q_j − c) > 0."""
+    cx, cy = (float(c) for c in m.boundary.center)
+    return (xi - cx) * (yj - cy) - (yi - cy) * (xj - cx) > 0
+
+
+def _fn(name: str, ins: Sequence[ca.SX], outs: Sequence[ca.SX], in_names: str, out_names: str) -> ca.Function:
+    v = ca.cse(ca.vertcat(*outs))
+    return ca.Function(
+        name, list(ins), [v[i] for i in range(len(outs))], in_names.split(), out_names.split()
+    )
+
+
+def _syms(names: str) -> list[ca.SX]:
+    return [ca.SX.sym(n) for n in names.split()]
+
+
+_D, _B0, _R = sp.symbols("D B0 R", real=True)
+
+
+def _rel(xi: ca.SX, yi: ca.SX, xj: ca.SX, yj: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
+    """ρ = ‖q_i − q_j‖ and ∇_i ρ (from the model's distance, in relative coordinates so that
+    nearby robots lose no precision; ∇_i ρ := (1, 0) at ρ = 0), plus the offsets."""
+    dx, dy = xi - xj, yi - yj
+    rho_e = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2)
+    rel = {XI: dx, YI: dy, XJ: 0.0, YJ: 0.0}
+    rho = to_casadi(rho_e, rel)
+    gx = to_casadi(sp.diff(rho_e, XI), rel)
+    gy = to_casadi(sp.diff(rho_e, YI), rel)
+    return rho, ca.if_else(rho > 0, gx, 1.0), ca.if_else(rho > 0, gy, 0.0), dx, dy
+
+
+def _sat_d(xi: ca.SX, yi: ca.SX, ri: ca.SX, xj: ca.SX, yj: ca.SX, rj: ca.SX, power: float) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """max(d_ij, d_min) with d_ij of the model (:func:`distance`), and ∇_i d_ij."""
+    rho, gx, gy, dx, dy = _rel(xi, yi, xj, yj)
+    d = to_casadi(distance(), {XI: dx, YI: dy, XJ: 0.0, YJ: 0.0, RI: ri, RJ: rj})
+    return ca.fmax(d, _safe_min(D_MIN, power)), gx, gy
+
+
+def _pair_d(xi: ca.SX, yi: ca.SX, ri: ca.SX, xj: ca.SX, yj: ca.SX, rj: ca.SX, p1: int) -> ca.SX:
+    """−1/d_ij^{p1} (Eqs. (4.4)–(4.5)) at d_ij saturated below by D_MIN."""
+    d, _, _ = _sat_d(xi, yi, ri, xj, yj, rj, p1)
+    return to_casadi(pair_term(p1, _D), {_D: d})
+
+
+def _shape_fields(m: ShapeModel, x: ca.SX, y: ca.SX) -> list[ca.SX]:
+    """∇φ and ∇×ψ at (x, y) by the chain rule through γ and β0 (exact, and much shorter
+    than differentiating φ(x, y) as one expression): ∇φ = φ_γ ∇γ + φ_β ∇β0 with
+    φ = φ(γ, β0) of Eq. (4.2), likewise ψ (Sec. 4.2.2); ∇×ψ = (∂ψ/∂y, −∂ψ/∂x)."""
+    G, B = sp.symbols("G B", real=True)
+    from ..navigation import phi_of, psi_of
+
+    phi, psi = phi_of(G, B), psi_of(G, B)
+    g, b = m.gamma, m.beta0
+    parts = sp.Matrix(
+        [sp.diff(g, X), sp.diff(g, Y), sp.diff(b, X), sp.diff(b, Y), g, b]
+    )
+    gv = to_casadi(parts, {X: x, Y: y})
+    outer = sp.Matrix([sp.diff(phi, G), sp.diff(phi, B), sp.diff(psi, G), sp.diff(psi, B)])
+    ov = to_casadi(outer, {G: gv[4], B: gv[5]})
+    gx = ov[0] * gv[0] + ov[1] * gv[2]
+    gy = ov[0] * gv[1] + ov[1] * gv[3]
+    px = ov[2] * gv[0] + ov[3] * gv[2]
+    py = ov[2] * gv[1] + ov[3] * gv[3]
+    return [gx, gy, py, -px]
+
+
+# --------------------------------------------------------------------------- Eq. (4.3)
+
+
+def _first_order_common(m: ShapeModel, p1: int, key: str, circular: bool) -> dict[str, ca.Function]:
+    """phikey, field, sigma and pair kernels shared by Eqs. (4.3) and (4.8)."""
+    x, y = _syms("x y")
+    px, py = _project(m, x, y)
+    keyf = _theta_key if key == "pseudo" else _theta
+    ks = {
+        "phikey": _fn("phikey", [x, y], [to_casadi(m.phi, {X: px, Y: py}), keyf(m, px, py)], "x y", "phi key"),
+        "field": _fn("field", [x, y], _shape_fields(m, px, py), "x y", "gx gy cx cy"),
+    }
+    xi, yi, phii, keyi, ri, xj, yj, phij, keyj, rj = _syms("xi yi phii keyi ri xj yj phij keyj rj")
+    term = _pair_d(xi, yi, ri, xj, yj, rj, p1)
+    if circular:
+        pxi, pyi = _project(m, xi, yi)
+        pxj, pyj = _project(m, xj, yj)
+        ahead = _ahead(m, pxi, pyi, pxj, pyj)
+    else:
+        ahead = keyj > keyi
+    ks["pair"] = _fn(
+        "pair",
+        [xi, yi, phii, keyi, ri, xj, yj, phij, keyj, rj],
+        [term, ca.if_else(phij < phii, term, 0), ca.if_else(ahead, term, 0)],
+        "xi yi phii keyi ri xj yj phij keyj rj",
+        "term dn dt",
+    )
+    return ks
+
+
+def _sigma_kernel(sigma: str, plus: bool = False) -> ca.Function:
+    w, t1, t2 = _syms("w t1 t2")
+    sig = sigma_plus(W, T1, T2) if plus else sigma_minus(W, T1, T2, corrected=(sigma == "corrected"))
+    return _fn("sigma", [w, t1, t2], [to_casadi(sig, {W: w, T1: t1, T2: t2})], "w t1 t2", "s")
+
+
+def kernels_43(
+    boundary: Boundary,
+    ws: Workspace,
+    *,
+    p1: int = 2,
+    sigma: str = "corrected",
+    clockwise: bool = False,
+    theta_order: str = "literal",
+    t1: float = 2.0,
+    t2: float = 2.0,
+    gain: float = 1.0,
+    radius: float = 1.0,
+) -> KernelSet:
+    """Eq. (4.3) with f = σ₋(N_i), g = σ₋(T_i) (Eqs. (4.4)–(4.7))."""
+    m = ShapeModel(algebraic(boundary), ws)
+    circular = theta_order == "circular"
+    ks = _first_order_common(m, p1, "pseudo", circular)
+    ks["sigma"] = _sigma_kernel(sigma)
+    gx, gy, cx, cy, fN, gT, gs = _syms("gx gy cx cy fN gT gain")
+    sign = 1.0 if clockwise else -1.0
+    ks["out"] = _fn(
+        "out",
+        [gx, gy, cx, cy, fN, gT, gs],
+        [gs * (-gx * fN + sign * cx * gT), gs * (-gy * fN + sign * cy * gT)],
+        "gx gy cx cy fN gT gain",
+        "ux uy",
+    )
+    return KernelSet(
+        "4.3",
+        1,
+        ks,
+        {
+            "phikey": "phi (Eq. (4.2)) and the theta key (pseudo-angle, same order as theta) at a position",
+            "field": "grad phi and curl psi (Eq. (4.2), Sec. 4.2.2) at the robot",
+            "pair": "-1/d_ij^p1 and its share of N_i (phi_j < phi_i, Eq. (4.4)) and T_i (j ahead, Eq. (4.5))",
+            "sigma": f"sigma_-(w) of Sec. 4.2.3 ({sigma})",
+            "out": "u_i = gain (-grad phi_i f(N_i) -/+ curl psi_i g(T_i)), Eq. (4.3), f = g = sigma_-",
+        },
+        [
+            Param("t1", t1, "steepness t1 of sigma_- (Sec. 4.2.3)"),
+            Param("t2", t2, "offset t2 of sigma_- (Sec. 4.2.3)"),
+            Param("gain", gain, "speed gain (scales time only)"),
+            Param("radius", radius, "the robot's own disk radius r_i"),
+        ],
+        {"p1": p1, "sigma": sigma, "clockwise": clockwise, "theta_order": theta_order},
+    )
+
+
+def _compose_43(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):  # noqa: ANN001, ANN202
+    k = ks.kernels
+    phi, key = k["phikey"](s[0], s[1])
+    N: ca.SX = ca.SX(0)
+    T: ca.SX = ca.SX(0)
+    for j in range(K):
+        valid = flags[j][0]
+        phj, kj = k["phikey"](Nx[j], Ny[j])
+        _, dn, dt = k["pair"](s[0], s[1], phi, key, P["radius"], Nx[j], Ny[j], phj, kj, Nr[j])
+        N = N + ca.if_else(valid, dn, 0)
+        T = T + ca.if_else(valid, dt, 0)
+    fN = k["sigma"](N, P["t1"], P["t2"])
+    gT = k["sigma"](T, P["t1"], P["t2"])
+    gx, gy, cx, cy = k["field"](s[0], s[1])
+    ux, uy = k["out"](gx, gy, cx, cy, fN, gT, P["gain"])
+    return ca.vertcat(ux, uy)
+
+
+# --------------------------------------------------------------------------- Eq. (4.8)
+
+
+def kernels_48(
+    boundary: Boundary,
+    ws: Workspace,
+    *,
+    p1: int = 2,
+    sigma: str = "corrected",
+    theta_order: str = "literal",
+    beta: str = "corrected",
+    nbar: str = "corrected",
+    t1: float = 2.0,
+    t2: float = 2.0,
+    gain: float = 1.0,
+    p2: float = 1.0,
+    radius: float = 1.0,
+) -> KernelSet:
+    """Eq. (4.8): Eq. (4.3) plus the vorticity term ∇×β_j/d_ij^{p2} h(q_i, q_j) around
+    each immobile neighbour j (Sec. 4.3.1); θ_ij = θ_i − θ_j needs true angles here."""
+    m = ShapeModel(algebraic(boundary), ws)
+    ks = _first_order_common(m, p1, "theta", theta_order == "circular")
+    ks["sigma"] = _sigma_kernel(sigma)
+    sig = sigma_minus(W, T1, T2, corrected=(sigma == "corrected"))
+    sigp = sigma_plus(W, T1, T2)
+    gx, gy, cx, cy, fNs, gTs, gs = _syms("gx gy cx cy fN gT gain")
+    ks["out"] = _fn(
+        "out",
+        [gx, gy, cx, cy, fNs, gTs, gs],
+        [gs * (-gx * fNs - cx * gTs), gs * (-gy * fNs - cy * gTs)],
+        "gx gy cx cy fN gT gain",
+        "ux uy",
+    )
+    phii, phik, termk = _syms("phii phik termk")
+    ks["nbar"] = _fn("nbar", [phii, phik, termk], [ca.if_else(phik > phii, termk, 0)], "phii phik termk", "dnbar")
+    xi, yi, phii2, thi, ri, xj, yj, phij, thj, rj, Nbar, fNv, t1v, t2v, gv, p2v = _syms(
+        "xi yi phii thi ri xj yj phij thj rj Nbar fN t1 t2 gain p2"
+    )
+    # ∇_i β_j by the chain rule through d_ij and β0 (β = β(d, β0) of Eq. (4.8)), with
+    # d_ij ≥ D_MIN and β0 ≥ 0 (R0 read as max(R0, ‖q‖) at the point β0 is taken at)
+    lit = beta == "literal"
+    R0s = sp.Symbol("R_0", positive=True)
+    dj, ddx, ddy = _sat_d(xi, yi, ri, xj, yj, rj, p2)
+    at = (xi, yi) if lit else (xj, yj)
+    R0e = ca.fmax(float(ws.R0), ca.sqrt(at[0] * at[0] + at[1] * at[1]))
+    b0e = beta0_obstacle(lit)
+    amap = {XI: xi, YI: yi, XJ: xj, YJ: yj, R0s: R0e}
+    b0 = to_casadi(b0e, amap)
+    bb = beta_of(_D, _B0)
+    bD = to_casadi(sp.diff(bb, _D), {_D: dj, _B0: b0})
+    bB = to_casadi(sp.diff(bb, _B0), {_D: dj, _B0: b0})
+    gbx = bD * ddx + bB * to_casadi(sp.diff(b0e, XI), amap)
+    gby = bD * ddy + bB * to_casadi(sp.diff(b0e, YI), amap)
+    cb = ca.vertcat(gby, -gbx)
+
+    def sm(w: ca.SX) -> ca.SX:
+        return to_casadi(sig, {W: w, T1: t1v, T2: t2v})
+
+    def sp_(w: ca.SX) -> ca.SX:
+        return to_casadi(sigp, {W: w, T1: t1v, T2: t2v})
+
+    phi_ij, th_ij = phii2 - phij, thi - thj
+    h = sm(Nbar) * sm(phi_ij) - fNv * sp_(th_ij) * sp_(phi_ij)
+    du = -gv * cb / ca.power(dj, p2v) * h
+    ks["vort"] = _fn(
+        "vort",
+        [xi, yi, phii2, thi, ri, xj, yj, phij, thj, rj, Nbar, fNv, t1v, t2v, gv, p2v],
+        [du[0], du[1]],
+        "xi yi phii thi ri xj yj phij thj rj Nbar fN t1 t2 gain p2",
+        "dux duy",
+    )
+    return KernelSet(
+        "4.8",
+        1,
+        ks,
+        {
+            "phikey": "phi (Eq. (4.2)) and theta in [0, 2pi) at a position",
+            "field": "grad phi and curl psi at the robot",
+            "pair": "-1/d_ij^p1 and its share of N_i (Eq. (4.4)) and T_i (Eq. (4.5))",
+            "sigma": f"sigma_-(w) of Sec. 4.2.3 ({sigma})",
+            "out": "gain (-grad phi_i f(N_i) - curl psi_i g(T_i)), the first part of Eq. (4.8)",
+            "nbar": "one neighbour's share of Nbar_i (phi_k > phi_i)",
+            "vort": "-gain curl beta_j / d_ij^p2 h(q_i, q_j) for one immobile neighbour j (Eq. (4.8))",
+        },
+        [
+            Param("t1", t1, "steepness t1 of sigma_-/sigma_+ (Secs. 4.2.3, 4.2.4)"),
+            Param("t2", t2, "offset t2 of sigma_-/sigma_+"),
+            Param("gain", gain, "speed gain (scales time only)"),
+            Param("p2", p2, "exponent p2 of d_ij in the vorticity term (Eq. (4.8))"),
+            Param("radius", radius, "the robot's own disk radius r_i"),
+        ],
+        {"p1": p1, "sigma": sigma, "theta_order": theta_order, "beta": beta, "nbar": nbar},
+    )
+
+
+def _compose_48(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):  # noqa: ANN001, ANN202
+    k = ks.kernels
+    phi, th = k["phikey"](s[0], s[1])
+    N: ca.SX = ca.SX(0)
+    T: ca.SX = ca.SX(0)
+    phj, thj, term = [], [], []
+    for j in range(K):
+        a, b = k["phikey"](Nx[j], Ny[j])
+        t, dn, dt = k["pair"](s[0], s[1], phi, th, P["radius"], Nx[j], Ny[j], a, b, Nr[j])
+        phj.append(a)
+        thj.append(b)
+        term.append(t)
+        N = N + ca.if_else(flags[j][0], dn, 0)
+        T = T + ca.if_else(flags[j][0], dt, 0)
+    fN = k["sigma"](N, P["t1"], P["t2"])
+    gT = k["sigma"](T, P["t1"], P["t2"])
+    gx, gy, cx, cy = k["field"](s[0], s[1])
+    ux, uy = k["out"](gx, gy, cx, cy, fN, gT, P["gain"])
+    u = ca.vertcat(ux, uy)
+    literal_nbar = ks.options["nbar"] == "literal"
+    for j in range(K):
+        Nbar: ca.SX = ca.SX(0)
+        for i in range(K):
+            if i != j:
+                d = k["nbar"](phi, phj[i], term[j] if literal_nbar else term[i])
+                Nbar = Nbar + ca.if_else(flags[i][0], d, 0)
+        dux, duy = k["vort"](
+            s[0], s[1], phi, th, P["radius"], Nx[j], Ny[j], phj[j], thj[j], Nr[j],
+            Nbar, fN, P["t1"], P["t2"], P["gain"], P["p2"],
+        )  # fmt: skip
+        on = ca.logic_and(flags[j][0], flags[j][1])
+        u = u + ca.vertcat(ca.if_else(on, dux, 0), ca.if_else(on, duy, 0))
+    return u
+
+
+# --------------------------------------------------------------------------- Eq. (5.3)
+
+
+def kernels_53(
+    boundary: Boundary,
+    ws: Workspace,
+    *,
+    k1: int = 4,
+    k2: int = 4,
+    repulsive: bool = True,
+    attractive: bool = False,
+    c: float = 1.0,
+    Delta: float = 10.0,
+) -> KernelSet:
+    """Eq. (5.3): u_i = −∇f(q_i) − c v_i − Σ_j ∇_i g_ij, f = γ² (Sec. 5.2.2), g_ij of
+    Eq. (5.4) over sensed neighbours and of Eq. (5.5) over linked (G^d) neighbours."""
+    m = ShapeModel(algebraic(boundary), ws)
+    f = m.shape_function
+    x, y, vx, vy, cs = _syms("x y vx vy c")
+    px, py = _project(m, x, y)
+    gf = to_casadi(grad(f), {X: px, Y: py})
+    ks = {"self": _fn("self", [x, y, vx, vy, cs], [-gf[0] - cs * vx, -gf[1] - cs * vy], "x y vx vy c", "ax ay")}
+    xi, yi, xj, yj, Dl = _syms("xi yi xj yj Delta")
+    rho, grx, gry, _, _ = _rel(xi, yi, xj, yj)
+    if repulsive:  # ∇_i g = g'(ρ) ∇_i ρ, ρ clamped below
+        g = potential("5.4", k1, _R)
+        gd = to_casadi(sp.diff(g, _R), {_R: ca.fmax(rho, _safe_min(R_MIN, k1))})
+        ks["rep"] = _fn("rep", [xi, yi, xj, yj], [-gd * grx, -gd * gry], "xi yi xj yj", "ax ay")
+    if attractive:  # ρ clamped into [R_MIN, Δ − D_MIN]
+        g = potential("5.5", k2, _R)
+        rs = ca.fmin(ca.fmax(rho, R_MIN), Dl - _safe_min(D_MIN, k2))
+        gd = to_casadi(sp.diff(g, _R), {_R: rs, DELTA: Dl})
+        ks["att"] = _fn("att", [xi, yi, xj, yj, Dl], [-gd * grx, -gd * gry], "xi yi xj yj Delta", "ax ay")
+    ux, uy = _syms("ux uy")
+    ks["clip"] = _fn(
+        "clip",
+        [ux, uy],
+        [ca.fmax(-U_MAX, ca.fmin(U_MAX, ux)), ca.fmax(-U_MAX, ca.fmin(U_MAX, uy))],
+        "ux uy",
+        "cx cy",
+    )
+    docs = {"self": "-grad f(q_i) - c v_i with f = gamma^2 (Sec. 5.2.2, Eq. (5.3))"}
+    if repulsive:
+        docs["rep"] = f"-grad_i g_ij, g_ij = 1/||q_i - q_j||^{k1} (Eq. (5.4)), for a sensed neighbour"
+    if attractive:
+        docs["att"] = f"-grad_i g_ij, g_ij = 1/(Delta - ||q_i - q_j||)^{k2} (Eq. (5.5)), for a G^d neighbour"
+    docs["clip"] = f"each component of u clipped to [-{U_MAX:g}, {U_MAX:g}] (saturation)"
+    return KernelSet(
+        "5.3",
+        2,
+        ks,
+        docs,
+        [
+            Param("c", c, "damping c (Eq. (5.3))"),
+            Param("Delta", Delta, "proximity range Delta of Eq. (5.5)"),
+        ],
+        {"k1": k1, "k2": k2, "repulsive": repulsive, "attractive": attractive},
+    )
+
+
+def _compose_53(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):  # noqa: ANN001, ANN202
+    k = ks.kernels
+    ax, ay = k["self"](s[0], s[1], s[2], s[3], P["c"])
+    u = ca.vertcat(ax, ay)
+    for j in range(K):
+        valid, _, linked = flags[j]
+        if "rep" in k:
+            a, b = k["rep"](s[0], s[1], Nx[j], Ny[j])
+            u = u + ca.vertcat(ca.if_else(valid, a, 0), ca.if_else(valid, b, 0))
+        if "att" in k:
+            a, b = k["att"](s[0], s[1], Nx[j], Ny[j], P["Delta"])
+            on = ca.logic_and(valid, linked)
+            u = u + ca.vertcat(ca.if_else(on, a, 0), ca.if_else(on, b, 0))
+    cx, cy = k["clip"](u[0], u[1])
+    return ca.vertcat(cx, cy)
+
+
+_COMPOSE: dict[str, Callable[..., ca.SX]] = {"4.3": _compose_43, "4.8": _compose_48, "5.3": _compose_53}
