@@ -12,6 +12,8 @@ Commands
     Run the seed's claims ledger and write ``reports/verification.{json,md,html}``.
 ``shapeverify check CLAIMS.toml``
     Verify a user's claims.
+``shapeverify codegen SCENARIO -o DIR``
+    Emit the C99 library of one robot's controller, and check it (host, Cortex-M4F, QEMU).
 """
 
 from __future__ import annotations
@@ -198,6 +200,81 @@ def check(
             typer.echo(f"wrote {p}")
     if any(r.verdict.value == "REFUTED" for r in results):
         raise typer.Exit(code=1)
+
+
+@app.command("codegen")
+def codegen_cmd(
+    scenario: str = typer.Argument(..., help="scenario file or shipped name"),
+    out: Path = typer.Option(..., "-o", "--out", help="output directory"),
+    precision: str = typer.Option("", help="float | double (default: float for cortex-m4f)"),
+    max_neighbors: int = typer.Option(8, "--max-neighbors", help="neighbour buffer size K"),
+    with_step: str = typer.Option("", "--with-step", help="euler | rk4: also emit one step"),
+    target: str = typer.Option("host", help="host | cortex-m4f"),
+    check: bool = typer.Option(
+        True, help="build and compare with the golden vectors (host; arm + QEMU for float)"
+    ),
+    seed: int = typer.Option(20261212, help="seed of the golden vectors"),
+) -> None:
+    """Generate the C controller of a scenario (Eqs. (4.3), (4.8), (5.3))."""
+    import json
+
+    from .codegen import toolchain as tc
+    from .codegen.emit import generate
+    from .scenario import load_scenario, resolve_scenario
+
+    try:
+        sc = load_scenario(resolve_scenario(scenario))
+        prec = precision or ("float" if target == "cortex-m4f" else "double")
+        g = generate(
+            sc, out, precision=prec, K=max_neighbors, step=with_step or None, target=target, seed=seed
+        )
+        console.print(
+            f"wrote {len(g.files)} files to {out} ({g.name}.h/.c, law {g.kernelset.law}, "
+            f"{prec}, K = {max_neighbors}; math: {', '.join(g.math) or 'none'})"
+        )
+        if not check:
+            return
+        report: dict[str, object] = {}
+        ok = True
+        runs = [("host", tc.host_roundtrip)]
+        if prec == "float":
+            runs += [("qemu mps2-an386", tc.qemu_roundtrip)]
+        for label, fn in runs:
+            try:
+                r = fn(g)
+            except tc.ToolMissing as exc:
+                console.print(f"[yellow]skipped {label}:[/] {exc}")
+                continue
+            report[label] = r
+            ok &= bool(r["ok"])
+            console.print(
+                f"{label}: {'[green]ok[/]' if r['ok'] else '[red]MISMATCH[/]'} — "
+                f"{r['compared']}/{r['cases']} cases compared, worst error {r['worst']:.3g} "
+                + (
+                    f"(bound max({r['tolerance']:g}, 10 × sensitivity)); "
+                    f"{len(r['ill_conditioned'])} ill-conditioned, not compared"
+                    if prec == "float"
+                    else f"(tolerance {r['tolerance']:g})"
+                )
+            )
+            for f in r["failures"][:5]:
+                console.print(f"  {f}")
+        if prec == "float":
+            try:
+                fp = tc.footprint(g)
+                report["cortex-m4f footprint"] = fp
+                console.print(
+                    f"cortex-m4f: flash {fp['flash']} B, RAM {fp['ram']} B, stack {fp['stack']} B "
+                    f"({' > '.join(fp['stack_chain'])}); double-precision calls: "
+                    f"{', '.join(fp['double_calls']) or 'none'}"
+                )
+            except tc.ToolMissing as exc:
+                console.print(f"[yellow]skipped footprint:[/] {exc}")
+        (Path(out) / "check.json").write_text(json.dumps(report, indent=1, default=str))
+        if not ok:
+            raise typer.Exit(code=1)
+    except ShapeverifyError as exc:
+        _fail(exc)
 
 
 def _load_instance(name: str):

@@ -140,13 +140,15 @@ def make_golden(
         return f
 
     def around(q: np.ndarray, m: int, kind: str = "") -> list[tuple[float, float, float, int]]:
-        out = []
-        for _ in range(m):
+        """m neighbours in sensing range, all inside the workspace (the model's domain:
+        outside it φ is saturated to 1 and φ_j < φ_i becomes an exact tie)."""
+        out: list[tuple[float, float, float, int]] = []
+        while len(out) < m:
             ang = rng.uniform(0, 2 * math.pi)
             dist = rng.uniform(2 * r_own + 0.05, max(rng_R, 2 * r_own + 0.1))
-            out.append(
-                (q[0] + dist * math.cos(ang), q[1] + dist * math.sin(ang), r_own, flags(kind))
-            )
+            x, y = q[0] + dist * math.cos(ang), q[1] + dist * math.sin(ang)
+            if math.hypot(x, y) < 0.99 * R0:
+                out.append((x, y, r_own, flags(kind)))
         return out
 
     def vel() -> list[float]:
@@ -245,7 +247,7 @@ def _evaluate(
         c.dt = float(_round(c.dt, precision))
         if not 0 <= c.n <= K:
             c.rc, c.u = -1, [0.0, 0.0]
-            c.step = list(c.s)
+            c.step = list(c.s) if step else []
             continue
         used = c.nb[: c.n]
         pad = used + [(0.0, 0.0, 0.0, 0)] * (K - len(used))

@@ -416,20 +416,20 @@ def kernels_48(
         "xi yi phii thi ri xj yj phij thj rj Nbar fN t1 t2 gain p2"
     )
     # ∇_i β_j by the chain rule through d_ij and β0 (β = β(d, β0) of Eq. (4.8)), with
-    # d_ij ≥ D_MIN and β0 ≥ 0 (R0 read as max(R0, ‖q‖) at the point β0 is taken at)
+    # d_ij ≥ D_MIN and β0 ≥ 0 (outside the workspace β0 is 0, and so is its gradient)
     lit = beta == "literal"
     R0s = sp.Symbol("R_0", positive=True)
     dj, ddx, ddy = _sat_d(xi, yi, ri, xj, yj, rj, p2)
-    at = (xi, yi) if lit else (xj, yj)
-    R0e = ca.fmax(float(ws.R0), ca.sqrt(at[0] * at[0] + at[1] * at[1]))
     b0e = beta0_obstacle(lit)
-    amap = {XI: xi, YI: yi, XJ: xj, YJ: yj, R0s: R0e}
-    b0 = to_casadi(b0e, amap)
+    amap = {XI: xi, YI: yi, XJ: xj, YJ: yj, R0s: float(ws.R0)}
+    b0raw = to_casadi(b0e, amap)
+    inside = b0raw > 0
+    b0 = ca.if_else(inside, b0raw, 0.0)
     bb = beta_of(_D, _B0)
     bD = to_casadi(sp.diff(bb, _D), {_D: dj, _B0: b0})
     bB = to_casadi(sp.diff(bb, _B0), {_D: dj, _B0: b0})
-    gbx = bD * ddx + bB * to_casadi(sp.diff(b0e, XI), amap)
-    gby = bD * ddy + bB * to_casadi(sp.diff(b0e, YI), amap)
+    gbx = bD * ddx + ca.if_else(inside, bB * to_casadi(sp.diff(b0e, XI), amap), 0.0)
+    gby = bD * ddy + ca.if_else(inside, bB * to_casadi(sp.diff(b0e, YI), amap), 0.0)
     cb = ca.vertcat(gby, -gbx)
 
     def sm(w: ca.SX) -> ca.SX:
