@@ -19,7 +19,9 @@ Commands
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import typer
 from rich.console import Console
@@ -226,7 +228,13 @@ def codegen_cmd(
         sc = load_scenario(resolve_scenario(scenario))
         prec = precision or ("float" if target == "cortex-m4f" else "double")
         g = generate(
-            sc, out, precision=prec, K=max_neighbors, step=with_step or None, target=target, seed=seed
+            sc,
+            out,
+            precision=prec,
+            K=max_neighbors,
+            step=with_step or None,
+            target=target,
+            seed=seed,
         )
         console.print(
             f"wrote {len(g.files)} files to {out} ({g.name}.h/.c, law {g.kernelset.law}, "
@@ -236,7 +244,7 @@ def codegen_cmd(
             return
         report: dict[str, object] = {}
         ok = True
-        runs = [("host", tc.host_roundtrip)]
+        runs: list[tuple[str, Callable[[Any], dict[str, Any]]]] = [("host", tc.host_roundtrip)]
         if prec == "float":
             runs += [("qemu mps2-an386", tc.qemu_roundtrip)]
         for label, fn in runs:

@@ -119,8 +119,14 @@ def _graph(f: ca.Function) -> tuple[list[_Node], list[tuple[int, int]]]:
         elif op == ca.OP_CONST:
             node = _Node(op, value=float(f.instruction_constant(k)))
         else:
-            arity = 1 if (op in _UNARY_FN or op in (ca.OP_NEG, ca.OP_SQ, ca.OP_TWICE, ca.OP_INV,
-                                                    ca.OP_NOT, ca.OP_SIGN)) else 2
+            arity = (
+                1
+                if (
+                    op in _UNARY_FN
+                    or op in (ca.OP_NEG, ca.OP_SQ, ca.OP_TWICE, ca.OP_INV, ca.OP_NOT, ca.OP_SIGN)
+                )
+                else 2
+            )
             node = _Node(op, tuple(slot[i] for i in ins[:arity]))
         nodes.append(node)
         slot[o[0]] = len(nodes) - 1
@@ -140,7 +146,9 @@ def _fuse(nodes: list[_Node]) -> None:
 
     def negation(a: int, b: int) -> bool:
         na, nb_ = nodes[a], nodes[b]
-        return (na.op == ca.OP_NOT and na.args[0] == b) or (nb_.op == ca.OP_NOT and nb_.args[0] == a)
+        return (na.op == ca.OP_NOT and na.args[0] == b) or (
+            nb_.op == ca.OP_NOT and nb_.args[0] == a
+        )
 
     for i, n in enumerate(nodes):
         if n.op == ca.OP_IF_ELSE_ZERO:
@@ -183,13 +191,14 @@ def print_function(
         cond_args = {0} if n.op in (ca.OP_IF_ELSE_ZERO, _SELECT) else set()
         if n.op in (ca.OP_NOT, ca.OP_AND, ca.OP_OR):
             cond_args = set(range(len(n.args)))
-        for k, a in enumerate(n.args):
+        for k, arg in enumerate(n.args):
             if k not in cond_args:
-                as_value.add(a)
-            stack.append(a)
+                as_value.add(arg)
+            stack.append(arg)
     text: dict[int, str] = {}
     lines: list[str] = []
     count = 0
+    expr: str
     logical = set(_COMPARE) | {ca.OP_NOT, ca.OP_AND, ca.OP_OR}
 
     def cond(i: int) -> str:

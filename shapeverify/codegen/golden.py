@@ -75,8 +75,7 @@ class Golden:
                     "p": ", ".join(prec.literal(v) for v in c.p),
                     "s": ", ".join(prec.literal(v) for v in c.s),
                     "nb": ", ".join(
-                        "{ %s, %s, %s, %du }"
-                        % (prec.literal(x), prec.literal(y), prec.literal(r), f)
+                        f"{{ {prec.literal(x)}, {prec.literal(y)}, {prec.literal(r)}, {f}u }}"
                         for x, y, r, f in nb
                     ),
                     "n": str(c.n),
@@ -161,9 +160,18 @@ def make_golden(
 
     cases: list[Case] = []
 
-    def add(label: str, q: Any, nb: list, n: int | None = None, p: list[float] | None = None) -> None:
+    def add(
+        label: str, q: Any, nb: list, n: int | None = None, p: list[float] | None = None
+    ) -> None:
         cases.append(
-            Case(label, list(p or p0), [float(q[0]), float(q[1]), *vel()], nb, len(nb) if n is None else n, dt)
+            Case(
+                label,
+                list(p or p0),
+                [float(q[0]), float(q[1]), *vel()],
+                nb,
+                len(nb) if n is None else n,
+                dt,
+            )
         )
 
     for i in range(3):
@@ -241,7 +249,9 @@ def _evaluate(
         c.nb = [
             (float(a), float(b), float(r), int(f))
             for (a, b, r), f in zip(
-                (_round([x, y, r], precision) for x, y, r, _ in c.nb), (f for *_, f in c.nb), strict=True
+                (_round([x, y, r], precision) for x, y, r, _ in c.nb),
+                (f for *_, f in c.nb),
+                strict=True,
             )
         ]
         c.dt = float(_round(c.dt, precision))
@@ -324,7 +334,9 @@ def compare(golden: Golden, rows: list[dict[str, Any]]) -> dict[str, Any]:
         bound = max(tol, 10 * c.sensitivity) if golden.precision == "float" else tol
         worst = max(worst, e)
         if e > bound or not rc_ok:
-            bad.append({"case": c.label, "error": e, "bound": bound, "rc": r["rc"], "expected_rc": c.rc})
+            bad.append(
+                {"case": c.label, "error": e, "bound": bound, "rc": r["rc"], "expected_rc": c.rc}
+            )
     return {
         "ok": not bad,
         "cases": len(rows),

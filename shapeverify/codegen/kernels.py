@@ -61,7 +61,7 @@ from ..controllers import (
     potential,
 )
 from ..errors import ModelError
-from ..navigation import ShapeModel, curl_z, grad, sigma_minus, sigma_plus
+from ..navigation import ShapeModel, grad, sigma_minus, sigma_plus
 
 #: contact saturation: d_ij is evaluated as max(d_ij, D_MIN) (workspace units)
 D_MIN = 1e-3
@@ -112,7 +112,9 @@ class KernelSet:
         P = {prm.name: p[i] for i, prm in enumerate(self.params)}
         flags = [_flag_bits(Nf[k]) for k in range(K)]
         u = _COMPOSE[self.law](self, s, Nx, Ny, Nr, flags, P, K)
-        return ca.Function("reference", [s, Nx, Ny, Nr, Nf, p], [u], ["s", "Nx", "Ny", "Nr", "Nf", "p"], ["u"])
+        return ca.Function(
+            "reference", [s, Nx, Ny, Nr, Nf, p], [u], ["s", "Nx", "Ny", "Nr", "Nf", "p"], ["u"]
+        )
 
     def step_reference(self, K: int, method: str) -> ca.Function:
         """One integration step with neighbours held: ``(s, Nx, Ny, Nr, Nf, p, dt) -> s+``.
@@ -214,7 +216,9 @@ def _ahead(m: ShapeModel, xi: ca.SX, yi: ca.SX, xj: ca.SX, yj: ca.SX) -> ca.SX:
     return (xi - cx) * (yj - cy) - (yi - cy) * (xj - cx) > 0
 
 
-def _fn(name: str, ins: Sequence[ca.SX], outs: Sequence[ca.SX], in_names: str, out_names: str) -> ca.Function:
+def _fn(
+    name: str, ins: Sequence[ca.SX], outs: Sequence[ca.SX], in_names: str, out_names: str
+) -> ca.Function:
     v = ca.cse(ca.vertcat(*outs))
     return ca.Function(
         name, list(ins), [v[i] for i in range(len(outs))], in_names.split(), out_names.split()
@@ -240,9 +244,11 @@ def _rel(xi: ca.SX, yi: ca.SX, xj: ca.SX, yj: ca.SX) -> tuple[ca.SX, ca.SX, ca.S
     return rho, ca.if_else(rho > 0, gx, 1.0), ca.if_else(rho > 0, gy, 0.0), dx, dy
 
 
-def _sat_d(xi: ca.SX, yi: ca.SX, ri: ca.SX, xj: ca.SX, yj: ca.SX, rj: ca.SX, power: float) -> tuple[ca.SX, ca.SX, ca.SX]:
+def _sat_d(
+    xi: ca.SX, yi: ca.SX, ri: ca.SX, xj: ca.SX, yj: ca.SX, rj: ca.SX, power: float
+) -> tuple[ca.SX, ca.SX, ca.SX]:
     """max(d_ij, d_min) with d_ij of the model (:func:`distance`), and ∇_i d_ij."""
-    rho, gx, gy, dx, dy = _rel(xi, yi, xj, yj)
+    _, gx, gy, dx, dy = _rel(xi, yi, xj, yj)
     d = to_casadi(distance(), {XI: dx, YI: dy, XJ: 0.0, YJ: 0.0, RI: ri, RJ: rj})
     return ca.fmax(d, _safe_min(D_MIN, power)), gx, gy
 
@@ -262,9 +268,7 @@ def _shape_fields(m: ShapeModel, x: ca.SX, y: ca.SX) -> list[ca.SX]:
 
     phi, psi = phi_of(G, B), psi_of(G, B)
     g, b = m.gamma, m.beta0
-    parts = sp.Matrix(
-        [sp.diff(g, X), sp.diff(g, Y), sp.diff(b, X), sp.diff(b, Y), g, b]
-    )
+    parts = sp.Matrix([sp.diff(g, X), sp.diff(g, Y), sp.diff(b, X), sp.diff(b, Y), g, b])
     gv = to_casadi(parts, {X: x, Y: y})
     outer = sp.Matrix([sp.diff(phi, G), sp.diff(phi, B), sp.diff(psi, G), sp.diff(psi, B)])
     ov = to_casadi(outer, {G: gv[4], B: gv[5]})
@@ -284,7 +288,9 @@ def _first_order_common(m: ShapeModel, p1: int, key: str, circular: bool) -> dic
     px, py = _project(m, x, y)
     keyf = _theta_key if key == "pseudo" else _theta
     ks = {
-        "phikey": _fn("phikey", [x, y], [to_casadi(m.phi, {X: px, Y: py}), keyf(m, px, py)], "x y", "phi key"),
+        "phikey": _fn(
+            "phikey", [x, y], [to_casadi(m.phi, {X: px, Y: py}), keyf(m, px, py)], "x y", "phi key"
+        ),
         "field": _fn("field", [x, y], _shape_fields(m, px, py), "x y", "gx gy cx cy"),
     }
     xi, yi, phii, keyi, ri, xj, yj, phij, keyj, rj = _syms("xi yi phii keyi ri xj yj phij keyj rj")
@@ -307,7 +313,9 @@ def _first_order_common(m: ShapeModel, p1: int, key: str, circular: bool) -> dic
 
 def _sigma_kernel(sigma: str, plus: bool = False) -> ca.Function:
     w, t1, t2 = _syms("w t1 t2")
-    sig = sigma_plus(W, T1, T2) if plus else sigma_minus(W, T1, T2, corrected=(sigma == "corrected"))
+    sig = (
+        sigma_plus(W, T1, T2) if plus else sigma_minus(W, T1, T2, corrected=(sigma == "corrected"))
+    )
     return _fn("sigma", [w, t1, t2], [to_casadi(sig, {W: w, T1: t1, T2: t2})], "w t1 t2", "s")
 
 
@@ -343,11 +351,12 @@ def kernels_43(
         1,
         ks,
         {
-            "phikey": "phi (Eq. (4.2)) and the theta key (pseudo-angle, same order as theta) at a position",
+            "phikey": "phi (Eq. (4.2)) and the theta key (a pseudo-angle in theta's order)",
             "field": "grad phi and curl psi (Eq. (4.2), Sec. 4.2.2) at the robot",
-            "pair": "-1/d_ij^p1 and its share of N_i (phi_j < phi_i, Eq. (4.4)) and T_i (j ahead, Eq. (4.5))",
+            "pair": "-1/d_ij^p1 and its share of N_i (phi_j < phi_i, Eq. (4.4)) and T_i "
+            "(j ahead, Eq. (4.5))",
             "sigma": f"sigma_-(w) of Sec. 4.2.3 ({sigma})",
-            "out": "u_i = gain (-grad phi_i f(N_i) -/+ curl psi_i g(T_i)), Eq. (4.3), f = g = sigma_-",
+            "out": "u_i = gain (-grad phi_i f(N_i) -/+ curl psi_i g(T_i)), Eq. (4.3)",
         },
         [
             Param("t1", t1, "steepness t1 of sigma_- (Sec. 4.2.3)"),
@@ -359,7 +368,7 @@ def kernels_43(
     )
 
 
-def _compose_43(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):  # noqa: ANN001, ANN202
+def _compose_43(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
     k = ks.kernels
     phi, key = k["phikey"](s[0], s[1])
     N: ca.SX = ca.SX(0)
@@ -411,7 +420,9 @@ def kernels_48(
         "ux uy",
     )
     phii, phik, termk = _syms("phii phik termk")
-    ks["nbar"] = _fn("nbar", [phii, phik, termk], [ca.if_else(phik > phii, termk, 0)], "phii phik termk", "dnbar")
+    ks["nbar"] = _fn(
+        "nbar", [phii, phik, termk], [ca.if_else(phik > phii, termk, 0)], "phii phik termk", "dnbar"
+    )
     xi, yi, phii2, thi, ri, xj, yj, phij, thj, rj, Nbar, fNv, t1v, t2v, gv, p2v = _syms(
         "xi yi phii thi ri xj yj phij thj rj Nbar fN t1 t2 gain p2"
     )
@@ -459,7 +470,7 @@ def kernels_48(
             "sigma": f"sigma_-(w) of Sec. 4.2.3 ({sigma})",
             "out": "gain (-grad phi_i f(N_i) - curl psi_i g(T_i)), the first part of Eq. (4.8)",
             "nbar": "one neighbour's share of Nbar_i (phi_k > phi_i)",
-            "vort": "-gain curl beta_j / d_ij^p2 h(q_i, q_j) for one immobile neighbour j (Eq. (4.8))",
+            "vort": "-gain curl beta_j / d_ij^p2 h(q_i, q_j), one immobile neighbour (Eq. (4.8))",
         },
         [
             Param("t1", t1, "steepness t1 of sigma_-/sigma_+ (Secs. 4.2.3, 4.2.4)"),
@@ -472,7 +483,7 @@ def kernels_48(
     )
 
 
-def _compose_48(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):  # noqa: ANN001, ANN202
+def _compose_48(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
     k = ks.kernels
     phi, th = k["phikey"](s[0], s[1])
     N: ca.SX = ca.SX(0)
@@ -528,7 +539,11 @@ def kernels_53(
     x, y, vx, vy, cs = _syms("x y vx vy c")
     px, py = _project(m, x, y)
     gf = to_casadi(grad(f), {X: px, Y: py})
-    ks = {"self": _fn("self", [x, y, vx, vy, cs], [-gf[0] - cs * vx, -gf[1] - cs * vy], "x y vx vy c", "ax ay")}
+    ks = {
+        "self": _fn(
+            "self", [x, y, vx, vy, cs], [-gf[0] - cs * vx, -gf[1] - cs * vy], "x y vx vy c", "ax ay"
+        )
+    }
     xi, yi, xj, yj, Dl = _syms("xi yi xj yj Delta")
     rho, grx, gry, _, _ = _rel(xi, yi, xj, yj)
     if repulsive:  # ∇_i g = g'(ρ) ∇_i ρ, ρ clamped below
@@ -539,7 +554,9 @@ def kernels_53(
         g = potential("5.5", k2, _R)
         rs = ca.fmin(ca.fmax(rho, R_MIN), Dl - _safe_min(D_MIN, k2))
         gd = to_casadi(sp.diff(g, _R), {_R: rs, DELTA: Dl})
-        ks["att"] = _fn("att", [xi, yi, xj, yj, Dl], [-gd * grx, -gd * gry], "xi yi xj yj Delta", "ax ay")
+        ks["att"] = _fn(
+            "att", [xi, yi, xj, yj, Dl], [-gd * grx, -gd * gry], "xi yi xj yj Delta", "ax ay"
+        )
     ux, uy = _syms("ux uy")
     ks["clip"] = _fn(
         "clip",
@@ -550,9 +567,13 @@ def kernels_53(
     )
     docs = {"self": "-grad f(q_i) - c v_i with f = gamma^2 (Sec. 5.2.2, Eq. (5.3))"}
     if repulsive:
-        docs["rep"] = f"-grad_i g_ij, g_ij = 1/||q_i - q_j||^{k1} (Eq. (5.4)), for a sensed neighbour"
+        docs["rep"] = (
+            f"-grad_i g_ij, g_ij = 1/||q_i - q_j||^{k1} (Eq. (5.4)), for a sensed neighbour"
+        )
     if attractive:
-        docs["att"] = f"-grad_i g_ij, g_ij = 1/(Delta - ||q_i - q_j||)^{k2} (Eq. (5.5)), for a G^d neighbour"
+        docs["att"] = (
+            f"-grad_i g_ij, g_ij = 1/(Delta - ||q_i - q_j||)^{k2} (Eq. (5.5)), for a G^d neighbour"
+        )
     docs["clip"] = f"each component of u clipped to [-{U_MAX:g}, {U_MAX:g}] (saturation)"
     return KernelSet(
         "5.3",
@@ -567,7 +588,7 @@ def kernels_53(
     )
 
 
-def _compose_53(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):  # noqa: ANN001, ANN202
+def _compose_53(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
     k = ks.kernels
     ax, ay = k["self"](s[0], s[1], s[2], s[3], P["c"])
     u = ca.vertcat(ax, ay)
@@ -584,4 +605,8 @@ def _compose_53(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):  # noqa: ANN001, ANN
     return ca.vertcat(cx, cy)
 
 
-_COMPOSE: dict[str, Callable[..., ca.SX]] = {"4.3": _compose_43, "4.8": _compose_48, "5.3": _compose_53}
+_COMPOSE: dict[str, Callable[..., ca.SX]] = {
+    "4.3": _compose_43,
+    "4.8": _compose_48,
+    "5.3": _compose_53,
+}

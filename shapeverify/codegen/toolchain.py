@@ -58,9 +58,8 @@ def _run(cmd: list[str], cwd: Path, timeout: float = 300) -> subprocess.Complete
         raise ToolMissing(cmd[0])
     res = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout)
     if res.returncode != 0:
-        raise ShapeverifyError(
-            f"`{' '.join(cmd)}` failed (exit {res.returncode}):\n{res.stderr[-4000:]}{res.stdout[-2000:]}"
-        )
+        tail = res.stderr[-4000:] + res.stdout[-2000:]
+        raise ShapeverifyError(f"`{' '.join(cmd)}` failed (exit {res.returncode}):\n{tail}")
     return res
 
 
@@ -116,7 +115,9 @@ def arm_size(elf: Path) -> dict[str, int]:
         tok = ln.split()
         if len(tok) >= 2 and tok[1].isdigit():
             sec[tok[0]] = int(tok[1])
-    text = sum(v for k, v in sec.items() if k in (".text", ".rodata", ".ARM.exidx", ".init", ".fini"))
+    text = sum(
+        v for k, v in sec.items() if k in (".text", ".rodata", ".ARM.exidx", ".init", ".fini")
+    )
     text += sum(v for k, v in sec.items() if k.startswith((".text.", ".rodata.")))
     data = sec.get(".data", 0)
     bss = sec.get(".bss", 0)

@@ -1,0 +1,261 @@
+"""C code generation: printer, kernels vs the simulation laws, host/arm/QEMU round trips."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from shapeverify.cli import app
+from shapeverify.codegen import toolchain as tc
+from shapeverify.codegen.cprinter import Precision, print_function
+from shapeverify.codegen.emit import generate, kernels_for
+from shapeverify.codegen.golden import compare, parse_output
+from shapeverify.controllers import Law43, Law48, Law53
+from shapeverify.errors import ModelError, ScenarioError
+from shapeverify.scenario import load_scenario, resolve_scenario
+
+ARM = tc.have(tc.ARM_GCC)
+QEMU = tc.have(tc.QEMU)
+needs_arm = pytest.mark.skipif(not ARM, reason=f"arm-none-eabi-gcc missing: {tc.INSTALL_HINT}")
+needs_qemu = pytest.mark.skipif(not QEMU, reason=f"qemu-system-arm missing: {tc.INSTALL_HINT}")
+
+
+def sc(name: str):
+    return load_scenario(resolve_scenario(name))
+
+
+# ----------------------------------------------------------------------------- printer
+
+
+def test_float_literals_and_math_have_no_double():
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    f = ca.Function(
+        "k", [x, y], [ca.sqrt(x * x + 0.1) * ca.exp(-y) + ca.if_else(x < y, 2.5, ca.fabs(y))],
+        ["x", "y"], ["z"],
+    )  # fmt: skip
+    code = print_function(f, "k", Precision("float"))
+    assert "sqrtf(" in code and "expf(" in code
+    assert not re.search(r"\b(sqrt|exp|fabs)\(", code)
+    # every floating literal carries the f suffix
+    lits = re.findall(r"(?<![\w.])(\d+\.\d*(?:e[-+]?\d+)?)(f?)", code)
+    assert lits and all(suffix == "f" for _, suffix in lits)
+    # the fused select: one ternary, no float-valued comparison left
+    assert "(x < y) ?" in code
+    dcode = print_function(f, "k", Precision("double"))
+    assert "sqrt(" in dcode and "sqrtf" not in dcode
+
+
+def test_printer_refuses_what_it_cannot_print():
+    x = ca.SX.sym("x", 2)
+    with pytest.raises(ModelError, match="not scalar"):
+        print_function(ca.Function("v", [x], [x[0]]), "v", Precision("float"))
+    with pytest.raises(ModelError, match="single precision"):
+        Precision("float").literal(1e-60)
+
+
+# ----------------------------------------------------------------------------- kernels
+
+
+def _states(rng, R0, n, r):
+    for _ in range(n):
+        q = rng.uniform(-0.7 * R0, 0.7 * R0, 2)
+        Q = q[:, None] + rng.uniform(-3 * r - 2, 3 * r + 2, (2, 8))
+        if np.min(np.hypot(*(Q - q[:, None]))) < 2 * r + 0.05 or np.max(np.hypot(*Q)) > R0:
+            continue
+        yield q, Q, (rng.random(8) < 0.7).astype(float)
+
+
+@pytest.mark.parametrize("name", ["fig4_9", "fig4_8_seam"])
+def test_kernels_43_equal_the_simulation_law(name):
+    """The C path's rewrites (algebraic trig, pseudo-angle, cross-product order, chain
+    rule) leave Eq. (4.3) unchanged: compare with Law43.function() (atan2, unrolled)."""
+    s = sc(name)
+    b, ws, c = s.build_boundary(), s.build_workspace(), s.controller
+    ks = kernels_for(s)
+    ref = ks.reference(8)
+    law = Law43(b, ws, K=8, p1=c.p1, sigma=c.sigma, theta_order=c.theta_order).function()
+    p = [prm.default for prm in ks.params]
+    r = float(s.robots.radius)
+    n = 0
+    for q, Q, m in _states(np.random.default_rng(3), float(ws.R0), 200, r):
+        u1 = np.asarray(ref(np.r_[q, 0, 0], Q[0], Q[1], np.full(8, r), m, p)).ravel()
+        u2 = np.asarray(law(q, Q[0], Q[1], m, np.full(8, r), r, p[:3])[0]).ravel()
+        assert np.max(np.abs(u1 - u2)) <= 1e-10 * max(1.0, np.max(np.abs(u2)))
+        n += 1
+    assert n > 30
+
+
+def test_kernels_48_equal_the_simulation_law():
+    s = sc("fig4_10")
+    b, ws, c = s.build_boundary(), s.build_workspace(), s.controller
+    ks = kernels_for(s)
+    ref = ks.reference(8)
+    law = Law48(b, ws, K=8, p1=c.p1, sigma=c.sigma, theta_order=c.theta_order,
+                beta=c.beta, nbar=c.nbar).team_function()  # fmt: skip
+    pt = Law43(b, ws).phi_theta_function()
+    p = [prm.default for prm in ks.params]
+    r = float(s.robots.radius)
+    rng = np.random.default_rng(5)
+    n = 0
+    for q, Q, m in _states(rng, float(ws.R0), 600, r):
+        imm = (rng.random(8) < 0.4).astype(float)
+        flags = m + 2 * imm
+        ph, th = zip(*(pt(Q[:, k]) for k in range(8)), strict=True)
+        ph = np.array([float(v) for v in ph])
+        th = np.array([float(v) for v in th])
+        u1 = np.asarray(ref(np.r_[q, 0, 0], Q[0], Q[1], np.full(8, r), flags, p)).ravel()
+        u2 = np.asarray(
+            law(q, Q[0], Q[1], ph, th, m, imm * m, np.full(8, r), r, [p[0], p[1], p[2], p[3]])
+        ).ravel()
+        assert np.max(np.abs(u1 - u2)) <= 1e-9 * max(1.0, np.max(np.abs(u2)))
+        n += 1
+    assert n > 30
+
+
+def test_kernels_53_equal_the_simulation_law():
+    s = sc("fig5_3_iv")
+    ks = kernels_for(s)
+    ref = ks.reference(4)
+    law = Law53(s.build_boundary(), KR=4, KA=4, k1=4, k2=4, repulsive=True, attractive=True)
+    f = law.function()
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        q, v = rng.uniform(-15, 15, 2), rng.normal(0, 1, 2)
+        Q = q[:, None] + rng.uniform(-4, 4, (2, 4))
+        linked = (rng.random(4) < 0.5).astype(float)
+        u1 = np.asarray(ref(np.r_[q, v], Q[0], Q[1], np.zeros(4), 1 + 4 * linked, [2.0, 10.0]))
+        u2 = np.asarray(f(q, v, Q[0], Q[1], np.ones(4), Q[0], Q[1], linked, [2.0, 10.0]))
+        assert np.allclose(u1.ravel(), u2.ravel(), rtol=1e-10, atol=1e-12)
+
+
+# ----------------------------------------------------------------------------- round trips
+
+
+@pytest.fixture(scope="module")
+def fig49_float(tmp_path_factory):
+    return generate(sc("fig4_9"), tmp_path_factory.mktemp("f49"), precision="float", step="rk4")
+
+
+@pytest.mark.parametrize(
+    ("name", "step"),
+    [("fig4_9", "rk4"), ("fig4_10", "euler"), ("fig5_3_iv", "rk4"), ("fig5_4a", None)],
+)
+def test_host_roundtrip_double(tmp_path, name, step):
+    g = generate(sc(name), tmp_path, precision="double", step=step)
+    res = tc.host_roundtrip(g)
+    assert res["ok"], res["failures"]
+    assert res["compared"] == res["cases"] and res["worst"] <= 1e-12
+    names = {p.name for p in g.files}
+    assert {f"{g.name}.h", f"{g.name}.c", "CMakeLists.txt", "README.md", "golden.json"} <= names
+
+
+def test_host_roundtrip_float_with_sanitizers(fig49_float):
+    res = tc.host_roundtrip(fig49_float, sanitize=True)
+    assert res["ok"], res["failures"]
+    assert res["compared"] >= 0.85 * res["cases"]  # ill-conditioned cases are the few edges
+
+
+def test_roundtrip_detects_a_wrong_controller(tmp_path):
+    """The comparison can fail: a one-character change in the generated C is caught."""
+    g = generate(sc("fig5_3_iv"), tmp_path, precision="double")
+    src = tmp_path / f"{g.name}.c"
+    text = src.read_text()
+    assert "u[0] += ax;" in text
+    src.write_text(text.replace("u[0] += ax;", "u[0] -= ax;", 1))
+    res = tc.host_roundtrip(g)
+    assert not res["ok"] and res["failures"]
+
+
+def test_edge_cases_are_finite_and_errors_return_einval(fig49_float):
+    out = subprocess.run([str(tc.host_build(fig49_float))], capture_output=True, text=True).stdout
+    rows = parse_output(out, "float")
+    labels = [c.label for c in fig49_float.golden.cases]
+    for row, label in zip(rows, labels, strict=True):
+        assert all(np.isfinite(row["u"] + row["step"])), label
+        if label.startswith("n out of range"):
+            assert row["rc"] == -1 and row["u"] == [0.0, 0.0]
+    for edge in ("at the centre", "contact d_ij = 0 #0", "coincident neighbour",
+                 "on the workspace boundary #0", "outside the workspace"):  # fmt: skip
+        assert edge in labels
+
+
+def test_golden_json_records_metric_and_seed(fig49_float):
+    data = json.loads((fig49_float.out_dir / "golden.json").read_text())
+    assert data["meta"]["seed"] == 20261212 and data["precision"] == "float"
+    assert data["tolerance"] == 1e-5 and "metric" in data
+    assert all("sensitivity" in c for c in data["cases"])
+
+
+def test_compare_rejects_truncated_output(fig49_float):
+    with pytest.raises(Exception, match="incomplete"):
+        parse_output("u 0 00000000 00000000\n", "float")
+    rows = [{"rc": 0, "u": [0.0, 0.0]}]
+    with pytest.raises(Exception, match="expected"):
+        compare(fig49_float.golden, rows)
+
+
+# ----------------------------------------------------------------------------- Cortex-M4F
+
+
+@needs_arm
+def test_cortex_m4f_footprint_single_precision_only(fig49_float):
+    fp = tc.footprint(fig49_float)
+    assert fp["double_calls"] == []
+    assert 0 < fp["flash"] < 8000 and fp["stack"] > 0
+    assert fp["stack_chain"][0] == "fig4_9_control"
+
+
+@needs_arm
+def test_flash_does_not_grow_with_k(tmp_path):
+    sizes = [
+        tc.footprint(generate(sc("fig4_9"), tmp_path / str(K), precision="float", K=K))["flash"]
+        for K in (8, 64)
+    ]
+    assert abs(sizes[1] - sizes[0]) <= 16
+
+
+@needs_qemu
+@needs_arm
+def test_qemu_mps2_an386_matches_python(fig49_float):
+    res = tc.qemu_roundtrip(fig49_float)
+    assert res["ok"], res["failures"]
+    assert res["machine"] == "mps2-an386"
+
+
+@needs_qemu
+@needs_arm
+def test_qemu_second_order_with_attraction(tmp_path):
+    g = generate(sc("fig5_3_iv"), tmp_path, precision="float", step="rk4")
+    res = tc.qemu_roundtrip(g)
+    assert res["ok"], res["failures"]
+
+
+# ----------------------------------------------------------------------------- bad input
+
+
+def test_bad_options_are_clear(tmp_path):
+    with pytest.raises(ScenarioError, match="precision"):
+        generate(sc("fig4_9"), tmp_path, precision="half")
+    with pytest.raises(ScenarioError, match="max-neighbors"):
+        generate(sc("fig4_9"), tmp_path, K=0)
+    with pytest.raises(ScenarioError, match="with-step"):
+        generate(sc("fig4_9"), tmp_path, step="leapfrog")
+    with pytest.raises(ScenarioError, match="hybrid"):
+        generate(sc("fig4_14"), tmp_path)
+
+
+def test_cli_codegen(tmp_path):
+    out = str(tmp_path / "o")
+    r = CliRunner().invoke(app, ["codegen", "fig5_1", "-o", out, "--precision", "double"])
+    assert r.exit_code == 0, r.output
+    assert json.loads((tmp_path / "o" / "check.json").read_text())["host"]["ok"] is True
+    r = CliRunner().invoke(app, ["codegen", "fig4_14", "-o", str(tmp_path / "h")])
+    assert r.exit_code == 2 and "no C code generator" in r.output
+    assert not (tmp_path / "h").exists() or not any(Path(tmp_path / "h").iterdir())
