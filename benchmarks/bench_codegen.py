@@ -63,9 +63,10 @@ int main(void)
         S[i].vx = S[i].vy = 0;
         for (k = 0; k < {P}_MAX_NEIGHBORS; ++k) {{
             seed = seed * 1103515245u + 12345u;
-            NB[i][k].x = S[i].x + ({name}_real)(2.05 + (double)k * 0.25) * (({name}_real)(seed % 3u) - 1);
+            {name}_real rk = ({name}_real)(2.05 + (double)k * 0.25);
+            NB[i][k].x = S[i].x + rk * (({name}_real)(seed % 3u) - 1);
             seed = seed * 1103515245u + 12345u;
-            NB[i][k].y = S[i].y + ({name}_real)(2.05 + (double)k * 0.25) * (({name}_real)(seed % 3u) - 1);
+            NB[i][k].y = S[i].y + rk * (({name}_real)(seed % 3u) - 1);
             NB[i][k].radius = 1;
             NB[i][k].flags = {P}_NB_VALID;
         }}
@@ -79,7 +80,8 @@ int main(void)
             sink = sink + u[0];
         }}
         clock_gettime(CLOCK_MONOTONIC, &t1);
-        printf("%.3f\n", ((double)(t1.tv_sec - t0.tv_sec) * 1e9 + (double)(t1.tv_nsec - t0.tv_nsec)) / M);
+        printf("%.3f\n", ((double)(t1.tv_sec - t0.tv_sec) * 1e9
+                          + (double)(t1.tv_nsec - t0.tv_nsec)) / M);
     }}
     return 0;
 }}
