@@ -5,6 +5,7 @@ from __future__ import annotations
 from shapeverify.engine import Claim
 
 from . import (
+    ch2_radio,
     ch4_extension,
     ch4_navigation,
     ch4_obstacle,
@@ -16,6 +17,7 @@ from . import (
 )
 
 MODULES = (
+    ch2_radio,
     ch4_navigation,
     ch4_switching,
     ch4_obstacle,

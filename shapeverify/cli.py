@@ -115,13 +115,21 @@ def simulate_cmd(
     t_final: float = typer.Option(None, help="override the scenario's t_final"),
     dt: float = typer.Option(None, help="override the scenario's step"),
     neighbours: int = typer.Option(8, "--max-neighbors", help="neighbour buffer K"),
+    seed: int = typer.Option(None, help="missions: the run's seed (replays a counterexample)"),
+    check: bool = typer.Option(False, help="missions: Monte-Carlo checks of Algorithm 4"),
+    runs: int = typer.Option(50, help="missions: seeded repetitions for --check"),
 ) -> None:
-    """Simulate a scenario (Eq. (4.3) or (5.3)): JSON metrics and a trajectory plot."""
+    """Simulate a scenario (Eqs. (4.3), (4.8), (5.3)) or a link-maintenance mission
+    (Algorithm 4, Sec. 3.2): JSON results and plots."""
     import json as _json
 
+    from .links.mission import is_mission
     from .scenario import load_scenario, resolve_scenario
     from .simulate import plot_run, simulate
 
+    if is_mission(scenario):
+        _simulate_mission(scenario, out_dir, seed, check, runs)
+        return
     try:
         sc = load_scenario(resolve_scenario(scenario))
         res = simulate(sc, t_final=t_final, dt=dt, K=neighbours, record_every=10)
@@ -143,6 +151,50 @@ def simulate_cmd(
     for e in res.events:
         typer.echo(f"  SAFETY: {e['message']}")
     typer.echo(f"wrote {pj} and {pp}")
+
+
+def _simulate_mission(name: str, out_dir: Path, seed: int | None, check: bool, runs: int) -> None:
+    import json as _json
+
+    from .links.checks import check_mission
+    from .links.mission import load_mission, resolve_mission, run_mission
+    from .links.plots import plot_map, plot_timeseries
+
+    try:
+        m = load_mission(resolve_mission(name))
+        if runs < 1:
+            raise ShapeverifyError(f"--runs must be ≥ 1, got {runs}")
+        res = run_mission(m, seed)
+    except ShapeverifyError as exc:
+        _fail(exc)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stem = m.mission.name if seed is None else f"{m.mission.name}_seed{res.seed}"
+    data = res.to_json()
+    pt = plot_timeseries(res, out_dir / f"{stem}.png")
+    pm = plot_map(res, out_dir / f"{stem}_map.png")
+    typer.echo(f"{m.mission.name} (seed {res.seed}, {m.mission.duration:g} s):")
+    for n, r in data["robots"].items():
+        q = r["final_quality"]
+        typer.echo(
+            f"  {n}: final link quality {q:.1f} (minimum {r['minimum']:g}), "
+            f"{r['final_distance_to_goal']:.1f} m from its goal, {r['retries']} retries"
+            if q is not None
+            else f"  {n}: not started"
+        )
+    if check:
+        rep = check_mission(m, runs=runs, seed0=seed)
+        data["checks"] = rep
+        typer.echo(f"checks on {runs} seeded runs (seeds {rep['seeds'][0]}..{rep['seeds'][1]}):")
+        for c in rep["checks"]:
+            line = f"  {c['verdict']:8s} {c['statement']}: held in {c['held']}/{c['runs']}"
+            if c["counterexample"]:
+                cx = c["counterexample"]
+                replay = f"shapeverify simulate {name} --seed {cx['seed']}"
+                line += f"; counterexample {cx} (replay: {replay})"
+            typer.echo(line)
+    pj = out_dir / f"{stem}.json"
+    pj.write_text(_json.dumps(data, indent=1, default=str) + "\n")
+    typer.echo(f"wrote {pj}, {pt} and {pm}")
 
 
 @app.command("prove")

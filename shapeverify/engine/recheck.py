@@ -166,6 +166,12 @@ def rebuild_functions(claim: Claim, cex: Counterexample) -> dict:
 def recheck_counterexample(claim: Claim, cex: Counterexample) -> tuple[bool, str]:
     """Replay a REFUTED verdict from its recorded text at 100 digits."""
     if isinstance(claim, Limit):
+        if cex.point:  # a limit with parameters: recompute it at the recorded values
+            pt = rebuild_point(claim, cex)
+            Lp = sp.limit(claim.expr.subs(pt), claim.var, claim.point, claim.direction)
+            return limits_differ(Lp, sp.S(claim.value).subs(pt)), (
+                f"at {pt} the recomputed limit is {Lp}; differs from {claim.value}"
+            )
         L = compute_limit(claim)
         return limits_differ(L, claim.value), (
             f"recomputed limit {L}; differs from the claimed {claim.value}"

@@ -84,6 +84,26 @@ def verify(claim: Claim, budget: float = 8.0, seed: int = 0) -> Result:
                 if ok:
                     return done(Verdict.PROVED, f"the limit is {L}", derivation=deriv, recheck=msg)
                 attempts.append(Attempt("recheck", "failed", 0.0, msg))
+            elif L.free_symbols and (pt := limit_witness(claim, L)) is not None:
+                gap = (L - claim.value).subs(pt)
+                cex = Counterexample(
+                    point={k.name: str(v) for k, v in pt.items()},
+                    functions={},
+                    value=ball_str(gap),
+                    precision_digits=60,
+                    explanation=(
+                        f"the limit is {L}; at {', '.join(f'{k} = {v}' for k, v in pt.items())} "
+                        f"it is {L.subs(pt)}, not {claim.value}"
+                    ),
+                )
+                ok, msg = _safe(recheck_counterexample, claim, cex)
+                if ok:
+                    return done(
+                        Verdict.REFUTED,
+                        f"the limit is {L}, not {claim.value}",
+                        counterexample=cex,
+                        recheck=msg,
+                    )
             elif limits_differ(L, claim.value):
                 cex = Counterexample(
                     point={},
@@ -267,3 +287,29 @@ def verify_all(
 
 
 __all__ = ["sp", "verify", "verify_all"]
+
+
+_WITNESS = [sp.Integer(v) for v in (2, 3, 5, 1, 7)] + [sp.Rational(1, 2), sp.Rational(3, 2)]
+
+
+def limit_witness(claim: Limit, L: sp.Expr) -> dict[sp.Symbol, sp.Expr] | None:
+    """Simple exact parameter values in the claim's domain at which the computed limit L
+    (which depends on parameters) certainly differs from the claimed value."""
+    from .arb_eval import certain_sign
+
+    syms = sorted(L.free_symbols | sp.S(claim.value).free_symbols, key=lambda s: s.name)
+    for k in range(len(_WITNESS)):
+        pt: dict[sp.Symbol, sp.Expr] = {}
+        for j, s in enumerate(syms):
+            lo, hi = claim.domain.interval(s)
+            cands = [v for v in _WITNESS[k:] + _WITNESS[:k] if lo <= float(v) <= hi]
+            if not cands:
+                break
+            pt[s] = cands[j % len(cands)]
+        if len(pt) != len(syms):
+            continue
+        if any(certain_sign(sp.S(c).subs(pt)) != 1 for c in claim.domain.constraints):
+            continue
+        if certain_sign((L - claim.value).subs(pt)) != 0:
+            return pt
+    return None
