@@ -229,7 +229,7 @@ def main() -> None:
         "host": h,
     }
     if tc.have(tc.ARM_GCC):
-        fp = m4f(["fig4_9", "fig4_8", "fig4_10", "fig5_3_iv", "fig5_4a"])
+        fp = m4f(["fig4_9", "fig4_8", "fig4_10", "fig4_14", "fig5_3_iv", "fig5_4a"])
         r8 = next(r for r in fp["rows"] if r["scenario"] == "fig4_9" and r["K"] == 8)
         flash_k = {r["K"]: r["flash"] for r in fp["rows"] if r["scenario"] == "fig4_9"}
         fp["targets"] = {"flash_max": 2300, "stack_max": 100, "double_calls": 0}

@@ -149,7 +149,7 @@ def simulate_cmd(
         f"min d_ij = {min(res.metrics['min_gap']):.4g}"
     )
     for e in res.events:
-        typer.echo(f"  SAFETY: {e['message']}")
+        typer.echo(f"  {'SAFETY' if e['kind'] != 'switch' else 'switch'}: {e['message']}")
     typer.echo(f"wrote {pj} and {pp}")
 
 

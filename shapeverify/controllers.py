@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
+import numpy as np
 import sympy as sp
 
 from .boundaries import Boundary, Workspace, X, Y
@@ -138,7 +139,7 @@ class _Syms:
 
 
 def _priority_part(
-    m: ShapeModel, S: _Syms, p1: int, circular: bool, shared: bool
+    m: Any, S: _Syms, p1: int, circular: bool, shared: bool, extra: dict | None = None
 ) -> dict[str, Any]:
     """What Eqs. (4.3) and (4.8) share: ∇φ_i, ∇×ψ_i, φ_i, θ_i, the pair terms −1/d_ij^{p1}
     and the sums N_i (φ_j < φ_i, Eq. (4.4)) and T_i (j ahead in θ, Eq. (4.5)).
@@ -149,7 +150,8 @@ def _priority_part(
     compared as numbers, as printed (wrong across θ = 0).
     """
     q = S.q
-    own = {X: q[0], Y: q[1]}
+    extra = extra or {}
+    own = {X: q[0], Y: q[1], **extra}
     cx, cy = (float(c) for c in m.boundary.center)
 
     def theta(x: ca.SX, y: ca.SX) -> ca.SX:
@@ -166,7 +168,7 @@ def _priority_part(
         if shared:
             phi_j, th_j = S.phij[k], S.thj[k]
         else:
-            phi_j = to_casadi(m.phi, {X: S.Qx[k], Y: S.Qy[k]})
+            phi_j = to_casadi(m.phi, {X: S.Qx[k], Y: S.Qy[k], **extra})
             th_j = theta(S.Qx[k], S.Qy[k])
         tk = to_casadi(term, {XI: q[0], YI: q[1], XJ: S.Qx[k], YJ: S.Qy[k], RI: S.ri, RJ: S.rj[k]})
         terms.append(tk)
@@ -395,3 +397,116 @@ def _law48(L: Law48) -> ca.Function:
         ["q", "Qx", "Qy", "phij", "thj", "mask", "imm", "rj", "ri", "p"],
         ["u"],
     )
+
+
+XF, YF, RF = sp.symbols("x_f y_f r_f", real=True)
+
+
+@dataclass(frozen=True)
+class HatModel:
+    """φ̂, ψ̂ of Eqs. (4.11)–(4.12) about a failed robot at (x_f, y_f) of radius r_f, with
+    the interface of :class:`~shapeverify.navigation.ShapeModel` used by the laws.
+
+    ``orientation``: ``"literal"`` uses ψ̂ = γ̂/√(γ̂² + β0) as printed; γ̂ is *positive*
+    inside Ŝ (a/(s − b s0) grows as s → b s0), the opposite sign of γ, so −∇×ψ̂ turns
+    clockwise and a robot that switches reverses its direction of circulation.
+    ``"corrected"`` uses −γ̂ in ψ̂, which keeps the counter-clockwise sense of Sec. 4.2.2.
+    """
+
+    boundary: Boundary
+    workspace: Workspace
+    a: float
+    b: float
+    c: float
+    d: float
+    kappa: float = 1.0
+    form: str = "corrected"
+    orientation: str = "corrected"
+
+    @property
+    def gamma(self) -> sp.Expr:
+        from .navigation import gamma_hat
+
+        q = lambda v: sp.nsimplify(v)  # noqa: E731
+        return gamma_hat(self.boundary, (XF, YF), RF, q(self.a), q(self.b), q(self.c), q(self.d))
+
+    @property
+    def phi(self) -> sp.Expr:
+        from .navigation import phi_hat
+
+        return phi_hat(
+            self.gamma,
+            self.workspace.beta0,
+            sp.nsimplify(self.kappa),
+            corrected=self.form == "corrected",
+        )
+
+    @property
+    def psi(self) -> sp.Expr:
+        from .navigation import psi_hat
+
+        g = self.gamma if self.orientation == "literal" else -self.gamma
+        return psi_hat(g, self.workspace.beta0)
+
+    def grad_phi(self) -> sp.Matrix:
+        from .navigation import grad
+
+        return grad(self.phi)
+
+    def curl_psi(self) -> sp.Matrix:
+        from .navigation import curl_z
+
+        return curl_z(self.psi)
+
+
+@dataclass(frozen=True)
+class LawHat:
+    """Controller II of Fig. 4.13: Eq. (4.3) with φ̂, ψ̂ in place of φ, ψ.
+
+    ``(q, Qx, Qy, mask, rj, ri, f, p) -> (u, N, T)`` with f = (x_f, y_f, r_f) the failed
+    robot latched at the switch, ``p = [t1, t2, gain]``; neighbours' φ̂_j are computed
+    from their positions (the self-contained form).
+    """
+
+    model: HatModel
+    K: int = 8
+    p1: int = 2
+    sigma: str = "corrected"
+    theta_order: str = "circular"
+
+    def function(self) -> ca.Function:
+        m = self.model
+        key = (
+            "hat", sp.srepr(m.boundary.gamma), m.boundary.center, str(m.workspace.R0), m.a, m.b,
+            m.c, m.d, m.kappa, m.form, m.orientation, self.K, self.p1, self.sigma, self.theta_order,
+        )  # fmt: skip
+        if key not in _CACHE:
+            S = _Syms(self.K)
+            f = ca.SX.sym("f", 3)
+            p = ca.SX.sym("p", 3)
+            part = _priority_part(
+                m, S, self.p1, self.theta_order == "circular", False, {XF: f[0], YF: f[1], RF: f[2]}
+            )
+            sig = sigma_minus(W, T1, T2, corrected=(self.sigma == "corrected"))
+            fN = to_casadi(sig, {W: part["N"], T1: p[0], T2: p[1]})
+            gT = to_casadi(sig, {W: part["T"], T1: p[0], T2: p[1]})
+            u = p[2] * (-part["gphi"] * fN - part["cpsi"] * gT)
+            _CACHE[key] = ca.Function(
+                "law_hat",
+                [S.q, S.Qx, S.Qy, S.mask, S.rj, S.ri, f, p],
+                [u, part["N"], part["T"]],
+                ["q", "Qx", "Qy", "mask", "rj", "ri", "f", "p"],
+                ["u", "N", "T"],
+            )
+        return _CACHE[key]
+
+
+def near_boundary(boundary: Boundary, q: tuple[float, float], reach: float) -> tuple[bool, float]:
+    """Whether a failed robot at q is "in close proximity of ∂S" (Sec. 4.5): the
+    first-order distance |γ|/‖∇γ‖ to ∂S is at most ``reach``.  Returns (near, distance)."""
+    g = boundary.gamma
+    vals = {X: q[0], Y: q[1]}
+    gv = float(g.subs(vals))
+    gx, gy = (float(sp.diff(g, v).subs(vals)) for v in (X, Y))
+    dist = abs(gv) / max(np.hypot(gx, gy), 1e-12)
+    return dist <= reach, dist

@@ -126,7 +126,14 @@ def gamma_hat(
 ) -> sp.Expr:
     """γ̂ = a/(s − b s0) + c/β_i − d, Eq. (4.11), with β_i = ‖q − q_i‖ − r_i."""
     beta_i = sp.sqrt((X - failed[0]) ** 2 + (Y - failed[1]) ** 2) - r_failed
-    return a / (boundary.s - b * boundary.s0) + c / beta_i - d
+    return gamma_hat_of(boundary.s, boundary.s0, beta_i, a, b, c, d)
+
+
+def gamma_hat_of(
+    s: sp.Expr, s0: sp.Expr, beta_i: sp.Expr, a: sp.Expr, b: sp.Expr, c: sp.Expr, d: sp.Expr
+) -> sp.Expr:
+    """γ̂ of Eq. (4.11) in terms of s, s0 and β_i (for the chain rule in code generation)."""
+    return a / (s - b * s0) + c / beta_i - d
 
 
 def phi_hat(gh: sp.Expr, beta0: sp.Expr, kappa: sp.Expr, *, corrected: bool = False) -> sp.Expr:

@@ -254,6 +254,8 @@ class ControllerSpec(_Strict):
     d: Number = 12
     kappa: Number = 1
     phi_hat_form: Literal["literal", "corrected"] = "corrected"
+    #: ψ̂ as printed (γ̂ > 0 inside Ŝ: circulation reverses at the switch) or with −γ̂
+    psi_hat_orientation: Literal["literal", "corrected"] = "corrected"
 
     @field_validator("p1")
     @classmethod

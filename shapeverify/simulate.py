@@ -153,6 +153,74 @@ class _Team43:
         return np.asarray(u).T
 
 
+class _TeamHybrid(_Team43):
+    """The hybrid controller of Fig. 4.13: controller I (Eq. (4.3) with φ, ψ) until a robot
+    first senses an immobile neighbour in close proximity of ∂S (first-order distance
+    |γ|/‖∇γ‖ ≤ R, the influence range), then controller II (Eq. (4.3) with φ̂, ψ̂ of
+    Eqs. (4.11)–(4.12) about that robot) for good: the switch happens once."""
+
+    def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
+        super().__init__(sc, b, ws, K)
+        from .controllers import HatModel, LawHat
+
+        c = sc.controller
+        self.boundary = b
+        hm = HatModel(
+            b, ws, float(c.a), float(c.b), float(c.c_hat), float(c.d), float(c.kappa),
+            form=c.phi_hat_form, orientation=c.psi_hat_orientation,
+        )  # fmt: skip
+        self.fhat = LawHat(hm, K=K, p1=c.p1, sigma=c.sigma, theta_order=c.theta_order).function()
+        n = sc.robots.count
+        self.switched = np.zeros(n, dtype=bool)
+        self.failed_at = np.zeros((n, 3))
+
+    def update_modes(
+        self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray, live: np.ndarray, t: float
+    ) -> list[dict[str, Any]]:
+        from .controllers import near_boundary
+
+        events = []
+        for i in np.nonzero(live & ~self.switched)[0]:
+            for j in idx[i][(idx[i] >= 0) & (mask[i] > 0)]:
+                if live[j] or np.hypot(*(P[j] - P[i])) - self.radii[i] - self.radii[j] > self.R:
+                    continue
+                near, dist = near_boundary(self.boundary, (float(P[j, 0]), float(P[j, 1])), self.R)
+                if near:
+                    self.switched[i] = True
+                    self.failed_at[i] = [P[j, 0], P[j, 1], self.radii[j]]
+                    events.append(
+                        {
+                            "kind": "switch",
+                            "t": t,
+                            "robots": [int(i), int(j)],
+                            "message": f"robot {i} senses failed robot {j} "
+                            f"({dist:.3g} from ∂S) at t = {t:.4g} and switches to φ̂",
+                        }
+                    )
+                    break
+        return events
+
+    def rates(self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        U = super().rates(P, idx, mask)
+        sw = np.nonzero(self.switched)[0]
+        if len(sw):
+            Qx, Qy = _padded(P, idx)
+            safe = np.where(idx >= 0, idx, 0)
+            F = self.fhat.map(len(sw), "serial")
+            uh = F(
+                P[sw].T,
+                Qx[sw].T,
+                Qy[sw].T,
+                mask[sw].T,
+                self.radii[safe[sw]].T,
+                self.radii[sw][None, :],
+                self.failed_at[sw].T,
+                np.repeat(self.p[:, None], len(sw), axis=1),
+            )[0]
+            U[sw] = np.asarray(uh).T
+        return U
+
+
 def simulate(
     sc: Scenario,
     t_final: float | None = None,
@@ -165,11 +233,6 @@ def simulate(
     import sympy as sp
 
     law = sc.controller.law
-    if law == "hybrid":
-        raise ScenarioError(
-            f"{sc.meta.name}: the hybrid controller of Fig. 4.13 is not implemented in the "
-            "simulator yet; Eqs. (4.3), (4.8) and (5.3) are"
-        )
     b, ws = sc.build_boundary(), sc.build_workspace()
     P = sc.initial_positions().astype(float)
     for fspec in sc.failed:  # a failed robot given a position is placed there
@@ -199,6 +262,8 @@ def simulate(
             state["team"] = _Team53(sc, bb, K)
         elif law == "4.8":
             state["team"] = _Team48(sc, bb, ws, K)
+        elif law == "hybrid":
+            state["team"] = _TeamHybrid(sc, bb, ws, K)
         else:
             state["team"] = _Team43(sc, bb, ws, K)
 
@@ -266,6 +331,8 @@ def simulate(
             converged_at = None
         h = min(h0, T - t, (schedule[0][0] - t) if schedule else np.inf)
         nb = neighbours(P)
+        if law == "hybrid":
+            events.extend(state["team"].update_modes(P, *nb, live(t), t))
         for _halving in range(13):
             k1p, k1v = deriv(P, V, nb, t)
             k2p, k2v = deriv(P + 0.5 * h * k1p, V + 0.5 * h * k1v, nb, t)

@@ -145,7 +145,13 @@ def fig49_float(tmp_path_factory):
 
 @pytest.mark.parametrize(
     ("name", "step"),
-    [("fig4_9", "rk4"), ("fig4_10", "euler"), ("fig5_3_iv", "rk4"), ("fig5_4a", None)],
+    [
+        ("fig4_9", "rk4"),
+        ("fig4_10", "euler"),
+        ("fig4_14", "rk4"),
+        ("fig5_3_iv", "rk4"),
+        ("fig5_4a", None),
+    ],
 )
 def test_host_roundtrip_double(tmp_path, name, step):
     g = generate(sc(name), tmp_path, precision="double", step=step)
@@ -247,8 +253,8 @@ def test_bad_options_are_clear(tmp_path):
         generate(sc("fig4_9"), tmp_path, K=0)
     with pytest.raises(ScenarioError, match="with-step"):
         generate(sc("fig4_9"), tmp_path, step="leapfrog")
-    with pytest.raises(ScenarioError, match="hybrid"):
-        generate(sc("fig4_14"), tmp_path)
+    with pytest.raises(ScenarioError, match="neither a file nor a shipped"):
+        generate(sc("no_such_scenario"), tmp_path)
 
 
 def test_cli_codegen(tmp_path):
@@ -256,6 +262,48 @@ def test_cli_codegen(tmp_path):
     r = CliRunner().invoke(app, ["codegen", "fig5_1", "-o", out, "--precision", "double"])
     assert r.exit_code == 0, r.output
     assert json.loads((tmp_path / "o" / "check.json").read_text())["host"]["ok"] is True
-    r = CliRunner().invoke(app, ["codegen", "fig4_14", "-o", str(tmp_path / "h")])
-    assert r.exit_code == 2 and "no C code generator" in r.output
+    r = CliRunner().invoke(
+        app, ["codegen", "fig4_9", "-o", str(tmp_path / "h"), "--precision", "half"]
+    )
+    assert r.exit_code == 2 and "precision must be" in r.output
     assert not (tmp_path / "h").exists() or not any(Path(tmp_path / "h").iterdir())
+
+
+def test_kernels_hybrid_equal_the_simulation_laws():
+    """Controller II's kernels (chain rule through s, β_i, β0) equal LawHat (sympy's direct
+    derivatives of φ̂, ψ̂); mode 0 equals Eq. (4.3)."""
+    from shapeverify.controllers import HatModel, LawHat
+
+    s = sc("fig4_14")
+    b, ws, c = s.build_boundary(), s.build_workspace(), s.controller
+    ks = kernels_for(s)
+    ref = ks.reference(8)
+    hm = HatModel(b, ws, float(c.a), float(c.b), float(c.c_hat), float(c.d), float(c.kappa))
+    hat = LawHat(hm, K=8, theta_order=c.theta_order).function()
+    l43 = Law43(b, ws, K=8, theta_order=c.theta_order).function()
+    p = [prm.default for prm in ks.params]
+    f = [0.0, 23.5, 2.0]
+    rng = np.random.default_rng(11)
+    n = 0
+    for q, Q, m in _states(rng, float(ws.R0), 3000, 2.0):
+        if np.hypot(*q) < 24 or min(np.hypot(Q[0] - f[0], Q[1] - f[1])) < 4.1:
+            continue
+        if np.hypot(q[0] - f[0], q[1] - f[1]) < 4.1:
+            continue
+        for mode, law in ((1.0, hat), (0.0, l43)):
+            u1 = np.asarray(ref(np.r_[q, 0, 0, mode, f], Q[0], Q[1], np.full(8, 2.0), m, p)).ravel()
+            extra = (f,) if mode else ()
+            u2 = np.asarray(law(q, Q[0], Q[1], m, np.full(8, 2.0), 2.0, *extra, p[:3])[0]).ravel()
+            assert np.max(np.abs(u1 - u2)) <= 1e-10 * max(1.0, np.max(np.abs(u2)))
+        n += 1
+    assert n > 20
+
+
+@needs_qemu
+@needs_arm
+def test_qemu_hybrid_switch_and_latch(tmp_path):
+    g = generate(sc("fig4_14"), tmp_path, precision="float", step="rk4")
+    assert any(c.switched == 1 for c in g.golden.cases)
+    assert any(c.mode == 1 and c.switched == 0 for c in g.golden.cases)
+    res = tc.qemu_roundtrip(g)
+    assert res["ok"], res["failures"]

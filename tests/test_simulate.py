@@ -147,8 +147,6 @@ def test_bad_scenarios_are_refused(tmp_path: Path) -> None:
     outside = dict(base, robots={"count": 2, "radius": 1, "positions": [[30, 0], [60, 0]]})
     with pytest.raises(ScenarioError, match="outside the workspace"):
         simulate(scenario_from_dict(outside))
-    with pytest.raises(ScenarioError, match="not implemented"):
-        simulate(load_scenario(resolve_scenario("fig4_14")))
 
 
 def test_min_gap() -> None:
@@ -213,3 +211,37 @@ def test_fig4_11_failed_robot_and_schedule() -> None:
     final = res.traj[-1, :3]
     # after the switch at t = 60 the live robots end on the circle of radius 1 at (-2.5, 0)
     assert np.allclose(np.hypot(final[:, 0] + 2.5, final[:, 1]), 1.0, atol=0.15)
+
+
+def test_hybrid_switches_once_near_the_failed_robot():
+    """Fig. 4.13: robots switch to φ̂ the first time they sense the failed robot near ∂S,
+    once each, and latch that robot."""
+    sc = load_scenario(resolve_scenario("fig4_14"))
+    res = simulate(sc, t_final=120)
+    sw = [e for e in res.events if e["kind"] == "switch"]
+    assert sw, "nobody sensed the failed robot"
+    who = [e["robots"][0] for e in sw]
+    assert len(who) == len(set(who))
+    assert all(e["robots"][1] == 0 for e in sw)
+
+
+def test_printed_psi_hat_reverses_the_circulation():
+    """As printed, γ̂ of Eq. (4.11) is positive inside Ŝ (γ is negative there), so −∇×ψ̂
+    turns the other way: at (30, 0) controller II with the printed ψ̂ moves clockwise,
+    with −γ̂ counter-clockwise like controller I."""
+    import numpy as np
+
+    from shapeverify.controllers import HatModel, Law43, LawHat
+
+    sc = load_scenario(resolve_scenario("fig4_14"))
+    b, ws = sc.build_boundary(), sc.build_workspace()
+    z = np.zeros(8)
+    args = ([30.0, 0.0], z, z, z, np.ones(8), 2.0)
+    u1 = np.asarray(Law43(b, ws).function()(*args, [2, 2, 10])[0]).ravel()
+    turns = {}
+    for orient in ("literal", "corrected"):
+        hm = HatModel(b, ws, 50, 0.8, 21, 12, 1.0, orientation=orient)
+        u = np.asarray(LawHat(hm).function()(*args, [0, 23.5, 2], [2, 2, 10])[0]).ravel()
+        turns[orient] = 30.0 * u[1] - 0.0 * u[0]  # z of q × u
+    assert 30.0 * u1[1] > 0  # controller I: counter-clockwise
+    assert turns["corrected"] > 0 > turns["literal"]

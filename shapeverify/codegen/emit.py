@@ -20,12 +20,13 @@ from ..errors import ScenarioError
 from ..scenario import Scenario
 from .cprinter import Precision, print_function, used_math
 from .golden import Golden, make_golden
-from .kernels import D_MIN, R_MIN, KernelSet, kernels_43, kernels_48, kernels_53
+from .kernels import D_MIN, R_MIN, KernelSet, kernels_43, kernels_48, kernels_53, kernels_hybrid
 
 LAW_TITLES = {
     "4.3": "Eq. (4.3): shape navigation with priority-modulated speeds",
     "4.8": "Eq. (4.8): Eq. (4.3) plus vorticity around immobile robots",
     "5.3": "Eq. (5.3): second-order pattern generation with damping",
+    "hybrid": "Fig. 4.13: Eq. (4.3) switching once to phi-hat of Eqs. (4.11)-(4.12)",
 }
 STEP_TITLES = {"euler": "explicit Euler", "rk4": "classical Runge-Kutta (RK4)"}
 _TEMPLATES = Path(__file__).resolve().parent.parent / "templates" / "c"
@@ -92,6 +93,30 @@ def kernels_for(sc: Scenario) -> KernelSet:
             p2=float(c.p2),
             radius=float(sc.robots.radius),
         )
+    if c.law == "hybrid":
+        reach = float(sc.robots.influence_range or 4 * float(sc.robots.radius))
+        return kernels_hybrid(
+            b,
+            ws,
+            hat={
+                "a": float(c.a),
+                "b": float(c.b),
+                "c": float(c.c_hat),
+                "d": float(c.d),
+                "kappa": float(c.kappa),
+                "form": c.phi_hat_form,
+                "orientation": c.psi_hat_orientation,
+            },
+            p1=c.p1,
+            sigma=c.sigma,
+            clockwise=c.clockwise,
+            theta_order=c.theta_order,
+            t1=float(c.t1),
+            t2=float(c.t2),
+            gain=gain,
+            radius=float(sc.robots.radius),
+            reach=reach,
+        )
     if c.law == "5.3":
         return kernels_53(
             b,
@@ -104,8 +129,8 @@ def kernels_for(sc: Scenario) -> KernelSet:
             Delta=float(c.Delta),
         )
     raise ScenarioError(
-        f"scenario {sc.meta.name!r}: law {c.law!r} has no C code generator yet; "
-        "use a scenario with law 4.3, 4.8 or 5.3"
+        f"scenario {sc.meta.name!r}: law {c.law!r} has no C code generator; "
+        "use a scenario with law 4.3, 4.8, hybrid or 5.3"
     )
 
 
@@ -172,6 +197,8 @@ def generate(
         "kernels": kernels,
         "kernel_docs": ks.docs,
         "zero": prec.literal(0.0),
+        "half": prec.literal(0.5),
+        "sqrt": prec.fn("sqrt"),
         "two": prec.literal(2.0),
         "six": prec.literal(6.0),
         "nbar_literal": ks.options.get("nbar") == "literal",

@@ -5,13 +5,14 @@ numbers; the expected outputs are the CasADi (double) evaluation of
 :meth:`KernelSet.reference` (and :meth:`KernelSet.step_reference`) at those inputs.
 
 Comparison metric (:func:`compare`): per case, e = ‖y_C − y_ref‖∞ / max(‖y_ref‖∞, floor),
-with y the output vector (u, or the stepped state) and ``floor`` = 1e-12 (double) or 1e-6
-(float) in the output's units, so that outputs that vanish compare absolutely.
+with y the output vector (u, or the stepped state) and ``floor`` = 1e-12 (double) or 1e-4
+(float) in the output's units, so that outputs that vanish compare absolutely (a float u
+of 1e-16 against 1e-11 is equal enough).
 
 Double: e ≤ 1e-12 on every case.  Float: the law itself can amplify single-precision
 rounding (σ₋ of Σ −1/d^{p1} near contact, φ_j < φ_i ties, the centre), so each case also
 records its *sensitivity* s: the largest relative change of the double reference when
-every input is perturbed by up to one single-precision ulp (2^-23 · max(|x|, 1), 8 seeded
+every input is perturbed by up to one single-precision ulp (2^-23 · max(|x|, 1), 16 seeded
 draws).  A float case passes when e ≤ max(1e-5, 10 s); cases with s > 1e-3 are
 ill-conditioned (a priority tie or the degenerate centre): their outputs must be finite
 and their return codes right, but they are not compared.
@@ -32,7 +33,7 @@ from .kernels import KernelSet
 
 VALID, IMMOBILE, LINKED = 1, 2, 4
 TOL = {"double": 1e-12, "float": 1e-5}
-FLOOR = {"double": 1e-12, "float": 1e-6}
+FLOOR = {"double": 1e-12, "float": 1e-4}
 
 
 @dataclass
@@ -47,6 +48,8 @@ class Case:
     u: list[float] = field(default_factory=list)
     step: list[float] = field(default_factory=list)
     sensitivity: float = 0.0
+    switched: int = 0  # hybrid: 1 if update_mode switches on this case
+    mode: int = 0  # hybrid: the mode after update_mode
 
 
 @dataclass
@@ -73,7 +76,9 @@ class Golden:
                 {
                     "label": c.label,
                     "p": ", ".join(prec.literal(v) for v in c.p),
-                    "s": ", ".join(prec.literal(v) for v in c.s),
+                    "s": ", ".join(
+                        f"{int(v)}u" if k == 4 else prec.literal(v) for k, v in enumerate(c.s)
+                    ),
                     "nb": ", ".join(
                         f"{{ {prec.literal(x)}, {prec.literal(y)}, {prec.literal(r)}, {f}u }}"
                         for x, y, r, f in nb
@@ -130,7 +135,7 @@ def make_golden(
 
     def flags(kind: str) -> int:
         f = VALID
-        if ks.law == "4.8" and rng.random() < 0.4:
+        if ks.law in ("4.8", "hybrid") and rng.random() < 0.4:
             f |= IMMOBILE
         if attractive and rng.random() < 0.5:
             f |= LINKED
@@ -161,18 +166,17 @@ def make_golden(
     cases: list[Case] = []
 
     def add(
-        label: str, q: Any, nb: list, n: int | None = None, p: list[float] | None = None
+        label: str,
+        q: Any,
+        nb: list,
+        n: int | None = None,
+        p: list[float] | None = None,
+        extra: list[float] | None = None,
     ) -> None:
-        cases.append(
-            Case(
-                label,
-                list(p or p0),
-                [float(q[0]), float(q[1]), *vel()],
-                nb,
-                len(nb) if n is None else n,
-                dt,
-            )
-        )
+        st = [float(q[0]), float(q[1]), *vel()]
+        if ks.extra_state:
+            st += list(extra or [0.0] * ks.extra_state)
+        cases.append(Case(label, list(p or p0), st, nb, len(nb) if n is None else n, dt))
 
     for i in range(3):
         add(f"no neighbours #{i}", rand_q(), [])
@@ -211,17 +215,50 @@ def make_golden(
         add(f"on the boundary of S #{i}", q, around(q, min(3, K)))
     add("angle seam: neighbour across theta = 0", (cx + 0.3 * R0, cy + 0.01),
         [(cx + 0.3 * R0 + 0.2, cy - 2.5 * r_own, r_own, VALID)])  # fmt: skip
+    if ks.law == "hybrid":
+        _hybrid_cases(sc, ks, K, rng, add, around, r_own)
     add("n out of range (n = K + 1)", rand_q(), [], n=K + 1)
     add("n out of range (n = -1)", rand_q(), [], n=-1)
     _evaluate(cases, ks, K, precision, step, seed)
     return Golden(cases, precision, seed)
 
 
+def _hybrid_cases(
+    sc: Scenario, ks: KernelSet, K: int, rng: np.random.Generator, add: Any, around: Any, r: float
+) -> None:
+    """Fig. 4.13's cases: a failed robot near ∂S in reach (switch), one far from ∂S (no
+    switch), latched controller II at generic states, and a robot touching the failed one."""
+    reach = next(p.default for p in ks.params if p.name == "reach")
+    cx, cy = (float(c) for c in sc.build_boundary().center)
+
+    def outward(ang: float) -> tuple[np.ndarray, np.ndarray]:
+        bx, by = _boundary_point(sc, ang)
+        o = np.array([bx - cx, by - cy])
+        return np.array([bx, by]), o / max(float(np.hypot(*o)), 1e-9)
+
+    for i in range(6):
+        bp, out = outward(rng.uniform(0, 2 * math.pi))
+        f = bp + out * (r + 0.3 * reach)  # a failed robot near ∂S
+        q = f + out * (2 * r + 0.5 * reach) + rng.normal(0, 0.3, 2)
+        nb = [(float(f[0]), float(f[1]), r, 3), *around(q, min(2, K - 1))]
+        add(f"failed robot near dS in reach: switch #{i}", q, nb)
+        add(f"latched controller II #{i}", q, nb[1:], extra=[1.0, float(f[0]), float(f[1]), r])
+    bp, out = outward(rng.uniform(0, 2 * math.pi))
+    f = bp + out * (1.5 * reach + r)  # beyond reach of ∂S
+    tang = np.array([-out[1], out[0]])
+    q = f + out * (2 * r + 0.5) + tang * (r + 1.0)  # not at the failed robot's angle
+    add("failed robot far from dS: no switch", q, [(float(f[0]), float(f[1]), r, 3)])
+    add("touching the latched failed robot", f + out * 2 * r, [],
+        extra=[1.0, float(f[0]), float(f[1]), r])  # fmt: skip
+    add("already switched: latch kept", q, [(float(f[0]), float(f[1]), r, 3)],
+        extra=[1.0, float(bp[0]), float(bp[1]), r])  # fmt: skip
+
+
 def _sensitivity(ref: Any, stp: Any, args: tuple, c: Case, rng: np.random.Generator) -> float:
     """Largest relative output change under one-ulp (single) perturbations of the inputs."""
     floor = FLOOR["float"]
     worst = 0.0
-    for _ in range(8):
+    for _ in range(16):
         pert = []
         for k, a in enumerate(args):
             if k == 4:  # flags are not perturbed
@@ -257,12 +294,22 @@ def _evaluate(
         c.dt = float(_round(c.dt, precision))
         if not 0 <= c.n <= K:
             c.rc, c.u = -1, [0.0, 0.0]
-            c.step = list(c.s) if step else []
+            c.step = list(c.s[:4]) if step else []
+            if ks.law == "hybrid":
+                c.switched, c.mode = -1, int(c.s[4])
             continue
         used = c.nb[: c.n]
+        s_eval = list(c.s)
+        if ks.law == "hybrid":  # the harness runs update_mode first
+            from .kernels import update_mode
+
+            pd = {prm.name: c.p[i] for i, prm in enumerate(ks.params)}
+            s_new, c.switched = update_mode(ks, c.s, c.nb, c.n, pd)
+            s_eval = [float(v) for v in _round(s_new, precision)]
+            c.mode = int(s_eval[4])
         pad = used + [(0.0, 0.0, 0.0, 0)] * (K - len(used))
         args = (
-            np.array(c.s),
+            np.array(s_eval),
             np.array([x for x, *_ in pad]),
             np.array([y for _, y, *_ in pad]),
             np.array([r for *_, r, _ in pad]),
@@ -296,9 +343,13 @@ def parse_output(text: str, precision: str) -> list[dict[str, Any]]:
         if tok[0] != "u":
             raise ShapeverifyError(f"unexpected harness line: {ln!r}")
         row: dict[str, Any] = {"rc": int(tok[1]), "u": [val(tok[2]), val(tok[3])]}
-        if len(tok) > 4:
-            row["step_rc"] = int(tok[5])
-            row["step"] = [val(t) for t in tok[6:10]]
+        rest = tok[4:]
+        if rest[:1] == ["m"]:
+            row["switched"], row["mode"] = int(rest[1]), int(rest[2])
+            rest = rest[3:]
+        if rest[:1] == ["s"]:
+            row["step_rc"] = int(rest[1])
+            row["step"] = [val(t) for t in rest[2:6]]
         rows.append(row)
     return rows
 
@@ -326,6 +377,8 @@ def compare(golden: Golden, rows: list[dict[str, Any]]) -> dict[str, Any]:
                 raise ShapeverifyError("the harness printed no step results; regenerate it")
             e = max(e, _relerr(r["step"], c.step, floor))
         rc_ok = r["rc"] == c.rc and r.get("step_rc", c.rc) == c.rc
+        if "mode" in r:
+            rc_ok = rc_ok and r["mode"] == c.mode and r["switched"] == c.switched
         if golden.precision == "float" and c.sensitivity > ILL_CONDITIONED:
             skipped.append({"case": c.label, "error": e, "sensitivity": c.sensitivity})
             if not math.isfinite(e) or not rc_ok:

@@ -39,6 +39,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
 import casadi as ca
+import numpy as np
 import sympy as sp
 
 from ..boundaries import Boundary, Workspace, X, Y
@@ -97,6 +98,12 @@ class KernelSet:
     docs: dict[str, str]
     params: list[Param]
     options: dict[str, object] = field(default_factory=dict)
+    #: extra state entries after (x, y, vx, vy): the hybrid law's (mode, x_f, y_f, r_f)
+    extra_state: int = 0
+
+    @property
+    def ns(self) -> int:
+        return 4 + self.extra_state
 
     def reference(self, K: int) -> ca.Function:
         """The law composed from the kernels over K neighbour slots (CasADi, unrolled).
@@ -105,7 +112,7 @@ class KernelSet:
         radii and flags (bit 0 valid, bit 1 immobile, bit 2 linked), parameters in the
         order of :attr:`params`.  This is what the generated C computes.
         """
-        s = ca.SX.sym("s", 4)
+        s = ca.SX.sym("s", self.ns)
         Nx, Ny, Nr = ca.SX.sym("Nx", K), ca.SX.sym("Ny", K), ca.SX.sym("Nr", K)
         Nf = ca.SX.sym("Nf", K)
         p = ca.SX.sym("p", len(self.params))
@@ -123,7 +130,7 @@ class KernelSet:
         Second order (Eq. (5.1)): q̇ = v, v̇ = u.  ``method``: ``"euler"`` or ``"rk4"``.
         """
         ref = self.reference(K)
-        s = ca.SX.sym("s", 4)
+        s = ca.SX.sym("s", self.ns)
         Nx, Ny, Nr = ca.SX.sym("Nx", K), ca.SX.sym("Ny", K), ca.SX.sym("Nr", K)
         Nf = ca.SX.sym("Nf", K)
         p = ca.SX.sym("p", len(self.params))
@@ -131,9 +138,10 @@ class KernelSet:
 
         def rate(z: ca.SX) -> ca.SX:
             u = ref(z, Nx, Ny, Nr, Nf, p)
+            hold = ca.SX.zeros(self.extra_state)
             if self.order == 1:
-                return ca.vertcat(u, ca.SX.zeros(2))
-            return ca.vertcat(z[2], z[3], u)
+                return ca.vertcat(u, ca.SX.zeros(2), hold)
+            return ca.vertcat(z[2], z[3], u, hold)
 
         if method == "euler":
             nxt = s + dt * rate(s)
@@ -148,7 +156,7 @@ class KernelSet:
         if self.order == 1:
             u0 = ref(s, Nx, Ny, Nr, Nf, p)
             nxt = ca.vertcat(nxt[0], nxt[1], u0)
-        return ca.Function("step", [s, Nx, Ny, Nr, Nf, p, dt], [nxt])
+        return ca.Function("step", [s, Nx, Ny, Nr, Nf, p, dt], [nxt[:4]])
 
 
 def _flag_bits(f: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
@@ -518,6 +526,155 @@ def _compose_48(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
     return u
 
 
+# --------------------------------------------------------------------------- Fig. 4.13
+
+
+def _hat_fields(
+    m: ShapeModel, hm: dict, x: ca.SX, y: ca.SX, fx: ca.SX, fy: ca.SX, fr: ca.SX
+) -> list[ca.SX]:
+    """φ̂, ∇φ̂ and ∇×ψ̂ of Eqs. (4.11)–(4.12) by the chain rule through s, β_i and β0, with
+    s − b s0 ≥ D_MIN and β_i = ‖q − q_f‖ − r_f ≥ D_MIN (saturation)."""
+    from ..navigation import gamma_hat_of, phi_hat, psi_hat
+
+    Ss, Bs, Gs, B0s = sp.symbols("S B_i G B_0", real=True)
+    a, b, c, d = (sp.nsimplify(hm[k]) for k in ("a", "b", "c", "d"))
+    s0 = m.boundary.s0
+    gh = gamma_hat_of(Ss, s0, Bs, a, b, c, d)
+    bd = m.boundary.s
+    base = to_casadi(
+        sp.Matrix(
+            [bd, sp.diff(bd, X), sp.diff(bd, Y), m.beta0, sp.diff(m.beta0, X), sp.diff(m.beta0, Y)]
+        ),
+        {X: x, Y: y},
+    )
+    bsat = float(b * s0)
+    s_eff = bsat + ca.fmax(base[0] - bsat, D_MIN)
+    rho, grx, gry, _, _ = _rel(x, y, fx, fy)
+    bi = ca.fmax(rho - fr, D_MIN)
+    ghv = to_casadi(sp.Matrix([gh, sp.diff(gh, Ss), sp.diff(gh, Bs)]), {Ss: s_eff, Bs: bi})
+    ggx = ghv[1] * base[1] + ghv[2] * grx
+    ggy = ghv[1] * base[2] + ghv[2] * gry
+    kap = sp.nsimplify(hm["kappa"])
+    ph = phi_hat(Gs, B0s, kap, corrected=hm["form"] == "corrected")
+    ps = psi_hat(Gs if hm["orientation"] == "literal" else -Gs, B0s)
+    outer = to_casadi(
+        sp.Matrix([ph, sp.diff(ph, Gs), sp.diff(ph, B0s), sp.diff(ps, Gs), sp.diff(ps, B0s)]),
+        {Gs: ghv[0], B0s: base[3]},
+    )
+    gx = outer[1] * ggx + outer[2] * base[4]
+    gy = outer[1] * ggy + outer[2] * base[5]
+    px = outer[3] * ggx + outer[4] * base[4]
+    py = outer[3] * ggy + outer[4] * base[5]
+    return [outer[0], gx, gy, py, -px]
+
+
+def kernels_hybrid(
+    boundary: Boundary,
+    ws: Workspace,
+    *,
+    hat: dict,
+    p1: int = 2,
+    sigma: str = "corrected",
+    clockwise: bool = False,
+    theta_order: str = "circular",
+    t1: float = 2.0,
+    t2: float = 2.0,
+    gain: float = 1.0,
+    radius: float = 1.0,
+    reach: float = 4.0,
+) -> KernelSet:
+    """The hybrid controller of Fig. 4.13: controller I is Eq. (4.3); the first time the
+    robot senses an immobile neighbour whose distance to ∂S (|γ|/‖∇γ‖) is at most
+    ``reach``, it latches that robot (x_f, y_f, r_f) and switches once to controller II,
+    Eq. (4.3) with φ̂, ψ̂ of Eqs. (4.11)–(4.12)."""
+    ks43 = kernels_43(
+        boundary, ws, p1=p1, sigma=sigma, clockwise=clockwise, theta_order=theta_order,
+        t1=t1, t2=t2, gain=gain, radius=radius,
+    )  # fmt: skip
+    m = ShapeModel(algebraic(boundary), ws)
+    ks = dict(ks43.kernels)
+    x, y, fx, fy, fr = _syms("x y fx fy fr")
+    px, py = _project(m, x, y)
+    hf = _hat_fields(m, hat, px, py, fx, fy, fr)
+    ks["phikey_hat"] = _fn(
+        "phikey_hat", [x, y, fx, fy, fr], [hf[0], _theta_key(m, px, py)], "x y fx fy fr", "phi key"
+    )
+    ks["field_hat"] = _fn("field_hat", [x, y, fx, fy, fr], hf[1:], "x y fx fy fr", "gx gy cx cy")
+    gx, gy, cx, cy, fN, gT, gs = _syms("gx gy cx cy fN gT gain")
+    ks["out_hat"] = _fn(
+        "out_hat",
+        [gx, gy, cx, cy, fN, gT, gs],
+        [gs * (-gx * fN - cx * gT), gs * (-gy * fN - cy * gT)],
+        "gx gy cx cy fN gT gain",
+        "ux uy",
+    )
+    xq, yq, rq = _syms("xq yq reach")
+    g = m.gamma
+    gv = to_casadi(sp.Matrix([g, sp.diff(g, X), sp.diff(g, Y)]), {X: xq, Y: yq})
+    dist = ca.fabs(gv[0]) / ca.fmax(ca.sqrt(gv[1] * gv[1] + gv[2] * gv[2]), 1e-12)
+    ks["near"] = _fn(
+        "near", [xq, yq, rq], [ca.if_else(dist <= rq, 1.0, 0.0)], "xq yq reach", "flag"
+    )
+    docs = dict(ks43.docs)
+    docs.update(
+        {
+            "phikey_hat": "phi-hat (Eqs. (4.11)-(4.12)) about the latched robot; theta key",
+            "field_hat": "grad phi-hat and curl psi-hat (Sec. 4.5) about the latched failed robot",
+            "out_hat": "u_i of controller II: gain (-grad phi-hat f(N_i) - curl psi-hat g(T_i))",
+            "near": "1 if a point is within reach of dS (distance |gamma|/|grad gamma|)",
+        }
+    )
+    params = [
+        *ks43.params,
+        Param(
+            "reach",
+            reach,
+            "detection reach R: immobile neighbours this close to dS trigger the switch",
+        ),
+    ]
+    opts = dict(ks43.options)
+    opts.update({"hat": hat})
+    return KernelSet("hybrid", 1, ks, docs, params, opts, extra_state=4)
+
+
+def _compose_hybrid(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
+    k = ks.kernels
+    mode, fx, fy, fr = s[4], s[5], s[6], s[7]
+    u1 = _compose_43(ks, s, Nx, Ny, Nr, flags, P, K)
+    phi, key = k["phikey_hat"](s[0], s[1], fx, fy, fr)
+    N: ca.SX = ca.SX(0)
+    T: ca.SX = ca.SX(0)
+    for j in range(K):
+        phj, kj = k["phikey_hat"](Nx[j], Ny[j], fx, fy, fr)
+        _, dn, dt = k["pair"](s[0], s[1], phi, key, P["radius"], Nx[j], Ny[j], phj, kj, Nr[j])
+        N = N + ca.if_else(flags[j][0], dn, 0)
+        T = T + ca.if_else(flags[j][0], dt, 0)
+    fN = k["sigma"](N, P["t1"], P["t2"])
+    gT = k["sigma"](T, P["t1"], P["t2"])
+    gx, gy, cx, cy = k["field_hat"](s[0], s[1], fx, fy, fr)
+    ux, uy = k["out_hat"](gx, gy, cx, cy, fN, gT, P["gain"])
+    on = mode > 0.5
+    return ca.vertcat(ca.if_else(on, ux, u1[0]), ca.if_else(on, uy, u1[1]))
+
+
+def update_mode(
+    ks: KernelSet, s: list[float], nb: list[tuple[float, float, float, int]], n: int, p: dict
+) -> tuple[list[float], int]:
+    """Fig. 4.13's switch, as the generated C does it: a robot in mode 0 latches the first
+    valid, immobile neighbour within ``reach`` of it (d_ij ≤ reach) that lies within
+    ``reach`` of ∂S, and enters mode 1 for good.  Returns the new state and 1 if it switched."""
+    s = list(s)
+    if s[4] > 0.5 or not 0 <= n:
+        return s, 0
+    for x, y, r, f in nb[:n]:
+        if not (f & 1 and f & 2):
+            continue
+        dij = float(np.hypot(x - s[0], y - s[1])) - (p["radius"] + r)
+        if dij <= p["reach"] and float(ks.kernels["near"](x, y, p["reach"])) > 0.5:
+            return [*s[:4], 1.0, x, y, r], 1
+    return s, 0
+
+
 # --------------------------------------------------------------------------- Eq. (5.3)
 
 
@@ -609,4 +766,5 @@ _COMPOSE: dict[str, Callable[..., ca.SX]] = {
     "4.3": _compose_43,
     "4.8": _compose_48,
     "5.3": _compose_53,
+    "hybrid": _compose_hybrid,
 }
