@@ -197,6 +197,92 @@ def _simulate_mission(name: str, out_dir: Path, seed: int | None, check: bool, r
     typer.echo(f"wrote {pj}, {pt} and {pm}")
 
 
+@app.command("falsify")
+def falsify_cmd(
+    scenario: str = typer.Argument(..., help="scenario file or shipped name (the base setting)"),
+    instances: int = typer.Option(100, help="seeded randomised instances"),
+    seed: int = typer.Option(0, help="first seed; instance k uses seed + k"),
+    workers: int = typer.Option(2, help="local worker processes (1: serial)"),
+    n_min: int = typer.Option(None, help="smallest team (default: the scenario's count)"),
+    n_max: int = typer.Option(None, help="largest team"),
+    failed_min: int = typer.Option(None, help="fewest failed robots (default: as scenario)"),
+    failed_max: int = typer.Option(None, help="most failed robots"),
+    t_final: float = typer.Option(None, help="horizon of every instance"),
+    shrink: bool = typer.Option(True, help="shrink counterexamples"),
+    out_dir: Path = typer.Option(Path("reports/falsify"), "-o", "--out-dir"),
+) -> None:
+    """Search seeded random instances for violations of Props. 4.3.1-4.3.5 / 5.3.x."""
+    import json as _json
+    import tomllib
+
+    from rich.progress import Progress
+
+    from .falsify import ProcessPoolRunner, Ranges, SerialRunner, campaign, write_counterexamples
+    from .scenario import resolve_scenario
+
+    try:
+        if instances < 1:
+            raise ShapeverifyError(f"--instances must be ≥ 1, got {instances}")
+        if (n_min is None) != (n_max is None) or (n_min is not None and not 2 <= n_min <= n_max):
+            raise ShapeverifyError("give both --n-min and --n-max with 2 ≤ n-min ≤ n-max")
+        if (failed_min is None) != (failed_max is None) or (
+            failed_min is not None and not 0 <= failed_min <= failed_max
+        ):
+            raise ShapeverifyError("give both --failed-min and --failed-max with 0 ≤ min ≤ max")
+        path = resolve_scenario(scenario)
+        base = tomllib.loads(path.read_text())
+        ranges = Ranges(
+            n=(n_min, n_max) if n_min is not None else None,
+            failed=(failed_min, failed_max) if failed_min is not None else None,
+            t_final=t_final,
+        )
+        runner = ProcessPoolRunner(workers) if workers > 1 else SerialRunner()
+        with Progress(console=console, transient=True) as prog:
+            task = prog.add_task(f"falsify {base['meta']['name']}", total=instances)
+            rep = campaign(
+                base, instances, seed, ranges, runner, shrink,
+                progress=lambda k: prog.update(task, completed=k),
+            )  # fmt: skip
+    except ShapeverifyError as exc:
+        _fail(exc)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_counterexamples(rep, out_dir)
+    pj = out_dir / f"falsify_{rep['scenario']}.json"
+    pj.write_text(_json.dumps(rep, indent=1, default=str) + "\n")
+    typer.echo(
+        f"{rep['scenario']}: {rep['ran']} instances run ({rep['skipped']} refused), "
+        f"seeds {rep['seeds'][0]}..{rep['seeds'][1]}, {rep['seconds']:.0f} s"
+    )
+    for p, n in rep["violations"].items():
+        typer.echo(f"  {p:24s} violated in {n}/{rep['ran']}")
+    for c in rep["counterexamples"]:
+        n_small = len(c.get("shrunk", c["instance"])["robots"]["positions"])
+        typer.echo(
+            f"  {c['kind']} {c['property']} (seed {c['seed']}, {n_small} robots): {c['replay']}"
+        )
+    typer.echo(f"wrote {pj}")
+
+
+@app.command("replay")
+def replay_cmd(file: Path = typer.Argument(..., help="a counterexample JSON of `falsify`")) -> None:
+    """Re-run a stored counterexample and check it reproduces bit for bit."""
+    from .falsify import replay
+
+    try:
+        r = replay(file)
+    except (ShapeverifyError, OSError, KeyError, ValueError) as exc:
+        _fail(exc if isinstance(exc, ShapeverifyError) else ShapeverifyError(f"{file}: {exc}"))
+    typer.echo(
+        f"{r['property']}: {'reproduced' if r['reproduced'] else 'NOT reproduced'}; "
+        f"trajectory {'identical' if r['bit_for_bit'] else 'DIFFERS'} "
+        f"(sha256 {r['trajectory_sha256'][:16]}…)"
+    )
+    if r["violation"]:
+        typer.echo(f"  {r['violation']['detail']}")
+    if not (r["reproduced"] and r["bit_for_bit"]):
+        raise typer.Exit(code=1)
+
+
 @app.command("prove")
 def prove(
     out_dir: Path = typer.Option(Path("reports"), "-o", "--out-dir", help="report folder"),

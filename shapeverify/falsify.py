@@ -1,0 +1,457 @@
+"""Falsification campaigns: seeded randomised instances of a scenario, searched for
+violations of the seed's propositions, with shrunk counterexamples that replay exactly.
+
+An *instance* is the base scenario with the team size N, the initial layout, and the
+failed (immobile) robots drawn from a seed (:func:`instance`).  Each run is checked for:
+
+``no_contact`` (Prop. 4.3.1, safety)
+    no d_ij ≤ 0 — the simulator halves the step before it reports a contact;
+``separating_when_close`` (Prop. 4.3.1)
+    whenever two robots are closer than ``close`` (a fraction of the radius),
+    (q_i − q_j)ᵀ(v_i − v_j) > 0 — velocities from consecutive recorded states;
+``no_deadlock`` (Prop. 4.3.3, liveness; an observation)
+    at the end no live robot off ∂S (farther than the convergence tolerance) is at rest;
+``converges`` (Props. 4.3.4–4.3.5, 5.3.4–5.3.6; an observation)
+    at the end every live robot is within the tolerance of ∂S;
+``proximity_kept`` (P2, Eq. (5.3) with Eq. (5.5))
+    graph neighbours stay closer than Δ.
+
+The asymptotic claims cannot be refuted by a finite run: their "violations" are reported
+as observations (with the same replay files), never as counterexamples.  A violation of a
+safety property becomes a counterexample: the instance is made explicit (positions written
+out), then shrunk — Hypothesis-style, greedily — to fewer robots and a shorter horizon
+while the same property still fails; it is stored with the SHA-256 of its trajectory, and
+``shapeverify replay FILE`` re-runs it and checks the hash bit for bit.  Runs go through
+:class:`Runner` (serial or a local process pool; a distributed backend plugs in later).
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+import time
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from . import __version__
+from .errors import ScenarioError
+from .scenario import scenario_from_dict
+from .simulate import SimResult, simulate
+
+#: safety properties are refuted by a finite run; the asymptotic ones (liveness,
+#: convergence) cannot be: a run that has not converged by t_final is an *observation*
+PROPERTIES = {
+    "no_contact": "safety",
+    "separating_when_close": "safety",
+    "proximity_kept": "safety",
+    "no_deadlock": "observation",
+    "converges": "observation",
+}
+
+
+# --------------------------------------------------------------------------- runners
+
+
+class Runner(Protocol):
+    """Evaluates ``fn`` over ``items``, yielding results in order."""
+
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]: ...
+
+
+class SerialRunner:
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
+        return (fn(x) for x in items)
+
+
+@dataclass
+class ProcessPoolRunner:
+    """A local process pool (``workers`` processes, fork start on Linux)."""
+
+    workers: int = 2
+
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
+        with ProcessPoolExecutor(max_workers=self.workers) as ex:
+            yield from ex.map(fn, items, chunksize=1)
+
+
+# --------------------------------------------------------------------------- instances
+
+
+@dataclass(frozen=True)
+class Ranges:
+    """What a campaign randomises (``None``: keep the base scenario's value)."""
+
+    n: tuple[int, int] | None = None
+    failed: tuple[int, int] | None = None
+    t_final: float | None = None
+
+
+def _float(v: Any) -> float:
+    from .expr_parser import parse_number
+
+    return float(parse_number(v)) if isinstance(v, str) else float(v)
+
+
+def instance(base: dict[str, Any], seed: int, ranges: Ranges) -> dict[str, Any]:
+    """The scenario dict of one seeded instance of ``base``."""
+    rng = np.random.default_rng(seed)
+    d = copy.deepcopy(base)
+    rob = d["robots"]
+    r = _float(rob["radius"])
+    if ranges.n is not None:
+        rob["count"] = int(rng.integers(ranges.n[0], ranges.n[1] + 1))
+        rob.pop("positions", None)
+    lay = rob.get("layout")
+    if lay is not None:
+        lay["seed"] = int(rng.integers(0, 2**31 - 1))
+    n = int(rob["count"])
+    if ranges.failed is not None:
+        k = int(rng.integers(ranges.failed[0], ranges.failed[1] + 1))
+        k = min(k, max(n - 1, 0))
+        radii = [
+            math.hypot(*map(_float, f["position"]))
+            for f in base.get("failed", [])
+            if f.get("position")
+        ]
+        lo, hi = (min(radii), max(radii)) if radii else _failed_band(d, r)
+        placed: list[tuple[float, float]] = []
+        tries = 0
+        while len(placed) < k and tries < 1000:
+            tries += 1
+            rr, a = rng.uniform(lo, hi), rng.uniform(0, 2 * math.pi)
+            p = (rr * math.cos(a), rr * math.sin(a))
+            if all(math.dist(p, q) > 2 * r + 0.5 for q in placed):
+                placed.append(p)
+        d["failed"] = [
+            {"index": i, "at_time": 0.0, "position": [round(x, 6), round(y, 6)]}
+            for i, (x, y) in enumerate(placed)
+        ]
+    if ranges.t_final is not None:
+        d.setdefault("simulation", {})["t_final"] = ranges.t_final
+    d["meta"] = dict(d["meta"], name=f"{base['meta']['name']}_i{seed}")
+    return d
+
+
+def _failed_band(d: dict[str, Any], r: float) -> tuple[float, float]:
+    sc = scenario_from_dict(d)
+    b = sc.build_boundary()
+    R = float(sc.robots.influence_range or 4 * r)
+    outer = float(np.max(np.hypot(*np.vstack(b.curves(400)).T)))
+    lay = sc.robots.layout
+    r_min = float(lay.r_min) if lay is not None and lay.r_min is not None else outer + 4 * R
+    return outer + R + r + 0.5, max(outer + R + r + 1.0, r_min - 2 * r - 0.5)
+
+
+# --------------------------------------------------------------------------- properties
+
+
+def check(d: dict[str, Any], res: SimResult) -> list[dict[str, Any]]:
+    """The property violations of one run (first occurrence of each)."""
+    sc = scenario_from_dict(d)
+    out: list[dict[str, Any]] = []
+    r = float(sc.robots.radius)
+    failed = {int(f["index"]) for f in d.get("failed", [])}
+    live = np.array([i not in failed for i in range(res.traj.shape[1])])
+    for e in res.events:
+        if e["kind"] == "contact":
+            out.append(
+                {
+                    "property": "no_contact",
+                    "t": e["t"],
+                    "robots": e["robots"],
+                    "detail": e["message"],
+                }
+            )
+            break
+    close = 0.25 * r
+    T, P = res.t, res.traj
+    for k in range(1, len(T)):
+        tree = cKDTree(P[k])
+        pairs = tree.query_pairs(2 * r + close, output_type="ndarray")
+        if len(pairs) == 0:
+            continue
+        V = (P[k] - P[k - 1]) / max(T[k] - T[k - 1], 1e-12)
+        i, j = pairs[:, 0], pairs[:, 1]
+        dq, dv = P[k][i] - P[k][j], V[i] - V[j]
+        bad = np.sum(dq * dv, axis=1) <= 0
+        if np.any(bad):
+            a = int(np.argmax(bad))
+            out.append(
+                {
+                    "property": "separating_when_close",
+                    "t": float(T[k]),
+                    "robots": [int(i[a]), int(j[a])],
+                    "detail": f"d_ij = {np.hypot(*dq[a]) - 2 * r:.3g} < {close:.3g} and "
+                    f"(q_i - q_j)·(v_i - v_j) = {float(np.sum(dq[a] * dv[a])):.3g} ≤ 0",
+                }
+            )
+            break
+    if any(v["property"] == "no_contact" for v in out):
+        return out
+    tol = float(sc.simulation.get("converge_tol", 0.5 * r))
+    b = sc.build_boundary()
+    curve = np.vstack(b.curves(1500))
+    dist, _ = cKDTree(curve).query(P[-1])
+    if len(T) >= 3:
+        k0 = max(0, len(T) - 1 - max(1, (len(T) - 1) // 10))
+        speed = np.hypot(*(P[-1] - P[k0]).T) / max(T[-1] - T[k0], 1e-12)
+        gain = float(sc.simulation.get("gain", 1.0))
+        idle = live & (speed < 1e-3 * gain) & (dist > tol)
+        if np.any(idle):
+            i0 = int(np.argmax(idle))
+            out.append(
+                {
+                    "property": "no_deadlock",
+                    "t": float(T[-1]),
+                    "robots": [i0],
+                    "detail": f"robot {i0} at rest {dist[i0]:.3g} from ∂S",
+                }
+            )
+    if np.any(live & (dist > tol)):
+        worst = int(np.argmax(np.where(live, dist, -1)))
+        out.append(
+            {
+                "property": "converges",
+                "t": float(T[-1]),
+                "robots": [worst],
+                "detail": f"robot {worst} is {dist[worst]:.3g} from ∂S at t = {T[-1]:.4g} "
+                f"(tol {tol:.3g})",
+            }
+        )
+    c = sc.controller
+    if c.law == "5.3" and c.interaction in ("5.5", "sum") and c.graph == "path":
+        gap = np.hypot(*(P[:, 1:] - P[:, :-1]).transpose(2, 0, 1))
+        over = np.argwhere(gap >= float(c.Delta))
+        if len(over):
+            k, i = (int(v) for v in over[0])
+            out.append(
+                {
+                    "property": "proximity_kept",
+                    "t": float(T[k]),
+                    "robots": [i, i + 1],
+                    "detail": f"‖q_i − q_j‖ = {gap[k, i]:.3g} ≥ Δ = {float(c.Delta):g}",
+                }
+            )
+    return out
+
+
+def trajectory_hash(res: SimResult) -> str:
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(res.t, dtype=np.float64).tobytes())
+    h.update(np.ascontiguousarray(res.traj, dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
+def run(d: dict[str, Any]) -> tuple[SimResult, list[dict[str, Any]]]:
+    sc = scenario_from_dict(d, d["meta"]["name"])
+    res = simulate(sc, record_every=1)
+    return res, check(d, res)
+
+
+def _run_seed(args: tuple[dict[str, Any], int, Ranges]) -> dict[str, Any]:
+    base, seed, ranges = args
+    d = instance(base, seed, ranges)
+    t0 = time.perf_counter()
+    try:
+        res, viol = run(d)
+    except ScenarioError as exc:  # an instance the seed's analysis excludes
+        return {"seed": seed, "skipped": str(exc), "seconds": time.perf_counter() - t0}
+    return {
+        "seed": seed,
+        "n": int(d["robots"]["count"]),
+        "failed": len(d.get("failed", [])),
+        "violations": viol,
+        "steps": res.steps,
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+# --------------------------------------------------------------------------- shrinking
+
+
+def explicit(d: dict[str, Any]) -> dict[str, Any]:
+    """The instance with its initial positions written out (so robots can be removed)."""
+    sc = scenario_from_dict(d)
+    P = sc.initial_positions().astype(float)
+    for f in d.get("failed", []):
+        if f.get("position") is not None:
+            P[int(f["index"])] = [_float(f["position"][0]), _float(f["position"][1])]
+    e = copy.deepcopy(d)
+    e["robots"].pop("layout", None)
+    e["robots"]["positions"] = [[float(x), float(y)] for x, y in P]
+    return e
+
+
+def _without(d: dict[str, Any], drop: set[int]) -> dict[str, Any]:
+    e = copy.deepcopy(d)
+    pos = e["robots"]["positions"]
+    keep = [i for i in range(len(pos)) if i not in drop]
+    remap = {old: new for new, old in enumerate(keep)}
+    e["robots"]["positions"] = [pos[i] for i in keep]
+    e["robots"]["count"] = len(keep)
+    e["failed"] = [
+        dict(f, index=remap[int(f["index"])])
+        for f in e.get("failed", [])
+        if int(f["index"]) in remap
+    ]
+    return e
+
+
+def shrink(
+    d: dict[str, Any], prop: str, budget: int = 60
+) -> tuple[dict[str, Any], dict[str, Any], int]:
+    """A smaller instance (fewer robots, shorter horizon) that still violates ``prop``."""
+    cur = explicit(d)
+    runs = 0
+
+    def fails(c: dict[str, Any]) -> dict[str, Any] | None:
+        nonlocal runs
+        runs += 1
+        try:
+            _, viol = run(c)
+        except ScenarioError:
+            return None
+        return next((v for v in viol if v["property"] == prop), None)
+
+    v = fails(cur)
+    if v is None:
+        raise ScenarioError(f"the instance does not violate {prop} when made explicit")
+    if prop in ("no_contact", "separating_when_close", "proximity_kept"):
+        dt = float(cur.get("simulation", {}).get("dt", 0.1))
+        c2 = copy.deepcopy(cur)
+        c2.setdefault("simulation", {})["t_final"] = float(v["t"]) + 2 * dt
+        v2 = fails(c2)
+        if v2 is not None:
+            cur, v = c2, v2
+    chunk = max(1, len(cur["robots"]["positions"]) // 2)
+    while chunk >= 1 and runs < budget:
+        n = len(cur["robots"]["positions"])
+        keep = set(v["robots"])
+        cands = [i for i in range(n) if i not in keep]
+        progressed = False
+        for start in range(0, len(cands), chunk):
+            if runs >= budget:
+                break
+            drop = set(cands[start : start + chunk])
+            if not drop:
+                continue
+            c2 = _without(cur, drop)
+            v2 = fails(c2)
+            if v2 is not None:
+                cur, v, progressed = c2, v2, True
+                break
+        if not progressed:
+            chunk //= 2
+    return cur, v, runs
+
+
+# --------------------------------------------------------------------------- campaigns
+
+
+def campaign(
+    base: dict[str, Any],
+    instances: int,
+    seed0: int = 0,
+    ranges: Ranges | None = None,
+    runner: Runner | None = None,
+    do_shrink: bool = True,
+    progress: Callable[[int], None] | None = None,
+) -> dict[str, Any]:
+    """Run ``instances`` seeded instances; counts per property and shrunk counterexamples."""
+    ranges = ranges or Ranges()
+    runner = runner or SerialRunner()
+    t0 = time.perf_counter()
+    rows = []
+    for k, row in enumerate(
+        runner.map(_run_seed, [(base, seed0 + i, ranges) for i in range(instances)])
+    ):
+        rows.append(row)
+        if progress:
+            progress(k + 1)
+    ran = [r for r in rows if "skipped" not in r]
+    counts = {
+        p: sum(1 for r in ran if any(v["property"] == p for v in r["violations"]))
+        for p in PROPERTIES
+    }
+    cex = []
+    for p in PROPERTIES:
+        first = next((r for r in ran if any(v["property"] == p for v in r["violations"])), None)
+        if first is None:
+            continue
+        d = instance(base, first["seed"], ranges)
+        entry: dict[str, Any] = {
+            "property": p,
+            "kind": "counterexample" if PROPERTIES[p] == "safety" else "observation",
+            "seed": first["seed"],
+            "instance": explicit(d),
+        }
+        if do_shrink:
+            small, v, nruns = shrink(d, p)
+            entry.update({"shrunk": small, "violation": v, "shrink_runs": nruns})
+        else:
+            entry["violation"] = next(v for v in first["violations"] if v["property"] == p)
+        res, _ = run(entry.get("shrunk", entry["instance"]))
+        entry["trajectory_sha256"] = trajectory_hash(res)
+        cex.append(entry)
+    return {
+        "scenario": base["meta"]["name"],
+        "shapeverify": __version__,
+        "instances": instances,
+        "seeds": [seed0, seed0 + instances - 1],
+        "ranges": ranges.__dict__,
+        "ran": len(ran),
+        "skipped": len(rows) - len(ran),
+        "violations": counts,
+        "held": {p: len(ran) - counts[p] for p in PROPERTIES},
+        "counterexamples": cex,
+        "seconds": round(time.perf_counter() - t0, 2),
+        "instance_seconds_median": float(np.median([r["seconds"] for r in rows])) if rows else 0.0,
+        "rows": rows,
+    }
+
+
+def write_counterexamples(report: dict[str, Any], out_dir: Path) -> list[Path]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for c in report["counterexamples"]:
+        p = out_dir / f"cex_{report['scenario']}_{c['property']}_seed{c['seed']}.json"
+        body = {
+            "property": c["property"],
+            "violation": c["violation"],
+            "scenario": c.get("shrunk", c["instance"]),
+            "trajectory_sha256": c["trajectory_sha256"],
+            "kind": c["kind"],
+            "found_by": {
+                "campaign": report["scenario"],
+                "seed": c["seed"],
+                "ranges": report["ranges"],
+            },
+        }
+        p.write_text(json.dumps(body, indent=1) + "\n")
+        c["file"] = str(p)
+        c["replay"] = f"shapeverify replay {p}"
+        paths.append(p)
+    return paths
+
+
+def replay(path: str | Path) -> dict[str, Any]:
+    """Re-run a stored counterexample; it must show the same violation and trajectory."""
+    body = json.loads(Path(path).read_text())
+    res, viol = run(body["scenario"])
+    h = trajectory_hash(res)
+    same = next((v for v in viol if v["property"] == body["property"]), None)
+    return {
+        "property": body["property"],
+        "reproduced": same is not None,
+        "violation": same,
+        "bit_for_bit": h == body["trajectory_sha256"],
+        "trajectory_sha256": h,
+    }
