@@ -118,6 +118,7 @@ def simulate_cmd(
     seed: int = typer.Option(None, help="missions: the run's seed (replays a counterexample)"),
     check: bool = typer.Option(False, help="missions: Monte-Carlo checks of Algorithm 4"),
     runs: int = typer.Option(50, help="missions: seeded repetitions for --check"),
+    animate: bool = typer.Option(False, help="also write an animated GIF of the run"),
 ) -> None:
     """Simulate a scenario (Eqs. (4.3), (4.8), (5.3)) or a link-maintenance mission
     (Algorithm 4, Sec. 3.2): JSON results and plots."""
@@ -139,6 +140,12 @@ def simulate_cmd(
     pj = out_dir / f"{sc.meta.name}.json"
     pj.write_text(_json.dumps(res.to_json(), indent=1) + "\n")
     pp = plot_run(res, sc, out_dir / f"{sc.meta.name}.png")
+    for w in res.settings.get("warnings", []):
+        console.print(f"[yellow]warning:[/] {w}", highlight=False)
+    if animate:
+        from .simulate import animate_run
+
+        typer.echo(f"wrote {animate_run(res, sc, out_dir / f'{sc.meta.name}.gif')}")
     conv = (
         f"converged at t = {res.converged_at:.4g}"
         if res.converged_at is not None

@@ -239,6 +239,7 @@ def simulate(
         if fspec.position is not None:
             P[fspec.index] = [float(fspec.position[0]), float(fspec.position[1])]
     check_start(sc, b, ws, P)
+    warnings = assumption_warnings(sc)
     simcfg = sc.simulation
     T = float(t_final if t_final is not None else simcfg.get("t_final", 200.0))
     h0 = float(dt if dt is not None else simcfg.get("dt", 0.1))
@@ -389,6 +390,7 @@ def simulate(
         {
             "t_final": T,
             "dt": h0,
+            "warnings": warnings,
             "K": K,
             "record_every": record_every,
             "gain": float(simcfg.get("gain", 1.0)),
@@ -520,6 +522,52 @@ def check_start(sc: Scenario, b: Boundary, ws: Workspace, P: np.ndarray) -> None
         )
 
 
+def assumption_warnings(sc: Scenario) -> list[str]:
+    """The seed's standing assumptions of Sec. 4.2.1 that a first-order scenario breaks,
+    each with its margin (numeric estimates on 4000 samples of ∂S, not proofs; the ledger
+    brackets ρ_min rigorously for the shipped stars):
+
+    * Assumption 1: N robots of radius r fit on ∂S, N < N_max = ⌊L(∂S)/(2r)⌋;
+    * Assumption 2: the influence range is below the smallest radius of curvature,
+      R < |ρ_min| with κ = |γ_x²γ_yy − 2γ_xγ_yγ_xy + γ_y²γ_xx| / ‖∇γ‖³ on ∂S.
+    """
+    import sympy as sp
+
+    if sc.controller.law == "5.3":
+        return []
+    from .boundaries import X, Y
+
+    b = sc.build_boundary()
+    out = []
+    r = float(sc.robots.radius)
+    curves = b.curves(4000)
+    L = sum(float(np.sum(np.hypot(*np.diff(np.vstack([c, c[:1]]), axis=0).T))) for c in curves)
+    n_max = int(L // (2 * r))
+    if sc.robots.count >= n_max:
+        out.append(
+            f"Assumption 1 (N < N_max): N = {sc.robots.count} robots of radius {r:g} do not fit "
+            f"on ∂S (length {L:.4g}, N_max = {n_max}) — by {sc.robots.count - n_max + 1}"
+        )
+    R = sc.robots.influence_range
+    if R is not None:
+        g = b.gamma
+        gx, gy = sp.diff(g, X), sp.diff(g, Y)
+        num = sp.Abs(
+            gx**2 * sp.diff(g, Y, 2) - 2 * gx * gy * sp.diff(gx, Y) + gy**2 * sp.diff(g, X, 2)
+        )
+        kap = sp.lambdify((X, Y), num / (gx**2 + gy**2) ** sp.Rational(3, 2), "numpy")
+        pts = np.vstack(curves)
+        with np.errstate(all="ignore"):
+            k = np.asarray(kap(pts[:, 0], pts[:, 1]), dtype=float)
+        kmax = float(np.nanmax(k)) if np.isfinite(k).any() else 0.0
+        if kmax > 0 and 1 / kmax <= float(R):
+            out.append(
+                f"Assumption 2 (|ρ_min| > R): the smallest radius of curvature of ∂S is about "
+                f"{1 / kmax:.3g} ≤ R = {float(R):g} — by {float(R) - 1 / kmax:.3g}"
+            )
+    return out
+
+
 def plot_run(res: SimResult, sc: Scenario, out: Path) -> Path:
     """Trajectory plot drawn like the seed's figures, plus time series of the metrics."""
     import matplotlib
@@ -573,4 +621,57 @@ def plot_run(res: SimResult, sc: Scenario, out: Path) -> Path:
     return out
 
 
-__all__ = ["ModelError", "SimResult", "check_start", "min_gap", "plot_run", "simulate"]
+def animate_run(res: SimResult, sc: Scenario, out: Path, frames: int = 120, fps: int = 15) -> Path:
+    """An animated GIF of the run: boundary, robot disks and short trails."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.patches import Circle
+
+    b = sc.build_boundary()
+    r = float(sc.robots.radius)
+    tr = res.traj
+    idx = np.unique(np.linspace(0, len(tr) - 1, min(frames, len(tr))).astype(int))
+    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    for c in b.curves(600):
+        ax.plot(np.r_[c[:, 0], c[0, 0]], np.r_[c[:, 1], c[0, 1]], "k--", lw=1)
+    lo, hi = tr.reshape(-1, 2).min(axis=0) - 2 * r, tr.reshape(-1, 2).max(axis=0) + 2 * r
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    disks = [Circle(tuple(tr[0, i]), r, fill=False, color="tab:red") for i in range(tr.shape[1])]
+    for dsk in disks:
+        ax.add_patch(dsk)
+    trails = [
+        ax.plot([], [], "-", lw=0.8, color="tab:blue", alpha=0.6)[0] for _ in range(tr.shape[1])
+    ]
+    title = ax.set_title("")
+
+    def draw(k: int):
+        f = idx[k]
+        for i, (dsk, ln) in enumerate(zip(disks, trails, strict=True)):
+            dsk.center = tuple(tr[f, i])
+            a = max(0, f - 30)
+            ln.set_data(tr[a : f + 1, i, 0], tr[a : f + 1, i, 1])
+        title.set_text(f"{sc.meta.name}: t = {res.t[f]:.4g}")
+        return [*disks, *trails, title]
+
+    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    anim.save(out, writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    return out
+
+
+__all__ = [
+    "ModelError",
+    "SimResult",
+    "animate_run",
+    "assumption_warnings",
+    "check_start",
+    "min_gap",
+    "plot_run",
+    "simulate",
+]

@@ -245,3 +245,26 @@ def test_printed_psi_hat_reverses_the_circulation():
         turns[orient] = 30.0 * u[1] - 0.0 * u[0]  # z of q × u
     assert 30.0 * u1[1] > 0  # controller I: counter-clockwise
     assert turns["corrected"] > 0 > turns["literal"]
+
+
+def test_assumption_warnings_say_which_and_by_how_much():
+    import tomllib
+
+    from shapeverify.simulate import assumption_warnings
+
+    d = tomllib.loads(Path(resolve_scenario("fig4_9")).read_text())
+    assert assumption_warnings(scenario_from_dict(d)) == []
+    d["robots"]["influence_range"] = 10
+    d["robots"]["count"] = 70
+    w = assumption_warnings(scenario_from_dict(d))
+    assert any("Assumption 1" in x and "N_max = 64" in x for x in w)
+    assert any("Assumption 2" in x and "7.74" in x for x in w)
+
+
+def test_cli_animation(tmp_path: Path) -> None:
+    r = CliRunner().invoke(
+        app, ["simulate", "fig5_3_i", "-o", str(tmp_path), "--t-final", "2", "--animate"]
+    )
+    assert r.exit_code == 0, r.output
+    gif = tmp_path / "fig5_3_i.gif"
+    assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
