@@ -1,5 +1,6 @@
-"""Benchmark: robot-steps per second of the Eq. (4.3) team, CasADi + cKDTree versus a
-straightforward all-pairs NumPy implementation of the same law, in one run.
+"""Benchmark: robot-steps per second of the Eq. (4.3) team — the c backend (generated C
+controller and team integrator), CasADi + cKDTree, and a straightforward all-pairs NumPy
+implementation of the same law (the baseline), in one run.
 
 Writes ``benchmarks/results/simulate.json``.  One "robot-step" is one RK4 step of one
 robot (four evaluations of its control law).  The NumPy baseline evaluates Eq. (4.3)
@@ -46,12 +47,18 @@ def _scenario(n: int, R0: float):
     )
 
 
-def positions(n: int, seed: int = 0) -> tuple[np.ndarray, float]:
+def positions(n: int, seed: int = 0, s: float = 1.5) -> tuple[np.ndarray, float]:
+    """n robots of radius 0.5 on a jittered square lattice of spacing s in an annulus
+    r ≥ 25 (no overlaps, so that no backend stops at a contact)."""
     rng = np.random.default_rng(seed)
-    rad = max(40.0, 2.2 * math.sqrt(n))
-    r = np.sqrt(rng.uniform(25**2, rad**2, n))
-    t = rng.uniform(0, 2 * np.pi, n)
-    return np.column_stack([r * np.cos(t), r * np.sin(t)]), rad * 1.05
+    rad = math.sqrt(25**2 + n * s * s / math.pi * 1.1)
+    g = np.arange(-rad, rad, s)
+    X, Y = np.meshgrid(g, g)
+    P = np.c_[X.ravel(), Y.ravel()]
+    r = np.hypot(*P.T)
+    P = P[(r >= 25) & (r <= rad)]
+    P = P[rng.permutation(len(P))[:n]] + rng.uniform(-0.1, 0.1, (n, 2))
+    return np.ascontiguousarray(P), rad * 1.05
 
 
 def rk4_casadi(team: _Team43, P: np.ndarray, steps: int, h: float) -> float:
@@ -109,35 +116,56 @@ def rk4_numpy(rates, P: np.ndarray, steps: int, h: float) -> float:
     return time.perf_counter() - t0
 
 
+def rk4_c(team, P: np.ndarray, steps: int, h: float) -> float:
+    P = P.copy()
+    t0 = time.perf_counter()
+    r = team.run(P, np.zeros(len(P), dtype=bool), h, steps)
+    dt = time.perf_counter() - t0
+    if r["contact"] or r["steps"] != steps:
+        raise RuntimeError(f"the c backend stopped early: {r}")
+    return dt
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--sizes", default="100,1000,10000")
+    ap.add_argument("--sizes", default="100,1000,10000,100000")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "simulate.json")
     a = ap.parse_args()
     rows = []
+    from shapeverify.fastsim import Team
+
     for n in (int(s) for s in a.sizes.split(",")):
         P, R0 = positions(n)
         sc = _scenario(n, R0)
-        team = _Team43(sc, sc.build_boundary(), sc.build_workspace(), K=8)
-        steps = max(2, int(20000 / n))
-        team.rates(P, *_neighbours(P, team.R + 1.0, 8))  # build the map once
-        ct = [rk4_casadi(team, P, steps, 0.01) for _ in range(a.repeats)]
-        rates = make_numpy(R0, team.R, 0.5)
-        nsteps = max(1, min(steps, int(2000 / max(1, n // 100))))
-        nt = [rk4_numpy(rates, P, nsteps, 0.01) for _ in range(a.repeats)]
-        c_rate = n * steps / statistics.median(ct)
-        n_rate = n * nsteps / statistics.median(nt)
-        rows.append(
-            {
-                "N": n,
-                "casadi_steps": steps,
-                "numpy_steps": nsteps,
-                "casadi_robot_steps_per_s": round(c_rate),
-                "numpy_all_pairs_robot_steps_per_s": round(n_rate),
-                "speedup": round(c_rate / n_rate, 2),
-            }
-        )
+        row: dict = {"N": n}
+        fast = Team(sc, n)
+        csteps = max(2, int(400000 / n))
+        rk4_c(fast, P, 1, 0.01)
+        cc = [rk4_c(fast, P, csteps, 0.01) for _ in range(a.repeats)]
+        row["c_steps"] = csteps
+        row["c_robot_steps_per_s"] = round(n * csteps / statistics.median(cc))
+        if n <= 10000:
+            team = _Team43(sc, sc.build_boundary(), sc.build_workspace(), K=8)
+            steps = max(2, int(20000 / n))
+            team.rates(P, *_neighbours(P, team.R + 1.0, 8))  # build the map once
+            ct = [rk4_casadi(team, P, steps, 0.01) for _ in range(a.repeats)]
+            rates = make_numpy(R0, team.R, 0.5)
+            nsteps = max(1, min(steps, int(2000 / max(1, n // 100))))
+            nt = [rk4_numpy(rates, P, nsteps, 0.01) for _ in range(a.repeats)]
+            c_rate = n * steps / statistics.median(ct)
+            n_rate = n * nsteps / statistics.median(nt)
+            row.update(
+                {
+                    "casadi_steps": steps,
+                    "numpy_steps": nsteps,
+                    "casadi_robot_steps_per_s": round(c_rate),
+                    "numpy_all_pairs_robot_steps_per_s": round(n_rate),
+                    "speedup_casadi_over_numpy": round(c_rate / n_rate, 2),
+                    "speedup_c_over_numpy": round(row["c_robot_steps_per_s"] / n_rate, 1),
+                }
+            )
+        rows.append(row)
         print(rows[-1], flush=True)
     out = {
         "benchmark": "simulate",
@@ -145,6 +173,11 @@ def main() -> None:
         "law": "Eq. (4.3)",
         "K": 8,
         "targets": {"robot_steps_per_s_at_1e4": 1e6, "speedup_at_1e4": 50},
+        "backends": {
+            "c": "generated C controller + C team RK4, grid neighbours, OpenMP (fastsim.py)",
+            "casadi": "CasADi map over robots + cKDTree (simulate.py)",
+            "numpy": "all-pairs NumPy of the same law (baseline)",
+        },
         "rows": rows,
     }
     a.out.parent.mkdir(parents=True, exist_ok=True)

@@ -119,6 +119,7 @@ def simulate_cmd(
     check: bool = typer.Option(False, help="missions: Monte-Carlo checks of Algorithm 4"),
     runs: int = typer.Option(50, help="missions: seeded repetitions for --check"),
     animate: bool = typer.Option(False, help="also write an animated GIF of the run"),
+    backend: str = typer.Option("casadi", help="casadi | c (generated C, Eq. (4.3) only)"),
 ) -> None:
     """Simulate a scenario (Eqs. (4.3), (4.8), (5.3)) or a link-maintenance mission
     (Algorithm 4, Sec. 3.2): JSON results and plots."""
@@ -133,7 +134,7 @@ def simulate_cmd(
         return
     try:
         sc = load_scenario(resolve_scenario(scenario))
-        res = simulate(sc, t_final=t_final, dt=dt, K=neighbours, record_every=10)
+        res = simulate(sc, t_final=t_final, dt=dt, K=neighbours, record_every=10, backend=backend)
     except ShapeverifyError as exc:
         _fail(exc)
     out_dir.mkdir(parents=True, exist_ok=True)

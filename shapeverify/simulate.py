@@ -228,9 +228,18 @@ def simulate(
     record_every: int = 5,
     K: int = 8,
     progress: bool = False,
+    backend: str = "casadi",
 ) -> SimResult:
-    """Run a scenario; see the module docstring."""
+    """Run a scenario; see the module docstring.  ``backend="c"`` runs Eq. (4.3) on the
+    generated C controller and team integrator (:mod:`shapeverify.fastsim`)."""
     import sympy as sp
+
+    if backend == "c":
+        from .fastsim import simulate_c
+
+        return simulate_c(sc, t_final=t_final, dt=dt, record_every=record_every, K=K)
+    if backend != "casadi":
+        raise ScenarioError(f"backend must be 'casadi' or 'c', got {backend!r}")
 
     law = sc.controller.law
     b, ws = sc.build_boundary(), sc.build_workspace()

@@ -268,3 +268,18 @@ def test_cli_animation(tmp_path: Path) -> None:
     assert r.exit_code == 0, r.output
     gif = tmp_path / "fig5_3_i.gif"
     assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+
+
+def test_c_backend_matches_casadi_and_reports_contacts() -> None:
+    """The generated-C team integrator follows the CasADi simulation of Eq. (4.3)."""
+    sc = load_scenario(resolve_scenario("fig4_9"))
+    a = simulate(sc, t_final=60, backend="c")
+    b = simulate(sc, t_final=60)
+    assert a.traj.shape == b.traj.shape and a.settings["backend"] == "c"
+    assert np.max(np.abs(a.traj - b.traj)) < 1e-9
+    seam = simulate(load_scenario(resolve_scenario("fig4_8_seam")), backend="c", record_every=20)
+    ref = simulate(load_scenario(resolve_scenario("fig4_8_seam")), record_every=20)
+    assert [e["kind"] for e in seam.events] == [e["kind"] for e in ref.events] == ["contact"]
+    assert seam.events[0]["t"] == pytest.approx(ref.events[0]["t"], abs=1.0)
+    with pytest.raises(ScenarioError, match="Eq. \\(4.3\\) only"):
+        simulate(load_scenario(resolve_scenario("fig4_10")), backend="c")

@@ -144,8 +144,10 @@ def generate(
     target: str = "host",
     seed: int = 20261212,
     name: str | None = None,
+    golden: bool = True,
 ) -> Generated:
-    """Write the library of ``sc``'s controller into ``out_dir`` (created if missing)."""
+    """Write the library of ``sc``'s controller into ``out_dir`` (created if missing);
+    ``golden=False`` writes the library alone (no harness, vectors or golden.json)."""
     if precision not in ("float", "double"):
         raise ScenarioError(f"precision must be 'float' or 'double', got {precision!r}")
     if not 1 <= K <= 1024:
@@ -162,7 +164,7 @@ def generate(
         for k, f in ks.kernels.items()
     ]
     math = sorted(set().union(*(used_math(k, prec) for k in kernels)))
-    golden = make_golden(sc, ks, K, precision, step, seed)
+    gold = make_golden(sc, ks, K, precision, step, seed) if golden else Golden([], precision, seed)
     out = Path(out_dir)
     (out / "test").mkdir(parents=True, exist_ok=True)
     env = Environment(
@@ -207,8 +209,8 @@ def generate(
         "math": math,
         "bits_type": bits[0],
         "hex_digits": bits[1],
-        "n_cases": len(golden.cases),
-        "cases": golden.c_rows(prec, K),
+        "n_cases": len(gold.cases),
+        "cases": gold.c_rows(prec, K),
     }
     files = {
         f"{ident}.h": "controller.h.j2",
@@ -221,6 +223,8 @@ def generate(
         "README.md": "README.md.j2",
     }
     written: list[Path] = []
+    if not golden:
+        files = {k: v for k, v in files.items() if not k.startswith("test/")}
     for rel, tpl in files.items():
         text = env.get_template(tpl).render(**ctx)
         path = out / rel
@@ -244,6 +248,7 @@ def generate(
         "math": math,
         "saturation": {"D_MIN": D_MIN, "R_MIN": R_MIN},
     }
-    (out / "golden.json").write_text(json.dumps({"meta": meta, **golden.to_json()}, indent=1))
-    written.append(out / "golden.json")
-    return Generated(out, ident, precision, K, step, target, ks, golden, written, math)
+    if golden:
+        (out / "golden.json").write_text(json.dumps({"meta": meta, **gold.to_json()}, indent=1))
+        written.append(out / "golden.json")
+    return Generated(out, ident, precision, K, step, target, ks, gold, written, math)

@@ -1,0 +1,259 @@
+"""The "c" simulation backend: the generated C controller (:mod:`shapeverify.codegen`)
+driven by a generated team integrator (``templates/c/team.c.j2``), compiled once per
+scenario with gcc (OpenMP over robots) and called through ctypes.
+
+Same integration scheme as :func:`shapeverify.simulate.simulate` (RK4, neighbours — the K
+nearest within the influence range plus twice the radius — from the start of each step,
+a step ending in contact retried with h/2 up to 12 times, then reported), on the same
+model: the C kernels are translated from the sympy model like the CasADi functions, with
+the saturations of :mod:`shapeverify.codegen.kernels` (inactive in normal operation).
+Eq. (4.3) only.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import json
+import math
+import os
+import subprocess
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import sympy as sp
+from jinja2 import Environment, PackageLoader, StrictUndefined
+
+from . import __version__
+from .errors import ScenarioError, ShapeverifyError
+from .scenario import Scenario
+
+_LIBS: dict[str, Any] = {}
+
+
+def cache_dir() -> Path:
+    root = Path(os.environ.get("SHAPEVERIFY_CACHE", Path.home() / ".cache" / "shapeverify"))
+    return root / "fastsim"
+
+
+def _key(sc: Scenario, K: int) -> str:
+    c = sc.controller
+    blob = json.dumps(
+        [
+            __version__,
+            sc.boundary.model_dump(mode="json"),
+            sc.workspace.model_dump(mode="json"),
+            c.model_dump(mode="json"),
+            K,
+        ],
+        sort_keys=True,
+        default=str,
+    )
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def build(sc: Scenario, K: int = 8) -> tuple[Any, Any, list[str]]:
+    """Generate, compile and load the team library of a scenario (cached on disk)."""
+    if sc.controller.law != "4.3":
+        raise ScenarioError(
+            f"{sc.meta.name}: the c backend runs Eq. (4.3) only (law {sc.controller.law!r}); "
+            "use --backend casadi"
+        )
+    from .codegen.emit import generate
+
+    key = _key(sc, K)
+    if key in _LIBS:
+        return _LIBS[key]
+    out = cache_dir() / key
+    so = out / "libteam.so"
+    name = "team_law"
+    g = None
+    if not so.exists():
+        g = generate(sc, out, precision="double", K=K, name=name, golden=False)
+        env = Environment(
+            loader=PackageLoader("shapeverify", "templates/c"),
+            undefined=StrictUndefined,
+            keep_trailing_newline=True,
+            autoescape=False,
+        )
+        (out / "team.c").write_text(
+            env.get_template("team.c.j2").render(
+                name=name, P=name.upper(), scenario=sc.meta.name, version=__version__
+            )
+        )
+        cmd = ["gcc", "-std=c99", "-O2", "-fopenmp", "-fPIC", "-shared", "-I.", f"{name}.c",
+               "team.c", "-lm", "-o", "libteam.so.tmp"]  # fmt: skip
+        res = subprocess.run(cmd, cwd=out, capture_output=True, text=True)
+        if res.returncode != 0:
+            raise ShapeverifyError(f"compiling the c backend failed:\n{res.stderr[-3000:]}")
+        os.replace(out / "libteam.so.tmp", so)
+    from .codegen.emit import kernels_for
+
+    params = [p.name for p in (g.kernelset.params if g else kernels_for(sc).params)]
+    lib = ctypes.CDLL(str(so))
+
+    class Params(ctypes.Structure):
+        _fields_ = [(p, ctypes.c_double) for p in params]
+
+    dp, ip = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
+    lib.sv_team_run.restype = ctypes.c_int
+    lib.sv_team_run.argtypes = [
+        ctypes.c_int, dp, dp, ctypes.POINTER(ctypes.c_ubyte), ctypes.POINTER(Params),
+        ctypes.c_double, ctypes.c_int, ctypes.c_double, ctypes.c_int, ip, ip, ip, dp,
+        ip, ip, ip, dp, dp,
+    ]  # fmt: skip
+    _LIBS[key] = (lib, Params, params)
+    return _LIBS[key]
+
+
+def _ptr(a: np.ndarray, t: Any) -> Any:
+    return a.ctypes.data_as(ctypes.POINTER(t))
+
+
+class Team:
+    """A loaded team integrator for one scenario and team size."""
+
+    def __init__(self, sc: Scenario, n: int, K: int = 8) -> None:
+        self.lib, Params, names = build(sc, K)
+        c = sc.controller
+        vals = {
+            "t1": float(c.t1),
+            "t2": float(c.t2),
+            "gain": float(sc.simulation.get("gain", 1.0)),
+            "radius": float(sc.robots.radius),
+        }
+        self.params = Params(*(vals[p] for p in names))
+        self.n, self.K = n, K
+        r = float(sc.robots.radius)
+        R = float(sc.robots.influence_range if sc.robots.influence_range is not None else 4 * r)
+        self.range = R + 2 * r
+        self.rad = np.full(n, r)
+        self.cap = max(64, 16 * n)
+        self.head = np.zeros(self.cap, dtype=np.intc)
+        self.next = np.zeros(n, dtype=np.intc)
+        self.idx = np.zeros(n * K, dtype=np.intc)
+        self.work = np.zeros(10 * n)
+        self.out = np.zeros(4, dtype=np.intc)
+        self.gap = np.zeros(2)
+
+    def run(self, P: np.ndarray, failed: np.ndarray, h: float, steps: int) -> dict[str, Any]:
+        """Advance ``P`` (N×2, C-contiguous float64, updated in place) by ``steps`` steps."""
+        fl = np.ascontiguousarray(failed, dtype=np.ubyte)
+        o = self.out
+        done = self.lib.sv_team_run(
+            self.n, _ptr(P, ctypes.c_double), _ptr(self.rad, ctypes.c_double),
+            _ptr(fl, ctypes.c_ubyte), ctypes.byref(self.params), h, steps, self.range, self.cap,
+            _ptr(self.head, ctypes.c_int), _ptr(self.next, ctypes.c_int),
+            _ptr(self.idx, ctypes.c_int), _ptr(self.work, ctypes.c_double),
+            _ptr(o[0:], ctypes.c_int), _ptr(o[1:], ctypes.c_int), _ptr(o[2:], ctypes.c_int),
+            _ptr(self.gap[0:], ctypes.c_double), _ptr(self.gap[1:], ctypes.c_double),
+        )  # fmt: skip
+        return {
+            "steps": int(done),
+            "t": float(self.gap[1]),
+            "contact": bool(o[0]),
+            "pair": (int(o[1]), int(o[2])),
+            "gap": float(self.gap[0]),
+        }
+
+
+def simulate_c(
+    sc: Scenario,
+    t_final: float | None = None,
+    dt: float | None = None,
+    record_every: int = 5,
+    K: int = 8,
+) -> Any:
+    """Run an Eq. (4.3) scenario on the c backend; returns a :class:`SimResult`."""
+    from .simulate import SimResult, assumption_warnings, check_start, min_gap
+
+    if sc.schedule:
+        raise ScenarioError(f"{sc.meta.name}: boundary schedules need --backend casadi")
+    b, ws = sc.build_boundary(), sc.build_workspace()
+    P = np.ascontiguousarray(sc.initial_positions(), dtype=float)
+    for f in sc.failed:
+        if f.position is not None:
+            P[f.index] = [float(f.position[0]), float(f.position[1])]
+    check_start(sc, b, ws, P)
+    warnings = assumption_warnings(sc)
+    T = float(t_final if t_final is not None else sc.simulation.get("t_final", 200.0))
+    h = float(dt if dt is not None else sc.simulation.get("dt", 0.1))
+    n = len(P)
+    fail_time = np.full(n, np.inf)
+    for f in sc.failed:
+        fail_time[f.index] = float(f.at_time)
+    team = Team(sc, n, K)
+    xs, ys = sp.Symbol("x", real=True), sp.Symbol("y", real=True)
+    from .navigation import ShapeModel
+
+    phi = sp.lambdify((xs, ys), ShapeModel(b, ws).phi, "numpy")
+    from scipy.spatial import cKDTree
+
+    curve = np.vstack(b.curves(1500))
+    ctree = cKDTree(curve)
+    radii = np.full(n, float(sc.robots.radius))
+    met: dict[str, list[float]] = {"V": [], "min_gap": [], "max_dist_to_boundary": []}
+    events: list[dict[str, Any]] = []
+    tol = float(sc.simulation.get("converge_tol", 0.5 * float(sc.robots.radius)))
+
+    def record(t: float) -> None:
+        live = fail_time > t
+        with np.errstate(all="ignore"):
+            met["V"].append(float(np.sum(phi(P[live, 0], P[live, 1]))))
+        met["min_gap"].append(min_gap(P, radii)[0])
+        d, _ = ctree.query(P[live])
+        met["max_dist_to_boundary"].append(float(np.max(d)) if len(d) else 0.0)
+
+    t, steps = 0.0, 0
+    ts, traj = [0.0], [P.copy()]
+    record(t)
+    converged_at = None
+    t0 = time.perf_counter()
+    while t < T - 1e-12:
+        failed = fail_time <= t
+        nfull = int(math.floor((T - t) / h + 1e-9))
+        hh = h if nfull >= 1 else T - t
+        chunk = min(record_every, max(nfull, 1))
+        r = team.run(P, failed, hh, chunk)
+        t += r["t"]
+        steps += r["steps"]
+        if r["contact"]:
+            i, j = r["pair"]
+            events.append(
+                {
+                    "kind": "contact",
+                    "t": t,
+                    "robots": [i, j],
+                    "d_ij": r["gap"],
+                    "message": f"contact d_ij = {r['gap']:.3g} ≤ 0 between robots {(i, j)} at "
+                    f"t = {t:.4g}: a safety violation",
+                }
+            )
+            break
+        ts.append(t)
+        traj.append(P.copy())
+        record(t)
+        if converged_at is None and met["max_dist_to_boundary"][-1] < tol:
+            converged_at = t
+    return SimResult(
+        sc.meta.name,
+        "4.3",
+        np.array(ts),
+        np.array(traj),
+        met,
+        events,
+        converged_at,
+        time.perf_counter() - t0,
+        steps,
+        {
+            "backend": "c",
+            "t_final": T,
+            "dt": h,
+            "K": K,
+            "record_every": record_every,
+            "warnings": warnings,
+            "converge_tol": tol,
+        },
+    )
