@@ -259,6 +259,16 @@ def simulate(
         fail_time[fspec.index] = float(fspec.at_time)
     schedule = sorted(((float(e.t), e.boundary.build()) for e in sc.schedule), key=lambda e: e[0])
     second = law == "5.3"
+    integ = simcfg.get("integrator", "rk4")
+    if integ not in ("rk4", "cvodes"):
+        raise ScenarioError(
+            f"{sc.meta.name}: simulation.integrator must be 'rk4' or 'cvodes', got {integ!r}"
+        )
+    if integ == "cvodes" and not second:
+        raise ScenarioError(
+            f"{sc.meta.name}: CVODES is offered for the smooth second-order field of Eq. (5.3); "
+            "the first-order laws switch priorities between steps — use integrator = 'rk4'"
+        )
     xs, ys = sp.Symbol("x", real=True), sp.Symbol("y", real=True)
     state: dict[str, Any] = {}
 
@@ -343,6 +353,31 @@ def simulate(
         nb = neighbours(P)
         if law == "hybrid":
             events.extend(state["team"].update_modes(P, *nb, live(t), t))
+        if second and simcfg.get("integrator", "rk4") == "cvodes":
+            Pn, Vn = state["team"].cvodes_step(P, V, nb, h)
+            gap, pair = min_gap(Pn, radii)
+            if gap <= 0 or not np.all(np.isfinite(Pn)):
+                events.append(
+                    {
+                        "kind": "contact",
+                        "t": t,
+                        "robots": list(pair) if pair else None,
+                        "d_ij": gap,
+                        "message": f"contact d_ij = {gap:.3g} ≤ 0 between robots {pair} within "
+                        f"[{t:.4g}, {t + h:.4g}] (CVODES): a safety violation",
+                    }
+                )
+                break
+            P, V, t = Pn, Vn, t + h
+            steps += 1
+            if steps % record_every == 0 or t >= T - 1e-12:
+                U, _ = deriv(P, V, nb, t)
+                ts.append(t)
+                traj.append(P.copy())
+                record(P, V, U, t)
+                if converged_at is None and met["max_dist_to_boundary"][-1] < tol:
+                    converged_at = t
+            continue
         for _halving in range(13):
             k1p, k1v = deriv(P, V, nb, t)
             k2p, k2v = deriv(P + 0.5 * h * k1p, V + 0.5 * h * k1v, nb, t)
@@ -489,6 +524,61 @@ class _Team53:
 
     def neighbours(self, P: np.ndarray) -> Any:
         return _neighbours(P, self.R, self.K)
+
+    def cvodes_step(
+        self, P: np.ndarray, V: np.ndarray, nb: Any, h: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One macro step of length h with CVODES (adaptive BDF, rtol = atol = 1e-9) on the
+        whole team, the neighbour sets of the step's start held over it: neighbour
+        coordinates are a selection matrix times the state, so the ODE is smooth in x."""
+        import casadi as ca
+
+        idx, mask = nb
+        n, K, KA = len(P), self.K, self.A.shape[1]
+        key = ("cvodes", n, h)
+        if key not in self._maps:
+            F = self.f.map(n, "serial")
+            x = ca.MX.sym("x", 4 * n)
+            sizes = [n * K * n, n * K, n * K, n * K, n * KA * n, n * KA, n * KA, n * KA, 2]
+            pv = ca.MX.sym("p", sum(sizes))
+            parts, o = [], 0
+            for sz in sizes:
+                parts.append(pv[o : o + sz])
+                o += sz
+            Sr, ox, oy, rm, Sa, ax, ay, am, pp = parts
+            Px, Py, Vx, Vy = x[0:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n :]
+            Srm, Sam = ca.reshape(Sr, n * K, n), ca.reshape(Sa, n * KA, n)
+            Rx = ca.reshape(ca.mtimes(Srm, Px) + ox, K, n)
+            Ry = ca.reshape(ca.mtimes(Srm, Py) + oy, K, n)
+            Ax = ca.reshape(ca.mtimes(Sam, Px) + ax, KA, n)
+            Ay = ca.reshape(ca.mtimes(Sam, Py) + ay, KA, n)
+            U = F(ca.vertcat(Px.T, Py.T), ca.vertcat(Vx.T, Vy.T), Rx, Ry, ca.reshape(rm, K, n),
+                  Ax, Ay, ca.reshape(am, KA, n), ca.repmat(pp, 1, n))  # fmt: skip
+            ode = ca.vertcat(Vx, Vy, U[0, :].T, U[1, :].T)
+            self._maps[key] = ca.integrator(
+                "team53", "cvodes", {"x": x, "p": pv, "ode": ode}, 0.0, h,
+                {"abstol": 1e-9, "reltol": 1e-9, "linear_multistep_method": "adams",
+                 "nonlinear_solver_iteration": "functional"},
+            )  # fmt: skip
+
+        def select(ix: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            S = np.zeros((n * k, n))
+            off = np.full((2, n * k), FAR)
+            rows = np.arange(n * k)
+            flat = ix.reshape(-1)
+            ok = flat >= 0
+            S[rows[ok], flat[ok]] = 1.0
+            off[:, ok] = 0.0
+            return S.reshape(-1, order="F"), off[0], off[1]
+
+        sr_, ox_, oy_ = select(idx, K)
+        sa_, ax_, ay_ = select(self.A, KA)
+        pval = np.concatenate(
+            [sr_, ox_, oy_, mask.reshape(-1), sa_, ax_, ay_, self.amask.reshape(-1), self.p]
+        )
+        x0 = np.concatenate([P[:, 0], P[:, 1], V[:, 0], V[:, 1]])
+        xf = np.asarray(self._maps[key](x0=x0, p=pval)["xf"]).ravel()
+        return np.c_[xf[:n], xf[n : 2 * n]], np.c_[xf[2 * n : 3 * n], xf[3 * n :]]
 
     def accel(self, P: np.ndarray, V: np.ndarray, nb: Any) -> np.ndarray:
         idx, mask = nb

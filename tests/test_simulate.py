@@ -281,5 +281,22 @@ def test_c_backend_matches_casadi_and_reports_contacts() -> None:
     ref = simulate(load_scenario(resolve_scenario("fig4_8_seam")), record_every=20)
     assert [e["kind"] for e in seam.events] == [e["kind"] for e in ref.events] == ["contact"]
     assert seam.events[0]["t"] == pytest.approx(ref.events[0]["t"], abs=1.0)
-    with pytest.raises(ScenarioError, match="Eq. \\(4.3\\) only"):
+    with pytest.raises(ScenarioError, match=r"Eq\. \(4\.3\) only"):
         simulate(load_scenario(resolve_scenario("fig4_10")), backend="c")
+
+
+def test_cvodes_agrees_with_rk4_on_the_smooth_second_order_field() -> None:
+    import copy
+    import tomllib
+
+    d = tomllib.loads(Path(resolve_scenario("fig5_3_iv")).read_text())
+    a = simulate(scenario_from_dict(d), t_final=1.0, record_every=5)
+    d2 = copy.deepcopy(d)
+    d2["simulation"]["integrator"] = "cvodes"
+    b = simulate(scenario_from_dict(d2), t_final=1.0, record_every=5)
+    assert a.traj.shape == b.traj.shape and not b.events
+    assert 0 < np.max(np.abs(a.traj[-1] - b.traj[-1])) < 1e-5
+    d3 = tomllib.loads(Path(resolve_scenario("fig4_9")).read_text())
+    d3["simulation"]["integrator"] = "cvodes"
+    with pytest.raises(ScenarioError, match="CVODES"):
+        simulate(scenario_from_dict(d3))
