@@ -119,7 +119,9 @@ def simulate_cmd(
     check: bool = typer.Option(False, help="missions: Monte-Carlo checks of Algorithm 4"),
     runs: int = typer.Option(50, help="missions: seeded repetitions for --check"),
     animate: bool = typer.Option(False, help="also write an animated GIF of the run"),
-    backend: str = typer.Option("casadi", help="casadi | c (generated C, Eq. (4.3) only)"),
+    backend: str = typer.Option(
+        "auto", help="auto | casadi | c (generated C: Eqs. (4.3), (4.8)); auto picks c where it can"
+    ),
 ) -> None:
     """Simulate a scenario (Eqs. (4.3), (4.8), (5.3)) or a link-maintenance mission
     (Algorithm 4, Sec. 3.2): JSON results and plots."""

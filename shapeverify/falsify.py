@@ -73,12 +73,16 @@ class SerialRunner:
 
 @dataclass
 class ProcessPoolRunner:
-    """A local process pool (``workers`` processes, fork start on Linux)."""
+    """A local process pool of ``workers`` processes, started with ``spawn``: the c
+    backend uses OpenMP, whose threads do not survive a ``fork``."""
 
     workers: int = 2
 
     def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
-        with ProcessPoolExecutor(max_workers=self.workers) as ex:
+        import multiprocessing as mp
+
+        ctx = mp.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx) as ex:
             yield from ex.map(fn, items, chunksize=1)
 
 
@@ -250,9 +254,14 @@ def trajectory_hash(res: SimResult) -> str:
     return h.hexdigest()
 
 
-def run(d: dict[str, Any]) -> tuple[SimResult, list[dict[str, Any]]]:
+#: the simulation backend of campaigns ("auto": generated C where the law allows it);
+#: counterexample files record the backend they were found with, and replay uses it
+BACKEND = "auto"
+
+
+def run(d: dict[str, Any], backend: str | None = None) -> tuple[SimResult, list[dict[str, Any]]]:
     sc = scenario_from_dict(d, d["meta"]["name"])
-    res = simulate(sc, record_every=1)
+    res = simulate(sc, record_every=1, backend=backend or d.get("_backend", BACKEND))
     return res, check(d, res)
 
 
@@ -400,6 +409,7 @@ def campaign(
             entry["violation"] = next(v for v in first["violations"] if v["property"] == p)
         res, _ = run(entry.get("shrunk", entry["instance"]))
         entry["trajectory_sha256"] = trajectory_hash(res)
+        entry["backend"] = res.settings.get("backend", "casadi")
         cex.append(entry)
     return {
         "scenario": base["meta"]["name"],
@@ -428,6 +438,7 @@ def write_counterexamples(report: dict[str, Any], out_dir: Path) -> list[Path]:
             "violation": c["violation"],
             "scenario": c.get("shrunk", c["instance"]),
             "trajectory_sha256": c["trajectory_sha256"],
+            "backend": res_backend(c),
             "kind": c["kind"],
             "found_by": {
                 "campaign": report["scenario"],
@@ -442,10 +453,15 @@ def write_counterexamples(report: dict[str, Any], out_dir: Path) -> list[Path]:
     return paths
 
 
+def res_backend(c: dict[str, Any]) -> str:
+    """The backend a counterexample's trajectory hash was computed with."""
+    return str(c.get("backend", BACKEND))
+
+
 def replay(path: str | Path) -> dict[str, Any]:
     """Re-run a stored counterexample; it must show the same violation and trajectory."""
     body = json.loads(Path(path).read_text())
-    res, viol = run(body["scenario"])
+    res, viol = run(body["scenario"], body.get("backend", "casadi"))
     h = trajectory_hash(res)
     same = next((v for v in viol if v["property"] == body["property"]), None)
     return {

@@ -7,7 +7,8 @@ nearest within the influence range plus twice the radius — from the start of e
 a step ending in contact retried with h/2 up to 12 times, then reported), on the same
 model: the C kernels are translated from the sympy model like the CasADi functions, with
 the saturations of :mod:`shapeverify.codegen.kernels` (inactive in normal operation).
-Eq. (4.3) only.
+Eqs. (4.3) and (4.8) (immobile robots flagged to their neighbours), with boundary
+schedules (one compiled library per boundary).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from .errors import ScenarioError, ShapeverifyError
 from .scenario import Scenario
 
 _LIBS: dict[str, Any] = {}
+SUPPORTED = ("4.3", "4.8")
 
 
 def cache_dir() -> Path:
@@ -56,10 +58,10 @@ def _key(sc: Scenario, K: int) -> str:
 
 def build(sc: Scenario, K: int = 8) -> tuple[Any, Any, list[str]]:
     """Generate, compile and load the team library of a scenario (cached on disk)."""
-    if sc.controller.law != "4.3":
+    if sc.controller.law not in SUPPORTED:
         raise ScenarioError(
-            f"{sc.meta.name}: the c backend runs Eq. (4.3) only (law {sc.controller.law!r}); "
-            "use --backend casadi"
+            f"{sc.meta.name}: the c backend runs Eqs. (4.3) and (4.8) (law "
+            f"{sc.controller.law!r}); use --backend casadi"
         )
     from .codegen.emit import generate
 
@@ -123,6 +125,7 @@ class Team:
             "t2": float(c.t2),
             "gain": float(sc.simulation.get("gain", 1.0)),
             "radius": float(sc.robots.radius),
+            "p2": float(c.p2),
         }
         self.params = Params(*(vals[p] for p in names))
         self.n, self.K = n, K
@@ -166,12 +169,11 @@ def simulate_c(
     record_every: int = 5,
     K: int = 8,
 ) -> Any:
-    """Run an Eq. (4.3) scenario on the c backend; returns a :class:`SimResult`."""
+    """Run an Eq. (4.3)/(4.8) scenario on the c backend; returns a :class:`SimResult`."""
     from .simulate import SimResult, assumption_warnings, check_start, min_gap
 
-    if sc.schedule:
-        raise ScenarioError(f"{sc.meta.name}: boundary schedules need --backend casadi")
     b, ws = sc.build_boundary(), sc.build_workspace()
+    schedule = sorted(((float(e.t), e.boundary) for e in sc.schedule), key=lambda e: e[0])
     P = np.ascontiguousarray(sc.initial_positions(), dtype=float)
     for f in sc.failed:
         if f.position is not None:
@@ -184,15 +186,20 @@ def simulate_c(
     fail_time = np.full(n, np.inf)
     for f in sc.failed:
         fail_time[f.index] = float(f.at_time)
-    team = Team(sc, n, K)
-    xs, ys = sp.Symbol("x", real=True), sp.Symbol("y", real=True)
-    from .navigation import ShapeModel
-
-    phi = sp.lambdify((xs, ys), ShapeModel(b, ws).phi, "numpy")
     from scipy.spatial import cKDTree
 
-    curve = np.vstack(b.curves(1500))
-    ctree = cKDTree(curve)
+    from .navigation import ShapeModel
+
+    xs, ys = sp.Symbol("x", real=True), sp.Symbol("y", real=True)
+    cur: dict[str, Any] = {}
+
+    def use(s2: Scenario) -> None:
+        bb = s2.build_boundary()
+        cur["team"] = Team(s2, n, K)
+        cur["phi"] = sp.lambdify((xs, ys), ShapeModel(bb, ws).phi, "numpy")
+        cur["ctree"] = cKDTree(np.vstack(bb.curves(1500)))
+
+    use(sc)
     radii = np.full(n, float(sc.robots.radius))
     met: dict[str, list[float]] = {"V": [], "min_gap": [], "max_dist_to_boundary": []}
     events: list[dict[str, Any]] = []
@@ -201,9 +208,9 @@ def simulate_c(
     def record(t: float) -> None:
         live = fail_time > t
         with np.errstate(all="ignore"):
-            met["V"].append(float(np.sum(phi(P[live, 0], P[live, 1]))))
+            met["V"].append(float(np.sum(cur["phi"](P[live, 0], P[live, 1]))))
         met["min_gap"].append(min_gap(P, radii)[0])
-        d, _ = ctree.query(P[live])
+        d, _ = cur["ctree"].query(P[live])
         met["max_dist_to_boundary"].append(float(np.max(d)) if len(d) else 0.0)
 
     t, steps = 0.0, 0
@@ -212,11 +219,16 @@ def simulate_c(
     converged_at = None
     t0 = time.perf_counter()
     while t < T - 1e-12:
+        if schedule and t >= schedule[0][0] - 1e-12:
+            spec = schedule.pop(0)[1]
+            use(sc.model_copy(update={"boundary": spec, "schedule": []}))
+            converged_at = None
         failed = fail_time <= t
-        nfull = int(math.floor((T - t) / h + 1e-9))
-        hh = h if nfull >= 1 else T - t
+        horizon = min(T, schedule[0][0]) if schedule else T
+        nfull = int(math.floor((horizon - t) / h + 1e-9))
+        hh = h if nfull >= 1 else horizon - t
         chunk = min(record_every, max(nfull, 1))
-        r = team.run(P, failed, hh, chunk)
+        r = cur["team"].run(P, failed, hh, chunk)
         t += r["t"]
         steps += r["steps"]
         if r["contact"]:
@@ -239,7 +251,7 @@ def simulate_c(
             converged_at = t
     return SimResult(
         sc.meta.name,
-        "4.3",
+        sc.controller.law,
         np.array(ts),
         np.array(traj),
         met,

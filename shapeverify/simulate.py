@@ -221,6 +221,12 @@ class _TeamHybrid(_Team43):
         return U
 
 
+def _have_cc() -> bool:
+    import shutil
+
+    return shutil.which("gcc") is not None
+
+
 def simulate(
     sc: Scenario,
     t_final: float | None = None,
@@ -234,12 +240,14 @@ def simulate(
     generated C controller and team integrator (:mod:`shapeverify.fastsim`)."""
     import sympy as sp
 
-    if backend == "c":
+    if backend not in ("casadi", "c", "auto"):
+        raise ScenarioError(f"backend must be 'casadi', 'c' or 'auto', got {backend!r}")
+    from .fastsim import SUPPORTED
+
+    if backend == "c" or (backend == "auto" and sc.controller.law in SUPPORTED and _have_cc()):
         from .fastsim import simulate_c
 
         return simulate_c(sc, t_final=t_final, dt=dt, record_every=record_every, K=K)
-    if backend != "casadi":
-        raise ScenarioError(f"backend must be 'casadi' or 'c', got {backend!r}")
 
     law = sc.controller.law
     b, ws = sc.build_boundary(), sc.build_workspace()
@@ -432,6 +440,7 @@ def simulate(
         time.perf_counter() - t0,
         steps,
         {
+            "backend": "casadi",
             "t_final": T,
             "dt": h0,
             "warnings": warnings,
