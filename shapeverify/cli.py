@@ -136,7 +136,14 @@ def simulate_cmd(
         return
     try:
         sc = load_scenario(resolve_scenario(scenario))
-        res = simulate(sc, t_final=t_final, dt=dt, K=neighbours, record_every=10, backend=backend)
+        from rich.progress import Progress
+
+        with Progress(console=console, transient=True) as prog:
+            task = prog.add_task(f"simulate {sc.meta.name}", total=1.0)
+            res = simulate(
+                sc, t_final=t_final, dt=dt, K=neighbours, record_every=10, backend=backend,
+                progress=lambda f: prog.update(task, completed=f),
+            )  # fmt: skip
     except ShapeverifyError as exc:
         _fail(exc)
     out_dir.mkdir(parents=True, exist_ok=True)

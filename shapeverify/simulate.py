@@ -233,7 +233,7 @@ def simulate(
     dt: float | None = None,
     record_every: int = 5,
     K: int = 8,
-    progress: bool = False,
+    progress: Any = None,
     backend: str = "casadi",
 ) -> SimResult:
     """Run a scenario; see the module docstring.  ``backend="c"`` runs Eq. (4.3) on the
@@ -428,6 +428,8 @@ def simulate(
             record(P, V, U, t)
             if converged_at is None and met["max_dist_to_boundary"][-1] < tol:
                 converged_at = t
+            if progress is not None:
+                progress(t / T)
     c = sc.controller
     return SimResult(
         sc.meta.name,

@@ -307,3 +307,19 @@ def test_qemu_hybrid_switch_and_latch(tmp_path):
     assert any(c.mode == 1 and c.switched == 0 for c in g.golden.cases)
     res = tc.qemu_roundtrip(g)
     assert res["ok"], res["failures"]
+
+
+def test_generated_cmake_project_builds_and_runs(tmp_path):
+    """The generated CMakeLists.txt builds the library and harness (strict warnings)."""
+    import shutil
+
+    if shutil.which("cmake") is None:
+        pytest.skip("cmake is not installed")
+    g = generate(sc("fig5_3_iv"), tmp_path / "lib", precision="double", step="euler")
+    build = tmp_path / "build"
+    subprocess.run(
+        ["cmake", "-S", str(g.out_dir), "-B", str(build)], check=True, capture_output=True
+    )
+    subprocess.run(["cmake", "--build", str(build)], check=True, capture_output=True)
+    out = subprocess.run([str(build / f"{g.name}_harness")], capture_output=True, text=True).stdout
+    assert compare(g.golden, parse_output(out, "double"))["ok"]
