@@ -7,7 +7,8 @@ nearest within the influence range plus twice the radius — from the start of e
 a step ending in contact retried with h/2 up to 12 times, then reported), on the same
 model: the C kernels are translated from the sympy model like the CasADi functions, with
 the saturations of :mod:`shapeverify.codegen.kernels` (inactive in normal operation).
-Eqs. (4.3) and (4.8) (immobile robots flagged to their neighbours), with boundary
+Eqs. (4.3) and (4.8) (immobile robots flagged to their neighbours) and the second-order
+Eq. (5.3) (graph neighbours out of sensing range get attraction-only slots), with boundary
 schedules (one compiled library per boundary).
 """
 
@@ -32,7 +33,7 @@ from .errors import ScenarioError, ShapeverifyError
 from .scenario import Scenario
 
 _LIBS: dict[str, Any] = {}
-SUPPORTED = ("4.3", "4.8")
+SUPPORTED = ("4.3", "4.8", "5.3", "hybrid")
 
 
 def cache_dir() -> Path:
@@ -40,11 +41,30 @@ def cache_dir() -> Path:
     return root / "fastsim"
 
 
+def _sources_digest() -> str:
+    """A digest of everything the compiled library is generated from (templates and the
+    generator's code), so that a cached library never outlives a change to them."""
+    h = hashlib.sha256()
+    here = Path(__file__).resolve().parent
+    files = sorted((here / "templates" / "c").glob("*")) + sorted((here / "codegen").glob("*.py"))
+    files += [
+        here / "controllers.py",
+        here / "navigation.py",
+        here / "casadi_bridge.py",
+        here / "fastsim.py",
+    ]
+    for f in files:
+        if f.is_file():
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
 def _key(sc: Scenario, K: int) -> str:
     c = sc.controller
     blob = json.dumps(
         [
             __version__,
+            _sources_digest(),
             sc.boundary.model_dump(mode="json"),
             sc.workspace.model_dump(mode="json"),
             c.model_dump(mode="json"),
@@ -56,15 +76,23 @@ def _key(sc: Scenario, K: int) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+def _slots(sc: Scenario, K: int) -> tuple[int, int]:
+    """(nearest-neighbour slots, graph slots) of a scenario's team library."""
+    c = sc.controller
+    ka = 2 if c.law == "5.3" and c.interaction in ("5.5", "sum") else 0
+    return K, ka
+
+
 def build(sc: Scenario, K: int = 8) -> tuple[Any, Any, list[str]]:
     """Generate, compile and load the team library of a scenario (cached on disk)."""
     if sc.controller.law not in SUPPORTED:
         raise ScenarioError(
-            f"{sc.meta.name}: the c backend runs Eqs. (4.3) and (4.8) (law "
+            f"{sc.meta.name}: the c backend runs Eqs. (4.3), (4.8), (5.3) and Fig. 4.13 (law "
             f"{sc.controller.law!r}); use --backend casadi"
         )
     from .codegen.emit import generate
 
+    kn, ka = _slots(sc, K)
     key = _key(sc, K)
     if key in _LIBS:
         return _LIBS[key]
@@ -73,7 +101,7 @@ def build(sc: Scenario, K: int = 8) -> tuple[Any, Any, list[str]]:
     name = "team_law"
     g = None
     if not so.exists():
-        g = generate(sc, out, precision="double", K=K, name=name, golden=False)
+        g = generate(sc, out, precision="double", K=kn + ka, name=name, golden=False)
         env = Environment(
             loader=PackageLoader("shapeverify", "templates/c"),
             undefined=StrictUndefined,
@@ -82,7 +110,13 @@ def build(sc: Scenario, K: int = 8) -> tuple[Any, Any, list[str]]:
         )
         (out / "team.c").write_text(
             env.get_template("team.c.j2").render(
-                name=name, P=name.upper(), scenario=sc.meta.name, version=__version__
+                name=name,
+                P=name.upper(),
+                scenario=sc.meta.name,
+                version=__version__,
+                order=g.kernelset.order,
+                law=g.kernelset.law,
+                has_radius=any(p.name == "radius" for p in g.kernelset.params),
             )
         )
         cmd = ["gcc", "-std=c99", "-O2", "-fopenmp", "-fPIC", "-shared", "-I.", f"{name}.c",
@@ -102,8 +136,9 @@ def build(sc: Scenario, K: int = 8) -> tuple[Any, Any, list[str]]:
     dp, ip = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
     lib.sv_team_run.restype = ctypes.c_int
     lib.sv_team_run.argtypes = [
-        ctypes.c_int, dp, dp, ctypes.POINTER(ctypes.c_ubyte), ctypes.POINTER(Params),
-        ctypes.c_double, ctypes.c_int, ctypes.c_double, ctypes.c_int, ip, ip, ip, dp,
+        ctypes.c_int, dp, dp, dp, ctypes.POINTER(ctypes.c_ubyte), ctypes.POINTER(Params),
+        ctypes.c_double, ctypes.c_int, ctypes.c_double, ctypes.c_int, ctypes.c_int, ip,
+        ctypes.c_int, ip, ip, ip, dp, ctypes.POINTER(ctypes.c_ubyte), dp, dp, ip, ctypes.c_double,
         ip, ip, ip, dp, dp,
     ]  # fmt: skip
     _LIBS[key] = (lib, Params, params)
@@ -126,30 +161,71 @@ class Team:
             "gain": float(sc.simulation.get("gain", 1.0)),
             "radius": float(sc.robots.radius),
             "p2": float(c.p2),
+            "c": float(c.c),
+            "Delta": float(c.Delta),
+            "reach": float(sc.robots.influence_range or 4 * float(sc.robots.radius)),
         }
         self.params = Params(*(vals[p] for p in names))
-        self.n, self.K = n, K
+        self.kn, self.ka = _slots(sc, K)
+        self.n, self.K = n, self.kn + self.ka
         r = float(sc.robots.radius)
-        R = float(sc.robots.influence_range if sc.robots.influence_range is not None else 4 * r)
-        self.range = R + 2 * r
+        if c.law == "5.3":  # as simulate._Team53
+            self.range = float(sc.robots.sensing_range or float(c.delta) * 2)
+        else:
+            R = float(sc.robots.influence_range if sc.robots.influence_range is not None else 4 * r)
+            self.range = R + 2 * r
+        self.graph = np.full((n, max(self.ka, 1)), -1, dtype=np.intc)
+        if self.ka:
+            if c.graph in ("path", "none"):
+                for i in range(n):
+                    if i > 0:
+                        self.graph[i, 0] = i - 1
+                    if i < n - 1:
+                        self.graph[i, 1] = i + 1
+            elif isinstance(c.graph, list):
+                deg = np.zeros(n, dtype=int)
+                for a, b2 in c.graph:
+                    for u, w in ((a, b2), (b2, a)):
+                        if deg[u] >= self.ka:
+                            raise ScenarioError("explicit graphs with degree > 2 need KA > 2")
+                        self.graph[u, deg[u]] = w
+                        deg[u] += 1
+        self.graph = np.ascontiguousarray(self.graph)
         self.rad = np.full(n, r)
         self.cap = max(64, 16 * n)
         self.head = np.zeros(self.cap, dtype=np.intc)
         self.next = np.zeros(n, dtype=np.intc)
-        self.idx = np.zeros(n * K, dtype=np.intc)
-        self.work = np.zeros(10 * n)
+        self.idx = np.zeros(n * self.K, dtype=np.intc)
+        self.work = np.zeros(20 * n)
+        self.mode = np.zeros(n, dtype=np.ubyte)
+        self.latch = np.zeros(3 * n)
+        self.switch_t = np.full(n, np.nan)
+        self.switch_j = np.full(n, -1, dtype=np.intc)
         self.out = np.zeros(4, dtype=np.intc)
         self.gap = np.zeros(2)
 
-    def run(self, P: np.ndarray, failed: np.ndarray, h: float, steps: int) -> dict[str, Any]:
-        """Advance ``P`` (N×2, C-contiguous float64, updated in place) by ``steps`` steps."""
+    def run(
+        self,
+        P: np.ndarray,
+        failed: np.ndarray,
+        h: float,
+        steps: int,
+        V: np.ndarray | None = None,
+        t0: float = 0.0,
+    ) -> dict[str, Any]:
+        """Advance ``P`` (and ``V`` for Eq. (5.3); N×2, C-contiguous float64, updated in
+        place) by ``steps`` steps."""
         fl = np.ascontiguousarray(failed, dtype=np.ubyte)
         o = self.out
+        Vb = V if V is not None else np.zeros_like(P)
         done = self.lib.sv_team_run(
-            self.n, _ptr(P, ctypes.c_double), _ptr(self.rad, ctypes.c_double),
-            _ptr(fl, ctypes.c_ubyte), ctypes.byref(self.params), h, steps, self.range, self.cap,
+            self.n, _ptr(P, ctypes.c_double), _ptr(Vb, ctypes.c_double),
+            _ptr(self.rad, ctypes.c_double), _ptr(fl, ctypes.c_ubyte), ctypes.byref(self.params),
+            h, steps, self.range, self.cap, self.kn, _ptr(self.graph, ctypes.c_int), self.ka,
             _ptr(self.head, ctypes.c_int), _ptr(self.next, ctypes.c_int),
             _ptr(self.idx, ctypes.c_int), _ptr(self.work, ctypes.c_double),
+            _ptr(self.mode, ctypes.c_ubyte), _ptr(self.latch, ctypes.c_double),
+            _ptr(self.switch_t, ctypes.c_double), _ptr(self.switch_j, ctypes.c_int), t0,
             _ptr(o[0:], ctypes.c_int), _ptr(o[1:], ctypes.c_int), _ptr(o[2:], ctypes.c_int),
             _ptr(self.gap[0:], ctypes.c_double), _ptr(self.gap[1:], ctypes.c_double),
         )  # fmt: skip
@@ -213,6 +289,8 @@ def simulate_c(
         d, _ = cur["ctree"].query(P[live])
         met["max_dist_to_boundary"].append(float(np.max(d)) if len(d) else 0.0)
 
+    second = sc.controller.law == "5.3"
+    V = np.zeros_like(P) if second else None
     t, steps = 0.0, 0
     ts, traj = [0.0], [P.copy()]
     record(t)
@@ -228,7 +306,20 @@ def simulate_c(
         nfull = int(math.floor((horizon - t) / h + 1e-9))
         hh = h if nfull >= 1 else horizon - t
         chunk = min(record_every, max(nfull, 1))
-        r = cur["team"].run(P, failed, hh, chunk)
+        before = cur["team"].mode.copy()
+        r = cur["team"].run(P, failed, hh, chunk, V, t)
+        for i in np.nonzero(cur["team"].mode != before)[0]:
+            j = int(cur["team"].switch_j[i])
+            ts_ = float(cur["team"].switch_t[i])
+            events.append(
+                {
+                    "kind": "switch",
+                    "t": ts_,
+                    "robots": [int(i), j],
+                    "message": f"robot {i} senses failed robot {j} at t = {ts_:.4g} and "
+                    "switches to φ̂",
+                }
+            )
         t += r["t"]
         steps += r["steps"]
         if r["contact"]:

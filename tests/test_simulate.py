@@ -281,14 +281,19 @@ def test_c_backend_matches_casadi_and_reports_contacts() -> None:
     ref = simulate(load_scenario(resolve_scenario("fig4_8_seam")), record_every=20)
     assert [e["kind"] for e in seam.events] == [e["kind"] for e in ref.events] == ["contact"]
     assert seam.events[0]["t"] == pytest.approx(ref.events[0]["t"], abs=1.0)
-    with pytest.raises(ScenarioError, match="use --backend casadi"):
-        simulate(load_scenario(resolve_scenario("fig5_3_i")), backend="c")
-    # Eq. (4.8) with immobile robots, and a boundary schedule (one library per boundary)
-    for name in ("fig4_10", "fig4_11"):
+    with pytest.raises(ScenarioError, match="backend must be"):
+        simulate(load_scenario(resolve_scenario("fig5_3_i")), backend="fortran")
+    # Eq. (4.8) with immobile robots, a boundary schedule (one library per boundary), the
+    # second-order Eq. (5.3) with a path graph, and the hybrid controller's switches
+    for name in ("fig4_10", "fig4_11", "fig5_3_iv", "fig5_4a", "fig4_14"):
         s = load_scenario(resolve_scenario(name))
-        x = simulate(s, backend="c", record_every=1, t_final=40)
-        y = simulate(s, backend="casadi", record_every=1, t_final=40)
-        assert x.traj.shape == y.traj.shape and np.max(np.abs(x.traj - y.traj)) < 1e-9
+        tf = 3.0 if s.controller.law == "5.3" else 60.0
+        x = simulate(s, backend="c", record_every=1, t_final=tf)
+        y = simulate(s, backend="casadi", record_every=1, t_final=tf)
+        assert x.traj.shape == y.traj.shape and np.max(np.abs(x.traj - y.traj)) < 1e-9, name
+        assert [(e["kind"], e["robots"]) for e in x.events] == [
+            (e["kind"], e["robots"]) for e in y.events
+        ], name
 
 
 def test_cvodes_agrees_with_rk4_on_the_smooth_second_order_field() -> None:

@@ -217,6 +217,14 @@ def make_golden(
         [(cx + 0.3 * R0 + 0.2, cy - 2.5 * r_own, r_own, VALID)])  # fmt: skip
     if ks.law == "hybrid":
         _hybrid_cases(sc, ks, K, rng, add, around, r_own)
+    if attractive:
+        q = rand_q()
+        far = (q[0] + 0.8 * float(sc.controller.Delta), q[1], r_own, LINKED)
+        add(
+            "graph neighbour out of sensing range (linked only)",
+            q,
+            [far, *around(q, min(2, K - 1))],
+        )
     add("n out of range (n = K + 1)", rand_q(), [], n=K + 1)
     add("n out of range (n = -1)", rand_q(), [], n=-1)
     _evaluate(cases, ks, K, precision, step, seed)
@@ -316,7 +324,7 @@ def _evaluate(
             np.array([f for *_, f in pad], dtype=float),
             np.array(c.p),
         )
-        c.rc = sum(1 for *_, f in used if f & VALID)
+        c.rc = sum(1 for *_, f in used if f & (VALID | LINKED if ks.law == "5.3" else VALID))
         c.u = [float(v) for v in np.asarray(ref(*args)).ravel()]
         if not all(math.isfinite(v) for v in c.u):
             raise ShapeverifyError(f"golden case {c.label!r}: the reference is not finite: {c.u}")

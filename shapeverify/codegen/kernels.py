@@ -756,8 +756,7 @@ def _compose_53(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
             u = u + ca.vertcat(ca.if_else(valid, a, 0), ca.if_else(valid, b, 0))
         if "att" in k:
             a, b = k["att"](s[0], s[1], Nx[j], Ny[j], P["Delta"])
-            on = ca.logic_and(valid, linked)
-            u = u + ca.vertcat(ca.if_else(on, a, 0), ca.if_else(on, b, 0))
+            u = u + ca.vertcat(ca.if_else(linked, a, 0), ca.if_else(linked, b, 0))
     cx, cy = k["clip"](u[0], u[1])
     return ca.vertcat(cx, cy)
 
