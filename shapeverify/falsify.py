@@ -82,8 +82,17 @@ class ProcessPoolRunner:
         import multiprocessing as mp
 
         ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx) as ex:
+        with ProcessPoolExecutor(
+            max_workers=self.workers, mp_context=ctx, initializer=_one_thread
+        ) as ex:
             yield from ex.map(fn, items, chunksize=1)
+
+
+def _one_thread() -> None:
+    """Workers are the parallelism: one OpenMP thread each (no oversubscription)."""
+    import os
+
+    os.environ["OMP_NUM_THREADS"] = "1"
 
 
 # --------------------------------------------------------------------------- instances
