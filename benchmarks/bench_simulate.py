@@ -167,6 +167,27 @@ def main() -> None:
             )
         rows.append(row)
         print(rows[-1], flush=True)
+    from shapeverify.scenario import load_scenario, resolve_scenario, shipped_scenarios
+    from shapeverify.simulate import simulate
+
+    scen = []
+    for name in shipped_scenarios():
+        sc = load_scenario(resolve_scenario(name))
+        simulate(sc, backend="auto")  # compiles the c library once (cached)
+        walls = []
+        for _ in range(3):
+            res = simulate(sc, backend="auto")
+            walls.append(res.seconds)
+        scen.append(
+            {
+                "scenario": name,
+                "backend": res.settings.get("backend"),
+                "steps": res.steps,
+                "wall_seconds_median": round(statistics.median(walls), 4),
+                "events": [e["kind"] for e in res.events],
+            }
+        )
+        print(scen[-1], flush=True)
     out = {
         "benchmark": "simulate",
         "machine": platform.platform(),
@@ -179,6 +200,8 @@ def main() -> None:
             "numpy": "all-pairs NumPy of the same law (baseline)",
         },
         "rows": rows,
+        "scenarios": scen,
+        "scenario_target_seconds": 2.0,
     }
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(out, indent=1) + "\n")
