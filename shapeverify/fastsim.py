@@ -273,7 +273,9 @@ def simulate_c(
         bb = s2.build_boundary()
         cur["team"] = Team(s2, n, K)
         cur["phi"] = sp.lambdify((xs, ys), ShapeModel(bb, ws).phi, "numpy")
-        cur["ctree"] = cKDTree(np.vstack(bb.curves(1500)))
+        cur["gamma"] = sp.lambdify((xs, ys), bb.gamma, "numpy")
+        cur["curve"] = np.vstack(bb.curves(1500))
+        cur["ctree"] = cKDTree(cur["curve"])
 
     use(sc)
     radii = np.full(n, float(sc.robots.radius))
@@ -281,16 +283,36 @@ def simulate_c(
     events: list[dict[str, Any]] = []
     tol = float(sc.simulation.get("converge_tol", 0.5 * float(sc.robots.radius)))
 
+    second = sc.controller.law == "5.3"
+    V = np.zeros_like(P) if second else None
+    met["E"], met["mean_tangential_speed"] = [], []
+    prev: dict[str, Any] = {}
+
     def record(t: float) -> None:
+        """The metrics of :func:`shapeverify.simulate.simulate`; the first-order velocity
+        is the displacement since the last record over the time between them."""
         live = fail_time > t
         with np.errstate(all="ignore"):
             met["V"].append(float(np.sum(cur["phi"](P[live, 0], P[live, 1]))))
+            g = np.asarray(cur["gamma"](P[:, 0], P[:, 1]), dtype=float)
+        vel = (
+            V
+            if V is not None
+            else ((P - prev["P"]) / max(t - prev["t"], 1e-12) if prev else np.zeros_like(P))
+        )
+        met["E"].append(float(np.sum(g**2) + 0.5 * np.sum(vel**2)) if second else float("nan"))
         met["min_gap"].append(min_gap(P, radii)[0])
-        d, _ = cur["ctree"].query(P[live])
+        d, k = cur["ctree"].query(P[live])
         met["max_dist_to_boundary"].append(float(np.max(d)) if len(d) else 0.0)
+        curve = cur["curve"]
+        tang = curve[(k + 1) % len(curve)] - curve[(k - 1) % len(curve)]
+        tang /= np.linalg.norm(tang, axis=1)[:, None] + 1e-15
+        vl = vel[live]
+        met["mean_tangential_speed"].append(
+            float(np.mean(np.sum(vl * tang, axis=1))) if len(vl) else 0.0
+        )
+        prev["P"], prev["t"] = P.copy(), t
 
-    second = sc.controller.law == "5.3"
-    V = np.zeros_like(P) if second else None
     t, steps = 0.0, 0
     ts, traj = [0.0], [P.copy()]
     record(t)
