@@ -174,22 +174,11 @@ class Team:
         else:
             R = float(sc.robots.influence_range if sc.robots.influence_range is not None else 4 * r)
             self.range = R + 2 * r
-        self.graph = np.full((n, max(self.ka, 1)), -1, dtype=np.intc)
-        if self.ka:
-            if c.graph in ("path", "none"):
-                for i in range(n):
-                    if i > 0:
-                        self.graph[i, 0] = i - 1
-                    if i < n - 1:
-                        self.graph[i, 1] = i + 1
-            elif isinstance(c.graph, list):
-                deg = np.zeros(n, dtype=int)
-                for a, b2 in c.graph:
-                    for u, w in ((a, b2), (b2, a)):
-                        if deg[u] >= self.ka:
-                            raise ScenarioError("explicit graphs with degree > 2 need KA > 2")
-                        self.graph[u, deg[u]] = w
-                        deg[u] += 1
+        from .simulate import graph_slots
+
+        self.graph = (graph_slots(sc, n, self.ka) if self.ka else np.full((n, 1), -1)).astype(
+            np.intc
+        )
         self.graph = np.ascontiguousarray(self.graph)
         self.rad = np.full(n, r)
         self.cap = max(64, 16 * n)

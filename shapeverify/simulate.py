@@ -349,6 +349,21 @@ def simulate(
             return team.neighbours(P)
         return _neighbours(P, team.R + 2 * float(radii.max()), K)
 
+    def after_step(
+        P: np.ndarray, V: np.ndarray, nb: Any, t: float, steps: int, conv: float | None
+    ) -> float | None:
+        """Record every ``record_every`` steps (and at the end); the convergence time."""
+        if steps % record_every == 0 or t >= T - 1e-12:
+            U, _ = deriv(P, V, nb, t)
+            ts.append(t)
+            traj.append(P.copy())
+            record(P, V, U, t)
+            if conv is None and met["max_dist_to_boundary"][-1] < tol:
+                conv = t
+            if progress is not None:
+                progress(t / T)
+        return conv
+
     nb = neighbours(P)
     U, _ = deriv(P, V, nb, t)
     record(P, V, U, t)
@@ -376,15 +391,8 @@ def simulate(
                     }
                 )
                 break
-            P, V, t = Pn, Vn, t + h
-            steps += 1
-            if steps % record_every == 0 or t >= T - 1e-12:
-                U, _ = deriv(P, V, nb, t)
-                ts.append(t)
-                traj.append(P.copy())
-                record(P, V, U, t)
-                if converged_at is None and met["max_dist_to_boundary"][-1] < tol:
-                    converged_at = t
+            P, V, t, steps = Pn, Vn, t + h, steps + 1
+            converged_at = after_step(P, V, nb, t, steps, converged_at)
             continue
         for _halving in range(13):
             k1p, k1v = deriv(P, V, nb, t)
@@ -419,17 +427,8 @@ def simulate(
             )
             stop = True
             break
-        P, V, t = Pn, Vn, t + h
-        steps += 1
-        if steps % record_every == 0 or t >= T - 1e-12:
-            U, _ = deriv(P, V, nb, t)
-            ts.append(t)
-            traj.append(P.copy())
-            record(P, V, U, t)
-            if converged_at is None and met["max_dist_to_boundary"][-1] < tol:
-                converged_at = t
-            if progress is not None:
-                progress(t / T)
+        P, V, t, steps = Pn, Vn, t + h, steps + 1
+        converged_at = after_step(P, V, nb, t, steps, converged_at)
     c = sc.controller
     return SimResult(
         sc.meta.name,
@@ -503,6 +502,30 @@ class _Team48(_Team43):
         return np.asarray(u).T
 
 
+def graph_slots(sc: Scenario, n: int, ka: int = 2) -> np.ndarray:
+    """The desired graph G^d of Eq. (5.5) as an (n, ka) table of neighbour indices (−1 for
+    none): the path 0–1–…–(n−1) (``graph = "path"``) or an explicit edge list."""
+    c = sc.controller
+    A = np.full((n, ka), -1)
+    if c.graph in ("path", "none"):
+        for i in range(n):
+            if i > 0:
+                A[i, 0] = i - 1
+            if i < n - 1:
+                A[i, 1] = i + 1
+    elif isinstance(c.graph, list):
+        deg = np.zeros(n, dtype=int)
+        for a, b2 in c.graph:
+            for u, w in ((a, b2), (b2, a)):
+                if deg[u] >= ka:
+                    raise ScenarioError(
+                        f"explicit graphs with degree > {ka} are not supported (robot {u})"
+                    )
+                A[u, deg[u]] = w
+                deg[u] += 1
+    return A
+
+
 class _Team53:
     def __init__(self, sc: Scenario, b: Boundary, K: int) -> None:
         c = sc.controller
@@ -514,22 +537,7 @@ class _Team53:
         self.R = float(sc.robots.sensing_range or float(c.delta) * 2)
         self.p = np.array([float(c.c), float(c.Delta)])
         n = sc.robots.count
-        self.A = np.full((n, 2), -1)
-        if att:
-            if c.graph == "path" or c.graph == "none":
-                for i in range(n):
-                    if i > 0:
-                        self.A[i, 0] = i - 1
-                    if i < n - 1:
-                        self.A[i, 1] = i + 1
-            elif isinstance(c.graph, list):
-                deg = np.zeros(n, dtype=int)
-                for a, b2 in c.graph:
-                    for u, w in ((a, b2), (b2, a)):
-                        if deg[u] >= 2:
-                            raise ScenarioError("explicit graphs with degree > 2 need KA > 2")
-                        self.A[u, deg[u]] = w
-                        deg[u] += 1
+        self.A = graph_slots(sc, n, 2) if att else np.full((n, 2), -1)
         self.amask = (self.A >= 0).astype(float)
         self._maps: dict[Any, Any] = {}
 
