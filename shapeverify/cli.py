@@ -219,7 +219,13 @@ def falsify_cmd(
     scenario: str = typer.Argument(..., help="scenario file or shipped name (the base setting)"),
     instances: int = typer.Option(100, help="seeded randomised instances"),
     seed: int = typer.Option(0, help="first seed; instance k uses seed + k"),
-    workers: int = typer.Option(2, help="local worker processes (1: serial)"),
+    workers: int = typer.Option(2, help="worker processes (1: serial)"),
+    scheduler: str = typer.Option(
+        "pool",
+        help="serial | pool (local processes) | local (Dask LocalCluster) | tcp://HOST:PORT "
+        "(a Dask scheduler) | env (SHAPEVERIFY_SCHEDULER)",
+    ),
+    resume: bool = typer.Option(False, help="skip the seeds already in the results folder"),
     n_min: int = typer.Option(None, help="smallest team (default: the scenario's count)"),
     n_max: int = typer.Option(None, help="largest team"),
     failed_min: int = typer.Option(None, help="fewest failed robots (default: as scenario)"),
@@ -234,7 +240,7 @@ def falsify_cmd(
 
     from rich.progress import Progress
 
-    from .falsify import ProcessPoolRunner, Ranges, SerialRunner, campaign, write_counterexamples
+    from .falsify import Ranges, campaign, runner_for, write_counterexamples
     from .scenario import resolve_scenario
 
     try:
@@ -253,12 +259,15 @@ def falsify_cmd(
             failed=(failed_min, failed_max) if failed_min is not None else None,
             t_final=t_final,
         )
-        runner = ProcessPoolRunner(workers) if workers > 1 else SerialRunner()
+        runner = runner_for(scheduler, workers)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        rows_file = out_dir / f"rows_{base['meta']['name']}_seed{seed}.jsonl"
         with Progress(console=console, transient=True) as prog:
             task = prog.add_task(f"falsify {base['meta']['name']}", total=instances)
             rep = campaign(
                 base, instances, seed, ranges, runner, shrink,
                 progress=lambda k: prog.update(task, completed=k),
+                rows_file=rows_file, resume=resume,
             )  # fmt: skip
     except ShapeverifyError as exc:
         _fail(exc)

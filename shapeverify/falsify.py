@@ -88,6 +88,61 @@ class ProcessPoolRunner:
             yield from ex.map(fn, items, chunksize=1)
 
 
+@dataclass
+class DaskRunner:
+    """A ``dask.distributed`` backend: ``address`` of an existing scheduler
+    (``tcp://HOST:PORT``), or ``None`` for a :class:`LocalCluster` of ``workers``
+    single-threaded worker processes.  Tasks are retried up to ``retries`` times when a
+    worker dies; results come back in submission order."""
+
+    address: str | None = None
+    workers: int = 2
+    retries: int = 2
+
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
+        from dask.distributed import Client, LocalCluster
+
+        cluster = None
+        if self.address is None:
+            cluster = LocalCluster(
+                n_workers=self.workers, threads_per_worker=1, processes=True,
+                dashboard_address=None,
+            )  # fmt: skip
+            client = Client(cluster)
+        else:
+            client = Client(self.address)
+        try:
+            client.run(_one_thread)
+            futs = client.map(fn, list(items), pure=False, retries=self.retries)
+            for f in futs:
+                yield f.result()
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+
+def runner_for(scheduler: str, workers: int) -> Runner:
+    """``serial``, ``pool`` (local processes), ``local`` (Dask LocalCluster) or a Dask
+    scheduler address; ``env`` reads SHAPEVERIFY_SCHEDULER (default ``pool``)."""
+    import os
+
+    if scheduler == "env":
+        scheduler = os.environ.get("SHAPEVERIFY_SCHEDULER", "pool")
+    if scheduler == "serial" or (workers <= 1 and scheduler == "pool"):
+        return SerialRunner()
+    if scheduler == "pool":
+        return ProcessPoolRunner(workers)
+    if scheduler == "local":
+        return DaskRunner(None, workers)
+    if scheduler.startswith(("tcp://", "tls://", "inproc://", "ws://")):
+        return DaskRunner(scheduler, workers)
+    raise ScenarioError(
+        f"unknown scheduler {scheduler!r}: use serial, pool, local, env or a Dask address "
+        "such as tcp://host:8786"
+    )
+
+
 def _one_thread() -> None:
     """Workers are the parallelism: one OpenMP thread each (no oversubscription)."""
     import os
@@ -382,18 +437,40 @@ def campaign(
     runner: Runner | None = None,
     do_shrink: bool = True,
     progress: Callable[[int], None] | None = None,
+    rows_file: Path | None = None,
+    resume: bool = False,
 ) -> dict[str, Any]:
-    """Run ``instances`` seeded instances; counts per property and shrunk counterexamples."""
+    """Run ``instances`` seeded instances; counts per property and shrunk counterexamples.
+
+    ``rows_file``: every instance's result is appended to this JSON-lines file as soon as it
+    arrives; with ``resume`` the seeds already there are not run again (a campaign killed
+    half way loses only the instances in flight)."""
     ranges = ranges or Ranges()
     runner = runner or SerialRunner()
     t0 = time.perf_counter()
-    rows = []
-    for k, row in enumerate(
-        runner.map(_run_seed, [(base, seed0 + i, ranges) for i in range(instances)])
-    ):
-        rows.append(row)
-        if progress:
-            progress(k + 1)
+    done: dict[int, dict[str, Any]] = {}
+    if rows_file is not None and resume and rows_file.exists():
+        for ln in rows_file.read_text().splitlines():
+            if ln.strip():
+                r = json.loads(ln)
+                done[int(r["seed"])] = r
+    elif rows_file is not None and rows_file.exists():
+        rows_file.unlink()
+    todo = [s for s in range(seed0, seed0 + instances) if s not in done]
+    already = instances - len(todo)
+    sink = rows_file.open("a") if rows_file is not None else None
+    try:
+        for k, row in enumerate(runner.map(_run_seed, [(base, s, ranges) for s in todo])):
+            done[int(row["seed"])] = row
+            if sink is not None:
+                sink.write(json.dumps(row, default=str) + "\n")
+                sink.flush()
+            if progress:
+                progress(already + k + 1)
+    finally:
+        if sink is not None:
+            sink.close()
+    rows = [done[s] for s in range(seed0, seed0 + instances)]
     ran = [r for r in rows if "skipped" not in r]
     counts = {
         p: sum(1 for r in ran if any(v["property"] == p for v in r["violations"]))
@@ -432,6 +509,7 @@ def campaign(
         "held": {p: len(ran) - counts[p] for p in PROPERTIES},
         "counterexamples": cex,
         "seconds": round(time.perf_counter() - t0, 2),
+        "resumed": already,
         "instance_seconds_median": float(np.median([r["seconds"] for r in rows])) if rows else 0.0,
         "rows": rows,
     }

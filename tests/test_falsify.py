@@ -120,3 +120,49 @@ def test_cli_falsify_reports_and_refuses_bad_ranges(tmp_path):
     )
     bad = CliRunner().invoke(app, ["falsify", "fig4_8", "--n-min", "5", "--n-max", "3"])
     assert bad.exit_code == 2 and "n-min" in bad.output
+
+
+def _die_once(args: tuple[str, int]) -> int:
+    """Kills its worker process the first time it runs for an item (a marker file tells)."""
+    import os
+
+    folder, x = args
+    marker = Path(folder) / f"seen{x}"
+    if x == 1 and not marker.exists():
+        marker.write_text("1")
+        os._exit(1)
+    return x * x
+
+
+def test_dask_local_cluster_equals_in_process_and_survives_a_dead_worker(tmp_path):
+    from shapeverify.falsify import DaskRunner, campaign
+
+    b = base("fig4_8")
+    rg = Ranges(n=(4, 6), t_final=8)
+    a = campaign(b, 3, 0, rg, SerialRunner(), do_shrink=False)
+    d = campaign(b, 3, 0, rg, DaskRunner(None, 2), do_shrink=False)
+
+    def strip(rep: dict) -> list[dict]:
+        return [{k: r[k] for k in ("seed", "n", "violations", "steps")} for r in rep["rows"]]
+
+    assert strip(a) == strip(d) and a["violations"] == d["violations"]
+    # a worker that dies mid-task loses only that task, which is retried
+    out = list(DaskRunner(None, 2).map(_die_once, [(str(tmp_path), x) for x in range(4)]))
+    assert out == [0, 1, 4, 9] and (tmp_path / "seen1").exists()
+
+
+def test_resume_skips_finished_instances(tmp_path):
+    from shapeverify.falsify import campaign
+
+    b = base("fig4_8")
+    rg = Ranges(n=(4, 6), t_final=8)
+    rows = tmp_path / "rows.jsonl"
+    first = campaign(b, 3, 0, rg, SerialRunner(), do_shrink=False, rows_file=rows)
+    assert len(rows.read_text().splitlines()) == 3 and first["resumed"] == 0
+    more = campaign(b, 5, 0, rg, SerialRunner(), do_shrink=False, rows_file=rows, resume=True)
+    fresh = campaign(b, 5, 0, rg, SerialRunner(), do_shrink=False)
+    assert more["resumed"] == 3 and len(rows.read_text().splitlines()) == 5
+    keys = ("seed", "n", "violations", "steps")
+    assert [{k: r[k] for k in keys} for r in more["rows"]] == [
+        {k: r[k] for k in keys} for r in fresh["rows"]
+    ]
