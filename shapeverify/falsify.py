@@ -43,7 +43,7 @@ from scipy.spatial import cKDTree
 
 from . import __version__
 from .errors import ScenarioError
-from .scenario import scenario_from_dict
+from .scenario import Scenario, scenario_from_dict
 from .simulate import SimResult, simulate
 
 #: safety properties are refuted by a finite run; the asymptotic ones (liveness,
@@ -221,9 +221,9 @@ def _failed_band(d: dict[str, Any], r: float) -> tuple[float, float]:
 # --------------------------------------------------------------------------- properties
 
 
-def check(d: dict[str, Any], res: SimResult) -> list[dict[str, Any]]:
+def check(d: dict[str, Any], res: SimResult, sc: Scenario | None = None) -> list[dict[str, Any]]:
     """The property violations of one run (first occurrence of each)."""
-    sc = scenario_from_dict(d)
+    sc = sc if sc is not None else scenario_from_dict(d)
     out: list[dict[str, Any]] = []
     r = float(sc.robots.radius)
     failed = {int(f["index"]) for f in d.get("failed", [])}
@@ -326,7 +326,7 @@ BACKEND = "auto"
 def run(d: dict[str, Any], backend: str | None = None) -> tuple[SimResult, list[dict[str, Any]]]:
     sc = scenario_from_dict(d, d["meta"]["name"])
     res = simulate(sc, record_every=1, backend=backend or d.get("_backend", BACKEND))
-    return res, check(d, res)
+    return res, check(d, res, sc)
 
 
 def _run_seed(args: tuple[dict[str, Any], int, Ranges]) -> dict[str, Any]:

@@ -21,6 +21,7 @@ import math
 import os
 import subprocess
 import time
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -41,6 +42,7 @@ def cache_dir() -> Path:
     return root / "fastsim"
 
 
+@cache
 def _sources_digest() -> str:
     """A digest of everything the compiled library is generated from (templates and the
     generator's code), so that a cached library never outlives a change to them."""
@@ -155,16 +157,9 @@ class Team:
     def __init__(self, sc: Scenario, n: int, K: int = 8) -> None:
         self.lib, Params, names = build(sc, K)
         c = sc.controller
-        vals = {
-            "t1": float(c.t1),
-            "t2": float(c.t2),
-            "gain": float(sc.simulation.get("gain", 1.0)),
-            "radius": float(sc.robots.radius),
-            "p2": float(c.p2),
-            "c": float(c.c),
-            "Delta": float(c.Delta),
-            "reach": float(sc.robots.influence_range or 4 * float(sc.robots.radius)),
-        }
+        from .codegen.emit import scenario_params
+
+        vals = scenario_params(sc)
         self.params = Params(*(vals[p] for p in names))
         self.kn, self.ka = _slots(sc, K)
         self.n, self.K = n, self.kn + self.ka

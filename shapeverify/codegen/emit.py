@@ -12,6 +12,7 @@ import re
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from jinja2 import Environment, PackageLoader, StrictUndefined
 
@@ -60,41 +61,39 @@ def c_identifier(name: str) -> str:
     return ident
 
 
+def scenario_params(sc: Scenario) -> dict[str, float]:
+    """The runtime parameters of the generated controllers (the fields of ``<name>_params``),
+    as the scenario sets them; each law uses the ones it has."""
+    c = sc.controller
+    return {
+        "t1": float(c.t1),
+        "t2": float(c.t2),
+        "gain": float(sc.simulation.get("gain", 1.0)),
+        "radius": float(sc.robots.radius),
+        "p2": float(c.p2),
+        "reach": float(sc.robots.influence_range or 4 * float(sc.robots.radius)),
+        "c": float(c.c),
+        "Delta": float(c.Delta),
+    }
+
+
 def kernels_for(sc: Scenario) -> KernelSet:
     """The kernel set of a scenario's controller (parameters defaulting to the scenario's)."""
     c = sc.controller
     b, ws = sc.build_boundary(), sc.build_workspace()
-    gain = float(sc.simulation.get("gain", 1.0))
+    v = scenario_params(sc)
+    # what the first-order laws (4.3), (4.8) and the hybrid controller share
+    first: dict[str, Any] = {
+        "p1": c.p1,
+        "sigma": c.sigma,
+        "theta_order": c.theta_order,
+        **{k: v[k] for k in ("t1", "t2", "gain", "radius")},
+    }
     if c.law == "4.3":
-        return kernels_43(
-            b,
-            ws,
-            p1=c.p1,
-            sigma=c.sigma,
-            clockwise=c.clockwise,
-            theta_order=c.theta_order,
-            t1=float(c.t1),
-            t2=float(c.t2),
-            gain=gain,
-            radius=float(sc.robots.radius),
-        )
+        return kernels_43(b, ws, clockwise=c.clockwise, **first)
     if c.law == "4.8":
-        return kernels_48(
-            b,
-            ws,
-            p1=c.p1,
-            sigma=c.sigma,
-            theta_order=c.theta_order,
-            beta=c.beta,
-            nbar=c.nbar,
-            t1=float(c.t1),
-            t2=float(c.t2),
-            gain=gain,
-            p2=float(c.p2),
-            radius=float(sc.robots.radius),
-        )
+        return kernels_48(b, ws, beta=c.beta, nbar=c.nbar, p2=v["p2"], **first)
     if c.law == "hybrid":
-        reach = float(sc.robots.influence_range or 4 * float(sc.robots.radius))
         return kernels_hybrid(
             b,
             ws,
@@ -107,15 +106,9 @@ def kernels_for(sc: Scenario) -> KernelSet:
                 "form": c.phi_hat_form,
                 "orientation": c.psi_hat_orientation,
             },
-            p1=c.p1,
-            sigma=c.sigma,
             clockwise=c.clockwise,
-            theta_order=c.theta_order,
-            t1=float(c.t1),
-            t2=float(c.t2),
-            gain=gain,
-            radius=float(sc.robots.radius),
-            reach=reach,
+            reach=v["reach"],
+            **first,
         )
     if c.law == "5.3":
         return kernels_53(
@@ -125,8 +118,8 @@ def kernels_for(sc: Scenario) -> KernelSet:
             k2=c.k2,
             repulsive=c.interaction in ("5.4", "sum"),
             attractive=c.interaction in ("5.5", "sum"),
-            c=float(c.c),
-            Delta=float(c.Delta),
+            c=v["c"],
+            Delta=v["Delta"],
         )
     raise ScenarioError(
         f"scenario {sc.meta.name!r}: law {c.law!r} has no C code generator; "

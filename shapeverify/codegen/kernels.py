@@ -319,6 +319,19 @@ def _first_order_common(m: ShapeModel, p1: int, key: str, circular: bool) -> dic
     return ks
 
 
+def _out_kernel(name: str, sign: float = -1.0) -> ca.Function:
+    """u_i = gain (−∇φ f(N_i) + sign ∇×ψ g(T_i)) of Eqs. (4.3)/(4.8) from the fields and the
+    priority factors (sign −1: counter-clockwise circulation)."""
+    gx, gy, cx, cy, fN, gT, gs = _syms("gx gy cx cy fN gT gain")
+    return _fn(
+        name,
+        [gx, gy, cx, cy, fN, gT, gs],
+        [gs * (-gx * fN + sign * cx * gT), gs * (-gy * fN + sign * cy * gT)],
+        "gx gy cx cy fN gT gain",
+        "ux uy",
+    )
+
+
 def _sigma_kernel(sigma: str, plus: bool = False) -> ca.Function:
     w, t1, t2 = _syms("w t1 t2")
     sig = (
@@ -345,15 +358,7 @@ def kernels_43(
     circular = theta_order == "circular"
     ks = _first_order_common(m, p1, "pseudo", circular)
     ks["sigma"] = _sigma_kernel(sigma)
-    gx, gy, cx, cy, fN, gT, gs = _syms("gx gy cx cy fN gT gain")
-    sign = 1.0 if clockwise else -1.0
-    ks["out"] = _fn(
-        "out",
-        [gx, gy, cx, cy, fN, gT, gs],
-        [gs * (-gx * fN + sign * cx * gT), gs * (-gy * fN + sign * cy * gT)],
-        "gx gy cx cy fN gT gain",
-        "ux uy",
-    )
+    ks["out"] = _out_kernel("out", 1.0 if clockwise else -1.0)
     return KernelSet(
         "4.3",
         1,
@@ -419,14 +424,7 @@ def kernels_48(
     ks["sigma"] = _sigma_kernel(sigma)
     sig = sigma_minus(W, T1, T2, corrected=(sigma == "corrected"))
     sigp = sigma_plus(W, T1, T2)
-    gx, gy, cx, cy, fNs, gTs, gs = _syms("gx gy cx cy fN gT gain")
-    ks["out"] = _fn(
-        "out",
-        [gx, gy, cx, cy, fNs, gTs, gs],
-        [gs * (-gx * fNs - cx * gTs), gs * (-gy * fNs - cy * gTs)],
-        "gx gy cx cy fN gT gain",
-        "ux uy",
-    )
+    ks["out"] = _out_kernel("out")
     phii, phik, termk = _syms("phii phik termk")
     ks["nbar"] = _fn(
         "nbar", [phii, phik, termk], [ca.if_else(phik > phii, termk, 0)], "phii phik termk", "dnbar"
@@ -600,14 +598,7 @@ def kernels_hybrid(
         "phikey_hat", [x, y, fx, fy, fr], [hf[0], _theta_key(m, px, py)], "x y fx fy fr", "phi key"
     )
     ks["field_hat"] = _fn("field_hat", [x, y, fx, fy, fr], hf[1:], "x y fx fy fr", "gx gy cx cy")
-    gx, gy, cx, cy, fN, gT, gs = _syms("gx gy cx cy fN gT gain")
-    ks["out_hat"] = _fn(
-        "out_hat",
-        [gx, gy, cx, cy, fN, gT, gs],
-        [gs * (-gx * fN - cx * gT), gs * (-gy * fN - cy * gT)],
-        "gx gy cx cy fN gT gain",
-        "ux uy",
-    )
+    ks["out_hat"] = _out_kernel("out_hat")
     xq, yq, rq = _syms("xq yq reach")
     g = m.gamma
     gv = to_casadi(sp.Matrix([g, sp.diff(g, X), sp.diff(g, Y)]), {X: xq, Y: yq})
