@@ -4,7 +4,7 @@
 operations (SX or MX), so that the controller CasADi evaluates -- and later generates C
 code from -- is the same expression the proof engine checked.  Supported nodes: numbers,
 π, e, symbols (mapped by the caller), + − × ÷, integer/rational/symbolic powers, exp, log,
-sqrt, sin, cos, tan, atan, atan2, sinh, cosh, tanh, Abs, sign.
+sqrt, sin, cos, tan, atan, atan2, sinh, cosh, tanh, Abs, sign, Max, Min.
 """
 
 from __future__ import annotations
@@ -87,6 +87,12 @@ def to_casadi(expr: sp.Expr, mapping: Mapping[sp.Symbol, Any]) -> Any:
             if x.is_Number:
                 return ca.power(tr(b), float(x))
             return ca.power(tr(b), tr(x))
+        if isinstance(e, (sp.Max, sp.Min)):
+            fn = ca.fmax if isinstance(e, sp.Max) else ca.fmin
+            acc = tr(e.args[0])
+            for a in e.args[1:]:
+                acc = fn(acc, tr(a))
+            return acc
         if isinstance(e, sp.atan2):
             return ca.atan2(tr(e.args[0]), tr(e.args[1]))
         for cls, fn in _UNARY.items():

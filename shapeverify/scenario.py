@@ -280,6 +280,81 @@ class ScheduleSpec(_Strict):
     boundary: BoundarySpec
 
 
+class VehicleSpec(_Strict):
+    """The vehicle that carries each robot (Sec. 2.1.2); ``point`` is Eq. (2.1) itself.
+
+    ``unicycle``: the offset-point feedback linearisation, offset l = ``offset`` from the
+    axle, ``body_radius`` r circumscribing the robot about its axle, so the controller's
+    disk (``robots.radius``) must be l + r; limits ``v_max`` and ``omega_max``.
+    ``fixed_speed``: constant ``speed``, heading steered by a PI(D) loop (``kp``, ``ki``,
+    ``kd``, derivative filter ``tau_d``, limit ``omega_max``) towards a waypoint
+    ``lookahead`` ahead along the controller's direction.  Initial headings: ``heading``
+    (one angle or one per robot, radians) or ``heading_seed`` (uniform, seeded).
+    """
+
+    model: Literal["point", "unicycle", "fixed_speed"] = "point"
+    offset: Number | None = None
+    body_radius: Number | None = None
+    v_max: Number = 1.0
+    omega_max: Number = 1.0
+    speed: Number = 1.0
+    lookahead: Number = 1.0
+    kp: Number = 2.0
+    ki: Number = 0.1
+    kd: Number = 0.0
+    tau_d: Number = 0.2
+    heading: Number | list[Number] | None = None
+    heading_seed: int | None = None
+
+    @model_validator(mode="after")
+    def _check(self) -> VehicleSpec:
+        pos = ["v_max", "omega_max", "speed", "lookahead", "tau_d"]
+        for k in pos:
+            if not _num(getattr(self, k), k) > 0:
+                raise ValueError(f"vehicle.{k} must be positive, got {getattr(self, k)!r}")
+        for k in ("kp", "ki", "kd"):
+            if _num(getattr(self, k), k) < 0:
+                raise ValueError(f"vehicle.{k} must be ≥ 0, got {getattr(self, k)!r}")
+        if self.model == "unicycle":
+            if self.offset is None or self.body_radius is None:
+                raise ValueError(
+                    "vehicle.model = 'unicycle' needs 'offset' (l, from the axle to the "
+                    "reference point) and 'body_radius' (r, circumscribing the robot about "
+                    "its axle)"
+                )
+            if not _num(self.offset, "offset") > 0:
+                raise ValueError(
+                    f"vehicle.offset must be > 0, got {self.offset!r}: the offset-point map "
+                    "has determinant l, so at l = 0 no (v, ω) moves the axle sideways"
+                )
+            if not _num(self.body_radius, "body_radius") > 0:
+                raise ValueError(f"vehicle.body_radius must be > 0, got {self.body_radius!r}")
+        elif self.offset is not None or self.body_radius is not None:
+            raise ValueError(
+                f"'offset' and 'body_radius' belong to vehicle.model = 'unicycle', "
+                f"not {self.model!r}"
+            )
+        if self.model == "fixed_speed" and not _num(self.kp, "kp") > 0:
+            raise ValueError("vehicle.kp must be > 0: with k_p = 0 the heading loop never turns")
+        if self.heading is not None and self.heading_seed is not None:
+            raise ValueError("give at most one of vehicle.heading and vehicle.heading_seed")
+        return self
+
+    def headings(self, n: int) -> np.ndarray:
+        from .vehicles import initial_headings
+
+        h: float | list[float] | None
+        if isinstance(self.heading, list):
+            if len(self.heading) != n:
+                raise ScenarioError(
+                    f"vehicle.heading has {len(self.heading)} angles but the team has {n} robots"
+                )
+            h = [_num(v, "heading") for v in self.heading]
+        else:
+            h = None if self.heading is None else _num(self.heading, "heading")
+        return initial_headings(n, h, self.heading_seed)
+
+
 class MetaSpec(_Strict):
     name: str
     figure: str | None = None
@@ -299,9 +374,30 @@ class Scenario(_Strict):
     failed: list[FailedSpec] = Field(default_factory=list)
     schedule: list[ScheduleSpec] = Field(default_factory=list)
     simulation: dict[str, Any] = Field(default_factory=dict)
+    vehicle: VehicleSpec = Field(default_factory=VehicleSpec)
 
     @model_validator(mode="after")
     def _failed_in_team(self) -> Scenario:
+        v = self.vehicle
+        if v.model != "point" and self.controller.law == "5.3":
+            raise ValueError(
+                f"vehicle.model = {v.model!r} carries the first-order laws (4.3, 4.8, hybrid); "
+                "Eq. (5.3) commands accelerations of a double integrator — use model = 'point'"
+            )
+        if v.model == "unicycle":
+            lr = _num(v.offset, "offset") + _num(v.body_radius, "body_radius")  # type: ignore[arg-type]
+            r = _num(self.robots.radius, "radius")
+            if abs(lr - r) > 1e-9 * max(1.0, r):
+                raise ValueError(
+                    f"robots.radius = {r:g} but the unicycle's disk is offset + body_radius = "
+                    f"{lr:g}; the controller must treat each robot as that disk (Sec. 2.1.2) — "
+                    f"set robots.radius = {lr:g}"
+                )
+        if isinstance(v.heading, list) and len(v.heading) != self.robots.count:
+            raise ValueError(
+                f"vehicle.heading has {len(v.heading)} angles but robots.count = "
+                f"{self.robots.count}"
+            )
         for k, f in enumerate(self.failed):
             if f.index >= self.robots.count:
                 raise ValueError(

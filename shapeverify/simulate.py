@@ -31,6 +31,7 @@ from .controllers import Law43, Law53
 from .errors import ModelError, ScenarioError
 from .navigation import ShapeModel
 from .scenario import Scenario
+from .vehicles import Carrier
 
 
 @dataclass
@@ -45,8 +46,19 @@ class SimResult:
     seconds: float = 0.0
     steps: int = 0
     settings: dict[str, Any] = field(default_factory=dict)
+    #: headings θ (steps, N) of unicycles and fixed-speed vehicles (None for point robots)
+    headings: np.ndarray | None = None
+
+    def path_lengths(self) -> np.ndarray:
+        """Each robot's path length over the recorded trajectory (the controlled point)."""
+        if len(self.traj) < 2:
+            return np.zeros(self.traj.shape[1])
+        return np.sum(np.linalg.norm(np.diff(self.traj, axis=0), axis=2), axis=0)
 
     def to_json(self) -> dict[str, Any]:
+        extra: dict[str, Any] = {}
+        if self.headings is not None:
+            extra["final_headings"] = self.headings[-1].round(6).tolist()
         return {
             "scenario": self.scenario,
             "law": self.law,
@@ -59,6 +71,7 @@ class SimResult:
             "events": self.events,
             "settings": self.settings,
             "final_positions": self.traj[-1].round(6).tolist(),
+            **extra,
             "metrics": {k: [round(float(x), 8) for x in v] for k, v in self.metrics.items()},
             "t": [round(float(x), 6) for x in self.t],
         }
@@ -244,7 +257,15 @@ def simulate(
         raise ScenarioError(f"backend must be 'casadi', 'c' or 'auto', got {backend!r}")
     from .fastsim import SUPPORTED
 
-    if backend == "c" or (backend == "auto" and sc.controller.law in SUPPORTED and _have_cc()):
+    vehicle = sc.vehicle.model
+    if backend == "c" and vehicle != "point":
+        raise ScenarioError(
+            f"{sc.meta.name}: the c backend integrates point robots (Eq. (2.1)); "
+            f"vehicle.model = {vehicle!r} runs on --backend casadi (auto picks it)"
+        )
+    if backend == "c" or (
+        backend == "auto" and sc.controller.law in SUPPORTED and vehicle == "point" and _have_cc()
+    ):
         from .fastsim import simulate_c
 
         return simulate_c(sc, t_final=t_final, dt=dt, record_every=record_every, K=K)
@@ -296,6 +317,9 @@ def simulate(
             state["team"] = _Team43(sc, bb, ws, K)
 
     use_boundary(b)
+    carrier = Carrier(sc, n)
+    Z = carrier.initial()
+    headings: list[np.ndarray] = [carrier.heading(Z)] if carrier.nz else []
     V = np.zeros_like(P)
     t = 0.0
     ts, traj = [0.0], [P.copy()]
@@ -332,16 +356,19 @@ def simulate(
             float(np.mean(np.sum(vel * tang, axis=1))) if len(vel) else 0.0
         )
 
-    def deriv(P: np.ndarray, V: np.ndarray, nb: Any, t: float) -> tuple[np.ndarray, np.ndarray]:
+    def deriv(
+        P: np.ndarray, V: np.ndarray, Z: np.ndarray, nb: Any, t: float, count: bool = False
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         team = state["team"]
         if second:
-            return V, team.accel(P, V, nb)
+            return V, team.accel(P, V, nb), Z
         if law == "4.8":
             U = team.rates(P, *nb, immobile=~live(t))
         else:
             U = team.rates(P, *nb)
         U[~live(t)] = 0.0  # failed robots do not move
-        return U, np.zeros_like(P)
+        Pd, Zd = carrier.apply(P, Z, U, live(t), count)
+        return Pd, np.zeros_like(P), Zd
 
     def neighbours(P: np.ndarray) -> Any:
         team = state["team"]
@@ -350,13 +377,21 @@ def simulate(
         return _neighbours(P, team.R + 2 * float(radii.max()), K)
 
     def after_step(
-        P: np.ndarray, V: np.ndarray, nb: Any, t: float, steps: int, conv: float | None
+        P: np.ndarray,
+        V: np.ndarray,
+        Z: np.ndarray,
+        nb: Any,
+        t: float,
+        steps: int,
+        conv: float | None,
     ) -> float | None:
         """Record every ``record_every`` steps (and at the end); the convergence time."""
         if steps % record_every == 0 or t >= T - 1e-12:
-            U, _ = deriv(P, V, nb, t)
+            U, _, _ = deriv(P, V, Z, nb, t)
             ts.append(t)
             traj.append(P.copy())
+            if carrier.nz:
+                headings.append(carrier.heading(Z))
             record(P, V, U, t)
             if conv is None and met["max_dist_to_boundary"][-1] < tol:
                 conv = t
@@ -365,7 +400,7 @@ def simulate(
         return conv
 
     nb = neighbours(P)
-    U, _ = deriv(P, V, nb, t)
+    U, _, _ = deriv(P, V, Z, nb, t)
     record(P, V, U, t)
     stop = False
     while t < T - 1e-12 and not stop:
@@ -392,15 +427,18 @@ def simulate(
                 )
                 break
             P, V, t, steps = Pn, Vn, t + h, steps + 1
-            converged_at = after_step(P, V, nb, t, steps, converged_at)
+            converged_at = after_step(P, V, Z, nb, t, steps, converged_at)
             continue
+        # k1 does not depend on h: evaluated once per step, and the vehicle commands
+        # (saturations) are counted there
+        k1p, k1v, k1z = deriv(P, V, Z, nb, t, count=True)
         for _halving in range(13):
-            k1p, k1v = deriv(P, V, nb, t)
-            k2p, k2v = deriv(P + 0.5 * h * k1p, V + 0.5 * h * k1v, nb, t)
-            k3p, k3v = deriv(P + 0.5 * h * k2p, V + 0.5 * h * k2v, nb, t)
-            k4p, k4v = deriv(P + h * k3p, V + h * k3v, nb, t)
+            k2p, k2v, k2z = deriv(P + 0.5 * h * k1p, V + 0.5 * h * k1v, Z + 0.5 * h * k1z, nb, t)
+            k3p, k3v, k3z = deriv(P + 0.5 * h * k2p, V + 0.5 * h * k2v, Z + 0.5 * h * k2z, nb, t)
+            k4p, k4v, k4z = deriv(P + h * k3p, V + h * k3v, Z + h * k3z, nb, t)
             Pn = P + h / 6 * (k1p + 2 * k2p + 2 * k3p + k4p)
             Vn = V + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+            Zn = Z + h / 6 * (k1z + 2 * k2z + 2 * k3z + k4z)
             if not (np.all(np.isfinite(Pn)) and np.all(np.isfinite(Vn))):
                 gap, pair = -math.inf, None
                 h /= 2
@@ -427,8 +465,8 @@ def simulate(
             )
             stop = True
             break
-        P, V, t, steps = Pn, Vn, t + h, steps + 1
-        converged_at = after_step(P, V, nb, t, steps, converged_at)
+        P, V, Z, t, steps = Pn, Vn, Zn, t + h, steps + 1
+        converged_at = after_step(P, V, Z, nb, t, steps, converged_at)
     c = sc.controller
     return SimResult(
         sc.meta.name,
@@ -454,7 +492,9 @@ def simulate(
             "beta": c.beta if law == "4.8" else None,
             "nbar": c.nbar if law == "4.8" else None,
             "failed": [int(f.index) for f in sc.failed],
+            "vehicle": carrier.summary(),
         },
+        headings=np.array(headings) if carrier.nz else None,
     )
 
 
@@ -696,17 +736,37 @@ def plot_run(res: SimResult, sc: Scenario, out: Path) -> Path:
 
     b = sc.build_boundary()
     r = float(sc.robots.radius)
+    veh = res.settings.get("vehicle", {})
+    unicycle = (veh["offset"], veh["body_radius"]) if veh.get("model") == "unicycle" else None
     fig = plt.figure(figsize=(13, 6.2))
     ax = fig.add_subplot(1, 2, 1)
     for c in b.curves(800):
         ax.plot(np.r_[c[:, 0], c[0, 0]], np.r_[c[:, 1], c[0, 1]], "k--", lw=1.2)
+    for e in sc.schedule:  # later boundaries (Fig. 4.11), dotted
+        for c in e.boundary.build().curves(800):
+            ax.plot(np.r_[c[:, 0], c[0, 0]], np.r_[c[:, 1], c[0, 1]], "k:", lw=1.0)
     tr = res.traj
     for i in range(tr.shape[1]):
         ax.plot(tr[:, i, 0], tr[:, i, 1], "-", lw=0.8, color="tab:blue", alpha=0.7)
         ax.plot(tr[0, i, 0], tr[0, i, 1], "x", color="k", ms=4)
         p = tr[-1, i]
         ax.add_patch(Circle(p, r, fill=False, color="tab:red", lw=0.8))
-        d = tr[-1, i] - tr[-2, i] if len(tr) > 1 else np.array([1.0, 0.0])
+        if res.headings is not None:  # the vehicle's own heading, and earlier headings
+            th = res.headings[:, i]
+            d = np.array([math.cos(th[-1]), math.sin(th[-1])])
+            for k in np.linspace(0, len(tr) - 1, 7).astype(int)[:-1]:
+                ax.annotate(
+                    "",
+                    xy=tr[k, i] + 0.8 * r * np.array([math.cos(th[k]), math.sin(th[k])]),
+                    xytext=tr[k, i],
+                    arrowprops={"arrowstyle": "-|>", "color": "tab:green", "lw": 0.8},
+                )
+            if unicycle is not None:  # the body about the axle, inside the disk about p
+                ax.add_patch(
+                    Circle(p - unicycle[0] * d, unicycle[1], fill=False, color="0.4", lw=0.6)
+                )
+        else:
+            d = tr[-1, i] - tr[-2, i] if len(tr) > 1 else np.array([1.0, 0.0])
         nd = np.linalg.norm(d)
         if nd > 1e-12:
             d = d / nd
@@ -718,7 +778,8 @@ def plot_run(res: SimResult, sc: Scenario, out: Path) -> Path:
             ]
             ax.add_patch(Polygon(tri, closed=True, color="tab:red"))
     ax.set_aspect("equal")
-    ax.set_title(f"{sc.meta.name} ({sc.meta.figure or ''}): Eq. ({res.law})", fontsize=10)
+    model = f", {veh['model']} vehicles" if veh.get("model", "point") != "point" else ""
+    ax.set_title(f"{sc.meta.name} ({sc.meta.figure or ''}): Eq. ({res.law}){model}", fontsize=10)
     for k, (key, label) in enumerate(
         (
             ("V", "V (Eq. 4.9)" if res.law == "4.3" else "V"),
