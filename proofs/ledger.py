@@ -6,6 +6,7 @@ from shapeverify.engine import Claim
 
 from . import (
     ch2_radio,
+    ch2_vehicles,
     ch4_extension,
     ch4_navigation,
     ch4_obstacle,
@@ -18,6 +19,7 @@ from . import (
 
 MODULES = (
     ch2_radio,
+    ch2_vehicles,
     ch4_navigation,
     ch4_switching,
     ch4_obstacle,

@@ -170,6 +170,31 @@ def simulate_cmd(
     typer.echo(f"wrote {pj} and {pp}")
 
 
+@app.command("compare-vehicles")
+def compare_vehicles_cmd(
+    scenarios: list[str] = typer.Argument(
+        None, help="scenarios to run side by side (default: fig4_8, its unicycle and "
+        "fixed-speed versions)"
+    ),
+    out_dir: Path = typer.Option(Path("reports"), "-o", "--out-dir"),
+) -> None:
+    """Point robots against unicycles and fixed-speed vehicles: reports/simulation.{json,md}."""
+    from .vehicle_report import DEFAULT, compare, write
+
+    try:
+        rep = compare(tuple(scenarios) if scenarios else DEFAULT, out_dir)
+    except ShapeverifyError as exc:
+        _fail(exc)
+    for r in rep["runs"]:
+        conv = f"{r['converged_at']:.4g}" if r["converged_at"] is not None else "—"
+        typer.echo(
+            f"{r['scenario']:22s} {r['vehicle']:11s} converged {conv:>7s}  "
+            f"min d_ij {r['min_separation']:.4g}  path {r['path_length_mean']:.4g}"
+            + ("  CONTACT" if r["contact"] else "")
+        )
+    typer.echo(f"wrote {', '.join(str(p) for p in write(rep, out_dir))}")
+
+
 def _simulate_mission(name: str, out_dir: Path, seed: int | None, check: bool, runs: int) -> None:
     import json as _json
 
@@ -431,6 +456,14 @@ def codegen_cmd(
             )
             for f in r["failures"][:5]:
                 console.print(f"  {f}")
+        if g.unicycle:
+            r = tc.unicycle_roundtrip(g)
+            report["unicycle wrapper"] = r
+            ok &= bool(r["ok"])
+            console.print(
+                f"unicycle wrapper: {'[green]ok[/]' if r['ok'] else '[red]MISMATCH[/]'} — "
+                f"{r['cases']} cases, worst error {r['worst_ratio_to_tolerance']:.3g} × tolerance"
+            )
         if prec == "float":
             try:
                 fp = tc.footprint(g)

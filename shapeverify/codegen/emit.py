@@ -11,6 +11,7 @@ import json
 import re
 import shutil
 from dataclasses import dataclass, field
+from math import pi as MATH_PI
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +20,7 @@ from jinja2 import Environment, PackageLoader, StrictUndefined
 from .. import __version__
 from ..errors import ScenarioError
 from ..scenario import Scenario
+from ..vehicles import unicycle_function
 from .cprinter import Precision, print_function, used_math
 from .golden import Golden, make_golden
 from .kernels import D_MIN, R_MIN, KernelSet, kernels_43, kernels_48, kernels_53, kernels_hybrid
@@ -47,6 +49,8 @@ class Generated:
     golden: Golden
     files: list[Path] = field(default_factory=list)
     math: list[str] = field(default_factory=list)
+    #: the unicycle wrapper's vectors ({"in": 6 inputs, "out": (v, omega, alpha)})
+    unicycle: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def prefix(self) -> str:
@@ -75,6 +79,36 @@ def scenario_params(sc: Scenario) -> dict[str, float]:
         "c": float(c.c),
         "Delta": float(c.Delta),
     }
+
+
+def vehicle_params(sc: Scenario) -> tuple[float, float, float]:
+    """(l, v_max, omega_max) of a unicycle scenario: the defaults of ``<name>_vehicle``."""
+    v = sc.vehicle
+    return (float(v.offset), float(v.v_max), float(v.omega_max))  # type: ignore[arg-type]
+
+
+def unicycle_cases(sc: Scenario, seed: int, n: int = 48) -> list[dict[str, Any]]:
+    """Seeded vectors for the unicycle wrapper with their CasADi (double) outputs: random
+    headings and commands up to 3× the limits, plus u = 0 and the axes."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    l, vm, wm = vehicle_params(sc)
+    f = unicycle_function()
+    rows = [(0.0, 0.0, 0.0), (0.0, vm, 0.0), (MATH_PI / 2, 0.0, vm), (-MATH_PI, -vm, 0.0)]
+    for _ in range(n - len(rows)):
+        scale = 3.0 * max(vm, wm * l)
+        rows.append(
+            (
+                float(rng.uniform(-MATH_PI, MATH_PI)),
+                *(float(x) for x in rng.uniform(-scale, scale, 2)),
+            )
+        )
+    out = []
+    for th, ux, uy in rows:
+        v, w, a = (float(x) for x in f(th, ux, uy, l, vm, wm))
+        out.append({"in": [th, ux, uy, l, vm, wm], "out": [v, w, a]})
+    return out
 
 
 def kernels_for(sc: Scenario) -> KernelSet:
@@ -158,6 +192,14 @@ def generate(
     ]
     math = sorted(set().union(*(used_math(k, prec) for k in kernels)))
     gold = make_golden(sc, ks, K, precision, step, seed) if golden else Golden([], precision, seed)
+    unicycle = sc.vehicle.model == "unicycle"
+    uni_cases = unicycle_cases(sc, seed) if unicycle else []
+    if unicycle:
+        uk = print_function(
+            unicycle_function(), f"{ident}_k_unicycle", prec,
+            doc="Sec. 2.1.2: (v, omega) = M(theta)^-1 u / alpha (shapeverify.vehicles)",
+        )  # fmt: skip
+        math = sorted(set(math) | used_math(uk, prec))
     out = Path(out_dir)
     (out / "test").mkdir(parents=True, exist_ok=True)
     env = Environment(
@@ -192,6 +234,13 @@ def generate(
         "kernels": kernels,
         "kernel_docs": ks.docs,
         "zero": prec.literal(0.0),
+        "one": prec.literal(1.0),
+        "unicycle": unicycle,
+        "unicycle_kernel": uk if unicycle else "",
+        "vehicle_defaults": ", ".join(
+            prec.literal(x) for x in (vehicle_params(sc) if unicycle else ())
+        ),
+        "uni_cases": [[prec.literal(x) for x in c["in"]] for c in uni_cases],
         "half": prec.literal(0.5),
         "sqrt": prec.fn("sqrt"),
         "two": prec.literal(2.0),
@@ -216,6 +265,8 @@ def generate(
         "README.md": "README.md.j2",
     }
     written: list[Path] = []
+    if unicycle:
+        files[f"test/{ident}_unicycle_test.c"] = "unicycle_test.c.j2"
     if not golden:
         files = {k: v for k, v in files.items() if not k.startswith("test/")}
     for rel, tpl in files.items():
@@ -242,6 +293,8 @@ def generate(
         "saturation": {"D_MIN": D_MIN, "R_MIN": R_MIN},
     }
     if golden:
-        (out / "golden.json").write_text(json.dumps({"meta": meta, **gold.to_json()}, indent=1))
+        (out / "golden.json").write_text(
+            json.dumps({"meta": meta, **gold.to_json(), "unicycle": uni_cases}, indent=1)
+        )
         written.append(out / "golden.json")
-    return Generated(out, ident, precision, K, step, target, ks, gold, written, math)
+    return Generated(out, ident, precision, K, step, target, ks, gold, written, math, uni_cases)

@@ -87,6 +87,45 @@ def host_roundtrip(g: Generated, *, sanitize: bool = False) -> dict[str, Any]:
     return res
 
 
+def unicycle_roundtrip(g: Generated, *, sanitize: bool = False) -> dict[str, Any]:
+    """Build and run the unicycle wrapper's test on the host; compare with CasADi.
+
+    Double: |Δ| ≤ 1e-12 · max(1, |ref|).  Float: |Δ| ≤ 1e-5 · max(|ref|, s) with
+    s = (|u| + 1e-3)/l the size of the output scale, since sin/cos of a float θ carry an
+    absolute error of about 1e-7.  The return code must say "saturated" exactly when
+    α > 1, except within 1e-5 of α = 1 (where rounding decides).
+    """
+    if not g.unicycle:
+        raise ShapeverifyError(f"{g.name}: this scenario has no unicycle wrapper")
+    exe = g.out_dir / ("unicycle_asan" if sanitize else "unicycle_host")
+    flags = STRICT + ["-O2", "-I.", "-Itest"]
+    if sanitize:
+        flags += ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g"]
+    src = [f"{g.name}.c", f"test/{g.name}_unicycle_test.c"]
+    _run(["gcc", *flags, *src, "-lm", "-o", exe.name], g.out_dir)
+    lines = [ln.split() for ln in _run([str(exe)], g.out_dir).stdout.splitlines()]
+    worst, bad = 0.0, []
+    for k, (case, tok) in enumerate(zip(g.unicycle, lines, strict=True)):
+        th, ux, uy, l, _, _ = case["in"]
+        rv, rw, alpha = case["out"]
+        rc, v, w = int(tok[1]), float.fromhex(tok[2]), float.fromhex(tok[3])
+        if g.precision == "double":
+            err = max(abs(v - rv) / max(1.0, abs(rv)), abs(w - rw) / max(1.0, abs(rw))) / 1e-12
+        else:
+            s = (abs(ux) + abs(uy) + 1e-3) / l
+            err = max(abs(v - rv) / max(abs(rv), s), abs(w - rw) / max(abs(rw), s)) / 1e-5
+        rc_ok = abs(alpha - 1.0) < 1e-5 or rc == int(alpha > 1.0)
+        worst = max(worst, err)
+        if err > 1.0 or not rc_ok:
+            bad.append({"case": k, "in": case["in"], "ref": case["out"], "got": [rc, v, w]})
+    return {
+        "ok": not bad,
+        "cases": len(lines),
+        "worst_ratio_to_tolerance": worst,
+        "failures": bad,
+    }
+
+
 def _arm(g: Generated, args: list[str], out: str) -> Path:
     _run(
         [

@@ -132,12 +132,28 @@ class BaseSpec(_Strict):
     position: tuple[float, float]
 
 
+class VehicleSpec(_Strict):
+    """How the robots move: ``route`` (along the route at the commanded speed, the default)
+    or ``fixed_speed`` trucks (Secs. 2.1.2, 3.2.1): a 2-D vehicle at the mission's speed
+    whose PI(D) heading loop steers towards a look-ahead waypoint ``lookahead`` metres
+    ahead on the route ("go to goal") or behind it ("recover")."""
+
+    model: Literal["route", "fixed_speed"] = "route"
+    lookahead: float = Field(3.0, gt=0)
+    kp: float = Field(1.5, gt=0)
+    ki: float = Field(0.05, ge=0)
+    kd: float = Field(0.0, ge=0)
+    tau_d: float = Field(0.2, gt=0)
+    omega_max: float = Field(1.0, gt=0)
+
+
 class Mission(_Strict):
     format: Literal[1] = 1
     mission: MissionSpec
     radio: RadioSpec = Field(default_factory=lambda: RadioSpec.model_validate({}))
     base: BaseSpec
     robots: list[RobotSpec]
+    vehicle: VehicleSpec = Field(default_factory=lambda: VehicleSpec.model_validate({}))
 
     @model_validator(mode="after")
     def _consistent(self) -> Mission:
@@ -240,6 +256,27 @@ class _Route:
         self.cum = np.r_[0.0, np.cumsum(seg)]
         self.length = float(self.cum[-1])
 
+    def project(self, q: np.ndarray, s0: float, window: float) -> float:
+        """Arc length of the route point nearest to ``q`` within ``window`` of ``s0`` (a
+        local search, so a route that doubles back does not make the truck jump)."""
+        best, best_d = s0, math.inf
+        for k in range(len(self.p) - 1):
+            a, b = self.cum[k], self.cum[k + 1]
+            if b < s0 - window or a > s0 + window or b == a:
+                continue
+            d = self.p[k + 1] - self.p[k]
+            w = float(np.clip(np.dot(q - self.p[k], d) / np.dot(d, d), 0.0, 1.0))
+            sk = min(max(a + w * (b - a), s0 - window), s0 + window)
+            dist = float(np.hypot(*(self.at(sk) - q)))
+            if dist < best_d:
+                best, best_d = sk, dist
+        return min(max(best, 0.0), self.length)
+
+    def heading(self, s: float) -> float:
+        """Direction of the route at arc length ``s`` (radians)."""
+        a, b = self.at(max(s - 1e-6, 0.0)), self.at(min(s + 1e-3, self.length))
+        return math.atan2(b[1] - a[1], b[0] - a[0])
+
     def at(self, s: float) -> np.ndarray:
         s = min(max(s, 0.0), self.length)
         k = int(np.searchsorted(self.cum, s, side="right") - 1)
@@ -267,6 +304,8 @@ class Trace:
     sample_q: list[float] = field(default_factory=list)
     sample_tx: list[int] = field(default_factory=list)  # transactions received by the Base
     offered: list[float] = field(default_factory=list)
+    heading: list[float] = field(default_factory=list)  # fixed-speed trucks only
+    saturated: int = 0  # heading commands beyond omega_max (trucks), clipped
     retries: int = 0
     transitions: list[dict[str, Any]] = field(default_factory=list)
 
@@ -281,6 +320,7 @@ class MissionResult:
         out: dict[str, Any] = {
             "mission": self.mission.mission.name,
             "seed": self.seed,
+            "vehicle": self.mission.vehicle.model_dump(),
             "robots": {},
         }
         for n, tr in self.traces.items():
@@ -292,6 +332,7 @@ class MissionResult:
                 "minimum": r.minimum,
                 "acceptable": r.acceptable,
                 "retries": tr.retries,
+                "saturated_heading_commands": tr.saturated,
                 "transitions": tr.transitions,
                 "samples": {"t": tr.sample_t, "quality": tr.sample_q, "transactions": tr.sample_tx},
             }
@@ -327,8 +368,18 @@ def run_mission(m: Mission, seed: int | None = None) -> MissionResult:
     nwin = max(1, int(round(ms.rate_window / ms.measure_period)))
     nsig = max(1, int(round(ms.signal_window / ms.measure_period)))
 
+    trucks = m.vehicle.model == "fixed_speed"
+    if trucks:
+        from ..vehicles import FixedSpeed
+
+        vs = m.vehicle
+        loop = FixedSpeed(ms.speed, vs.lookahead, vs.kp, vs.ki, vs.kd, vs.tau_d, vs.omega_max)
+        qpos = {n: routes[n].at(0.0).copy() for n in names}
+        Z = {n: np.array([routes[n].heading(0.0), 0.0, 0.0]) for n in names}
+        sat = dict.fromkeys(names, 0)
+
     def pos(n: str) -> np.ndarray:
-        return routes[n].at(s[n])
+        return qpos[n] if trucks else routes[n].at(s[n])
 
     for k in range(steps + 1):
         t = k * ms.dt
@@ -385,10 +436,30 @@ def run_mission(m: Mission, seed: int | None = None) -> MissionResult:
             tr.dist_base.append(float(np.hypot(*(p - base))))
             tr.quality.append(q_last[n])
             tr.action.append(c.action.name)
-            v[n] += (cmd - v[n]) * min(1.0, ms.dt / ms.speed_tau)
-            s[n] = min(max(s[n] + v[n] * ms.dt, 0.0), rt.length)
+            if not trucks:
+                v[n] += (cmd - v[n]) * min(1.0, ms.dt / ms.speed_tau)
+                s[n] = min(max(s[n] + v[n] * ms.dt, 0.0), rt.length)
+                continue
+            # a truck: |v| follows the commanded speed; it always drives forward, steering to
+            # a waypoint ahead on the route (go) or behind it (recover); Euler, as above
+            tr.heading.append(float(Z[n][0]))
+            sign = 1.0 if cmd > 0 else -1.0 if cmd < 0 else (1.0 if v[n] >= 0 else -1.0)
+            speed = abs(v[n]) + (abs(cmd) - abs(v[n])) * min(1.0, ms.dt / ms.speed_tau)
+            v[n] = sign * speed
+            wp = rt.at(s[n] + sign * vs.lookahead)
+            if speed < 1e-9:
+                continue
+            qd, zd, _, sat_k = loop.rates(
+                qpos[n][None, :], Z[n][None, :], (wp - qpos[n])[None, :], np.array([speed])
+            )
+            sat[n] += int(sat_k[0])
+            qpos[n] = qpos[n] + ms.dt * qd[0]
+            Z[n] = Z[n] + ms.dt * zd[0]
+            s[n] = rt.project(qpos[n], s[n], speed * ms.dt + vs.lookahead)
     for n in names:
         traces[n].retries = ctl[n].retries
+        if trucks:
+            traces[n].saturated = sat[n]
         traces[n].transitions = [
             {
                 "t": tr.t,

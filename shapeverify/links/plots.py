@@ -82,6 +82,11 @@ def plot_map(res: MissionResult, out: Path) -> Path:
         ax.plot(tr.x, tr.y, "-", color=col, lw=1.5, label=r.name)
         ax.plot(*r.goal, "x", color=col, ms=9, mew=2)
         ax.plot(tr.x[-1], tr.y[-1], "o", color=col, mfc="none", ms=9, mew=2)
+        if tr.heading:  # fixed-speed trucks: headings along the way
+            ks = np.linspace(0, len(tr.heading) - 1, 12).astype(int)
+            hx, hy = np.asarray(tr.x)[ks], np.asarray(tr.y)[ks]
+            th = np.asarray(tr.heading)[ks]
+            ax.quiver(hx, hy, np.cos(th), np.sin(th), color=col, scale=25, width=0.004)
         mon = (
             m.base.position
             if r.monitor == "base"
