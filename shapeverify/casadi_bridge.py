@@ -88,10 +88,10 @@ def to_casadi(expr: sp.Expr, mapping: Mapping[sp.Symbol, Any]) -> Any:
                 return ca.power(tr(b), float(x))
             return ca.power(tr(b), tr(x))
         if isinstance(e, (sp.Max, sp.Min)):
-            fn = ca.fmax if isinstance(e, sp.Max) else ca.fmin
+            is_max = isinstance(e, sp.Max)
             acc = tr(e.args[0])
             for a in e.args[1:]:
-                acc = fn(acc, tr(a))
+                acc = ca.fmax(acc, tr(a)) if is_max else ca.fmin(acc, tr(a))
             return acc
         if isinstance(e, sp.atan2):
             return ca.atan2(tr(e.args[0]), tr(e.args[1]))

@@ -119,6 +119,11 @@ def simulate_cmd(
     check: bool = typer.Option(False, help="missions: Monte-Carlo checks of Algorithm 4"),
     runs: int = typer.Option(50, help="missions: seeded repetitions for --check"),
     animate: bool = typer.Option(False, help="also write an animated GIF of the run"),
+    scheduler: str = typer.Option(
+        "serial", help="missions --check: serial | pool | local (Dask) | tcp://HOST:PORT | env"
+    ),
+    workers: int = typer.Option(2, help="missions --check: workers of pool / local"),
+    resume: bool = typer.Option(False, help="missions --check: continue an interrupted run"),
     backend: str = typer.Option(
         "auto", help="auto | casadi | c (generated C: Eqs. (4.3), (4.8)); auto picks c where it can"
     ),
@@ -132,7 +137,7 @@ def simulate_cmd(
     from .simulate import plot_run, simulate
 
     if is_mission(scenario):
-        _simulate_mission(scenario, out_dir, seed, check, runs)
+        _simulate_mission(scenario, out_dir, seed, check, runs, scheduler, workers, resume)
         return
     try:
         sc = load_scenario(resolve_scenario(scenario))
@@ -173,8 +178,9 @@ def simulate_cmd(
 @app.command("compare-vehicles")
 def compare_vehicles_cmd(
     scenarios: list[str] = typer.Argument(
-        None, help="scenarios to run side by side (default: fig4_8, its unicycle and "
-        "fixed-speed versions)"
+        None,
+        help="scenarios to run side by side (default: fig4_8, its unicycle and "
+        "fixed-speed versions)",
     ),
     out_dir: Path = typer.Option(Path("reports"), "-o", "--out-dir"),
 ) -> None:
@@ -195,9 +201,19 @@ def compare_vehicles_cmd(
     typer.echo(f"wrote {', '.join(str(p) for p in write(rep, out_dir))}")
 
 
-def _simulate_mission(name: str, out_dir: Path, seed: int | None, check: bool, runs: int) -> None:
+def _simulate_mission(
+    name: str,
+    out_dir: Path,
+    seed: int | None,
+    check: bool,
+    runs: int,
+    scheduler: str = "serial",
+    workers: int = 2,
+    resume: bool = False,
+) -> None:
     import json as _json
 
+    from .campaigns import CampaignProgress, runner_for
     from .links.checks import check_mission
     from .links.mission import load_mission, resolve_mission, run_mission
     from .links.plots import plot_map, plot_timeseries
@@ -224,9 +240,27 @@ def _simulate_mission(name: str, out_dir: Path, seed: int | None, check: bool, r
             else f"  {n}: not started"
         )
     if check:
-        rep = check_mission(m, runs=runs, seed0=seed)
+        rows_file = out_dir / f"rows_{m.mission.name}_checks.jsonl"
+        try:
+            with CampaignProgress(f"checks {m.mission.name}", console) as prog:
+                runner = runner_for(scheduler, workers, on_start=prog.note)
+                rep = check_mission(
+                    m, runs=runs, seed0=seed, runner=runner, rows_file=rows_file,
+                    resume=resume, progress=prog.update,
+                )  # fmt: skip
+        except ShapeverifyError as exc:
+            _fail(exc)
+        except KeyboardInterrupt:
+            console.print(
+                f"[yellow]interrupted:[/] finished runs are in {rows_file}; "
+                "run the same command with --resume to finish the rest"
+            )
+            raise typer.Exit(code=130) from None
         data["checks"] = rep
-        typer.echo(f"checks on {runs} seeded runs (seeds {rep['seeds'][0]}..{rep['seeds'][1]}):")
+        typer.echo(
+            f"checks on {runs} seeded runs (seeds {rep['seeds'][0]}..{rep['seeds'][1]}, "
+            f"{rep['runner']}, {rep['seconds']:.1f} s):"
+        )
         for c in rep["checks"]:
             line = f"  {c['verdict']:8s} {c['statement']}: held in {c['held']}/{c['runs']}"
             if c["counterexample"]:
@@ -251,6 +285,7 @@ def falsify_cmd(
         "(a Dask scheduler) | env (SHAPEVERIFY_SCHEDULER)",
     ),
     resume: bool = typer.Option(False, help="skip the seeds already in the results folder"),
+    batch: int = typer.Option(1, help="Dask: instances per task (for very short instances)"),
     n_min: int = typer.Option(None, help="smallest team (default: the scenario's count)"),
     n_max: int = typer.Option(None, help="largest team"),
     failed_min: int = typer.Option(None, help="fewest failed robots (default: as scenario)"),
@@ -263,8 +298,7 @@ def falsify_cmd(
     import json as _json
     import tomllib
 
-    from rich.progress import Progress
-
+    from .campaigns import CampaignProgress
     from .falsify import Ranges, campaign, runner_for, write_counterexamples
     from .scenario import resolve_scenario
 
@@ -284,25 +318,32 @@ def falsify_cmd(
             failed=(failed_min, failed_max) if failed_min is not None else None,
             t_final=t_final,
         )
-        runner = runner_for(scheduler, workers)
         out_dir.mkdir(parents=True, exist_ok=True)
         rows_file = out_dir / f"rows_{base['meta']['name']}_seed{seed}.jsonl"
-        with Progress(console=console, transient=True) as prog:
-            task = prog.add_task(f"falsify {base['meta']['name']}", total=instances)
+        with CampaignProgress(f"falsify {base['meta']['name']}", console) as prog:
+            runner = runner_for(scheduler, workers, batch, on_start=prog.note)
+            prog.note(f"running on {runner.describe()}; results stream to {rows_file}")
             rep = campaign(
                 base, instances, seed, ranges, runner, shrink,
-                progress=lambda k: prog.update(task, completed=k),
-                rows_file=rows_file, resume=resume,
+                progress=prog.update, rows_file=rows_file, resume=resume,
             )  # fmt: skip
     except ShapeverifyError as exc:
         _fail(exc)
+    except KeyboardInterrupt:
+        n = sum(1 for ln in rows_file.read_text().splitlines() if ln.strip())
+        console.print(
+            f"[yellow]interrupted:[/] {n} of {instances} instances are in {rows_file}; "
+            "run the same command with --resume to finish the rest"
+        )
+        raise typer.Exit(code=130) from None
     out_dir.mkdir(parents=True, exist_ok=True)
     write_counterexamples(rep, out_dir)
     pj = out_dir / f"falsify_{rep['scenario']}.json"
     pj.write_text(_json.dumps(rep, indent=1, default=str) + "\n")
     typer.echo(
         f"{rep['scenario']}: {rep['ran']} instances run ({rep['skipped']} refused), "
-        f"seeds {rep['seeds'][0]}..{rep['seeds'][1]}, {rep['seconds']:.0f} s"
+        f"seeds {rep['seeds'][0]}..{rep['seeds'][1]}, {rep['seconds']:.0f} s on "
+        f"{rep['runner']}" + (f" ({rep['resumed']} resumed from {rows_file})" if resume else "")
     )
     for p, n in rep["violations"].items():
         typer.echo(f"  {p:24s} violated in {n}/{rep['ran']}")
@@ -575,6 +616,63 @@ def plan_compare(
     for line in data["discussion"]:
         typer.echo(line)
     typer.echo(f"wrote {out_dir / 'planners.json'}, .md, .html")
+
+
+@plan_app.command("sweep")
+def plan_sweep(
+    families: str = typer.Option("grid,geometric,urban", help="roadmap families, comma-separated"),
+    sizes: str = typer.Option("12,14", help="roadmap sizes n, comma-separated"),
+    k: int = typer.Option(3, help="robots"),
+    count: int = typer.Option(10, help="seeded roadmaps per family and size"),
+    seed: int = typer.Option(0, help="first seed"),
+    pairs: int = typer.Option(None, help="|L1| (default: n)"),
+    time_limit: float = typer.Option(10.0, help="seconds per method and roadmap"),
+    full: bool = typer.Option(False, help="all heuristics (default: the quick set)"),
+    scheduler: str = typer.Option("pool", help="serial | pool | local (Dask) | tcp://… | env"),
+    workers: int = typer.Option(2, help="workers of pool / local"),
+    resume: bool = typer.Option(False, help="continue an interrupted sweep"),
+    out_dir: Path = typer.Option(Path("reports"), "-o", "--out-dir"),
+) -> None:
+    """Exact versus heuristics over many seeded random roadmaps → reports/planner_sweep.*"""
+    from planners.errors import PlannerError
+    from planners.sweep import sweep, write
+
+    from .campaigns import CampaignProgress, runner_for
+
+    rows_file = out_dir / "rows_planner_sweep.jsonl"
+    try:
+        fams = [f.strip() for f in families.split(",") if f.strip()]
+        try:
+            ns = [int(x) for x in sizes.split(",") if x.strip()]
+        except ValueError:
+            raise PlannerError(
+                f"--sizes must be integers separated by commas, got {sizes!r}"
+            ) from None
+        with CampaignProgress("plan sweep", console) as prog:
+            runner = runner_for(scheduler, workers, on_start=prog.note)
+            rep = sweep(
+                fams, ns, k, count, seed, pairs, time_limit, not full, runner,
+                rows_file=rows_file, resume=resume, progress=prog.update,
+            )  # fmt: skip
+    except (PlannerError, ShapeverifyError) as exc:
+        _fail(exc)
+    except KeyboardInterrupt:
+        console.print(
+            f"[yellow]interrupted:[/] finished roadmaps are in {rows_file}; "
+            "run the same command with --resume to finish the rest"
+        )
+        raise typer.Exit(code=130) from None
+    for e in rep["summary"]:
+        gaps = ", ".join(
+            f"{m} {100 * v['median_gap']:.1f} %"
+            for m, v in sorted(e.items())
+            if isinstance(v, dict)
+        )
+        typer.echo(
+            f"{e['family']:9s} n = {e['n']:3d}: proven {e['exact_proven']}/{e['roadmaps']}; "
+            f"median gaps: {gaps or '—'}"
+        )
+    typer.echo(f"wrote {', '.join(str(p) for p in write(rep, out_dir))} ({rep['runner']})")
 
 
 def main() -> None:

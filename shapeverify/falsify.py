@@ -21,8 +21,9 @@ as observations (with the same replay files), never as counterexamples.  A viola
 safety property becomes a counterexample: the instance is made explicit (positions written
 out), then shrunk — Hypothesis-style, greedily — to fewer robots and a shorter horizon
 while the same property still fails; it is stored with the SHA-256 of its trajectory, and
-``shapeverify replay FILE`` re-runs it and checks the hash bit for bit.  Runs go through
-:class:`Runner` (serial or a local process pool; a distributed backend plugs in later).
+``shapeverify replay FILE`` re-runs it and checks the hash bit for bit.  Instances run
+through :mod:`shapeverify.campaigns` (in-process, a local process pool or Dask), one task
+per seed, streamed to a results file that ``--resume`` continues.
 """
 
 from __future__ import annotations
@@ -32,16 +33,23 @@ import hashlib
 import json
 import math
 import time
-from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from . import __version__
+from .campaigns import (  # noqa: F401  (re-exported: the runners of every campaign)
+    DaskRunner,
+    ProcessPoolRunner,
+    Runner,
+    SerialRunner,
+    run_tasks,
+    runner_for,
+)
 from .errors import ScenarioError
 from .scenario import Scenario, scenario_from_dict
 from .simulate import SimResult, simulate
@@ -55,99 +63,6 @@ PROPERTIES = {
     "no_deadlock": "observation",
     "converges": "observation",
 }
-
-
-# --------------------------------------------------------------------------- runners
-
-
-class Runner(Protocol):
-    """Evaluates ``fn`` over ``items``, yielding results in order."""
-
-    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]: ...
-
-
-class SerialRunner:
-    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
-        return (fn(x) for x in items)
-
-
-@dataclass
-class ProcessPoolRunner:
-    """A local process pool of ``workers`` processes, started with ``spawn``: the c
-    backend uses OpenMP, whose threads do not survive a ``fork``."""
-
-    workers: int = 2
-
-    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
-        import multiprocessing as mp
-
-        ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=ctx, initializer=_one_thread
-        ) as ex:
-            yield from ex.map(fn, items, chunksize=1)
-
-
-@dataclass
-class DaskRunner:
-    """A ``dask.distributed`` backend: ``address`` of an existing scheduler
-    (``tcp://HOST:PORT``), or ``None`` for a :class:`LocalCluster` of ``workers``
-    single-threaded worker processes.  Tasks are retried up to ``retries`` times when a
-    worker dies; results come back in submission order."""
-
-    address: str | None = None
-    workers: int = 2
-    retries: int = 2
-
-    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
-        from dask.distributed import Client, LocalCluster
-
-        cluster = None
-        if self.address is None:
-            cluster = LocalCluster(
-                n_workers=self.workers, threads_per_worker=1, processes=True,
-                dashboard_address=None,
-            )  # fmt: skip
-            client = Client(cluster)
-        else:
-            client = Client(self.address)
-        try:
-            client.run(_one_thread)
-            futs = client.map(fn, list(items), pure=False, retries=self.retries)
-            for f in futs:
-                yield f.result()
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
-
-
-def runner_for(scheduler: str, workers: int) -> Runner:
-    """``serial``, ``pool`` (local processes), ``local`` (Dask LocalCluster) or a Dask
-    scheduler address; ``env`` reads SHAPEVERIFY_SCHEDULER (default ``pool``)."""
-    import os
-
-    if scheduler == "env":
-        scheduler = os.environ.get("SHAPEVERIFY_SCHEDULER", "pool")
-    if scheduler == "serial" or (workers <= 1 and scheduler == "pool"):
-        return SerialRunner()
-    if scheduler == "pool":
-        return ProcessPoolRunner(workers)
-    if scheduler == "local":
-        return DaskRunner(None, workers)
-    if scheduler.startswith(("tcp://", "tls://", "inproc://", "ws://")):
-        return DaskRunner(scheduler, workers)
-    raise ScenarioError(
-        f"unknown scheduler {scheduler!r}: use serial, pool, local, env or a Dask address "
-        "such as tcp://host:8786"
-    )
-
-
-def _one_thread() -> None:
-    """Workers are the parallelism: one OpenMP thread each (no oversubscription)."""
-    import os
-
-    os.environ["OMP_NUM_THREADS"] = "1"
 
 
 # --------------------------------------------------------------------------- instances
@@ -436,41 +351,29 @@ def campaign(
     ranges: Ranges | None = None,
     runner: Runner | None = None,
     do_shrink: bool = True,
-    progress: Callable[[int], None] | None = None,
+    progress: Callable[[int, int], None] | None = None,
     rows_file: Path | None = None,
     resume: bool = False,
 ) -> dict[str, Any]:
     """Run ``instances`` seeded instances; counts per property and shrunk counterexamples.
+    ``progress(done, total)`` is called as instances finish.
 
     ``rows_file``: every instance's result is appended to this JSON-lines file as soon as it
     arrives; with ``resume`` the seeds already there are not run again (a campaign killed
     half way loses only the instances in flight)."""
     ranges = ranges or Ranges()
-    runner = runner or SerialRunner()
     t0 = time.perf_counter()
-    done: dict[int, dict[str, Any]] = {}
-    if rows_file is not None and resume and rows_file.exists():
-        for ln in rows_file.read_text().splitlines():
-            if ln.strip():
-                r = json.loads(ln)
-                done[int(r["seed"])] = r
-    elif rows_file is not None and rows_file.exists():
-        rows_file.unlink()
-    todo = [s for s in range(seed0, seed0 + instances) if s not in done]
-    already = instances - len(todo)
-    sink = rows_file.open("a") if rows_file is not None else None
-    try:
-        for k, row in enumerate(runner.map(_run_seed, [(base, s, ranges) for s in todo])):
-            done[int(row["seed"])] = row
-            if sink is not None:
-                sink.write(json.dumps(row, default=str) + "\n")
-                sink.flush()
-            if progress:
-                progress(already + k + 1)
-    finally:
-        if sink is not None:
-            sink.close()
-    rows = [done[s] for s in range(seed0, seed0 + instances)]
+    seeds = range(seed0, seed0 + instances)
+    done, already = run_tasks(
+        _run_seed,
+        [(s, (base, s, ranges)) for s in seeds],
+        runner,
+        key="seed",
+        rows_file=rows_file,
+        resume=resume,
+        progress=progress,
+    )
+    rows = [done[s] for s in seeds]
     ran = [r for r in rows if "skipped" not in r]
     counts = {
         p: sum(1 for r in ran if any(v["property"] == p for v in r["violations"]))
@@ -509,6 +412,7 @@ def campaign(
         "held": {p: len(ran) - counts[p] for p in PROPERTIES},
         "counterexamples": cex,
         "seconds": round(time.perf_counter() - t0, 2),
+        "runner": (runner or SerialRunner()).describe(),
         "resumed": already,
         "instance_seconds_median": float(np.median([r["seconds"] for r in rows])) if rows else 0.0,
         "rows": rows,

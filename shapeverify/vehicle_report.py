@@ -28,7 +28,9 @@ def summarise(res: SimResult, radius: float) -> dict[str, Any]:
     """The comparison row of one run."""
     veh = res.settings.get("vehicle", {"model": "point"})
     lengths = res.path_lengths()
-    moving = lengths[np.array([i not in res.settings.get("failed", []) for i in range(len(lengths))])]
+    moving = lengths[
+        np.array([i not in res.settings.get("failed", []) for i in range(len(lengths))])
+    ]
     contact = next((e for e in res.events if e["kind"] in ("contact", "non-finite state")), None)
     return {
         "scenario": res.scenario,
@@ -96,12 +98,12 @@ def markdown(rep: dict[str, Any]) -> str:
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rep["runs"]:
-        sat = (
-            f"{r['saturated']}/{r['commands']}" if r["commands"] is not None else "—"
+        sat = f"{r['saturated']}/{r['commands']}" if r["commands"] is not None else "—"
+        contact = (
+            f"t = {r['contact']['t']:.4g}, robots {r['contact']['robots']}"
+            if r["contact"]
+            else "none"
         )
-        contact = f"t = {r['contact']['t']:.4g}, robots {r['contact']['robots']}" if r[
-            "contact"
-        ] else "none"
         lines.append(
             f"| {r['scenario']} | {r['vehicle']} | {_f(r['converged_at'])} "
             f"| {r['min_separation']:.4g} | {contact} "

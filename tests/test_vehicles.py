@@ -43,7 +43,9 @@ def test_transform_and_inverse_round_trip() -> None:
 
     from shapeverify.vehicles import ELL, TH
 
-    prod = (offset_matrix() * offset_inverse()).subs({TH: sp.Rational(7, 5), ELL: sp.Rational(1, 3)})
+    prod = (offset_matrix() * offset_inverse()).subs(
+        {TH: sp.Rational(7, 5), ELL: sp.Rational(1, 3)}
+    )
     assert sp.simplify(prod - sp.eye(2)) == sp.zeros(2, 2)
 
 
@@ -73,7 +75,7 @@ def _uni_dict(**veh: object) -> dict:
 
 
 def test_bad_vehicle_settings_are_refused_with_the_fix() -> None:
-    with pytest.raises(ScenarioError, match="set robots.radius = 0.5"):
+    with pytest.raises(ScenarioError, match=r"set robots\.radius = 0\.5"):
         scenario_from_dict(_uni_dict(offset=0.35))
     with pytest.raises(ScenarioError, match="determinant l"):
         d = _uni_dict(offset=0.0)
@@ -85,7 +87,7 @@ def test_bad_vehicle_settings_are_refused_with_the_fix() -> None:
         scenario_from_dict(d)
     with pytest.raises(ScenarioError, match="v_max must be positive"):
         scenario_from_dict(_uni_dict(v_max=0))
-    with pytest.raises(ScenarioError, match="4 robots|robots.count = 4"):
+    with pytest.raises(ScenarioError, match=r"robots\.count = 4"):
         d = _uni_dict(heading=[0.0, 1.0])
         del d["vehicle"]["heading_seed"]
         scenario_from_dict(d)

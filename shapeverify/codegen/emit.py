@@ -98,12 +98,8 @@ def unicycle_cases(sc: Scenario, seed: int, n: int = 48) -> list[dict[str, Any]]
     rows = [(0.0, 0.0, 0.0), (0.0, vm, 0.0), (MATH_PI / 2, 0.0, vm), (-MATH_PI, -vm, 0.0)]
     for _ in range(n - len(rows)):
         scale = 3.0 * max(vm, wm * l)
-        rows.append(
-            (
-                float(rng.uniform(-MATH_PI, MATH_PI)),
-                *(float(x) for x in rng.uniform(-scale, scale, 2)),
-            )
-        )
+        ux, uy = (float(x) for x in rng.uniform(-scale, scale, 2))
+        rows.append((float(rng.uniform(-MATH_PI, MATH_PI)), ux, uy))
     out = []
     for th, ux, uy in rows:
         v, w, a = (float(x) for x in f(th, ux, uy, l, vm, wm))

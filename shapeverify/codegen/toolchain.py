@@ -106,7 +106,7 @@ def unicycle_roundtrip(g: Generated, *, sanitize: bool = False) -> dict[str, Any
     lines = [ln.split() for ln in _run([str(exe)], g.out_dir).stdout.splitlines()]
     worst, bad = 0.0, []
     for k, (case, tok) in enumerate(zip(g.unicycle, lines, strict=True)):
-        th, ux, uy, l, _, _ = case["in"]
+        _, ux, uy, l, _, _ = case["in"]
         rv, rw, alpha = case["out"]
         rc, v, w = int(tok[1]), float.fromhex(tok[2]), float.fromhex(tok[3])
         if g.precision == "double":

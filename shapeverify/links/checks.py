@@ -26,11 +26,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..campaigns import Runner, SerialRunner, run_tasks
 from ..engine.verdict import Verdict
 from .mission import Mission, MissionResult, run_mission
 
@@ -145,27 +148,54 @@ def applicable(m: Mission) -> list[str]:
     return names
 
 
-def check_mission(m: Mission, runs: int = 50, seed0: int | None = None) -> dict[str, Any]:
-    """Run the mission with seeds seed0, seed0+1, … and evaluate every applicable check."""
+def _mission_task(args: tuple[Mission, int, list[str]]) -> dict[str, Any]:
+    """One seeded run of a mission and its checks (a campaign task)."""
+    m, seed, names = args
+    t0 = time.perf_counter()
+    res = run_mission(m, seed)
+    return {
+        "seed": seed,
+        "results": {n: CHECKS[n][1](res) for n in names},
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+def check_mission(
+    m: Mission,
+    runs: int = 50,
+    seed0: int | None = None,
+    runner: Runner | None = None,
+    rows_file: Path | None = None,
+    resume: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, Any]:
+    """Run the mission with seeds seed0, seed0+1, … and evaluate every applicable check.
+
+    The runs are a campaign (:mod:`shapeverify.campaigns`): in-process by default, or on a
+    process pool or Dask via ``runner``; rows stream to ``rows_file`` and ``resume`` skips
+    the seeds already there.  The verdicts do not depend on the runner."""
     seed0 = m.mission.seed if seed0 is None else seed0
     names = applicable(m)
-    held = dict.fromkeys(names, 0)
-    first: dict[str, dict[str, Any] | None] = dict.fromkeys(names)
     t0 = time.perf_counter()
-    for k in range(runs):
-        res = run_mission(m, seed0 + k)
-        for n in names:
-            cx = CHECKS[n][1](res)
-            if cx is None:
-                held[n] += 1
-            elif first[n] is None:
-                first[n] = {"seed": seed0 + k, **cx}
+    seeds = list(range(seed0, seed0 + runs))
+    rows, resumed = run_tasks(
+        _mission_task,
+        [(s, (m, s, names)) for s in seeds],
+        runner,
+        key="seed",
+        rows_file=rows_file,
+        resume=resume,
+        progress=progress,
+    )
     out = []
     for n in names:
-        ok = held[n] == runs
+        bad = [(s, rows[s]["results"].get(n)) for s in seeds if rows[s]["results"].get(n)]
+        held = runs - len(bad)
+        first = {"seed": bad[0][0], **bad[0][1]} if bad else None
+        ok = held == runs
         out.append(
             CheckResult(
-                n, CHECKS[n][0], Verdict.UNKNOWN if ok else Verdict.REFUTED, runs, held[n], first[n]
+                n, CHECKS[n][0], Verdict.UNKNOWN if ok else Verdict.REFUTED, runs, held, first
             )
         )
     return {
@@ -173,5 +203,7 @@ def check_mission(m: Mission, runs: int = 50, seed0: int | None = None) -> dict[
         "runs": runs,
         "seeds": [seed0, seed0 + runs - 1],
         "seconds": round(time.perf_counter() - t0, 2),
+        "runner": (runner or SerialRunner()).describe(),
+        "resumed": resumed,
         "checks": [c.to_json() for c in out],
     }

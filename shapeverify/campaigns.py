@@ -1,0 +1,364 @@
+"""One runner interface for every campaign: falsification, mission checks, planner sweeps.
+
+A campaign is a list of keyed tasks, each a picklable call ``fn(payload) -> row`` (a
+JSON-ready dict).  :func:`run_tasks` hands them to a runner and streams each row to a
+JSON-lines file as soon as it arrives, so that a campaign killed half way resumes
+(``resume=True``) without redoing finished tasks; rows come back in completion order and
+are returned by key, so the result does not depend on the runner or on the number of
+workers (every task is seeded by its key).
+
+Runners (:func:`runner_for`): ``serial`` (in-process), ``pool`` (local processes started
+with ``spawn``), ``local`` (a Dask ``LocalCluster`` of single-threaded workers) or the
+address of a Dask scheduler (``tcp://HOST:PORT``); ``env`` reads
+``SHAPEVERIFY_SCHEDULER``.  On Dask a task whose worker dies is retried ``retries`` times;
+``batch`` tasks can be grouped into one Dask task when tasks are short (Dask's per-task
+overhead is about 2 ms here: ``benchmarks/bench_campaign.py``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+from .errors import ShapeverifyError
+
+
+class CampaignError(ShapeverifyError):
+    """A campaign that cannot run as asked (bad scheduler, unreadable results file)."""
+
+
+class Runner(Protocol):
+    """Runs ``fn`` on every item; yields ``(index, result)`` as results arrive."""
+
+    def imap(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]: ...
+
+    def describe(self) -> str: ...
+
+
+def _ordered(runner: Runner, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
+    """Results in submission order (for callers that want a plain map)."""
+    items = list(items)
+    got: dict[int, Any] = {}
+    nxt = 0
+    for i, r in runner.imap(fn, items):
+        got[i] = r
+        while nxt in got:
+            yield got.pop(nxt)
+            nxt += 1
+
+
+class SerialRunner:
+    """In-process, one task after the other."""
+
+    def imap(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        for i, x in enumerate(items):
+            yield i, fn(x)
+
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
+        return _ordered(self, fn, items)
+
+    def describe(self) -> str:
+        return "in-process (serial)"
+
+
+def one_thread() -> None:
+    """Workers are the parallelism: one OpenMP thread each (no oversubscription)."""
+    os.environ["OMP_NUM_THREADS"] = "1"
+
+
+@dataclass
+class ProcessPoolRunner:
+    """A local process pool of ``workers`` processes, started with ``spawn``: the c
+    backend uses OpenMP, whose threads do not survive a ``fork``."""
+
+    workers: int = 2
+
+    def imap(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        import multiprocessing as mp
+
+        ctx = mp.get_context("spawn")
+        with ProcessPoolExecutor(
+            max_workers=self.workers, mp_context=ctx, initializer=one_thread
+        ) as ex:
+            futs = {ex.submit(fn, x): i for i, x in enumerate(items)}
+            try:
+                for f in as_completed(futs):
+                    yield futs[f], f.result()
+            except BaseException:
+                for f in futs:
+                    f.cancel()
+                raise
+
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
+        return _ordered(self, fn, items)
+
+    def describe(self) -> str:
+        return f"local process pool ({self.workers} workers)"
+
+
+@dataclass
+class _Batch:
+    fn: Callable[[Any], Any]
+
+    def __call__(self, chunk: list[Any]) -> list[Any]:
+        return [self.fn(x) for x in chunk]
+
+
+@dataclass
+class DaskRunner:
+    """A ``dask.distributed`` backend: ``address`` of an existing scheduler
+    (``tcp://HOST:PORT``), or ``None`` for a :class:`LocalCluster` of ``workers``
+    single-threaded worker processes (with its dashboard on a free port when bokeh is
+    installed).  Tasks are retried up to ``retries`` times when a worker dies; ``batch``
+    items go into one Dask task."""
+
+    address: str | None = None
+    workers: int = 2
+    retries: int = 2
+    batch: int = 1
+    #: called once with the dashboard address (or a note that there is none)
+    on_start: Callable[[str], None] | None = None
+    dashboard: str | None = field(default=None, init=False)
+
+    def _client(self) -> tuple[Any, Any]:
+        from dask.distributed import Client, LocalCluster
+
+        if self.address is not None:
+            try:
+                client = Client(self.address, timeout=10)
+            except OSError as exc:
+                raise CampaignError(
+                    f"cannot reach the Dask scheduler at {self.address}: {exc}; start one "
+                    "with `dask scheduler` and workers with `dask worker ADDRESS --nthreads 1`"
+                ) from exc
+            return client, None
+        import importlib.util
+
+        dash = ":0" if importlib.util.find_spec("bokeh") is not None else None
+        cluster = LocalCluster(
+            n_workers=self.workers, threads_per_worker=1, processes=True, dashboard_address=dash
+        )
+        return Client(cluster), cluster
+
+    def imap(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        from dask.distributed import as_completed as dask_completed
+
+        client, cluster = self._client()
+        try:
+            link = getattr(client, "dashboard_link", None)
+            self.dashboard = link if link and (cluster is None or cluster.dashboard_link) else None
+            if self.on_start is not None:
+                self.on_start(
+                    f"Dask dashboard: {self.dashboard}"
+                    if self.dashboard
+                    else "Dask: no dashboard (install bokeh >= 3.1 for one)"
+                )
+            client.run(one_thread)
+            b = max(1, int(self.batch))
+            chunks = [list(range(k, min(k + b, len(items)))) for k in range(0, len(items), b)]
+            call = _Batch(fn)
+            futs = {
+                client.submit(call, [items[i] for i in ch], pure=False, retries=self.retries): ch
+                for ch in chunks
+            }
+            for f in dask_completed(list(futs)):
+                yield from zip(futs[f], f.result(), strict=True)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
+        return _ordered(self, fn, items)
+
+    def describe(self) -> str:
+        where = self.address or f"LocalCluster ({self.workers} single-threaded workers)"
+        return f"Dask {where}" + (f", batches of {self.batch}" if self.batch > 1 else "")
+
+
+def runner_for(
+    scheduler: str,
+    workers: int,
+    batch: int = 1,
+    on_start: Callable[[str], None] | None = None,
+) -> Runner:
+    """``serial``, ``pool`` (local processes), ``local`` (Dask LocalCluster) or a Dask
+    scheduler address; ``env`` reads SHAPEVERIFY_SCHEDULER (default ``pool``)."""
+    if scheduler == "env":
+        scheduler = os.environ.get("SHAPEVERIFY_SCHEDULER", "pool")
+    if workers < 1:
+        raise CampaignError(f"--workers must be ≥ 1, got {workers}")
+    if batch < 1:
+        raise CampaignError(f"--batch must be ≥ 1, got {batch}")
+    if scheduler == "serial" or (workers <= 1 and scheduler == "pool"):
+        return SerialRunner()
+    if scheduler == "pool":
+        return ProcessPoolRunner(workers)
+    if scheduler == "local":
+        return DaskRunner(None, workers, batch=batch, on_start=on_start)
+    if scheduler.startswith(("tcp://", "tls://", "inproc://", "ws://")):
+        return DaskRunner(scheduler, workers, batch=batch, on_start=on_start)
+    raise CampaignError(
+        f"unknown scheduler {scheduler!r}: use serial, pool, local, env or a Dask address "
+        "such as tcp://host:8786"
+    )
+
+
+# --------------------------------------------------------------------------- results
+
+
+def read_rows(path: Path, key: str) -> dict[Any, dict[str, Any]]:
+    """The rows of a results file by key.  A last line without its newline (a write cut
+    short by a kill) is dropped and the file truncated to its complete lines; a bad
+    complete line is an error."""
+    if not path.exists():
+        return {}
+    text = path.read_text()
+    whole, _, tail = text.rpartition("\n")
+    if tail:  # the final write did not finish
+        path.write_text(whole + "\n" if whole else "")
+    rows: dict[Any, dict[str, Any]] = {}
+    for n, ln in enumerate(whole.split("\n") if whole else []):
+        if not ln.strip():
+            continue
+        try:
+            r = json.loads(ln)
+        except json.JSONDecodeError as exc:
+            raise CampaignError(
+                f"{path}:{n + 1}: not a JSON row ({exc}); remove the line or run without "
+                "--resume to start over"
+            ) from exc
+        if not isinstance(r, dict) or key not in r:
+            raise CampaignError(f"{path}:{n + 1}: row without {key!r}; is this the right file?")
+        rows[_hashable(r[key])] = r
+    return rows
+
+
+def _hashable(k: Any) -> Any:
+    return tuple(_hashable(x) for x in k) if isinstance(k, list) else k
+
+
+def run_tasks(
+    fn: Callable[[Any], dict[str, Any]],
+    tasks: Sequence[tuple[Any, Any]],
+    runner: Runner | None = None,
+    *,
+    key: str = "key",
+    rows_file: Path | None = None,
+    resume: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[dict[Any, dict[str, Any]], int]:
+    """Run ``fn(payload)`` for every ``(key, payload)`` of ``tasks``; every row must carry
+    its key under ``key``.  Returns the rows by key and how many came from ``rows_file``
+    (``resume``); ``progress(done, total)`` is called as rows arrive."""
+    runner = runner or SerialRunner()
+    keys = [_hashable(k) for k, _ in tasks]
+    if len(set(keys)) != len(keys):
+        raise CampaignError("campaign tasks need distinct keys")
+    done: dict[Any, dict[str, Any]] = {}
+    if rows_file is not None:
+        rows_file.parent.mkdir(parents=True, exist_ok=True)
+        if resume:
+            wanted = set(keys)
+            done = {k: r for k, r in read_rows(rows_file, key).items() if k in wanted}
+        elif rows_file.exists():
+            rows_file.unlink()
+    todo = [(k, p) for (k, p), hk in zip(tasks, keys, strict=True) if hk not in done]
+    already = len(tasks) - len(todo)
+    if progress:
+        progress(already, len(tasks))
+    sink = rows_file.open("a") if rows_file is not None else None
+    try:
+        for n, (i, row) in enumerate(runner.imap(fn, [p for _, p in todo])):
+            hk = _hashable(todo[i][0])
+            if _hashable(row.get(key)) != hk:
+                raise CampaignError(f"task {todo[i][0]!r} returned a row keyed {row.get(key)!r}")
+            done[hk] = row
+            if sink is not None:
+                sink.write(json.dumps(row, default=str) + "\n")
+                sink.flush()
+            if progress:
+                progress(already + n + 1, len(tasks))
+    finally:
+        if sink is not None:
+            sink.close()
+    return {k: done[k] for k in keys}, already
+
+
+# --------------------------------------------------------------------------- progress
+
+
+class CampaignProgress:
+    """A rich progress bar with throughput (tasks/s over the run so far, resumed tasks
+    excluded) and an estimate of the time left; use as a context manager and pass
+    :meth:`update` as ``progress``."""
+
+    def __init__(self, label: str, console: Any = None) -> None:
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+
+        self.prog = Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[rate]}"),
+            TimeElapsedColumn(),
+            TextColumn("left"),
+            TimeRemainingColumn(),
+            console=console,
+            transient=True,
+        )
+        self.label = label
+        self.task: Any = None
+        self.t0 = time.perf_counter()
+        self.start_done: int | None = None
+        self.last = (0, 0)
+
+    def __enter__(self) -> CampaignProgress:
+        self.prog.__enter__()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.prog.__exit__(*exc)  # type: ignore[arg-type]
+
+    def rate(self) -> float:
+        done, _ = self.last
+        if self.start_done is None:
+            return 0.0
+        return (done - self.start_done) / max(time.perf_counter() - self.t0, 1e-9)
+
+    def update(self, done: int, total: int) -> None:
+        if self.task is None:
+            self.task = self.prog.add_task(self.label, total=total, completed=done, rate="")
+            self.start_done, self.t0 = done, time.perf_counter()
+        self.last = (done, total)
+        self.prog.update(self.task, completed=done, rate=f"{self.rate():.2f}/s")
+
+    def note(self, text: str) -> None:
+        self.prog.console.print(text, highlight=False)
+
+
+__all__ = [
+    "CampaignError",
+    "CampaignProgress",
+    "DaskRunner",
+    "ProcessPoolRunner",
+    "Runner",
+    "SerialRunner",
+    "one_thread",
+    "read_rows",
+    "run_tasks",
+    "runner_for",
+]
