@@ -20,6 +20,7 @@ import sympy as sp
 
 from shapeverify.engine import Claim, Domain, Identity
 from shapeverify.engine.certified import RegionSign, bracket_min
+from shapeverify.engine.packing import Packing
 from shapeverify.navigation import grad, phi_of
 
 from .common import R0, SPEC_S, S, s0
@@ -145,4 +146,227 @@ def claims() -> list[Claim]:
                 f"{lo - R:.4f}.",
             )
         )
+    # Prop. 5.3.3 on a neighbourhood of ∂S
+    out.extend(hessian_near_boundary())
+    # Eq. (4.11)'s boundary and Assumption 2
+    out.append(hat_boundary_assumption_2())
+    # Assumption 1: N < N_max by the circle packing of Sec. 5.2.1's footnote
+    for lobes, name, n, d, sec, lit in ASSUMPTION_1:
+        out.append(assumption_1(lobes, name, n, d, sec, lit))
+    # Assumption 3: no narrow corridors (Secs. 4.2.1 and 5.2.1)
+    for lobes, name, rng, frac, sec in ASSUMPTION_3:
+        out.append(assumption_3(lobes, name, rng, frac, sec))
     return out
+
+
+#: (lobes, scenario, N, circle radius, section, literal): Ch. 4 packs the robots' disks
+#: (radius r); the footnote of Sec. 5.2.1 packs circles of radius d = δ as printed, and the
+#: robots' separation δ means circles of radius δ/2 (corrected)
+ASSUMPTION_1: tuple[tuple[int, str, int, sp.Expr, str, bool], ...] = (
+    (5, "fig4_8", 20, sp.Integer(2), "Sec. 4.2.1", True),
+    (6, "fig4_9", 40, sp.Integer(1), "Sec. 4.2.1", True),
+    (4, "fig4_10", 30, sp.Integer(2), "Sec. 4.2.1", True),
+    (5, "fig5_3_i-iv", 40, sp.Integer(2), "Sec. 5.2.1", True),
+    (5, "fig5_3_i-iv", 40, sp.Integer(1), "Sec. 5.2.1", False),
+)
+
+
+def assumption_1(c0: int, scen: str, n: int, d: sp.Expr, sec: str, literal: bool) -> Packing:
+    """Assumption 1 (N < N_max) for a star scenario as the packing of N + 1 circles."""
+    t = sp.Symbol("t", real=True)
+    r = 20 + sp.cos(c0 * t)
+    ch5 = sec.startswith("Sec. 5")
+    ident = f"{sec[5:]}/assumption-1/{scen.split('_i')[0]}"
+    if ch5:
+        ident += "" if literal else "/corrected"
+    what = (
+        "circles of radius d = δ = 2 (as printed in the footnote)"
+        if ch5 and literal
+        else "circles of radius δ/2 = 1 (centres δ apart)"
+        if ch5
+        else f"the robots' disks (radius r = {d})"
+    )
+    return Packing(
+        id=ident,
+        curve=(r * sp.cos(t), r * sp.sin(t)),
+        var=t,
+        radius=d,
+        count=n + 1,
+        title=f"Assumption 1, N = {n} < N_max: {n + 1} disjoint {what} centred on the "
+        f"{c0}-lobe star ({scen})",
+        provenance=f"{sec}, Assumption 1; N_max by the circle packing of the footnote of "
+        "Sec. 5.2.1",
+        assumptions=("the star r = 20 + cos(c0 θ) (a0 = 20, b0 = 1, d0 = π/2)",),
+        literal=literal,
+        erratum_of=None if literal else f"{sec[5:]}/assumption-1/{scen.split('_i')[0]}",
+        note=(
+            "N_max is the footnote's greedy count from θ = 0; the certificate is its centres "
+            "(pairwise > 2d apart, re-checked in Arb), the bound ⌊L/2d⌋ holds for any packing."
+        ),
+    )
+
+
+#: (lobes, scenarios, range, k in π ρ0 / k, section): Ch. 4 uses R and π ρ0/3, Ch. 5 δ and π ρ0/2
+ASSUMPTION_3: tuple[tuple[int, str, int, int, str], ...] = (
+    (5, "fig4_8, fig4_14", 6, 3, "Sec. 4.2.1"),
+    (6, "fig4_9", 3, 3, "Sec. 4.2.1"),
+    (4, "fig4_10", 6, 3, "Sec. 4.2.1"),
+    (5, "fig5_3_i-iv (delta = 2)", 2, 2, "Sec. 5.2.1"),
+)
+
+
+def assumption_3(c0: int, scen: str, R: int, frac: int, sec: str) -> RegionSign:
+    """Assumption 3 as a certified sufficient condition over pairs of boundary points.
+
+    Points q(θ0), q(θ0 + D) of the star r = 20 + cos(c0 θ).  The shorter arc between them is
+    at most S·w, with S = √(441 + c0²) ≥ ‖q′(θ)‖ = √(r² + r′²) and w = π − ||D| − π| the
+    wrapped angle (|D| ≤ 2π on the box).  The pair is constrained by the assumption only if
+    that arc is ≥ π ρ0 / k, ρ0 = (r² + r′²)^{3/2} / |r² + 2r′² − r r″| at θ0.  So
+    max(‖q0 − q‖² − R², π (r² + r′²)^{3/2} − k S w |r² + 2r′² − r r″|) > 0 everywhere
+    implies the assumption (the first term: far enough; the second: not constrained).
+    """
+    t0, D = sp.Symbol("theta0", real=True), sp.Symbol("D", real=True)
+    th, num, den = curvature_parts(c0)
+    num0, den0 = num.subs(th, t0), den.subs(th, t0)
+    ra, rb = 20 + sp.cos(c0 * t0), 20 + sp.cos(c0 * (t0 + D))
+    chord2 = ra**2 + rb**2 - 2 * ra * rb * sp.cos(D)
+    S = sp.sqrt(441 + c0**2)
+    w = sp.pi - sp.Abs(sp.Abs(D) - sp.pi)
+    A = chord2 - R**2
+    B = sp.pi * den0 ** sp.Rational(3, 2) - frac * S * w * sp.Abs(num0)
+    expr = sp.Max(A, B)
+    label = "R" if sec.startswith("Sec. 4") else "δ"
+    return RegionSign(
+        id=f"{sec[5:]}/assumption-3/star{c0}" + ("" if frac == 3 else "/delta"),
+        expr=expr,
+        rel=">0",
+        variables=(t0, D),
+        box=((-4, 4), (-4, 4)),
+        title=f"Assumption 3 (no narrow corridors), {label} = {R}, π ρ0/{frac}: the "
+        f"{c0}-lobe star ({scen})",
+        provenance=f"{sec}, Assumption 3",
+        assumptions=(
+            "the star r = 20 + cos(c0 θ) about its centre (a0 = 20, b0 = 1, d0 = π/2)",
+            f"{label} = {R} as in the scenario files",
+        ),
+        note=(
+            "Certified sufficient condition: every pair of boundary points whose shorter arc "
+            f"may reach π ρ0/{frac} (bounded above by √(441 + c0²)·wrapped angle) is more than "
+            f"{label} apart. The bound on the arc is crude, so a failure here would be UNKNOWN, "
+            "not a refutation."
+        ),
+    )
+
+
+def hessian_near_boundary() -> list[Claim]:
+    """Prop. 5.3.3 off ∂S, for two robots on the seed's star with f = s² and g of Eq. (5.5).
+
+    * As a neighbourhood statement the printed condition fails: with both robots 0.5 inside
+      ∂S (and ‖q_12‖ ≈ 3 < Δ) the Hessian of P = f(q_1) + f(q_2) + g_12 has a negative
+      eigenvalue — the tangential curvature 2 s tᵀH_s t of f = s² is negative inside for
+      s < 0, and g_12 is blind to a common translation.  (With Eq. (5.4) it fails on ∂S
+      already: 5.3.3/hessian-P-on-boundary/5.4.)
+    * What holds, and is what stability of ∂S needs: the curvature of f across ∂S,
+      nᵀH_f n = 2‖∇s‖² + 2 s nᵀH_s n (n = ∇s/‖∇s‖), is positive on the tube |s| ≤ 1/2 —
+      certified below (multiplied by ‖∇s‖²).  With g_12 convex (Eq. (5.5),
+      5.2.2/convex/5.5) the normal block of H_P is that positive diagonal plus a PSD
+      matrix, hence positive definite on the tube (a linear-algebra step, not
+      machine-checked).  The star's γ uses atan2; its derivatives are rational in (x, y)
+      and the angle enters only through 2π-periodic functions, so atan2(y, x) is replaced
+      by the parameter θ of the tube point ((20 + cos 5θ + σ)(cos θ, sin θ), γ = σ there).
+    """
+    from shapeverify import boundaries as bd
+    from shapeverify.controllers import DELTA, potential
+    from shapeverify.engine import PSD, Domain
+
+    x1, y1, x2, y2 = sp.symbols("x_1 y_1 x_2 y_2", real=True)
+    gam = bd.star().gamma
+    r12 = sp.sqrt((x1 - x2) ** 2 + (y1 - y2) ** 2)
+    P = (
+        gam.subs({bd.X: x1, bd.Y: y1}, simultaneous=True) ** 2
+        + gam.subs({bd.X: x2, bd.Y: y2}, simultaneous=True) ** 2
+        + potential("5.5", 4, r12).subs(DELTA, 10)
+    )
+    at = {x1: sp.Rational(41, 2), y1: 0, x2: 20, y2: 3}
+    HP = sp.hessian(P, (x1, y1, x2, y2)).subs(at)
+    out: list[Claim] = [
+        PSD(
+            id="5.3.3/hessian-P-near-boundary/5.5",
+            matrix=HP.applyfunc(sp.nsimplify),
+            title="Hessian of P = f(q_1) + f(q_2) + g_12 (Eq. (5.5), k = 4, Δ = 10) is PSD near "
+            "∂S: robots at (41/2, 0) and (20, 3), both about 0.5 inside the seed's star",
+            provenance="Prop. 5.3.3 read on a neighbourhood of ∂S (the proof shows PSD on ∂S only)",
+            domain=Domain(description="the fixed configuration q_1 = (41/2, 0), q_2 = (20, 3)"),
+            note="Inside S, s < 0 turns the tangential curvature 2 s tᵀH_s t of f negative; g_12 "
+            "does not see a common translation, so nothing compensates.",
+        )
+    ]
+    th, sg = sp.Symbol("theta", real=True), sp.Symbol("sigma", real=True)
+    X, Y = bd.X, bd.Y
+    gx, gy = sp.diff(gam, X), sp.diff(gam, Y)
+    hess = sp.hessian(gam, (X, Y))
+    grad2 = gx**2 + gy**2
+    quad = (sp.Matrix([[gx, gy]]) * hess * sp.Matrix([gx, gy]))[0, 0]
+    rho = 20 + sp.cos(5 * th) + sg
+    pt = {X: rho * sp.cos(th), Y: rho * sp.sin(th)}
+    E = 2 * grad2**2 + 2 * sg * quad
+    E = E.subs(sp.atan2(Y, X), th).subs(pt, simultaneous=True)
+    out.append(
+        RegionSign(
+            id="5.3.3/normal-curvature-tube/star5",
+            expr=E,
+            rel=">0",
+            variables=(th, sg),
+            box=((-4, 4), (sp.Rational(-1, 2), sp.Rational(1, 2))),
+            title="across ∂S, ‖∇s‖² nᵀH_f n = 2‖∇s‖⁴ + 2 s ∇sᵀH_s∇s > 0 on the tube |s| ≤ 1/2 "
+            "of the seed's star (f = s², corrected H_φ^II factor 2)",
+            provenance="Prop. 5.3.3, Eq. (5.9), restricted to the directions normal to ∂S",
+            literal=False,
+            erratum_of="5.3.3/hessian-P-near-boundary/5.5",
+            assumptions=(
+                "the seed's star a0 = 20, b0 = 1, c0 = 5, d0 = π/2; the tube point "
+                "(20 + cos 5θ + σ)(cos θ, sin θ), where s = σ",
+            ),
+            note="With g_12 convex (Eq. (5.5)), the normal block of H_P is this positive "
+            "diagonal plus a PSD matrix: positive definite on the tube.",
+        )
+    )
+    return out
+
+
+def hat_boundary_assumption_2() -> RegionSign:
+    """Sec. 4.5 asks ∂Ŝ of Eq. (4.11) to satisfy the assumptions of Sec. 4.2; Assumption 2
+    (|ρ_min| > R) fails for the seed's a = 50, b = 0.8, c = 21, d = 12 with fig4_14's
+    failed robot (radius 2 at (0, 23.5)) and R = 6.
+
+    The curvature of the level set γ̂ = 0 is |γ̂_x²γ̂_yy − 2γ̂_xγ̂_yγ̂_xy + γ̂_y²γ̂_xx| /
+    ‖∇γ̂‖³; the claim R·|…| − ‖∇γ̂‖³ < 0 is stated on the thin tube |γ̂| ≤ 1/10 about ∂Ŝ in
+    the box where ∂Ŝ leaves the star for the failed robot.  s is written without atan2:
+    sin(5θ + π/2) = cos 5θ = (x⁵ − 10x³y² + 5xy⁴)/r⁵.
+    """
+    x, y = sp.symbols("x y", real=True)
+    r = sp.sqrt(x**2 + y**2)
+    s = r - (x**5 - 10 * x**3 * y**2 + 5 * x * y**4) / r**5  # s0 = a0 = 20
+    bi = sp.sqrt(x**2 + (y - sp.Rational(47, 2)) ** 2) - 2
+    gh = 50 / (s - sp.Rational(4, 5) * 20) + 21 / bi - 12
+    gx, gy = sp.diff(gh, x), sp.diff(gh, y)
+    num = gx**2 * sp.diff(gh, y, 2) - 2 * gx * gy * sp.diff(gx, y) + gy**2 * sp.diff(gh, x, 2)
+    den = (gx**2 + gy**2) ** sp.Rational(3, 2)
+    R = 6
+    return RegionSign(
+        id="4.5/hat-boundary/assumption-2",
+        expr=R * sp.Abs(num) - den,
+        rel="<0",
+        variables=(x, y),
+        box=((sp.Rational(-13, 2), -6), (sp.Rational(203, 10), sp.Rational(208, 10))),
+        constraints=(sp.Rational(1, 100) - gh**2, s - 17, bi - sp.Rational(1, 2)),
+        title="∂Ŝ of Eq. (4.11) satisfies Assumption 2, |ρ_min| > R = 6 (a = 50, b = 0.8, "
+        "c = 21, d = 12, failed robot at (0, 23.5)): on the tube |γ̂| ≤ 1/10 where ∂Ŝ leaves "
+        "the star for the failed robot (the box [−6.5, −6] × [20.3, 20.8])",
+        provenance="Sec. 4.5 ('∂Ŝ satisfies the assumptions outlined in Section 4.2'), "
+        "Fig. 4.12(c), scenario fig4_14",
+        assumptions=("R = 6, the influence range of fig4_14",),
+        note="A contour estimate (1201² grid) puts ρ_min of ∂Ŝ at about 3.74, at "
+        "(−6.25, 20.55): the neck between the star and the failed robot bends more sharply "
+        "than R allows; R < 3.7 would be needed.",
+    )

@@ -122,6 +122,8 @@ class DaskRunner:
     workers: int = 2
     retries: int = 2
     batch: int = 1
+    #: seconds to wait for a scheduler given by address
+    connect_timeout: float = 10.0
     #: called once with the dashboard address (or a note that there is none)
     on_start: Callable[[str], None] | None = None
     dashboard: str | None = field(default=None, init=False)
@@ -131,7 +133,7 @@ class DaskRunner:
 
         if self.address is not None:
             try:
-                client = Client(self.address, timeout=10)
+                client = Client(self.address, timeout=self.connect_timeout)
             except OSError as exc:
                 raise CampaignError(
                     f"cannot reach the Dask scheduler at {self.address}: {exc}; start one "

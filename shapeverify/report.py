@@ -110,6 +110,17 @@ def save_certificates(
     by_id = {c["id"]: c for c in data["claims"]}
     for r in results:
         d = r.derivation
+        if d is not None and d.strategy == "packing":  # the centres of the circle packing
+            p = certificate_path(out_dir, r.claim.id)
+            p.parent.mkdir(parents=True, exist_ok=True)
+            body = {"claim": r.claim.id, "kind": "packing", **d.replay}
+            p.write_text(json.dumps(body) + "\n", encoding="utf-8")
+            by_id[r.claim.id]["certificate"] = {
+                "file": str(p.relative_to(out_dir)),
+                "centres": len(d.replay["angles"]),
+                "upper_bound": d.replay["upper_bound"],
+            }
+            continue
         if d is None or d.strategy != "certified-bnb":
             continue
         cert = d.replay["certificate"]

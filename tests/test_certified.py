@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import copy
 import json
+from fractions import Fraction
 from pathlib import Path
 
 import pytest
@@ -13,6 +14,7 @@ import sympy as sp
 from proofs import ledger
 from shapeverify.engine import Verdict, verify
 from shapeverify.engine.certified import RegionSign, branch_and_bound, check_certificate
+from shapeverify.engine.packing import Packing, check_packing
 
 x, y = sp.symbols("x y", real=True)
 ROOT = Path(__file__).resolve().parents[1]
@@ -110,16 +112,55 @@ def test_false_only_at_one_boundary_point_is_never_proved() -> None:
 
 
 def test_committed_certificates_replay() -> None:
-    claims = {c.id: c for c in ledger.all_claims() if isinstance(c, RegionSign)}
+    claims = {c.id: c for c in ledger.all_claims() if isinstance(c, RegionSign | Packing)}
     report = json.loads((ROOT / "reports" / "verification.json").read_text())
-    n = 0
+    n = packings = 0
     for entry in report["claims"]:
         if entry.get("certificate"):
             cert = json.loads((ROOT / "reports" / entry["certificate"]["file"]).read_text())
-            ok, msg = check_certificate(claims[entry["id"]], cert)
+            c = claims[entry["id"]]
+            if isinstance(c, Packing):
+                ok, msg = check_packing(c, cert["angles"])
+                assert len(cert["angles"]) >= c.count
+                packings += 1
+            else:
+                ok, msg = check_certificate(c, cert)
             assert ok, f"{entry['id']}: {msg}"
             n += 1
-    assert n >= 7
+    assert n >= 11 and packings >= 4
+
+
+def _star_packing(count: int, radius: int = 2) -> Packing:
+    t = sp.Symbol("t", real=True)
+    r = 20 + sp.cos(5 * t)
+    return Packing(
+        id="test/packing", title="t", provenance="test", curve=(r * sp.cos(t), r * sp.sin(t)),
+        var=t, radius=sp.Integer(radius), count=count,
+    )  # fmt: skip
+
+
+def test_packing_verdicts_and_tampered_certificates() -> None:
+    ok = verify(_star_packing(21), budget=8.0)
+    assert ok.verdict is Verdict.PROVED and ok.derivation is not None
+    angles = list(ok.derivation.replay["angles"])
+    assert check_packing(_star_packing(21), angles)[0]
+    # a centre moved onto its neighbour's circle, or the circles enlarged: rejected
+    moved = angles.copy()
+    moved[3] = str((Fraction(angles[2]) + Fraction(angles[3])) / 2)
+    assert not check_packing(_star_packing(21), moved)[0]
+    assert not check_packing(_star_packing(21, radius=3), angles)[0]
+    # a certificate with a centre removed no longer covers 31 circles
+    d = copy.deepcopy(ok.derivation)
+    d.replay["angles"] = angles[:-1]
+    from shapeverify.engine.recheck import recheck_derivation
+
+    assert not recheck_derivation(_star_packing(31), d)[0]
+    # more circles than L / 2d = 31.9: refuted by the length enclosure
+    no = verify(_star_packing(32), budget=8.0)
+    assert no.verdict is Verdict.REFUTED and "length" in no.counterexample.explanation
+    # radius 7: the procedure places 8, the length allows 9 — the 9th is undecided
+    assert verify(_star_packing(8, 7), budget=8.0).verdict is Verdict.PROVED
+    assert verify(_star_packing(9, 7), budget=8.0).verdict is Verdict.UNKNOWN
 
 
 @pytest.mark.parametrize(
@@ -128,6 +169,8 @@ def test_committed_certificates_replay() -> None:
         "4.2.2/critical-points/star5",
         "4.2.1/assumption-2/star6",
         "5.2.2/superellipse/critical-points",
+        "4.2.1/assumption-3/star5",
+        "4.2.1/assumption-1/fig4_10",
     ],
 )
 def test_seed_region_claims_prove(cid: str) -> None:

@@ -58,6 +58,9 @@ def test_errata_of_the_seed(results: list) -> None:
         "5.3.2/speed-bound",
         "5.3.3/hessian-f/00",
         "5.3.3/hessian-P-on-boundary/5.4",
+        "5.3.3/hessian-P-near-boundary/5.5",
+        "5.2.1/assumption-1/fig5_3",
+        "4.5/hat-boundary/assumption-2",
     ]
     for cid in refuted:
         assert v[cid] is Verdict.REFUTED, cid
@@ -74,6 +77,11 @@ def test_errata_of_the_seed(results: list) -> None:
         "5.2.2/convex/5.5",
         "5.3.3/hessian-P-on-boundary/5.5",
         "5.3.2/Edot/general-N/edge",
+        "2.1.2/reference-point-velocity",
+        "4.2.1/assumption-1/fig4_10",
+        "4.2.1/assumption-3/star4",
+        "5.2.1/assumption-3/star5/delta",
+        "5.3.3/normal-curvature-tube/star5",
     ]
     for cid in proved:
         assert v[cid] is Verdict.PROVED, cid

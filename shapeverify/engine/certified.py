@@ -157,6 +157,34 @@ def compile_arb(expr: sp.Expr, syms: Sequence[sp.Symbol]) -> Callable[[list[flin
                 return flint.arb(0).union(m)  # |a| ∈ [0, max(−lo, hi)]
 
             return absval
+        if isinstance(e, (sp.Max, sp.Min)):
+            fs = [build(a) for a in e.args]
+            big = isinstance(e, sp.Max)
+
+            def extremum(v: list[flint.arb]) -> flint.arb:
+                bs = [f(v) for f in fs]
+                if not all(b.is_finite() for b in bs):
+                    return flint.arb("nan")
+                # max(A, B) ∈ [max(lo), max(hi)]: any lower end is a valid lower bound of
+                # max(lo); for max(hi) keep every upper end not certainly below another
+                # one (arb comparisons are certain) and take their union — and mirrored
+                # for min
+                los, his = [b.lower() for b in bs], [b.upper() for b in bs]
+                if big:
+                    lo = max(los, key=float)
+                    keep = [h for h in his if not any(h2 > h for h2 in his)]
+                    hi = keep[0]
+                    for h in keep[1:]:
+                        hi = hi.union(h)
+                    return lo.union(hi)
+                hi = min(his, key=float)
+                keep = [x for x in los if not any(x2 < x for x2 in los)]
+                lo = keep[0]
+                for x in keep[1:]:
+                    lo = lo.union(x)
+                return lo.union(hi)
+
+            return extremum
         if isinstance(e, sp.sign):
             fa = build(e.args[0])
 
@@ -294,9 +322,14 @@ def branch_and_bound(claim: RegionSign, time_limit: float = 10.0) -> Certificate
     maxdepth = [0]
     undecided: list[Box] = []
 
+    violated: list[Box] = []  # a box whose centre certainly violates: stop searching
+
     def settle(box: Box, depth: int) -> dict[str, Any]:
         count[0] += 1
         maxdepth[0] = max(maxdepth[0], depth)
+        if violated:  # the claim is false; the rest of the tree is left undecided
+            undecided.append(box)
+            return {"box": _box_text(box), "leaf": "undecided", "enclosure": "not evaluated"}
         for k, g in enumerate(gs):
             b = _enclose_box(g, box)
             if b.is_finite() and b < 0:
@@ -309,6 +342,12 @@ def branch_and_bound(claim: RegionSign, time_limit: float = 10.0) -> Certificate
         b = _enclose_box(f, box)
         if _ok_sign(b, claim.rel):
             return {"box": _box_text(box), "leaf": "sign", "enclosure": _ball_text(b)}
+        if depth % 4 == 3:  # now and then: does the centre certainly violate the claim?
+            c = [_arb_q((lo + hi) / 2) for lo, hi in box]
+            if all(g(c) > 0 for g in gs) and _bad_sign(f(c), claim.rel):
+                violated.append(box)
+                undecided.append(box)
+                return {"box": _box_text(box), "leaf": "undecided", "enclosure": _ball_text(b)}
         widest = max(range(len(box)), key=lambda i: box[i][1] - box[i][0])
         w = box[widest][1] - box[widest][0]
         if (

@@ -122,6 +122,14 @@ def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool
 
         assert isinstance(claim, RegionSign)
         return check_certificate(claim, d.replay["certificate"])
+    if d.strategy == "packing":
+        from .packing import Packing, check_packing
+
+        assert isinstance(claim, Packing)
+        angles = d.replay["angles"]
+        if len(angles) < claim.count:
+            return False, f"the certificate has {len(angles)} centres, fewer than {claim.count}"
+        return check_packing(claim, angles)
     if d.strategy == "psd-minors":
         assert isinstance(claim, PSD)
         return (prove_psd_minors(claim) is not None), "principal minors recomputed and re-signed"
@@ -177,7 +185,10 @@ def recheck_counterexample(claim: Claim, cex: Counterexample) -> tuple[bool, str
             f"recomputed limit {L}; differs from the claimed {claim.value}"
         )
     from .certified import RegionSign, compile_arb
+    from .packing import Packing, recheck_length
 
+    if isinstance(claim, Packing):
+        return recheck_length(claim, cex.value)
     if isinstance(claim, RegionSign):
         syms = list(claim.variables)
         vals = [parse_expression(cex.point[s.name], {}) for s in syms]

@@ -18,10 +18,12 @@ from typing import Any
 
 import sympy as sp
 
+from . import packing
 from .arb_eval import ball_str
 from .budget import run_with_budget
 from .certified import RegionSign, branch_and_bound, refute_from_undecided
 from .claims import PSD, Claim, Identity, Limit, Sign, ZeroSet
+from .packing import Packing
 from .recheck import recheck_counterexample, recheck_derivation
 from .search import describe, search_psd, search_scalar
 from .strategies import (
@@ -73,6 +75,8 @@ def verify(claim: Claim, budget: float = 8.0, seed: int = 0) -> Result:
 
     if isinstance(claim, RegionSign):
         return _verify_region(claim, budget, attempts, done)
+    if isinstance(claim, Packing):
+        return _verify_packing(claim, budget, attempts, done)
 
     if isinstance(claim, Limit):
         out = run_with_budget(prove_limit, (claim,), budget)
@@ -247,6 +251,49 @@ def _verify_region(
         if ok:
             return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
     attempts.append(Attempt("certified-bnb", "undecided boxes remain", out.seconds, detail))
+    return done(Verdict.UNKNOWN, f"not decided: {detail}")
+
+
+def _verify_packing(
+    claim: Packing, budget: float, attempts: list[Attempt], done: Callable[..., Result]
+) -> Result:
+    """The footnote's circle packing, certified; or the rigorous length bound."""
+    out = run_with_budget(packing.decide, (claim,), budget + 5.0)
+    if not out.ok:
+        attempts.append(Attempt("packing", "timeout" if out.timed_out else "error", out.seconds))
+        return done(Verdict.UNKNOWN, f"packing did not finish ({out.error[:80]})")
+    ev = out.value
+    n, ub = ev["procedure_count"], ev["upper_bound"]
+    detail = (
+        f"the footnote's procedure places N_max = {n} circles (certified: {ev['certified']}); "
+        f"length L ∈ {ev['length']}, so at most ⌊L/2d⌋ = {ub} fit"
+    )
+    attempts.append(Attempt("packing", "computed", out.seconds, detail))
+    if ev["certified"] and n >= claim.count:
+        d = Derivation(
+            "packing",
+            [Step("circle packing", detail, f"{n:016d}")],
+            f"{n} ≥ {claim.count} circles of radius {claim.radius} fit (N_max = {n} ≤ {ub})",
+            [detail, ev["check"]],
+            replay={"angles": ev["angles"], "length": ev["length"], "upper_bound": ub},
+        )
+        ok, msg = _safe(recheck_derivation, claim, d)
+        if ok:
+            return done(Verdict.PROVED, d.conclusion, derivation=d, recheck=msg)
+        return done(Verdict.UNKNOWN, f"packing certificate rejected: {msg}")
+    if ev["exceeds_bound"]:
+        cex = Counterexample(
+            point={},
+            functions={},
+            value=ev["length"],
+            precision_digits=packing.DPS,
+            explanation=f"the length of ∂S is {ev['length']}: at most {ub} disjoint circles "
+            f"of radius {claim.radius} can be centred on it, fewer than {claim.count}",
+            extra={"length": ev["length"], "upper_bound": ub, "procedure_count": n},
+        )
+        ok, msg = _safe(recheck_counterexample, claim, cex)
+        if ok:
+            return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
     return done(Verdict.UNKNOWN, f"not decided: {detail}")
 
 
