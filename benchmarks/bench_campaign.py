@@ -27,6 +27,14 @@ def _noop(x: int) -> int:
     return x
 
 
+def _short(x: int) -> int:
+    """About 1 ms of arithmetic: a task far below Dask's per-task overhead."""
+    acc = 0
+    for k in range(20_000):
+        acc = (acc + k * x) % 1_000_003
+    return acc
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--instances", type=int, default=200)
@@ -64,6 +72,20 @@ def main() -> None:
     list(DaskRunner(None, 2).map(_noop, range(10)))
     startup = time.perf_counter() - t0
     per_task = (total - startup) / (n_noop - 10)
+    # batching: 1 ms tasks, one per Dask task or 50 per Dask task (same results)
+    batching = {}
+    want = [_short(x) for x in range(2000)]
+    serial = time.perf_counter()
+    [_short(x) for x in range(2000)]
+    serial = time.perf_counter() - serial
+    for b in (1, 50):
+        t0 = time.perf_counter()
+        got = list(DaskRunner(None, 2, batch=b).map(_short, range(2000)))
+        batching[f"batch_{b}"] = {
+            "seconds": round(time.perf_counter() - t0, 2),
+            "same_results": got == want,
+        }
+    batching["serial_seconds"] = round(serial, 2)
     res = {
         "benchmark": "campaign",
         "shapeverify": __version__,
@@ -74,8 +96,10 @@ def main() -> None:
         "dask_startup_seconds": round(startup, 2),
         "dask_per_task_overhead_ms": round(1e3 * per_task, 3),
         "noop_results_ok": out == list(range(n_noop)),
+        "batching_2000_tasks_of_1ms": batching,
         "note": "a campaign instance takes about 0.2-0.6 s here, far above the per-task "
-        "overhead, so tasks are not batched",
+        "overhead, so campaigns run one instance per task; below ~20 ms a task, --batch "
+        "pays (see batching_2000_tasks_of_1ms, Dask start-up included)",
     }
     print(res, flush=True)
     a.out.parent.mkdir(parents=True, exist_ok=True)

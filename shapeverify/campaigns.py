@@ -172,9 +172,18 @@ class DaskRunner:
             for f in dask_completed(list(futs)):
                 yield from zip(futs[f], f.result(), strict=True)
         finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            import logging
+
+            # a closing cluster logs the workers' last heartbeats as errors: noise
+            log = logging.getLogger("distributed")
+            level = log.level
+            log.setLevel(logging.CRITICAL)
+            try:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+            finally:
+                log.setLevel(level)
 
     def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
         return _ordered(self, fn, items)

@@ -95,6 +95,32 @@ def test_false_only_on_a_tiny_sub_box_is_never_proved() -> None:
         )
 
 
+def test_a_disjunction_is_settled_branch_by_branch_and_never_proved_when_false() -> None:
+    # max(x − 1/2, 1/2 − x, 1/x) > 0 on [−1, 1]: at x = 0 the third branch is undefined, the
+    # first two cover every other point except x = 1/2, where only 1/x helps
+    good = RegionSign(
+        id="or", title="", provenance="test", expr=sp.Max(x - sp.Rational(1, 2),
+        sp.Rational(1, 2) - x, 1 / x), rel=">0", variables=(x,), box=((-1, 1),),
+    )  # fmt: skip
+    r = verify(good, budget=5.0)
+    assert r.verdict is Verdict.PROVED
+    cert = r.derivation.replay["certificate"]
+    assert check_certificate(good, cert)[0]
+    # tampering with a leaf's branch number is caught
+    bad = copy.deepcopy(cert)
+    node = bad["tree"]
+    while "children" in node:
+        node = node["children"][1]
+    node["branch"] = 7
+    assert not check_certificate(good, bad)[0]
+    # false at x = 1/2 exactly (all branches ≤ 0 only there if 1/x is dropped): never PROVED
+    false = RegionSign(
+        id="or-false", title="", provenance="test", expr=sp.Max(x - sp.Rational(1, 2),
+        sp.Rational(1, 2) - x), rel=">0", variables=(x,), box=((-1, 1),), max_boxes=5000,
+    )  # fmt: skip
+    assert verify(false, budget=3.0).verdict is not Verdict.PROVED
+
+
 def test_false_only_at_one_boundary_point_is_never_proved() -> None:
     c = RegionSign(
         id="edge",

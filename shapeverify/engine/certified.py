@@ -312,12 +312,24 @@ def _ball_text(b: flint.arb) -> str:
         flint.ctx.dps = old
 
 
+def _branches(claim: RegionSign, syms: list[sp.Symbol]) -> list[Callable]:
+    """A top-level Max (for > / ≥) or Min (for < / ≤) is a disjunction: a box is settled
+    when any one branch shows the sign (the others may be wide or undefined there)."""
+    e = claim.expr
+    if (isinstance(e, sp.Max) and claim.rel in (">0", ">=0")) or (
+        isinstance(e, sp.Min) and claim.rel in ("<0", "<=0")
+    ):
+        return [compile_arb(a, syms) for a in e.args]
+    return []
+
+
 def branch_and_bound(claim: RegionSign, time_limit: float = 10.0) -> Certificate:
     """Subdivide until every box is settled, or the budget runs out."""
     t0 = time.perf_counter()
     syms = list(claim.variables)
     f = compile_arb(claim.expr, syms)
     gs = [compile_arb(g, syms) for g in claim.constraints]
+    branches = _branches(claim, syms)
     count = [0]
     maxdepth = [0]
     undecided: list[Box] = []
@@ -338,6 +350,15 @@ def branch_and_bound(claim: RegionSign, time_limit: float = 10.0) -> Certificate
                     "leaf": "outside",
                     "constraint": k,
                     "enclosure": _ball_text(b),
+                }
+        for k, fb in enumerate(branches):
+            bb = _enclose_box(fb, box)
+            if _ok_sign(bb, claim.rel):
+                return {
+                    "box": _box_text(box),
+                    "leaf": "sign",
+                    "branch": k,
+                    "enclosure": _ball_text(bb),
                 }
         b = _enclose_box(f, box)
         if _ok_sign(b, claim.rel):
@@ -410,6 +431,7 @@ def check_certificate(claim: RegionSign, cert: dict[str, Any]) -> tuple[bool, st
         return False, "certificate is for other variables or another relation"
     f = compile_arb(claim.expr, syms)
     gs = [compile_arb(g, syms) for g in claim.constraints]
+    branches = _branches(claim, syms)
     root = claim.root_box()
     stats = {"leaves": 0, "outside": 0, "sign": 0}
 
@@ -438,7 +460,13 @@ def check_certificate(claim: RegionSign, cert: dict[str, Any]) -> tuple[bool, st
             if not (b.is_finite() and b < 0):
                 return f"leaf {node['box']}: constraint {k} is not negative on the box"
         elif kind == "sign":
-            b = _enclose_box(f, box)
+            if "branch" in node:  # one branch of a top-level Max / Min
+                k = int(node["branch"])
+                if not 0 <= k < len(branches):
+                    return f"leaf {node['box']} names branch {k}, which does not exist"
+                b = _enclose_box(branches[k], box)
+            else:
+                b = _enclose_box(f, box)
             if not _ok_sign(b, claim.rel):
                 return f"leaf {node['box']}: the enclosure does not show the sign"
         else:
