@@ -21,7 +21,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import typer
 from rich.console import Console
@@ -41,6 +41,20 @@ plan_app = typer.Typer(no_args_is_help=True, help="Radio-map exploration planner
 app.add_typer(plan_app, name="plan")
 
 console = Console(stderr=True)
+
+
+def _interrupted(rows_file: Path, total: int, what: str) -> NoReturn:
+    """Ctrl-C during a campaign: say what is kept and how to go on; exit 130."""
+    n = (
+        sum(1 for ln in rows_file.read_text().splitlines() if ln.strip())
+        if rows_file.exists()
+        else 0
+    )
+    console.print(
+        f"[yellow]interrupted:[/] {n} of {total} {what} are in {rows_file}; "
+        "run the same command with --resume to finish the rest"
+    )
+    raise typer.Exit(code=130) from None
 
 
 def _fail(exc: Exception) -> None:
@@ -251,11 +265,7 @@ def _simulate_mission(
         except ShapeverifyError as exc:
             _fail(exc)
         except KeyboardInterrupt:
-            console.print(
-                f"[yellow]interrupted:[/] finished runs are in {rows_file}; "
-                "run the same command with --resume to finish the rest"
-            )
-            raise typer.Exit(code=130) from None
+            _interrupted(rows_file, runs, "runs")
         data["checks"] = rep
         typer.echo(
             f"checks on {runs} seeded runs (seeds {rep['seeds'][0]}..{rep['seeds'][1]}, "
@@ -330,12 +340,7 @@ def falsify_cmd(
     except ShapeverifyError as exc:
         _fail(exc)
     except KeyboardInterrupt:
-        n = sum(1 for ln in rows_file.read_text().splitlines() if ln.strip())
-        console.print(
-            f"[yellow]interrupted:[/] {n} of {instances} instances are in {rows_file}; "
-            "run the same command with --resume to finish the rest"
-        )
-        raise typer.Exit(code=130) from None
+        _interrupted(rows_file, instances, "instances")
     out_dir.mkdir(parents=True, exist_ok=True)
     write_counterexamples(rep, out_dir)
     pj = out_dir / f"falsify_{rep['scenario']}.json"
@@ -657,11 +662,7 @@ def plan_sweep(
     except (PlannerError, ShapeverifyError) as exc:
         _fail(exc)
     except KeyboardInterrupt:
-        console.print(
-            f"[yellow]interrupted:[/] finished roadmaps are in {rows_file}; "
-            "run the same command with --resume to finish the rest"
-        )
-        raise typer.Exit(code=130) from None
+        _interrupted(rows_file, len(fams) * len(ns) * count, "roadmaps")
     for e in rep["summary"]:
         gaps = ", ".join(
             f"{m} {100 * v['median_gap']:.1f} %"
