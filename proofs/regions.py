@@ -150,6 +150,9 @@ def claims() -> list[Claim]:
     out.extend(hessian_near_boundary())
     # Eq. (4.11)'s boundary and Assumption 2
     out.append(hat_boundary_assumption_2())
+    # Eq. (4.12): where the minima of φ̂ are, for a range of κ
+    out.extend(phi_hat_gradient_factorisation())
+    out.extend(phi_hat_minima())
     # Assumption 1: N < N_max by the circle packing of Sec. 5.2.1's footnote
     for lobes, name, n, d, sec, lit in ASSUMPTION_1:
         out.append(assumption_1(lobes, name, n, d, sec, lit))
@@ -370,3 +373,135 @@ def hat_boundary_assumption_2() -> RegionSign:
         "(−6.25, 20.55): the neck between the star and the failed robot bends more sharply "
         "than R allows; R < 3.7 would be needed.",
     )
+
+
+def phi_hat_gradient_factorisation() -> list[Identity]:
+    """∇φ̂ = h G with G = 2κβ0∇γ̂ + 2γ̂q, h = γ̂ (γ̂^{2κ} + β0)^{−1/κ−1}/κ (corrected φ̂).
+
+    By the chain rule ∇φ̂ = φ̂_γ̂ ∇γ̂ + φ̂_β0 ∇β0 with ∇β0 = −2q; the claim is its x
+    component with γ̂_x a free value (the y component is the same identity with y), on
+    each side of ∂Ŝ (γ̂ > 0 inside Ŝ, γ̂ < 0 outside; (γ̂²)^κ needs the sign).
+    """
+    kap = sp.Symbol("kappa", positive=True)
+    B = sp.Symbol("beta_0", positive=True)
+    gx, x = sp.symbols("gamma_x x", real=True)
+    out = []
+    for side, w in (
+        ("inside", sp.Symbol("gammahat", positive=True)),
+        ("outside", sp.Symbol("gammahat", negative=True)),
+    ):
+        D = (w**2) ** kap + B
+        phi = w**2 / D ** (1 / kap)
+        h = w * D ** (-1 / kap - 1) / kap
+        out.append(
+            Identity.equal(
+                f"4.5/phi-hat-gradient-factorisation/{side}",
+                sp.diff(phi, w) * gx + sp.diff(phi, B) * (-2 * x),
+                h * (2 * kap * B * gx + 2 * w * x),
+                title=f"∂φ̂/∂x = h (2κβ0 γ̂_x + 2γ̂ x), γ̂ {'>' if side == 'inside' else '<'} 0 "
+                "(corrected φ̂ of Eq. (4.12))",
+                provenance="Eq. (4.12); the factorisation behind 4.5/phi-hat-minima",
+                literal=False,
+                domain=Domain(
+                    {
+                        x: (-5, 5),
+                        gx: (-5, 5),
+                        B: (0.1, 10),
+                        kap: (0.2, 3),
+                        w: (0.1, 5) if side == "inside" else (-5, -0.1),
+                    }
+                ),
+            )
+        )
+    return out
+
+
+#: the κ range certified for φ̂'s minima (Eq. (4.12))
+KAPPA = (sp.Rational(1, 10), sp.Integer(10))
+
+
+def phi_hat_minima() -> list[RegionSign]:
+    """Every local minimum of φ̂ (Eq. (4.12), corrected form) lies on ∂Ŝ, for every κ in
+    [1/10, 10], for the seed's a = 50, b = 0.8, c = 21, d = 12 and fig4_14's failed robot
+    (radius 2 at (0, 23.5)).
+
+    Off ∂Ŝ, ∇φ̂ = h·G with G = 2κβ0∇γ̂ + 2γ̂q and h = γ̂ (γ̂^{2κ} + β0)^{−1/κ−1}/κ, whose
+    sign is that of γ̂ (this factorisation is the κ-version of the one proved for φ).  So a
+    critical point off ∂Ŝ has G = 0, i.e. (a) the tangential derivative x γ̂_y − y γ̂_x is
+    0, and (b) κ = Q := −γ̂‖q‖² / (β0 q·∇γ̂); and there the Hessian is h·J_G, which is not
+    positive semidefinite when −det(sym J_G) > 0 or −γ̂ tr J_G > 0 (J_G at κ = Q).  Near
+    points where ∇γ̂ = 0, G ≠ 0 follows from γ̂²‖q‖² > κ_hi² β0² ‖∇γ̂‖².  The claim is the
+    disjunction of these six conditions; each box of the subdivision is settled by one of
+    them.
+
+    The region is W minus the band s − b·s0 < 1 next to γ̂'s singular curve, minus the
+    collar β_i < 1/2 about the failed robot, minus the layer ‖q‖² > 2499 at ∂W (there φ̂
+    tends to its maximum 1).  Two pieces, in polar coordinates about the star's centre
+    (angle scaled by 20, so boxes are about square) and about the failed robot (scaled by
+    5, out to 6 from its centre).  s is written without atan2 (cos 5θ = Re (x + iy)⁵/r⁵).
+    """
+    x, y = sp.symbols("x y", real=True)
+    r2 = x**2 + y**2
+    s = sp.sqrt(r2) - (x**5 - 10 * x**3 * y**2 + 5 * x * y**4) / r2 ** sp.Rational(5, 2)
+    d2 = x**2 + (y - sp.Rational(47, 2)) ** 2
+    gh = 50 / (s - 16) + 21 / (sp.sqrt(d2) - 2) - 12
+    b0 = 2500 - r2
+    gx, gy = sp.diff(gh, x), sp.diff(gh, y)
+    kap = sp.Symbol("kappa", positive=True)
+    G = [2 * kap * b0 * gx + 2 * gh * x, 2 * kap * b0 * gy + 2 * gh * y]
+    J = sp.Matrix([[sp.diff(g, v) for v in (x, y)] for g in G])
+    Q = -gh * r2 / (b0 * (x * gx + y * gy))
+    det = (J[0, 0] * J[1, 1] - ((J[0, 1] + J[1, 0]) / 2) ** 2).xreplace({kap: Q})
+    tr = (J[0, 0] + J[1, 1]).xreplace({kap: Q})
+    lo, hi = KAPPA
+    branches = (
+        (x * gy - y * gx) ** 2,
+        lo - Q,
+        Q - hi,
+        gh**2 * r2 - hi**2 * b0**2 * (gx**2 + gy**2),
+        -det,
+        -gh * tr,
+    )
+    a, t = sp.Symbol("rho", positive=True), sp.Symbol("u", real=True)
+    pieces = {
+        "star-polar": (
+            {x: a * sp.cos(t / 20), y: a * sp.sin(t / 20)},
+            ((16, 50), (-64, 64)),
+            (s - 17, d2 - 36, 2499 - r2),
+            "ρ ∈ [16, 50] from the star's centre, outside 6 of the failed robot",
+        ),
+        "robot-polar": (
+            {x: a * sp.cos(t / 5), y: sp.Rational(47, 2) + a * sp.sin(t / 5)},
+            ((sp.Rational(5, 2), 6), (-16, 16)),
+            (s - 17,),
+            "2.5 ≤ ρ ≤ 6 from the failed robot's centre",
+        ),
+    }
+    out = []
+    for name, (sub, box, cons, where) in pieces.items():
+        out.append(
+            RegionSign(
+                id=f"4.5/phi-hat-minima/{name}",
+                # unevaluated: sympy's Max would spend seconds comparing the branches
+                expr=sp.Max(*(e.xreplace(sub) for e in branches), evaluate=False),
+                rel=">0",
+                variables=(a, t),
+                box=box,
+                constraints=tuple(c.xreplace(sub) for c in cons),
+                budget=60.0,
+                title=f"all local minima of φ̂ lie on ∂Ŝ for every κ ∈ [{lo}, {hi}] "
+                f"(a = 50, b = 0.8, c = 21, d = 12, failed robot at (0, 23.5)): {where}",
+                provenance="Eq. (4.12) ('κ > 0 is chosen large enough to ensure all minima "
+                "of φ̂ lie on ∂Ŝ'), Sec. 4.5, Fig. 4.12, scenario fig4_14",
+                literal=False,
+                assumptions=(
+                    "φ̂ in the corrected form (outer exponent 1/κ, 4.5/phi-hat-one-on-dW)",
+                    "W minus the band s − 0.8·20 < 1, the collar β_i < 1/2 and ‖q‖² > 2499",
+                ),
+                note="So the smallest κ with this property is at most 1/10 on the region "
+                "(the seed's κ = 1 is inside the certified range). Numerically (1601² grid) "
+                "no spurious minimum appears for κ ∈ [0.02, 3]; at κ = 0.01 a grid minimum "
+                "shows at (−5.55, 16.1), next to the excluded band.",
+            )
+        )
+    return out

@@ -52,8 +52,32 @@ def _arb_interval(lo: Fraction, hi: Fraction) -> flint.arb:
 def compile_arb(expr: sp.Expr, syms: Sequence[sp.Symbol]) -> Callable[[list[flint.arb]], flint.arb]:
     """Compile ``expr`` to a function of Arb balls (one per symbol)."""
     pos = {s: i for i, s in enumerate(syms)}
+    # common subexpressions: each distinct node is compiled once and, within one
+    # evaluation, enclosed once (the same ball serves every occurrence, as it would if
+    # it were recomputed: the enclosure stays rigorous)
+    compiled: dict[sp.Basic, Callable[[list[flint.arb]], flint.arb]] = {}
+    seen: dict[int, flint.arb] = {}
 
     def build(e: sp.Basic) -> Callable[[list[flint.arb]], flint.arb]:
+        got = compiled.get(e)
+        if got is not None:
+            return got
+        raw = build_node(e)
+        if isinstance(e, sp.Symbol) or e.is_Number:
+            compiled[e] = raw
+            return raw
+        key = len(compiled)
+
+        def once(v: list[flint.arb]) -> flint.arb:
+            r = seen.get(key)
+            if r is None:
+                r = seen[key] = raw(v)
+            return r
+
+        compiled[e] = once
+        return once
+
+    def build_node(e: sp.Basic) -> Callable[[list[flint.arb]], flint.arb]:
         if isinstance(e, sp.Symbol):
             if e not in pos:
                 raise ClaimError(f"symbol {e} has no interval in the region")
@@ -207,11 +231,13 @@ def compile_arb(expr: sp.Expr, syms: Sequence[sp.Symbol]) -> Callable[[list[flin
     def run(v: list[flint.arb]) -> flint.arb:
         old = flint.ctx.dps
         flint.ctx.dps = DPS
+        seen.clear()
         try:
             return f(v)
         except (ZeroDivisionError, ValueError):
             return flint.arb("nan")
         finally:
+            seen.clear()
             flint.ctx.dps = old
 
     return run
@@ -251,6 +277,8 @@ class RegionSign(Sign):
     constraints: tuple[sp.Expr, ...] = ()
     max_boxes: int = 200_000
     min_width: float = 1e-6
+    #: seconds for the branch-and-bound when the ledger's per-claim budget is too small
+    budget: float | None = None
     kind: ClassVar[str] = "region-sign"
 
     def check(self) -> None:

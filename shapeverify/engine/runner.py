@@ -201,6 +201,7 @@ def _verify_region(
     claim: RegionSign, budget: float, attempts: list[Attempt], done: Callable[..., Result]
 ) -> Result:
     """Certified branch-and-bound for a region sign claim."""
+    budget = max(budget, claim.budget or 0.0)
     out = run_with_budget(branch_and_bound, (claim, max(0.5, 0.9 * budget)), budget + 5.0)
     if not out.ok:
         attempts.append(
