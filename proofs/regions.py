@@ -218,6 +218,27 @@ ASSUMPTION_3: tuple[tuple[int, str, int, int, str], ...] = (
 )
 
 
+def assumption_3_margin(c0: int, R: int, frac: int, n: int = 1440) -> float:
+    """A sampled (not rigorous) margin of Assumption 3: the least distance between boundary
+    points whose shorter arc is at least π ρ0 / k, minus R (arc lengths by the trapezoid
+    rule on n points)."""
+    import numpy as np
+
+    th = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = 20 + np.cos(c0 * th)
+    r1, r2 = -c0 * np.sin(c0 * th), -(c0**2) * np.cos(c0 * th)
+    speed = np.sqrt(r**2 + r1**2)
+    rho = speed**3 / np.abs(r**2 + 2 * r1**2 - r * r2)
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (speed + np.roll(speed, -1)) * 2 * np.pi / n)])
+    L = cum[-1]
+    P = np.column_stack([r * np.cos(th), r * np.sin(th)])
+    arc = np.abs(cum[:n, None] - cum[None, :n])
+    short = np.minimum(arc, L - arc)
+    chord = np.linalg.norm(P[:, None, :] - P[None, :, :], axis=2)
+    held = short >= np.pi * rho[:, None] / frac
+    return float(chord[held].min() - R)
+
+
 def assumption_3(c0: int, scen: str, R: int, frac: int, sec: str) -> RegionSign:
     """Assumption 3 as a certified sufficient condition over pairs of boundary points.
 
@@ -256,7 +277,8 @@ def assumption_3(c0: int, scen: str, R: int, frac: int, sec: str) -> RegionSign:
             "Certified sufficient condition: every pair of boundary points whose shorter arc "
             f"may reach π ρ0/{frac} (bounded above by √(441 + c0²)·wrapped angle) is more than "
             f"{label} apart. The bound on the arc is crude, so a failure here would be UNKNOWN, "
-            "not a refutation."
+            "not a refutation. Sampled margin (an estimate, 1440 points): the closest "
+            f"constrained pair is {assumption_3_margin(c0, R, frac):.3f} farther than {label}."
         ),
     )
 
