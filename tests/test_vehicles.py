@@ -210,3 +210,15 @@ def test_compare_vehicles_report(tmp_path: Path) -> None:
     paths = write(rep, tmp_path)
     assert json.loads(paths[0].read_text())["runs"][1]["scenario"] == "fig4_11_unicycle"
     assert (tmp_path / rows["unicycle"]["figure"]).exists()
+
+
+def test_falsification_campaigns_carry_the_vehicle_model() -> None:
+    from shapeverify.falsify import Ranges, SerialRunner, campaign, instance, run
+
+    base = tomllib.loads(resolve_scenario("fig4_11_unicycle").read_text())
+    d = instance(base, 3, Ranges(t_final=6))
+    assert d["vehicle"]["model"] == "unicycle"
+    res, _ = run(d)
+    assert res.settings["vehicle"]["model"] == "unicycle" and res.headings is not None
+    rep = campaign(base, 2, 0, Ranges(t_final=6), SerialRunner(), do_shrink=False)
+    assert rep["ran"] == 2 and all(r["steps"] > 0 for r in rep["rows"])
