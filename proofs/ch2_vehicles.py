@@ -15,7 +15,7 @@ from __future__ import annotations
 import sympy as sp
 
 from shapeverify.engine import Claim, Domain, Identity
-from shapeverify.engine.claims import along_flow
+from shapeverify.engine.claims import along_flow, time_derivative
 from shapeverify.vehicles import (
     ELL,
     OM,
@@ -60,21 +60,16 @@ def claims() -> list[Claim]:
             note="Stated as the sum of squares of the entries of M M⁻¹ − I, which is 0 "
             "exactly when every entry is.",
         ),
-        Identity.equal(
-            "2.1.2/reference-point-velocity",
-            _pdot(p[0], states, rates),
-            UX,
-            title="ṗ_x = u_x along the unicycle under (v, ω) = M(θ)⁻¹ u",
-            provenance=SEC,
-            domain=dom,
-        ),
-        Identity.equal(
-            "2.1.2/reference-point-velocity-y",
-            _pdot(p[1], states, rates),
-            UY,
-            title="ṗ_y = u_y along the unicycle under (v, ω) = M(θ)⁻¹ u",
-            provenance=SEC,
-            domain=dom,
+        *(
+            Identity.equal(
+                f"2.1.2/reference-point-velocity{suffix}",
+                time_derivative(p[k], states, rates),
+                u,
+                title=f"ṗ_{c} = u_{c} along the unicycle under (v, ω) = M(θ)⁻¹ u",
+                provenance=SEC,
+                domain=dom,
+            )
+            for k, (suffix, c, u) in enumerate((("", "x", UX), ("-y", "y", UY)))
         ),
         along_flow(
             "2.1.2/offset-map-forward",
@@ -90,7 +85,3 @@ def claims() -> list[Claim]:
         ),
     ]
     return out
-
-
-def _pdot(e: sp.Expr, states: tuple[sp.Symbol, ...], rates: tuple[sp.Expr, ...]) -> sp.Expr:
-    return sum((sp.diff(e, s) * r for s, r in zip(states, rates, strict=True)), sp.Integer(0))

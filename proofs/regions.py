@@ -16,12 +16,14 @@
 
 from __future__ import annotations
 
+from functools import cache
+
 import sympy as sp
 
 from shapeverify.engine import Claim, Domain, Identity
 from shapeverify.engine.certified import RegionSign, bracket_min
 from shapeverify.engine.packing import Packing
-from shapeverify.navigation import grad, phi_of
+from shapeverify.navigation import grad, phi_hat, phi_of
 
 from .common import R0, SPEC_S, S, s0
 
@@ -149,6 +151,7 @@ def claims() -> list[Claim]:
     # Prop. 5.3.3 on a neighbourhood of ∂S
     out.extend(hessian_near_boundary())
     # Eq. (4.11)'s boundary and Assumption 2
+    out.append(star_without_atan2())
     out.append(hat_boundary_assumption_2())
     # Eq. (4.12): where the minima of φ̂ are, for a range of κ
     out.extend(phi_hat_gradient_factorisation())
@@ -218,6 +221,7 @@ ASSUMPTION_3: tuple[tuple[int, str, int, int, str], ...] = (
 )
 
 
+@cache
 def assumption_3_margin(c0: int, R: int, frac: int, n: int = 1440) -> float:
     """A sampled (not rigorous) margin of Assumption 3: the least distance between boundary
     points whose shorter arc is at least π ρ0 / k, minus R (arc lengths by the trapezoid
@@ -359,6 +363,46 @@ def hessian_near_boundary() -> list[Claim]:
     return out
 
 
+def _hat_setting() -> tuple[sp.Symbol, sp.Symbol, sp.Expr, sp.Expr, sp.Expr]:
+    """fig4_14's φ̂ setting: (x, y, s, ‖q − q_f‖², γ̂) with the seed's star written without
+    atan2 — sin(5θ + π/2) = cos 5θ = Re (x + iy)⁵ / r⁵, the same s as ``bd.star()`` (claim
+    4.2.2/star-without-atan2); this form encloses much tighter in Arb than the Chebyshev
+    form of ``codegen.kernels.algebraic`` — and γ̂ of Eq. (4.11) with a = 50, b = 0.8,
+    c = 21, d = 12 and the failed robot of radius 2 at (0, 23.5)."""
+    from shapeverify import boundaries as bd
+    from shapeverify.navigation import gamma_hat_of
+
+    x, y = bd.X, bd.Y
+    s = _star_without_atan2()
+    d2 = x**2 + (y - sp.Rational(47, 2)) ** 2
+    gh = gamma_hat_of(s, bd.star().s0, sp.sqrt(d2) - 2, 50, sp.Rational(4, 5), 21, 12)
+    return x, y, s, d2, gh
+
+
+def _star_without_atan2() -> sp.Expr:
+    from shapeverify import boundaries as bd
+
+    x, y = bd.X, bd.Y
+    r2 = x**2 + y**2
+    return sp.sqrt(r2) - (x**5 - 10 * x**3 * y**2 + 5 * x * y**4) / r2 ** sp.Rational(5, 2)
+
+
+def star_without_atan2() -> Identity:
+    """The rewrite that the φ̂ claims rely on, checked against the model's star."""
+    from shapeverify import boundaries as bd
+
+    x, y = bd.X, bd.Y
+    return Identity.equal(
+        "4.2.2/star-without-atan2",
+        _star_without_atan2(),
+        bd.star().s,
+        title="s of the seed's star = r − Re (x + iy)⁵/r⁵ (sin(5θ + π/2) = cos 5θ)",
+        provenance="Fig. 4.1; the form used by 4.5/hat-boundary and 4.5/phi-hat-minima",
+        literal=False,
+        domain=Domain({x: (-30, 30), y: (-30, 30)}, constraints=(x**2 + y**2 - 1,)),
+    )
+
+
 def hat_boundary_assumption_2() -> RegionSign:
     """Sec. 4.5 asks ∂Ŝ of Eq. (4.11) to satisfy the assumptions of Sec. 4.2; Assumption 2
     (|ρ_min| > R) fails for the seed's a = 50, b = 0.8, c = 21, d = 12 with fig4_14's
@@ -369,11 +413,8 @@ def hat_boundary_assumption_2() -> RegionSign:
     the box where ∂Ŝ leaves the star for the failed robot.  s is written without atan2:
     sin(5θ + π/2) = cos 5θ = (x⁵ − 10x³y² + 5xy⁴)/r⁵.
     """
-    x, y = sp.symbols("x y", real=True)
-    r = sp.sqrt(x**2 + y**2)
-    s = r - (x**5 - 10 * x**3 * y**2 + 5 * x * y**4) / r**5  # s0 = a0 = 20
-    bi = sp.sqrt(x**2 + (y - sp.Rational(47, 2)) ** 2) - 2
-    gh = 50 / (s - sp.Rational(4, 5) * 20) + 21 / bi - 12
+    x, y, s, d2, gh = _hat_setting()
+    bi = sp.sqrt(d2) - 2
     gx, gy = sp.diff(gh, x), sp.diff(gh, y)
     num = gx**2 * sp.diff(gh, y, 2) - 2 * gx * gy * sp.diff(gx, y) + gy**2 * sp.diff(gh, x, 2)
     den = (gx**2 + gy**2) ** sp.Rational(3, 2)
@@ -413,7 +454,7 @@ def phi_hat_gradient_factorisation() -> list[Identity]:
         ("outside", sp.Symbol("gammahat", negative=True)),
     ):
         D = (w**2) ** kap + B
-        phi = w**2 / D ** (1 / kap)
+        phi = phi_hat(w, B, kap, corrected=True)
         h = w * D ** (-1 / kap - 1) / kap
         out.append(
             Identity.equal(
@@ -460,13 +501,10 @@ def phi_hat_minima() -> list[RegionSign]:
     collar β_i < 1/2 about the failed robot, minus the layer ‖q‖² > 2499 at ∂W (there φ̂
     tends to its maximum 1).  Two pieces, in polar coordinates about the star's centre
     (angle scaled by 20, so boxes are about square) and about the failed robot (scaled by
-    5, out to 6 from its centre).  s is written without atan2 (cos 5θ = Re (x + iy)⁵/r⁵).
+    5, out to 6 from its centre).  s is the star's without atan2 (see :func:`_hat_setting`).
     """
-    x, y = sp.symbols("x y", real=True)
+    x, y, s, d2, gh = _hat_setting()
     r2 = x**2 + y**2
-    s = sp.sqrt(r2) - (x**5 - 10 * x**3 * y**2 + 5 * x * y**4) / r2 ** sp.Rational(5, 2)
-    d2 = x**2 + (y - sp.Rational(47, 2)) ** 2
-    gh = 50 / (s - 16) + 21 / (sp.sqrt(d2) - 2) - 12
     b0 = 2500 - r2
     gx, gy = sp.diff(gh, x), sp.diff(gh, y)
     kap = sp.Symbol("kappa", positive=True)

@@ -41,27 +41,28 @@ class Runner(Protocol):
     def describe(self) -> str: ...
 
 
-def _ordered(runner: Runner, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
-    """Results in submission order (for callers that want a plain map)."""
-    items = list(items)
-    got: dict[int, Any] = {}
-    nxt = 0
-    for i, r in runner.imap(fn, items):
-        got[i] = r
-        while nxt in got:
-            yield got.pop(nxt)
-            nxt += 1
+class _Ordered:
+    """``map``: results in submission order, for callers that want a plain map."""
+
+    def imap(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        raise NotImplementedError
+
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
+        got: dict[int, Any] = {}
+        nxt = 0
+        for i, r in self.imap(fn, list(items)):
+            got[i] = r
+            while nxt in got:
+                yield got.pop(nxt)
+                nxt += 1
 
 
-class SerialRunner:
+class SerialRunner(_Ordered):
     """In-process, one task after the other."""
 
     def imap(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
         for i, x in enumerate(items):
             yield i, fn(x)
-
-    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
-        return _ordered(self, fn, items)
 
     def describe(self) -> str:
         return "in-process (serial)"
@@ -73,7 +74,7 @@ def one_thread() -> None:
 
 
 @dataclass
-class ProcessPoolRunner:
+class ProcessPoolRunner(_Ordered):
     """A local process pool of ``workers`` processes, started with ``spawn``: the c
     backend uses OpenMP, whose threads do not survive a ``fork``."""
 
@@ -95,9 +96,6 @@ class ProcessPoolRunner:
                     f.cancel()
                 raise
 
-    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
-        return _ordered(self, fn, items)
-
     def describe(self) -> str:
         return f"local process pool ({self.workers} workers)"
 
@@ -111,7 +109,7 @@ class _Batch:
 
 
 @dataclass
-class DaskRunner:
+class DaskRunner(_Ordered):
     """A ``dask.distributed`` backend: ``address`` of an existing scheduler
     (``tcp://HOST:PORT``), or ``None`` for a :class:`LocalCluster` of ``workers``
     single-threaded worker processes (with its dashboard on a free port when bokeh is
@@ -184,9 +182,6 @@ class DaskRunner:
                     cluster.close()
             finally:
                 log.setLevel(level)
-
-    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
-        return _ordered(self, fn, items)
 
     def describe(self) -> str:
         where = self.address or f"LocalCluster ({self.workers} single-threaded workers)"

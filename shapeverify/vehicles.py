@@ -45,7 +45,6 @@ VV, OM = sp.Symbol("v", real=True), sp.Symbol("omega", real=True)
 UX, UY = sp.Symbol("u_x", real=True), sp.Symbol("u_y", real=True)
 XA, YA = sp.Symbol("x_a", real=True), sp.Symbol("y_a", real=True)
 VMAX, WMAX = sp.Symbol("v_max", positive=True), sp.Symbol("omega_max", positive=True)
-T = sp.Symbol("t", real=True)
 
 
 def offset_matrix(l: sp.Expr = ELL, th: sp.Expr = TH) -> sp.Matrix:
