@@ -45,6 +45,8 @@ from .exploration import ExplorationGraph
 from .plan import Plan, covers_all, plan_cost
 
 SOLVERS = {"highs": cp.HIGHS, "scip": "SCIP"}
+#: the exact MILP back-ends: cvxpy rounds (HiGHS, SCIP) or SCIP branch-and-cut (PySCIPOpt)
+BACKENDS = ("bc", *SOLVERS)
 
 
 @dataclass
@@ -389,7 +391,13 @@ def _reduce(g: ExplorationGraph) -> list[int]:
 def solve_milp(
     g: ExplorationGraph, time_limit: float = 60.0, solver: str = "highs", warm: Plan | None = None
 ) -> Plan:
-    """Least-cost covering path (or tour, with ``return_to_start``) on G_k by the MILP."""
+    """Least-cost covering path (or tour, with ``return_to_start``) on G_k by the MILP.
+
+    ``solver``: ``"bc"`` (SCIP branch-and-cut, :mod:`planners.branch_cut`), or ``"highs"``
+    / ``"scip"`` (cvxpy, cuts in rounds, :func:`covering_tour_milp`).
+    """
+    if solver not in BACKENDS:
+        raise PlannerError(f"solver must be one of {', '.join(BACKENDS)}, got {solver!r}")
     t0 = time.perf_counter()
     if g.cover[g.start] == g.full:
         return Plan(
@@ -421,15 +429,27 @@ def solve_milp(
     warm_order = None
     if warm is not None and warm.sequence and all(c in keep for c in warm.sequence):
         warm_order = [keep.index(c) for c in warm.sequence] + ([dummy] if open_path else [])
-    res = covering_tour_milp(
-        C,
-        covers,
-        root=root,
-        time_limit=time_limit,
-        solver=solver,
-        warm_order=warm_order,
-        force_edges=[(root, dummy)] if open_path else [],
-    )
+    if solver == "bc":
+        from .branch_cut import covering_tour_bc
+
+        res = covering_tour_bc(
+            C,
+            covers,
+            root=root,
+            time_limit=time_limit,
+            warm_order=warm_order,
+            force_edges=[(root, dummy)] if open_path else [],
+        )
+    else:
+        res = covering_tour_milp(
+            C,
+            covers,
+            root=root,
+            time_limit=time_limit,
+            solver=solver,
+            warm_order=warm_order,
+            force_edges=[(root, dummy)] if open_path else [],
+        )
     if res.status == "failed" or not res.order:
         if warm is not None:
             return Plan(
@@ -463,56 +483,129 @@ def solve_milp(
     )
 
 
-def solve_dp(g: ExplorationGraph, time_limit: float = 60.0, max_states: int = 5_000_000) -> Plan:
+def pair_bounds(g: ExplorationGraph) -> tuple[np.ndarray, np.ndarray]:
+    """The A*'s admissible tables (costs are metric: assignment costs of shortest paths).
+
+    ``R1[t, c]`` — the least cost from configuration c to a configuration covering pair t
+    (plus the way home with ``return_to_start``): every completion from c pays it.
+    ``R2[c, t, u]`` — the least cost from c through covers of both t and u, in either
+    order (a single configuration may cover both), plus the way home: every completion
+    that still has t and u to measure pays it, by the triangle inequality.
+    """
+    C = g.cost_matrix()
+    P = len(g.pairs)
+    n = C.shape[0]
+    tail = C[:, g.start] if g.instance.return_to_start else np.zeros(n)
+    cov = np.array(g.cover, dtype=object)
+    members = [np.nonzero([(int(m) >> t) & 1 for m in cov])[0] for t in range(P)]
+    R1 = np.stack(
+        [
+            (C[:, K] + tail[K][None, :]).min(axis=1) if len(K) else np.full(n, np.inf)
+            for K in members
+        ]
+    )  # (P, n)
+    R2 = np.empty((n, P, P))
+    for t, K in enumerate(members):
+        if not len(K):
+            R2[:, t, :] = np.inf
+            continue
+        # through a cover e of t first, then the cheapest completion for u from e
+        R2[:, t, :] = (C[:, K][:, None, :] + R1[:, K][None, :, :]).min(axis=2)
+    R2 = np.minimum(R2, R2.transpose(0, 2, 1))
+    return R1, R2
+
+
+def solve_dp(
+    g: ExplorationGraph,
+    time_limit: float = 60.0,
+    max_states: int = 5_000_000,
+    incumbent: Plan | None = None,
+    pair_bound: bool = True,
+    weight: float = 1.0,
+) -> Plan:
     """Exact A* over (covered pairs, configuration) with an admissible bound.
 
-    h(c, mask) = max over uncovered pairs t of the cheapest move from c to a configuration
-    covering t (every plan must make such a move; with ``return_to_start`` the cheapest
-    detour c → d → start, and at least the way home).  Costs are metric, so h is
-    admissible and the first complete state taken from the queue is optimal.
+    h(c, mask) = the larger of max_t R1[t, c] and max_{t,u} R2[c, t, u] over the pairs
+    t, u not yet measured (see :func:`pair_bounds`; with ``pair_bound=False`` only the
+    single-pair term).  Costs are metric, so h is admissible and the first complete state
+    taken from the queue is optimal; states are re-opened when reached more cheaply.
+    An ``incumbent`` plan (a heuristic) prunes every state whose f exceeds its cost; if
+    nothing cheaper exists the incumbent is returned as proven optimal.  When the time or
+    state budget runs out the least f on the queue is a proven lower bound.
+    ``weight`` > 1 runs weighted A* (f = g + w·h): a fast plan within a factor w of the
+    optimum, reported as a heuristic.
     """
     t0 = time.perf_counter()
     C = g.cost_matrix()
-    keep = _reduce(g)
     P = len(g.pairs)
-    cover = g.cover
-    cover_nodes = [[c for c in keep if cover[c] >> t & 1] for t in range(P)]
-    reach = np.stack(
-        [C[:, cn].min(axis=1) if cn else np.full(C.shape[0], np.inf) for cn in cover_nodes]
-    )  # (P, n_configs)
-    back = g.instance.return_to_start
-    if back:  # the plan must still reach a cover of t *and* come home: C[c,d] + C[d,start]
-        reach = np.stack(
-            [
-                (C[:, cn] + C[cn, g.start][None, :]).min(axis=1)
-                if cn
-                else np.full(C.shape[0], np.inf)
-                for cn in cover_nodes
-            ]
+    if P > 62:
+        raise PlannerError(
+            f"the A* keeps covered pairs in a 64-bit mask: {P} pairs is too many (at most 62);"
+            " use method 'milp'"
         )
+    keep = np.array(_reduce(g), dtype=np.int64)
+    cov = np.array(g.cover, dtype=np.int64)
+    cov_keep = cov[keep]
+    back = g.instance.return_to_start
+    _, R2 = pair_bounds(g)
+    bits = np.int64(1) << np.arange(P, dtype=np.int64)
+    full = g.full
+    ub = incumbent.cost if incumbent is not None and covers_all(g, incumbent.sequence) else np.inf
+    slack = 1e-9 * max(1.0, ub if np.isfinite(ub) else 1.0)
+    home = C[:, g.start] if back else np.zeros(C.shape[0])
 
-    def h(c: int, mask: int) -> float:
-        un = [t for t in range(P) if not mask >> t & 1]
-        home = float(C[c, g.start]) if back else 0.0
-        if not un:
-            return home
-        return max(home, float(reach[un, c].max()))
+    # R2's diagonal is R1 (and R1 ≥ the way home), so h = max of R2 over the unmeasured
+    # pairs t ≤ u.  Each configuration's K largest entries are kept sorted: the first one
+    # whose two pairs are both unmeasured is the maximum; rows where none of the K is
+    # left fall back to the full scan.
+    ti, ui = np.triu_indices(P) if pair_bound else (np.arange(P), np.arange(P))
+    flat = R2[:, ti, ui]  # (n, T)
+    K = min(48, flat.shape[1])
+    top = np.argsort(-flat, axis=1, kind="stable")[:, :K]
+    pm = bits[ti] | bits[ui]  # (T,) the two pairs of each entry as a bit mask
+    top_m = pm[top]
+    top_v = np.take_along_axis(flat, top, axis=1)
 
-    start = (g.cover[g.start], g.start)
-    best: dict[tuple[int, int], float] = {start: 0.0}
-    parent: dict[tuple[int, int], tuple[int, int] | None] = {start: None}
-    heap = [(h(g.start, start[0]), 0.0, start)]
+    def hvec(ds: np.ndarray, masks: np.ndarray) -> np.ndarray:
+        rows = np.arange(len(ds))
+        ok = (top_m[ds] & masks[:, None]) == 0  # both pairs still to measure
+        first = ok.argmax(axis=1)
+        hit = ok[rows, first]
+        h = np.where(hit, top_v[ds, first], -np.inf)
+        if not hit.all():
+            miss = np.nonzero(~hit)[0]
+            both = (pm[None, :] & masks[miss][:, None]) == 0
+            h[miss] = np.where(both, flat[ds[miss]], -np.inf).max(axis=1)
+        return np.maximum(h, home[ds])
+
+    NC = len(g.configs)  # states are keyed by the integer mask·NC + configuration
+    start = (int(g.cover[g.start]), int(g.start))
+    best: dict[int, float] = {start[0] * NC + start[1]: 0.0}
+    parent: dict[int, int | None] = {start[0] * NC + start[1]: None}
+    h0 = float(hvec(np.array([g.start]), np.array([start[0]], dtype=np.int64))[0])
+    heap: list[tuple[float, float, int, int]] = [(h0, 0.0, start[0], start[1])]
     expanded = 0
+    pruned = 0
 
     def finish(last: tuple[int, int]) -> Plan:
         """The optimal plan: follow the parents back from the goal state."""
         seq: list[int] = []
-        node: tuple[int, int] | None = last
+        node: int | None = last[0] * NC + last[1]
         while node is not None:
-            seq.append(node[1])
+            seq.append(node % NC)
             node = parent[node]
         seq.reverse()
         cost = plan_cost(g, seq)
+        if weight != 1.0:  # weighted A*: a plan within a factor `weight` of optimal
+            return Plan(
+                f"dp-w{weight:g}",
+                seq,
+                cost,
+                "heuristic",
+                None,
+                time.perf_counter() - t0,
+                {"expanded": expanded, "states": len(best), "weight": weight},
+            )
         return Plan(
             "dp",
             seq,
@@ -520,41 +613,60 @@ def solve_dp(g: ExplorationGraph, time_limit: float = 60.0, max_states: int = 5_
             "optimal",
             cost,
             time.perf_counter() - t0,
-            {"expanded": expanded, "states": len(best)},
+            {"expanded": expanded, "states": len(best), "pruned_by_incumbent": pruned},
         )
 
+    DONE = 1 << P  # flag bit of a return-to-start plan's terminal state
     while heap:
         if time.perf_counter() - t0 > time_limit or len(best) > max_states:
-            lbound = heap[0][0]
+            lbound = min(heap[0][0], ub) if weight == 1.0 else None
+            seq, cost = (incumbent.sequence, ub) if np.isfinite(ub) else ([g.start], np.inf)
             return Plan(
                 "dp",
-                [g.start],
-                np.inf,
+                list(seq),
+                cost,
                 "time_limit",
                 lbound,
                 time.perf_counter() - t0,
-                {"expanded": expanded, "note": "A* stopped; bound = frontier"},
+                {"expanded": expanded, "note": "A* stopped; bound = least f on the queue"},
             )
-        f, cst, (mask, c) = heapq.heappop(heap)
-        if cst > best.get((mask, c), np.inf) + 1e-12:
+        _, cst, mask, c = heapq.heappop(heap)
+        if mask & DONE:  # terminal state of a return-to-start plan
+            return finish((mask & ~DONE, c))
+        if cst > best.get(mask * NC + c, np.inf) + 1e-12:
             continue
-        if mask == g.full:
-            total = cst + (float(C[c, g.start]) if back else 0.0)
-            if back and f < total - 1e-9:
-                heapq.heappush(heap, (total, total, (mask | (1 << P), c)))
+        if mask == full:
+            if back:
+                total = cst + float(C[c, g.start])
+                heapq.heappush(heap, (total, total, mask | DONE, c))
                 continue
             return finish((mask, c))
-        if mask >> P & 1:  # terminal state of a return-to-start plan
-            return finish((mask & ~(1 << P), c))
         expanded += 1
-        for d in keep:
-            new = mask | cover[d]
-            if new == mask:
-                continue
-            nc = cst + float(C[c, d])
-            key = (new, d)
-            if nc < best.get(key, np.inf) - 1e-12:
-                best[key] = nc
-                parent[key] = (mask, c)
-                heapq.heappush(heap, (nc + h(d, new), nc, key))
+        new = cov_keep | mask
+        sel = np.nonzero(new != mask)[0]
+        ds, nm = keep[sel], new[sel]
+        nc = cst + C[c, ds]
+        hs = hvec(ds, nm)
+        fs = nc + weight * hs if weight != 1.0 else nc + hs
+        live = nc + hs <= ub + slack  # admissible: nothing here can beat the incumbent
+        pruned += int(len(fs) - live.sum())
+        base = mask * NC + c
+        for d, m_, cc, ff in zip(
+            ds[live].tolist(), nm[live].tolist(), nc[live].tolist(), fs[live].tolist(), strict=True
+        ):
+            key = m_ * NC + d
+            if cc < best.get(key, np.inf) - 1e-12:
+                best[key] = cc
+                parent[key] = base
+                heapq.heappush(heap, (ff, cc, m_, d))
+    if np.isfinite(ub) and incumbent is not None:  # nothing beats the incumbent: it is optimal
+        return Plan(
+            "dp",
+            list(incumbent.sequence),
+            ub,
+            "optimal" if weight == 1.0 else "heuristic",
+            ub if weight == 1.0 else None,
+            time.perf_counter() - t0,
+            {"expanded": expanded, "note": "A* exhausted: no plan is cheaper than the incumbent"},
+        )
     raise PlannerError("the dynamic program found no plan (is some pair uncoverable?)")

@@ -236,3 +236,115 @@ def two_phase(g: ExplorationGraph, method: str = "lkh", time_limit: float = 5.0)
         time.perf_counter() - t0,
         {"set_cover_size": len(chosen)},
     )
+
+
+# -- local search on a plan -----------------------------------------------------------------
+
+
+def polish(g: ExplorationGraph, plan: Plan, max_passes: int = 50) -> Plan:
+    """Improve a covering plan by local search; never returns a worse plan.
+
+    Moves, each applied when it lowers the cost and keeps every pair measured: drop a
+    configuration; replace one (or two consecutive ones) by a single configuration;
+    move one configuration elsewhere in the order (or-opt); reverse a segment (2-opt).
+    The start stays first; with ``return_to_start`` the way home is part of the cost.
+    Deterministic: the first improving move in index order is taken.
+    """
+    t0 = time.perf_counter()
+    if not covers_all(g, plan.sequence):
+        raise PlannerError("polish: the plan does not measure every pair")
+    C = g.cost_matrix()
+    cov = g.cover
+    full = g.full
+    cand = np.array(
+        [c for c in range(len(g.configs)) if cov[c] & ~cov[g.start] or c == g.start],
+        dtype=np.int64,
+    )
+    cov_c = np.array([cov[c] for c in cand], dtype=object)
+    back = g.instance.return_to_start
+    seq = list(plan.sequence)
+
+    def cost(s: list[int]) -> float:
+        return plan_cost(g, s)
+
+    def ors(s: list[int]) -> tuple[list[int], list[int]]:
+        pre, suf = [0] * (len(s) + 1), [0] * (len(s) + 1)
+        for i, c in enumerate(s):
+            pre[i + 1] = pre[i] | cov[c]
+        for i in range(len(s) - 1, -1, -1):
+            suf[i] = suf[i + 1] | cov[s[i]]
+        return pre, suf
+
+    def nxt(s: list[int], j: int) -> int | None:
+        return s[j] if j < len(s) else (g.start if back else None)
+
+    moves = 0
+    for _ in range(max_passes):
+        improved = False
+        cur = cost(seq)
+        pre, suf = ors(seq)
+        # drop / replace a run of one or two configurations by at most one configuration
+        for span in (1, 2):
+            for i in range(1, len(seq) - span + 1):
+                rest = pre[i] | suf[i + span]
+                a, b = seq[i - 1], nxt(seq, i + span)
+                old = sum(C[seq[j], seq[j + 1]] for j in range(i - 1, i + span - 1))
+                old += C[seq[i + span - 1], b] if b is not None else 0.0
+                if rest == full:  # dropping the run keeps every pair measured
+                    new = C[a, b] if b is not None else 0.0
+                    if new < old - 1e-9:
+                        seq = seq[:i] + seq[i + span :]
+                        improved = True
+                        break
+                need = full & ~rest
+                ok = np.array([(int(m) & need) == need for m in cov_c])
+                if not ok.any():
+                    continue
+                ds = cand[ok]
+                new_c = C[a, ds] + (C[ds, b] if b is not None else 0.0)
+                j = int(np.argmin(new_c))
+                if new_c[j] < old - 1e-9:
+                    seq = seq[:i] + [int(ds[j])] + seq[i + span :]
+                    improved = True
+                    break
+            if improved:
+                break
+        if not improved:  # or-opt: move one configuration elsewhere; 2-opt: reverse a segment
+            n = len(seq)
+            for i in range(1, n):
+                s2 = seq[:i] + seq[i + 1 :]
+                for p in range(1, n):
+                    if p == i:
+                        continue
+                    s3 = s2[:p] + [seq[i]] + s2[p:]
+                    if cost(s3) < cur - 1e-9:
+                        seq, improved = s3, True
+                        break
+                if improved:
+                    break
+            if not improved:
+                for i in range(1, n - 1):
+                    for j in range(i + 1, n):
+                        s3 = seq[:i] + seq[i : j + 1][::-1] + seq[j + 1 :]
+                        if cost(s3) < cur - 1e-9:
+                            seq, improved = s3, True
+                            break
+                    if improved:
+                        break
+        if not improved:
+            break
+        moves += 1
+    if not covers_all(g, seq):  # pragma: no cover - every move keeps the cover
+        raise PlannerError("internal error: polish lost a pair")
+    out_cost = cost(seq)
+    if out_cost > plan.cost + 1e-9:  # pragma: no cover - every move lowers the cost
+        return plan
+    return Plan(
+        f"{plan.method}+polish",
+        seq,
+        out_cost,
+        "heuristic",
+        None,
+        plan.seconds + time.perf_counter() - t0,
+        {**plan.details, "polish_moves": moves, "polished_from": plan.cost},
+    )

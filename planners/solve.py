@@ -2,11 +2,14 @@
 
 Methods
 -------
-``exact``            the exact portfolio: A* dynamic program first (optimal when it
-                     finishes); if it runs out of time, the MILP warm-started with the
-                     best heuristic plan, reporting the best bound either found.
+``exact``            the exact portfolio (:func:`solve_exact`): polished heuristics for an
+                     incumbent, then the A* with the two-pair bound (weighted A* to
+                     improve the incumbent when the first exact run does not finish);
+                     the MILP when there are more than 62 pairs.
 ``dp``               the A* dynamic program alone.
-``milp``             the covering-path MILP (cvxpy; ``solver="highs"`` or ``"scip"``).
+``milp``             the covering-path MILP: ``solver="bc"`` SCIP branch-and-cut with lazy
+                     connectivity cuts (PySCIPOpt), or cvxpy rounds with ``"highs"`` /
+                     ``"scip"``.
 ``greedy``           the seed's greedy rule (Sec. 3.1.2); ``greedy-weighted`` per pair.
 ``tsp-lkh`` / ``tsp-ortools`` / ``tsp-christofides``   k = 2 (Algorithm 1).
 ``two-phase-lkh`` / ``two-phase-ortools`` / ``two-phase-christofides`` / ``two-phase-nn2opt``
@@ -47,7 +50,7 @@ def solve(
     inst: Instance | ExplorationGraph,
     method: str = "exact",
     time_limit: float = 60.0,
-    solver: str = "highs",
+    solver: str = "bc",
 ) -> Plan:
     """Plan with one method; bad method names are refused with the list of choices."""
     g = inst if isinstance(inst, ExplorationGraph) else build(inst)
@@ -59,24 +62,84 @@ def solve(
         warm = heuristics.greedy(g)
         return exact.solve_milp(g, time_limit, solver, warm=warm)
     if method == "exact":
-        t0 = time.perf_counter()
-        p = exact.solve_dp(g, time_limit=0.5 * time_limit)
-        if p.status == "optimal":
-            p.method = "exact(dp)"
-            return p
-        warm = min((heuristics.greedy(g), heuristics.two_phase(g, "nn2opt")), key=lambda q: q.cost)
-        left = max(1.0, time_limit - (time.perf_counter() - t0))
-        q = exact.solve_milp(g, left, solver, warm=warm)
-        if p.lower_bound is not None and (q.lower_bound is None or p.lower_bound > q.lower_bound):
-            q.lower_bound = p.lower_bound
-        q.method = f"exact(dp→{q.method})"
-        q.seconds = time.perf_counter() - t0
-        return q
+        return solve_exact(g, time_limit, solver)
     if method in ("greedy", "greedy-weighted"):
         return heuristics.greedy(g, weighted=method.endswith("weighted"))
     if method.startswith("tsp-"):
         return heuristics.tsp_path(g, method[4:])
     return heuristics.two_phase(g, method[len("two-phase-") :])
+
+
+def best_heuristic(g: ExplorationGraph) -> Plan:
+    """The cheapest of the greedy rules and the two-phase method, each polished."""
+    plans = [
+        heuristics.polish(g, p)
+        for p in (
+            heuristics.greedy(g),
+            heuristics.greedy(g, weighted=True),
+            heuristics.two_phase(g, "nn2opt"),
+        )
+    ]
+    return min(plans, key=lambda q: (q.cost, q.method))
+
+
+def solve_exact(g: ExplorationGraph, time_limit: float = 60.0, solver: str = "bc") -> Plan:
+    """The exact portfolio (measured in ``benchmarks/bench_planners.py``).
+
+    1. An incumbent: the best polished heuristic plan.
+    2. With at most 62 pairs, the A* over (covered pairs, configuration) with the two-pair
+       bound, pruned by the incumbent: first a short exact run (10 % of the budget); if it
+       does not finish, weighted A* (w = 1.5, 20 %) to improve the incumbent, then the
+       exact A* again for the rest.  The A* proves optimality itself, or its least open f
+       is the reported bound.
+    3. Otherwise (or if the A* cannot run), the covering-path MILP with ``solver``
+       (default: SCIP branch-and-cut) warm-started with the incumbent.
+    """
+    t0 = time.perf_counter()
+
+    def left() -> float:
+        return max(0.5, time_limit - (time.perf_counter() - t0))
+
+    inc = best_heuristic(g)
+    stages: list[str] = [f"incumbent {inc.method} {inc.cost:.6g}"]
+    bound: float | None = None
+    if len(g.pairs) <= 62:
+        p = exact.solve_dp(g, 0.1 * time_limit, incumbent=inc)
+        stages.append(f"A* ({p.seconds:.2f} s): {p.status}")
+        if p.status != "optimal":
+            bound = p.lower_bound
+            w = exact.solve_dp(g, 0.2 * time_limit, incumbent=inc, weight=1.5)
+            if w.status == "heuristic" and w.cost < inc.cost - 1e-9:
+                inc = heuristics.polish(g, w)
+            stages.append(f"weighted A* ({w.seconds:.2f} s): incumbent {inc.cost:.6g}")
+            p = exact.solve_dp(g, left(), incumbent=inc)
+            stages.append(f"A* ({p.seconds:.2f} s): {p.status}")
+        if p.lower_bound is not None and (bound is None or p.lower_bound > bound):
+            bound = p.lower_bound
+        if p.status == "optimal":
+            p.method = "exact(A*)"
+            p.seconds = time.perf_counter() - t0
+            p.details["stages"] = stages
+            return p
+        q = Plan(p.method, list(inc.sequence), inc.cost, "time_limit", bound, 0.0, {})
+    else:
+        q = exact.solve_milp(g, left(), solver, warm=inc)
+        stages.append(f"MILP {q.method}: {q.status}")
+        if q.status == "optimal":
+            q.method = f"exact({q.method})"
+            q.seconds = time.perf_counter() - t0
+            q.details["stages"] = stages
+            return q
+        if bound is None or (q.lower_bound is not None and q.lower_bound > bound):
+            bound = q.lower_bound
+    if q.cost > inc.cost + 1e-9:
+        q.sequence, q.cost = list(inc.sequence), inc.cost
+    q.lower_bound = min(bound, q.cost) if bound is not None else None
+    q.status = "time_limit"
+    q.method = "exact(best found)"
+    q.seconds = time.perf_counter() - t0
+    q.details["stages"] = stages
+    return q
 
 
 def plot_plan(g: ExplorationGraph, plan: Plan, out: Path) -> Path:

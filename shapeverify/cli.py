@@ -551,7 +551,11 @@ def plan_solve(
         "tsp-lkh | tsp-ortools | tsp-christofides | two-phase-<tsp>",
     ),
     time_limit: float = typer.Option(60.0, help="seconds"),
-    solver: str = typer.Option("highs", help="MILP solver: highs | scip"),
+    solver: str = typer.Option(
+        "bc",
+        help="MILP back-end: bc (SCIP branch-and-cut, lazy cuts, PySCIPOpt) | "
+        "highs | scip (cvxpy, cuts added in rounds)",
+    ),
     out: Path = typer.Option(None, "-o", "--out", help="write the plan as JSON here"),
     plot: Path = typer.Option(None, help="draw the plan on the roadmap (PNG)"),
 ) -> None:

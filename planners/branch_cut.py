@@ -1,0 +1,519 @@
+"""Branch-and-cut for the covering tour problem with PySCIPOpt (lazy connectivity cuts).
+
+cvxpy has no lazy-constraint callbacks, so :func:`planners.exact.covering_tour_milp`
+re-solves whole MILPs in rounds.  Here the same undirected formulation (see
+:mod:`planners.exact`) is handed to SCIP once, and a constraint handler separates the
+connectivity inequalities at every node of the branch-and-bound tree:
+
+* the **source set** R is the start configuration (``root``), or, without a root, the
+  smallest cover set (at least one of its nodes is on every tour; with ``partition``
+  exactly one);
+* **node cuts**  x(δ(S)) ≥ 2 y_i  for S ∩ R = ∅ and i ∈ S (a visited node outside R is
+  joined to the visited part of R by two edge-disjoint paths);
+* **cover cuts**  x(δ(S)) ≥ 2  for S ⊇ K_t, S ∩ R = ∅ (element t must be covered inside
+  S, and the tour also visits R).  These make the relaxation much stronger than the
+  node cuts alone: a fractional y spread over a cover set no longer escapes;
+* for integer solutions without a root whose components all meet R, the pair cut
+  x(δ(S)) ≥ 2 (y_i + y_j − 1), i ∈ S, j ∉ S.
+
+Fractional separation is exact for the first two families: one maximum flow from R to
+each candidate node i (to each cover set K_t) in the support graph with capacities x_e
+(``scipy.sparse.csgraph.maximum_flow`` on integer capacities, the violation re-checked in
+floating point).  A primal heuristic rounds the LP's y, repairs the cover and orders the
+chosen nodes by nearest neighbour + 2-opt.  SCIP's status decides the verdict: only
+``optimal`` is reported as optimal; at the time limit the best tour and SCIP's dual
+bound are returned.
+"""
+
+from __future__ import annotations
+
+import time
+
+import networkx as nx
+import numpy as np
+import scipy.sparse as sps
+from scipy.sparse.csgraph import connected_components, maximum_flow
+
+from .errors import PlannerError
+
+_SCALE = 1_000_000  # integer capacities for maximum_flow: x_e rounded to 1e-6
+_EPS = 1e-6
+
+
+def _import_scip():  # type: ignore[no-untyped-def]
+    try:
+        import pyscipopt
+    except ImportError as exc:  # pragma: no cover - pyscipopt is a core dependency
+        raise PlannerError(
+            "branch-and-cut needs PySCIPOpt: python3 -m pip install pyscipopt"
+        ) from exc
+    return pyscipopt
+
+
+class _Separator:
+    """Exact separation of node and cover cuts on the support graph of an LP point."""
+
+    def __init__(
+        self,
+        n: int,
+        iu: np.ndarray,
+        ju: np.ndarray,
+        covers: list[list[int]],
+        source: list[int],
+        rooted: bool,
+    ) -> None:
+        self.n, self.iu, self.ju = n, iu, ju
+        self.covers = [np.asarray(K, dtype=np.int64) for K in covers]
+        self.source = np.asarray(source, dtype=np.int64)
+        self.in_source = np.zeros(n, dtype=bool)
+        self.in_source[self.source] = True
+        self.rooted = rooted
+        # cover sets that meet R give no cover cut (S ∩ R = ∅ would exclude them)
+        self.cover_targets = [t for t, K in enumerate(self.covers) if not self.in_source[K].any()]
+
+    def delta(self, S: np.ndarray) -> np.ndarray:
+        """Indices of the edges with exactly one end in the boolean node mask S."""
+        return np.nonzero(S[self.iu] != S[self.ju])[0]
+
+    def _flow_cut(
+        self, xv: np.ndarray, support: np.ndarray, target: np.ndarray
+    ) -> tuple[float, np.ndarray]:
+        """Minimum cut between R and ``target`` (both contracted); the sink side mask."""
+        n = self.n
+        s, t = n, n + 1
+        big = 4 * _SCALE * n
+        cap = np.floor(xv[support] * _SCALE).astype(np.int64)
+        a, b = self.iu[support], self.ju[support]
+        rows = np.concatenate([a, b, np.full(len(self.source), s), target])
+        cols = np.concatenate([b, a, self.source, np.full(len(target), t)])
+        vals = np.concatenate([cap, cap, np.full(len(self.source), big), np.full(len(target), big)])
+        G = sps.csr_matrix(
+            (vals.astype(np.int32 if big < 2**31 else np.int64), (rows, cols)), shape=(n + 2, n + 2)
+        )
+        G.sum_duplicates()
+        res = maximum_flow(G, s, t)
+        # sink side: nodes not reachable from s in the residual graph
+        resid = G - res.flow
+        resid.data[resid.data < 0] = 0
+        resid.eliminate_zeros()
+        reach = np.zeros(n + 2, dtype=bool)
+        stack = [s]
+        reach[s] = True
+        indptr, indices, data = resid.indptr, resid.indices, resid.data
+        while stack:
+            u = stack.pop()
+            for k in range(indptr[u], indptr[u + 1]):
+                v = indices[k]
+                if data[k] > 0 and not reach[v]:
+                    reach[v] = True
+                    stack.append(v)
+        sink = ~reach[:n]
+        return res.flow_value / _SCALE, sink
+
+    def separate(
+        self, xv: np.ndarray, yv: np.ndarray, max_cuts: int = 60
+    ) -> list[tuple[np.ndarray, dict[int, float], float]]:
+        """Violated cuts as (edge indices, y coefficients, constant): x(δ) − Σ a y ≥ c."""
+        cuts: list[tuple[np.ndarray, dict[int, float], float]] = []
+        seen: set[bytes] = set()
+        support = np.nonzero(xv > _EPS)[0]
+
+        def add(S: np.ndarray, ycoef: dict[int, float], const: float) -> None:
+            key = S.tobytes() + repr(sorted(ycoef)).encode()
+            if key in seen:
+                return
+            d = self.delta(S)
+            lhs = float(xv[d].sum()) - sum(a * yv[i] for i, a in ycoef.items())
+            if lhs < const - 1e-4:
+                seen.add(key)
+                cuts.append((S, ycoef, const))
+
+        # cheap first: connected components of the support graph
+        gr = sps.csr_matrix(
+            (np.ones(len(support)), (self.iu[support], self.ju[support])), shape=(self.n, self.n)
+        )
+        ncomp, lab = connected_components(gr, directed=False)
+        if ncomp > 1:
+            src_labels = set(lab[self.source].tolist())
+            for c in range(ncomp):
+                if c in src_labels:
+                    continue
+                S = lab == c
+                if yv[S].max(initial=0.0) <= _EPS:
+                    continue
+                i = int(np.argmax(np.where(S, yv, -1.0)))
+                add(S, {i: 2.0}, 0.0)
+                for t in self.cover_targets:
+                    if S[self.covers[t]].all():
+                        add(S, {}, 2.0)
+                        break
+            if cuts:
+                return cuts[:max_cuts]
+        # exact: a maximum flow per cover set and per visited node outside R
+        for t in self.cover_targets:
+            val, S = self._flow_cut(xv, support, self.covers[t])
+            if val < 2.0 - 1e-4:
+                add(S, {}, 2.0)
+            if len(cuts) >= max_cuts:
+                return cuts
+        order = np.argsort(-yv)
+        done = np.zeros(self.n, dtype=bool)
+        for i in order:
+            if yv[i] <= 1e-3 or len(cuts) >= max_cuts:
+                break
+            if self.in_source[i] or done[i]:
+                continue
+            val, S = self._flow_cut(xv, support, np.array([i]))
+            if val < 2.0 * yv[i] - 1e-4:
+                j = int(np.argmax(np.where(S, yv, -1.0)))
+                add(S, {j: 2.0}, 0.0)
+                done |= S & (yv <= yv[i] + 1e-9)  # nodes behind the same cut
+        return cuts
+
+    def integer_cuts(
+        self, xv: np.ndarray, yv: np.ndarray
+    ) -> list[tuple[np.ndarray, dict[int, float], float]]:
+        """Cuts for an integral point whose visited nodes are not one cycle (else [])."""
+        chosen = yv > 0.5
+        sel = np.nonzero(xv > 0.5)[0]
+        gr = sps.csr_matrix(
+            (np.ones(len(sel)), (self.iu[sel], self.ju[sel])), shape=(self.n, self.n)
+        )
+        _, lab = connected_components(gr, directed=False)
+        labels = sorted(set(lab[chosen].tolist()))
+        if len(labels) <= 1:
+            return []
+        cuts: list[tuple[np.ndarray, dict[int, float], float]] = []
+        for c in labels:
+            S = lab == c
+            if self.rooted and S[self.source].any():
+                continue
+            i = int(np.nonzero(S & chosen)[0][0])
+            if not S[self.source].any():
+                cuts.append((S, {i: 2.0}, 0.0))
+            else:
+                j = int(np.nonzero(~S & chosen)[0][0])
+                cuts.append((S, {i: 2.0, j: 2.0}, -2.0))
+        return cuts
+
+
+def covering_tour_bc(
+    C: np.ndarray,
+    covers: list[list[int]],
+    *,
+    root: int | None = None,
+    time_limit: float = 60.0,
+    warm_order: list[int] | None = None,
+    force_edges: list[tuple[int, int]] | None = None,
+    partition: bool = False,
+    verbose: bool = False,
+    seed: int = 0,
+):  # type: ignore[no-untyped-def]
+    """Solve the covering tour problem by branch-and-cut in SCIP (module docstring).
+
+    Returns a :class:`planners.exact.TourResult`; ``status`` is ``optimal`` only when
+    SCIP proved it, else ``time_limit`` (best tour kept, SCIP's dual bound reported).
+    """
+    from .exact import TourResult, nearest_neighbour, tour_cost, two_opt
+
+    scip = _import_scip()
+    t0 = time.perf_counter()
+    C = np.asarray(C, dtype=float)
+    n = C.shape[0]
+    for t, K in enumerate(covers):
+        if not K:
+            raise PlannerError(f"element {t} can be covered by no node: the instance is infeasible")
+    if n < 3:  # at most two nodes: enumerate (a tour a → b → a uses its edge twice)
+        sets = [[0], [1], [0, 1]] if n == 2 else [[0]]
+        ok = [
+            S
+            for S in sets
+            if (root is None or root in S) and all(set(S).intersection(K) for K in covers)
+        ]
+        if not ok:
+            raise PlannerError("no tour covers every element")
+        S = min(ok, key=lambda S: tour_cost(C, S))
+        if root is not None and S[0] != root:
+            S = S[::-1]
+        c0 = tour_cost(C, S)
+        return TourResult(S, c0, "optimal", c0, 0, 0, time.perf_counter() - t0, ["enumerated"])
+    iu, ju = np.triu_indices(n, 1)
+    m = len(iu)
+    eidx = {(int(a), int(b)): e for e, (a, b) in enumerate(zip(iu, ju, strict=True))}
+    source = [root] if root is not None else list(min(covers, key=len))
+    sep = _Separator(n, iu, ju, covers, source, rooted=root is not None)
+    forced = {eidx[(min(a, b), max(a, b))] for a, b in force_edges or []}
+
+    model = scip.Model("covering_tour")
+    if not verbose:
+        model.hideOutput()
+    model.setParam("limits/time", max(time_limit, 0.1))
+    model.setParam("randomization/randomseedshift", seed)
+    model.setParam("display/freq", 1000)
+    # x_e ∈ {0,1}; a tour root → d → root uses one edge twice, so root edges go to 2
+    x = []
+    for e in range(m):
+        ub = 2 if (root is not None and root in (iu[e], ju[e]) and not partition) else 1
+        lb = 1 if e in forced else 0
+        x.append(
+            model.addVar(vtype="I" if ub == 2 else "B", lb=lb, ub=ub, obj=float(C[iu[e], ju[e]]))
+        )
+    y = [model.addVar(vtype="B", lb=1 if i == root else 0, ub=1) for i in range(n)]
+    inc: list[list[int]] = [[] for _ in range(n)]
+    for e in range(m):
+        inc[iu[e]].append(e)
+        inc[ju[e]].append(e)
+    for i in range(n):
+        model.addCons(scip.quicksum(x[e] for e in inc[i]) == 2 * y[i])
+    for K in covers:
+        if partition:
+            model.addCons(scip.quicksum(y[i] for i in K) == 1)
+        else:
+            model.addCons(scip.quicksum(y[i] for i in K) >= 1)
+    stats = {"cuts": 0, "sepa_rounds": 0, "heur_tours": 0}
+    best = {"order": None, "cost": np.inf}
+
+    def patch(chosen: list[int]) -> list[int]:
+        first = root if root is not None else min(chosen)
+        path_end = None
+        if force_edges and root is not None:
+            a, b = force_edges[0]
+            path_end = b if a == root else a
+        if path_end is not None:
+            body = [i for i in chosen if i != path_end]
+            order = nearest_neighbour(C, body, first)
+            return two_opt(C, order, fixed_first=True, closed=False) + [path_end]
+        order = nearest_neighbour(C, chosen, first)
+        return two_opt(C, order, fixed_first=True)
+
+    def order_to_values(order: list[int]) -> tuple[np.ndarray, np.ndarray]:
+        xv, yv = np.zeros(m), np.zeros(n)
+        yv[order] = 1.0
+        if len(order) == 2:
+            a, b = sorted(order)
+            xv[eidx[(a, b)]] = 2.0
+        else:
+            for a, b in zip(order, order[1:] + order[:1], strict=True):
+                xv[eidx[(min(a, b), max(a, b))]] += 1.0
+        return xv, yv
+
+    def feasible_order(order: list[int]) -> bool:
+        s = set(order)
+        if root is not None and root not in s:
+            return False
+        if partition:
+            return all(len(s.intersection(K)) == 1 for K in covers)
+        return all(s.intersection(K) for K in covers)
+
+    class Connectivity(scip.Conshdlr):  # type: ignore[misc, name-defined]
+        def _vals(self, sol) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
+            g = self.model.getSolVal
+            return (
+                np.array([g(sol, v) for v in x]),
+                np.array([g(sol, v) for v in y]),
+            )
+
+        def _add_rows(self, cuts) -> bool:  # type: ignore[no-untyped-def]
+            infeasible = False
+            for S, ycoef, const in cuts:
+                inner = np.nonzero(S[iu] & S[ju])[0]
+                cross = sep.delta(S)
+                self_cut = len(inner) + int(S.sum()) < len(cross)
+                if self_cut:  # x(E(S)) − y(S) + Σ a_i/2 y_i ≤ −c/2, by the degree equations
+                    row = self.model.createEmptyRowUnspec(
+                        "conn", lhs=None, rhs=-const / 2, local=False, removable=True
+                    )
+                    self.model.cacheRowExtensions(row)
+                    for e in inner:
+                        self.model.addVarToRow(row, x[e], 1.0)
+                    coef = dict.fromkeys(np.nonzero(S)[0].tolist(), -1.0)
+                    for i, a in ycoef.items():
+                        coef[i] = coef.get(i, 0.0) + a / 2
+                    for i, a in coef.items():
+                        if a != 0.0:
+                            self.model.addVarToRow(row, y[i], a)
+                else:  # x(δ(S)) − Σ a_i y_i ≥ c
+                    row = self.model.createEmptyRowUnspec(
+                        "conn", lhs=const, rhs=None, local=False, removable=True
+                    )
+                    self.model.cacheRowExtensions(row)
+                    for e in cross:
+                        self.model.addVarToRow(row, x[e], 1.0)
+                    for i, a in ycoef.items():
+                        self.model.addVarToRow(row, y[i], -a)
+                self.model.flushRowExtensions(row)
+                infeasible |= bool(self.model.addCut(row, forcecut=True))
+                stats["cuts"] += 1
+            return infeasible
+
+        def conscheck(
+            self, constraints, solution, checkintegrality, checklprows, printreason, completely
+        ):  # type: ignore[no-untyped-def]
+            xv, yv = self._vals(solution)
+            if sep.integer_cuts(np.round(xv), np.round(yv)):
+                return {"result": scip.SCIP_RESULT.INFEASIBLE}
+            return {"result": scip.SCIP_RESULT.FEASIBLE}
+
+        def consenfolp(self, constraints, nusefulconss, solinfeasible):  # type: ignore[no-untyped-def]
+            xv, yv = self._vals(None)
+            cuts = sep.integer_cuts(np.round(xv), np.round(yv))
+            if not cuts:
+                return {"result": scip.SCIP_RESULT.FEASIBLE}
+            if self._add_rows(cuts):
+                return {"result": scip.SCIP_RESULT.CUTOFF}
+            return {"result": scip.SCIP_RESULT.SEPARATED}
+
+        def consenfops(self, constraints, nusefulconss, solinfeasible, objinfeasible):  # type: ignore[no-untyped-def]
+            xv, yv = self._vals(None)
+            if sep.integer_cuts(np.round(xv), np.round(yv)):
+                return {"result": scip.SCIP_RESULT.SOLVELP}
+            return {"result": scip.SCIP_RESULT.FEASIBLE}
+
+        def conssepalp(self, constraints, nusefulconss):  # type: ignore[no-untyped-def]
+            xv, yv = self._vals(None)
+            stats["sepa_rounds"] += 1
+            cuts = sep.separate(xv, yv)
+            if not cuts:
+                return {"result": scip.SCIP_RESULT.DIDNOTFIND}
+            if self._add_rows(cuts):
+                return {"result": scip.SCIP_RESULT.CUTOFF}
+            return {"result": scip.SCIP_RESULT.SEPARATED}
+
+        def conslock(self, constraint, locktype, nlockspos, nlocksneg):  # type: ignore[no-untyped-def]
+            both = nlockspos + nlocksneg
+            for v in x:
+                self.model.addVarLocksType(v, locktype, both, both)
+            for v in y:
+                self.model.addVarLocksType(v, locktype, both, both)
+
+    class RoundTour(scip.Heur):  # type: ignore[misc, name-defined]
+        def heurexec(self, heurtiming, nodeinfeasible):  # type: ignore[no-untyped-def]
+            if self.model.getLPSolstat() != scip.SCIP_LPSOLSTAT.OPTIMAL:
+                return {"result": scip.SCIP_RESULT.DIDNOTRUN}
+            yv = np.array([self.model.getSolVal(None, v) for v in y])
+            chosen = set(np.nonzero(yv > 0.5)[0].tolist())
+            if root is not None:
+                chosen.add(root)
+            if force_edges:
+                for a, b in force_edges:
+                    chosen |= {a, b}
+            for K in covers:
+                if partition:
+                    inK = [i for i in K if i in chosen]
+                    if len(inK) != 1:
+                        keep = max(K, key=lambda i: yv[i])
+                        chosen -= set(K)
+                        chosen.add(keep)
+                elif not chosen.intersection(K):
+                    chosen.add(max(K, key=lambda i: yv[i]))
+            order = patch(sorted(chosen))
+            if not feasible_order(order):
+                return {"result": scip.SCIP_RESULT.DIDNOTFIND}
+            cost = tour_cost(C, order)
+            stats["heur_tours"] += 1
+            if cost >= best["cost"] - 1e-9:
+                return {"result": scip.SCIP_RESULT.DIDNOTFIND}
+            best["order"], best["cost"] = order, cost
+            sol = self.model.createSol(self)
+            xv, yv2 = order_to_values(order)
+            for e in np.nonzero(xv)[0]:
+                self.model.setSolVal(sol, x[e], float(xv[e]))
+            for i in np.nonzero(yv2)[0]:
+                self.model.setSolVal(sol, y[i], 1.0)
+            ok = self.model.trySol(sol, printreason=False)
+            return {"result": scip.SCIP_RESULT.FOUNDSOL if ok else scip.SCIP_RESULT.DIDNOTFIND}
+
+    hdlr = Connectivity()
+    model.includeConshdlr(
+        hdlr,
+        "connectivity",
+        "covering-tour connectivity cuts",
+        sepapriority=1_000_000,
+        enfopriority=-1_000_000,
+        chckpriority=-1_000_000,
+        sepafreq=1,
+        eagerfreq=-1,
+        needscons=True,
+    )
+    cons = model.createCons(hdlr, "connectivity", modifiable=False)
+    model.addPyCons(cons)
+    heur = RoundTour()
+    model.includeHeur(
+        heur,
+        "roundtour",
+        "round LP y, NN + 2-opt",
+        "Y",
+        priority=10_000,
+        freq=1,
+        maxdepth=-1,
+        timingmask=scip.SCIP_HEURTIMING.AFTERLPNODE,
+    )
+
+    if warm_order:
+        if feasible_order(list(warm_order)):
+            sol = model.createSol()
+            xv, yv = order_to_values(list(warm_order))
+            for e in np.nonzero(xv)[0]:
+                model.setSolVal(sol, x[e], float(xv[e]))
+            for i in range(n):
+                model.setSolVal(sol, y[i], float(yv[i]))
+            model.addSol(sol)
+            best["order"], best["cost"] = list(warm_order), tour_cost(C, list(warm_order))
+
+    model.setPresolve(scip.SCIP_PARAMSETTING.OFF)  # keep variables untouched for the callbacks
+    model.optimize()
+    status = model.getStatus()
+    lb = float(model.getDualbound())
+    sols = model.getSols()
+    order: list[int] | None = None
+    cost = np.inf
+    if sols:
+        bs = model.getBestSol()
+        xv = np.round(np.array([model.getSolVal(bs, v) for v in x]))
+        yv = np.round(np.array([model.getSolVal(bs, v) for v in y]))
+        if not sep.integer_cuts(xv, yv):
+            order = _cycle(xv, iu, ju, np.nonzero(yv > 0.5)[0].tolist(), root)
+            cost = tour_cost(C, order)
+    if best["order"] is not None and best["cost"] < cost - 1e-9:
+        order, cost = best["order"], best["cost"]
+    secs = time.perf_counter() - t0
+    log = [
+        f"SCIP {model.version()} status {status}, {model.getNNodes()} nodes, "
+        f"{stats['cuts']} cuts in {stats['sepa_rounds']} separation rounds"
+    ]
+    if order is None:
+        return TourResult(
+            [], np.inf, "failed", lb if np.isfinite(lb) else None, 0, stats["cuts"], secs, log
+        )
+    verdict = "optimal" if status == "optimal" else "time_limit"
+    if verdict == "optimal" and cost > lb + 1e-6 * max(1.0, abs(lb)):
+        verdict = "time_limit"  # never claim optimal without the matching bound
+    if verdict == "optimal":
+        lb = cost
+    if root is not None and order[0] != root:
+        k = order.index(root)
+        order = order[k:] + order[:k]
+    return TourResult(
+        order,
+        cost,
+        verdict,
+        lb if np.isfinite(lb) else None,
+        int(model.getNNodes()),
+        stats["cuts"],
+        secs,
+        log,
+    )
+
+
+def _cycle(
+    xv: np.ndarray, iu: np.ndarray, ju: np.ndarray, chosen: list[int], root: int | None
+) -> list[int]:
+    """The node order of the single cycle of an integral x (two-node tours included)."""
+    gr = nx.MultiGraph()
+    for e in np.nonzero(xv > 0.5)[0]:
+        for _ in range(int(round(xv[e]))):
+            gr.add_edge(int(iu[e]), int(ju[e]))
+    start = root if root is not None else chosen[0]
+    if gr.number_of_nodes() <= 2:
+        return sorted(gr.nodes, key=lambda v: v != start) or [start]
+    return [int(e[0]) for e in nx.find_cycle(gr, source=start)]
