@@ -223,20 +223,31 @@ def covering_tour_bc(
     for t, K in enumerate(covers):
         if not K:
             raise PlannerError(f"element {t} can be covered by no node: the instance is infeasible")
-    if n < 3:  # at most two nodes: enumerate (a tour a → b → a uses its edge twice)
-        sets = [[0], [1], [0, 1]] if n == 2 else [[0]]
-        ok = [
-            S
-            for S in sets
-            if (root is None or root in S) and all(set(S).intersection(K) for K in covers)
-        ]
-        if not ok:
-            raise PlannerError("no tour covers every element")
-        S = min(ok, key=lambda S: tour_cost(C, S))
-        if root is not None and S[0] != root:
-            S = S[::-1]
+    # tours of one or two nodes (a → b → a uses its edge twice) are enumerated; the
+    # model below, with binary edges, holds the tours of three or more nodes
+    forced_nodes = {v for e in force_edges or [] for v in e}
+    small: tuple[list[int], float] | None = None
+    if root is not None:
+        cand_sets = [[root]] + [[root, j] for j in range(n) if j != root]
+    else:
+        cand_sets = [[i] for i in range(n)] + [[i, j] for i in range(n) for j in range(i + 1, n)]
+    for S in cand_sets:
+        if not forced_nodes <= set(S):
+            continue
+        if partition:
+            if not all(len(set(S).intersection(K)) == 1 for K in covers):
+                continue
+        elif not all(set(S).intersection(K) for K in covers):
+            continue
         c0 = tour_cost(C, S)
-        return TourResult(S, c0, "optimal", c0, 0, 0, time.perf_counter() - t0, ["enumerated"])
+        if small is None or c0 < small[1] - 1e-12:
+            small = (sorted(S, key=lambda v: v != root), c0)
+    if n < 3:
+        if small is None:
+            raise PlannerError("no tour covers every element")
+        return TourResult(
+            small[0], small[1], "optimal", small[1], 0, 0, time.perf_counter() - t0, ["enumerated"]
+        )
     iu, ju = np.triu_indices(n, 1)
     m = len(iu)
     eidx = {(int(a), int(b)): e for e, (a, b) in enumerate(zip(iu, ju, strict=True))}
@@ -250,14 +261,10 @@ def covering_tour_bc(
     model.setParam("limits/time", max(time_limit, 0.1))
     model.setParam("randomization/randomseedshift", seed)
     model.setParam("display/freq", 1000)
-    # x_e ∈ {0,1}; a tour root → d → root uses one edge twice, so root edges go to 2
-    x = []
-    for e in range(m):
-        ub = 2 if (root is not None and root in (iu[e], ju[e]) and not partition) else 1
-        lb = 1 if e in forced else 0
-        x.append(
-            model.addVar(vtype="I" if ub == 2 else "B", lb=lb, ub=ub, obj=float(C[iu[e], ju[e]]))
-        )
+    x = [
+        model.addVar(vtype="B", lb=1 if e in forced else 0, ub=1, obj=float(C[iu[e], ju[e]]))
+        for e in range(m)
+    ]
     y = [model.addVar(vtype="B", lb=1 if i == root else 0, ub=1) for i in range(n)]
     inc: list[list[int]] = [[] for _ in range(n)]
     for e in range(m):
@@ -289,12 +296,8 @@ def covering_tour_bc(
     def order_to_values(order: list[int]) -> tuple[np.ndarray, np.ndarray]:
         xv, yv = np.zeros(m), np.zeros(n)
         yv[order] = 1.0
-        if len(order) == 2:
-            a, b = sorted(order)
-            xv[eidx[(a, b)]] = 2.0
-        else:
-            for a, b in zip(order, order[1:] + order[:1], strict=True):
-                xv[eidx[(min(a, b), max(a, b))]] += 1.0
+        for a, b in zip(order, order[1:] + order[:1], strict=True):
+            xv[eidx[(min(a, b), max(a, b))]] = 1.0
         return xv, yv
 
     def feasible_order(order: list[int]) -> bool:
@@ -407,7 +410,7 @@ def covering_tour_bc(
                 elif not chosen.intersection(K):
                     chosen.add(max(K, key=lambda i: yv[i]))
             order = patch(sorted(chosen))
-            if not feasible_order(order):
+            if len(order) < 3 or not feasible_order(order):
                 return {"result": scip.SCIP_RESULT.DIDNOTFIND}
             cost = tour_cost(C, order)
             stats["heur_tours"] += 1
@@ -449,8 +452,22 @@ def covering_tour_bc(
         timingmask=scip.SCIP_HEURTIMING.AFTERLPNODE,
     )
 
-    if warm_order:
-        if feasible_order(list(warm_order)):
+    if not warm_order:  # a first tour: a greedy cover, ordered by nearest neighbour + 2-opt
+        chosen: list[int] = [root] if root is not None else []
+        chosen += [v for v in forced_nodes if v not in chosen]
+        for K in sorted(covers, key=len):
+            if set(K).intersection(chosen):
+                continue
+            ref = chosen or list(K)
+            chosen.append(min(K, key=lambda i: (min(C[i, j] for j in ref), i)))
+        if len(chosen) >= 3:
+            warm_order = patch(sorted(chosen))
+    if small is not None:  # the model only needs to find tours cheaper than this one
+        model.setObjlimit(small[1])
+    if warm_order and len(warm_order) >= 3:
+        if feasible_order(list(warm_order)) and tour_cost(C, list(warm_order)) < (
+            small[1] if small is not None else np.inf
+        ):
             sol = model.createSol()
             xv, yv = order_to_values(list(warm_order))
             for e in np.nonzero(xv)[0]:
@@ -476,6 +493,13 @@ def covering_tour_bc(
             cost = tour_cost(C, order)
     if best["order"] is not None and best["cost"] < cost - 1e-9:
         order, cost = best["order"], best["cost"]
+    if small is not None and small[1] <= cost + 1e-12:
+        order, cost = small[0], small[1]
+        if status == "infeasible":  # no tour of three or more nodes beats it
+            status = "optimal"
+            lb = cost
+        else:
+            lb = min(lb, cost)
     secs = time.perf_counter() - t0
     log = [
         f"SCIP {model.version()} status {status}, {model.getNNodes()} nodes, "
@@ -483,7 +507,14 @@ def covering_tour_bc(
     ]
     if order is None:
         return TourResult(
-            [], np.inf, "failed", lb if np.isfinite(lb) else None, 0, stats["cuts"], secs, log
+            [],
+            np.inf,
+            "time_limit" if status == "timelimit" else "failed",
+            lb if np.isfinite(lb) else None,
+            0,
+            stats["cuts"],
+            secs,
+            log,
         )
     verdict = "optimal" if status == "optimal" else "time_limit"
     if verdict == "optimal" and cost > lb + 1e-6 * max(1.0, abs(lb)):
@@ -508,12 +539,9 @@ def covering_tour_bc(
 def _cycle(
     xv: np.ndarray, iu: np.ndarray, ju: np.ndarray, chosen: list[int], root: int | None
 ) -> list[int]:
-    """The node order of the single cycle of an integral x (two-node tours included)."""
-    gr = nx.MultiGraph()
+    """The node order of the single cycle (three or more nodes) of an integral x."""
+    gr = nx.Graph()
     for e in np.nonzero(xv > 0.5)[0]:
-        for _ in range(int(round(xv[e]))):
-            gr.add_edge(int(iu[e]), int(ju[e]))
+        gr.add_edge(int(iu[e]), int(ju[e]))
     start = root if root is not None else chosen[0]
-    if gr.number_of_nodes() <= 2:
-        return sorted(gr.nodes, key=lambda v: v != start) or [start]
     return [int(e[0]) for e in nx.find_cycle(gr, source=start)]

@@ -25,7 +25,7 @@ from .solve import plot_plan, solve
 
 
 def methods_for(inst: Instance, quick: bool = False) -> list[str]:
-    base = ["exact", "greedy", "greedy-weighted"]
+    base = ["exact", "greedy", "greedy-weighted", "beam"]
     if inst.robots == 2:
         return base + (
             ["tsp-lkh", "tsp-christofides"]

@@ -515,6 +515,104 @@ def pair_bounds(g: ExplorationGraph) -> tuple[np.ndarray, np.ndarray]:
     return R1, R2
 
 
+class PairBound:
+    """h(c, mask) for many states at once: max of R2[c, t, u] over unmeasured t ≤ u.
+
+    R2's diagonal is R1 (and R1 ≥ the way home), so this is the bound of
+    :func:`solve_dp`.  Each configuration's K largest entries are kept sorted with their
+    two pairs as a bit mask: the first entry whose pairs are both unmeasured is the
+    maximum; rows where none of the K is left fall back to the full scan.
+    """
+
+    def __init__(self, g: ExplorationGraph, R2: np.ndarray, pair_bound: bool = True) -> None:
+        P = len(g.pairs)
+        C = g.cost_matrix()
+        bits = np.int64(1) << np.arange(P, dtype=np.int64)
+        ti, ui = np.triu_indices(P) if pair_bound else (np.arange(P), np.arange(P))
+        self.flat = R2[:, ti, ui]  # (n, T)
+        K = min(48, self.flat.shape[1])
+        top = np.argsort(-self.flat, axis=1, kind="stable")[:, :K]
+        self.pm = bits[ti] | bits[ui]  # (T,) the two pairs of each entry as a bit mask
+        self.top_m = self.pm[top]
+        self.top_v = np.take_along_axis(self.flat, top, axis=1)
+        back = g.instance.return_to_start
+        self.home = C[:, g.start] if back else np.zeros(C.shape[0])
+
+    def __call__(self, ds: np.ndarray, masks: np.ndarray) -> np.ndarray:
+        rows = np.arange(len(ds))
+        ok = (self.top_m[ds] & masks[:, None]) == 0  # both pairs still to measure
+        first = ok.argmax(axis=1)
+        hit = ok[rows, first]
+        h = np.where(hit, self.top_v[ds, first], -np.inf)
+        if not hit.all():
+            miss = np.nonzero(~hit)[0]
+            both = (self.pm[None, :] & masks[miss][:, None]) == 0
+            h[miss] = np.where(both, self.flat[ds[miss]], -np.inf).max(axis=1)
+        return np.maximum(h, self.home[ds])
+
+
+def beam_search(g: ExplorationGraph, width: int = 200, time_limit: float = 30.0) -> Plan:
+    """A heuristic plan by beam search over (covered pairs, configuration).
+
+    Level by level, every state in the beam moves to each configuration that measures a
+    new pair; the ``width`` states of least f = g + h (the A*'s bound) are kept (one per
+    (mask, configuration), the cheapest).  Complete states are collected; the cheapest
+    plan found is returned (a heuristic: states outside the beam are discarded).
+    """
+    t0 = time.perf_counter()
+    C = g.cost_matrix()
+    P = len(g.pairs)
+    if P > 62:
+        raise PlannerError(f"beam search keeps covered pairs in 64 bits: {P} pairs > 62")
+    keep = np.array(_reduce(g), dtype=np.int64)
+    cov_keep = np.array(g.cover, dtype=np.int64)[keep]
+    hvec = PairBound(g, pair_bounds(g)[1])
+    back = g.instance.return_to_start
+    full = g.full
+    beam: list[tuple[int, int, float, tuple[int, ...]]] = [
+        (int(g.cover[g.start]), int(g.start), 0.0, (int(g.start),))
+    ]
+    best_seq: tuple[int, ...] | None = None
+    best_cost = np.inf
+    levels = 0
+    while beam and time.perf_counter() - t0 < time_limit:
+        levels += 1
+        cand: dict[tuple[int, int], tuple[float, float, tuple[int, ...]]] = {}
+        for mask, c, cst, seq in beam:
+            if mask == full:
+                tot = cst + (float(C[c, g.start]) if back else 0.0)
+                if tot < best_cost - 1e-12:
+                    best_cost, best_seq = tot, seq
+                continue
+            new = cov_keep | mask
+            sel = np.nonzero(new != mask)[0]
+            ds, nm = keep[sel], new[sel]
+            nc = cst + C[c, ds]
+            fs = nc + hvec(ds, nm)
+            order = np.argsort(fs, kind="stable")[:width]
+            for j in order.tolist():
+                if fs[j] >= best_cost - 1e-12:
+                    break
+                key = (int(nm[j]), int(ds[j]))
+                old = cand.get(key)
+                if old is None or nc[j] < old[1] - 1e-12:
+                    cand[key] = (float(fs[j]), float(nc[j]), (*seq, int(ds[j])))
+        ranked = sorted(cand.items(), key=lambda kv: (kv[1][0], kv[0]))[:width]
+        beam = [(m_, d, v[1], v[2]) for (m_, d), v in ranked]
+    if best_seq is None:
+        raise PlannerError(f"beam search found no plan in {time_limit} s")
+    seq = list(best_seq)
+    return Plan(
+        f"beam{width}",
+        seq,
+        plan_cost(g, seq),
+        "heuristic",
+        None,
+        time.perf_counter() - t0,
+        {"width": width, "levels": levels},
+    )
+
+
 def solve_dp(
     g: ExplorationGraph,
     time_limit: float = 60.0,
@@ -548,35 +646,11 @@ def solve_dp(
     cov_keep = cov[keep]
     back = g.instance.return_to_start
     _, R2 = pair_bounds(g)
-    bits = np.int64(1) << np.arange(P, dtype=np.int64)
     full = g.full
     ub = incumbent.cost if incumbent is not None and covers_all(g, incumbent.sequence) else np.inf
     slack = 1e-9 * max(1.0, ub if np.isfinite(ub) else 1.0)
-    home = C[:, g.start] if back else np.zeros(C.shape[0])
 
-    # R2's diagonal is R1 (and R1 ≥ the way home), so h = max of R2 over the unmeasured
-    # pairs t ≤ u.  Each configuration's K largest entries are kept sorted: the first one
-    # whose two pairs are both unmeasured is the maximum; rows where none of the K is
-    # left fall back to the full scan.
-    ti, ui = np.triu_indices(P) if pair_bound else (np.arange(P), np.arange(P))
-    flat = R2[:, ti, ui]  # (n, T)
-    K = min(48, flat.shape[1])
-    top = np.argsort(-flat, axis=1, kind="stable")[:, :K]
-    pm = bits[ti] | bits[ui]  # (T,) the two pairs of each entry as a bit mask
-    top_m = pm[top]
-    top_v = np.take_along_axis(flat, top, axis=1)
-
-    def hvec(ds: np.ndarray, masks: np.ndarray) -> np.ndarray:
-        rows = np.arange(len(ds))
-        ok = (top_m[ds] & masks[:, None]) == 0  # both pairs still to measure
-        first = ok.argmax(axis=1)
-        hit = ok[rows, first]
-        h = np.where(hit, top_v[ds, first], -np.inf)
-        if not hit.all():
-            miss = np.nonzero(~hit)[0]
-            both = (pm[None, :] & masks[miss][:, None]) == 0
-            h[miss] = np.where(both, flat[ds[miss]], -np.inf).max(axis=1)
-        return np.maximum(h, home[ds])
+    hvec = PairBound(g, R2, pair_bound)
 
     NC = len(g.configs)  # states are keyed by the integer mask·NC + configuration
     start = (int(g.cover[g.start]), int(g.start))

@@ -11,6 +11,7 @@ Methods
                      connectivity cuts (PySCIPOpt), or cvxpy rounds with ``"highs"`` /
                      ``"scip"``.
 ``greedy``           the seed's greedy rule (Sec. 3.1.2); ``greedy-weighted`` per pair.
+``beam``             beam search (width 200) over the A*'s states, ranked by f = g + h.
 ``tsp-lkh`` / ``tsp-ortools`` / ``tsp-christofides``   k = 2 (Algorithm 1).
 ``two-phase-lkh`` / ``two-phase-ortools`` / ``two-phase-christofides`` / ``two-phase-nn2opt``
                      k ≥ 3: set cover, then a TSP order.
@@ -35,6 +36,7 @@ from .plan import Plan
 HEURISTICS = (
     "greedy",
     "greedy-weighted",
+    "beam",
     "tsp-lkh",
     "tsp-ortools",
     "tsp-christofides",
@@ -63,6 +65,8 @@ def solve(
         return exact.solve_milp(g, time_limit, solver, warm=warm)
     if method == "exact":
         return solve_exact(g, time_limit, solver)
+    if method == "beam":
+        return exact.beam_search(g, 200, time_limit=min(time_limit, 30.0))
     if method in ("greedy", "greedy-weighted"):
         return heuristics.greedy(g, weighted=method.endswith("weighted"))
     if method.startswith("tsp-"):
@@ -70,75 +74,57 @@ def solve(
     return heuristics.two_phase(g, method[len("two-phase-") :])
 
 
-def best_heuristic(g: ExplorationGraph) -> Plan:
-    """The cheapest of the greedy rules and the two-phase method, each polished."""
-    plans = [
-        heuristics.polish(g, p)
-        for p in (
-            heuristics.greedy(g),
-            heuristics.greedy(g, weighted=True),
-            heuristics.two_phase(g, "nn2opt"),
-        )
-    ]
-    return min(plans, key=lambda q: (q.cost, q.method))
+def best_heuristic(g: ExplorationGraph, beam_width: int = 200) -> Plan:
+    """The cheapest of the greedy rules, the two-phase method and (up to 62 pairs) a beam
+    search over the A*'s states, each polished by local search."""
+    plans = [heuristics.greedy(g), heuristics.greedy(g, weighted=True)]
+    plans.append(heuristics.two_phase(g, "nn2opt"))
+    if len(g.pairs) <= 62:
+        plans.append(exact.beam_search(g, beam_width, time_limit=10.0))
+    return min((heuristics.polish(g, p) for p in plans), key=lambda q: (q.cost, q.method))
 
 
 def solve_exact(g: ExplorationGraph, time_limit: float = 60.0, solver: str = "bc") -> Plan:
     """The exact portfolio (measured in ``benchmarks/bench_planners.py``).
 
-    1. An incumbent: the best polished heuristic plan.
+    1. An incumbent: the best of the polished heuristics and a beam search
+       (:func:`best_heuristic`).
     2. With at most 62 pairs, the A* over (covered pairs, configuration) with the two-pair
-       bound, pruned by the incumbent: first a short exact run (10 % of the budget); if it
-       does not finish, weighted A* (w = 1.5, 20 %) to improve the incumbent, then the
-       exact A* again for the rest.  The A* proves optimality itself, or its least open f
-       is the reported bound.
-    3. Otherwise (or if the A* cannot run), the covering-path MILP with ``solver``
-       (default: SCIP branch-and-cut) warm-started with the incumbent.
+       bound, pruned by the incumbent, for the rest of the budget: it proves optimality
+       itself (a complete state is reached, or nothing beats the incumbent), or its least
+       open f is the reported bound.
+    3. Otherwise, the covering-path MILP with ``solver`` (default: SCIP branch-and-cut)
+       warm-started with the incumbent.
     """
     t0 = time.perf_counter()
 
     def left() -> float:
         return max(0.5, time_limit - (time.perf_counter() - t0))
 
+    if g.cover[g.start] == g.full:
+        return Plan("exact", [g.start], 0.0, "optimal", 0.0, 0.0, {"note": "nothing to move for"})
     inc = best_heuristic(g)
-    stages: list[str] = [f"incumbent {inc.method} {inc.cost:.6g}"]
-    bound: float | None = None
+    dt = time.perf_counter() - t0
+    stages: list[str] = [f"incumbent {inc.method} {inc.cost:.6g} ({dt:.2f} s)"]
     if len(g.pairs) <= 62:
-        p = exact.solve_dp(g, 0.1 * time_limit, incumbent=inc)
-        stages.append(f"A* ({p.seconds:.2f} s): {p.status}")
-        if p.status != "optimal":
-            bound = p.lower_bound
-            w = exact.solve_dp(g, 0.2 * time_limit, incumbent=inc, weight=1.5)
-            if w.status == "heuristic" and w.cost < inc.cost - 1e-9:
-                inc = heuristics.polish(g, w)
-            stages.append(f"weighted A* ({w.seconds:.2f} s): incumbent {inc.cost:.6g}")
-            p = exact.solve_dp(g, left(), incumbent=inc)
-            stages.append(f"A* ({p.seconds:.2f} s): {p.status}")
-        if p.lower_bound is not None and (bound is None or p.lower_bound > bound):
-            bound = p.lower_bound
-        if p.status == "optimal":
-            p.method = "exact(A*)"
-            p.seconds = time.perf_counter() - t0
-            p.details["stages"] = stages
-            return p
-        q = Plan(p.method, list(inc.sequence), inc.cost, "time_limit", bound, 0.0, {})
+        p = exact.solve_dp(g, left(), incumbent=inc)
+        stages.append(f"A* ({p.seconds:.2f} s, {p.details.get('expanded')} expanded): {p.status}")
+        bound = p.lower_bound
     else:
-        q = exact.solve_milp(g, left(), solver, warm=inc)
-        stages.append(f"MILP {q.method}: {q.status}")
-        if q.status == "optimal":
-            q.method = f"exact({q.method})"
-            q.seconds = time.perf_counter() - t0
-            q.details["stages"] = stages
-            return q
-        if bound is None or (q.lower_bound is not None and q.lower_bound > bound):
-            bound = q.lower_bound
-    if q.cost > inc.cost + 1e-9:
-        q.sequence, q.cost = list(inc.sequence), inc.cost
+        p = exact.solve_milp(g, left(), solver, warm=inc)
+        stages.append(f"MILP {p.method} ({p.seconds:.2f} s): {p.status}")
+        bound = p.lower_bound
+    if p.status == "optimal":
+        p.method = "exact(A*)" if p.method == "dp" else f"exact({p.method})"
+        p.seconds = time.perf_counter() - t0
+        p.details["stages"] = stages
+        return p
+    q = p if p.cost < inc.cost - 1e-9 else Plan(p.method, list(inc.sequence), inc.cost, "", None)
     q.lower_bound = min(bound, q.cost) if bound is not None else None
     q.status = "time_limit"
     q.method = "exact(best found)"
     q.seconds = time.perf_counter() - t0
-    q.details["stages"] = stages
+    q.details = {**p.details, "stages": stages, "incumbent": inc.method}
     return q
 
 

@@ -547,7 +547,7 @@ def plan_solve(
     ),
     method: str = typer.Option(
         "exact",
-        help="exact | dp | milp | greedy | greedy-weighted | "
+        help="exact | dp | milp | greedy | greedy-weighted | beam | "
         "tsp-lkh | tsp-ortools | tsp-christofides | two-phase-<tsp>",
     ),
     time_limit: float = typer.Option(60.0, help="seconds"),

@@ -25,19 +25,41 @@ if not DATA.exists():
 
 
 def brute_force(g) -> float:
-    """Least cost over all orders of all subsets of configurations (tiny instances only)."""
+    """Least cost over all orders of all subsets of configurations (tiny instances only).
+
+    Held–Karp over subsets: best[S, j] = cheapest path from the start visiting exactly
+    the configurations S and ending at j; the answer is the least best[S, j] (plus the
+    way home) over the S that measure every pair.  Independent of the A*'s bounds.
+    """
     cands = [c for c in range(len(g.configs)) if c != g.start and g.cover[c]]
-    best = np.inf
-    for r in range(0, len(cands) + 1):
-        for sub in itertools.combinations(cands, r):
-            m = g.cover[g.start]
-            for c in sub:
-                m |= g.cover[c]
-            if m != g.full:
+    C = g.cost_matrix()
+    back = g.instance.return_to_start
+    if g.cover[g.start] == g.full:
+        return 0.0
+    m = len(cands)
+    best: dict[tuple[int, int], float] = {
+        (1 << i, i): float(C[g.start, cands[i]]) for i in range(m)
+    }
+    for S in range(1, 1 << m):
+        for j in range(m):
+            if not S >> j & 1 or (S, j) not in best:
                 continue
-            for perm in itertools.permutations(sub):
-                best = min(best, plan_cost(g, [g.start, *perm]))
-    return best
+            for i in range(m):
+                if S >> i & 1:
+                    continue
+                key = (S | 1 << i, i)
+                v = best[(S, j)] + float(C[cands[j], cands[i]])
+                if v < best.get(key, np.inf):
+                    best[key] = v
+    out = np.inf
+    for (S, j), v in best.items():
+        mask = g.cover[g.start]
+        for i in range(m):
+            if S >> i & 1:
+                mask |= g.cover[cands[i]]
+        if mask == g.full:
+            out = min(out, v + (float(C[cands[j], g.start]) if back else 0.0))
+    return out
 
 
 def tiny(seed: int, k: int, back: bool = False, n: int = 6, pairs: int = 3) -> Instance:
@@ -133,6 +155,106 @@ def test_k2_against_held_karp(seed: int) -> None:
     hk = min(best[(full, j)] for j in range(len(nodes)))
     assert solve(g, "exact").cost == pytest.approx(hk)
     assert exact.solve_milp(g, 60).cost == pytest.approx(hk)
+    bc = exact.solve_milp(g, 60, "bc")
+    assert bc.status == "optimal" and bc.cost == pytest.approx(hk)
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("k", [2, 3])
+def test_branch_and_cut_and_astar_variants_match_brute_force(seed: int, k: int) -> None:
+    """SCIP branch-and-cut, the A* with an incumbent, weighted A*, beam search, polish."""
+    g = build(tiny(seed, k, back=seed % 2 == 0))
+    bf = brute_force(g)
+    bc = exact.solve_milp(g, 30, "bc")
+    assert bc.status == "optimal" and bc.cost == pytest.approx(bf)
+    assert bc.lower_bound == pytest.approx(bf)
+    greedy = heuristics.greedy(g)
+    dp = exact.solve_dp(g, incumbent=greedy)
+    assert dp.status == "optimal" and dp.cost == pytest.approx(bf)
+    one = exact.solve_dp(g, pair_bound=False)
+    assert one.status == "optimal" and one.cost == pytest.approx(bf)
+    w = exact.solve_dp(g, weight=1.5)
+    assert w.status == "heuristic" and bf - 1e-9 <= w.cost <= 1.5 * bf + 1e-9
+    beam = exact.beam_search(g, width=3)
+    pol = heuristics.polish(g, greedy)
+    for p in (bc, dp, w, beam, pol):
+        assert covers_all(g, p.sequence) and p.sequence[0] == g.start
+        assert p.cost >= bf - 1e-9 and p.cost == pytest.approx(plan_cost(g, p.sequence))
+    assert pol.cost <= greedy.cost + 1e-12
+
+
+def test_pair_bound_is_admissible_on_every_state() -> None:
+    """h(c, mask) never exceeds the true cost-to-go, computed by brute force."""
+    checked = 0
+    for seed in range(4):
+        g = build(tiny(seed, 3, back=seed % 2 == 1, n=6, pairs=4))
+        _, R2 = exact.pair_bounds(g)
+        h = exact.PairBound(g, R2)
+        C = g.cost_matrix()
+        cands = [c for c in range(len(g.configs)) if g.cover[c]]
+        back = g.instance.return_to_start
+        for c in range(len(g.configs)):
+            for mask in range(g.full):  # every strict subset of the pairs as measured
+                mask |= g.cover[c]
+                if mask == g.full:
+                    continue
+                togo = np.inf
+                for r in range(1, 4):
+                    for sub in itertools.permutations(cands, r):
+                        m = mask
+                        for d in sub:
+                            m |= g.cover[d]
+                        if m != g.full:
+                            continue
+                        seq = [c, *sub]
+                        cost = sum(C[a, b] for a, b in itertools.pairwise(seq))
+                        togo = min(togo, cost + (C[seq[-1], g.start] if back else 0.0))
+                hv = float(h(np.array([c]), np.array([mask], dtype=np.int64))[0])
+                assert hv <= togo + 1e-9, (seed, c, mask, hv, togo)
+                checked += int(np.isfinite(togo))
+    assert checked > 100  # states whose cost-to-go (≤ 3 more moves) was found
+
+
+def _brute_tour(C: np.ndarray, covers: list[list[int]], partition: bool) -> float:
+    n = len(C)
+    best = np.inf
+    for r in range(1, n + 1):
+        for S in itertools.combinations(range(n), r):
+            ok = all(
+                (len(set(S) & set(K)) == 1) if partition else (set(S) & set(K)) for K in covers
+            )
+            if not ok:
+                continue
+            for perm in itertools.permutations(S[1:]):
+                best = min(best, exact.tour_cost(C, [S[0], *perm]))
+    return best
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_branch_and_cut_covering_tour_and_gtsp_small(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(0, 100, (9, 2))
+    C = np.round(np.linalg.norm(pts[:, None] - pts[None], axis=2))
+    clusters = [list(range(0, 3)), list(range(3, 5)), list(range(5, 7)), list(range(7, 9))]
+    from planners.branch_cut import covering_tour_bc
+
+    r = covering_tour_bc(C, clusters, partition=True, time_limit=30)
+    assert r.status == "optimal" and r.cost == pytest.approx(_brute_tour(C, clusters, True))
+    assert sorted(len(set(r.order) & set(K)) for K in clusters) == [1, 1, 1, 1]
+    covers = [list(rng.choice(9, 3, replace=False)) for _ in range(4)]
+    r = covering_tour_bc(C, covers, time_limit=30)
+    assert r.status == "optimal" and r.cost == pytest.approx(_brute_tour(C, covers, False))
+    assert exact.tour_cost(C, r.order) == pytest.approx(r.cost)
+
+
+def test_branch_and_cut_reports_time_limit_honestly() -> None:
+    t = tsplib.read(DATA / "gtsplib" / "20kroA100.gtsp")
+    from planners.branch_cut import covering_tour_bc
+
+    r = covering_tour_bc(t.matrix(), t.clusters or [], partition=True, time_limit=0.5)
+    assert r.status == "time_limit"  # 0.5 s is far too little to prove 9711
+    if r.order:
+        assert r.cost >= 9711 and (r.lower_bound is None or r.lower_bound <= 9711 + 1e-6)
 
 
 def test_heuristics_never_beat_the_optimum() -> None:
@@ -146,7 +268,7 @@ def test_heuristics_never_beat_the_optimum() -> None:
         g = build(inst)
         opt = solve(g, "exact", time_limit=60)
         assert opt.status == "optimal"
-        methods = ["greedy", "greedy-weighted"] + (
+        methods = ["greedy", "greedy-weighted", "beam"] + (
             ["tsp-lkh", "tsp-ortools", "tsp-christofides"]
             if inst.robots == 2
             else [
