@@ -515,6 +515,38 @@ def pair_bounds(g: ExplorationGraph) -> tuple[np.ndarray, np.ndarray]:
     return R1, R2
 
 
+def triple_bounds(
+    g: ExplorationGraph, R2f: np.ndarray, ti: np.ndarray, ui: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """R3[c, (t, u, v)] for t < u < v: the least cost from c through covers of all three
+    pairs (and home) — the first cover reached is of one of them, at some e, and from e
+    the other two cost at least R2[e, ·, ·].  Returns (R3 (n, T3), the triples' bit masks).
+    """
+    C = g.cost_matrix()
+    P = len(g.pairs)
+    n = C.shape[0]
+    pidx = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(ti, ui, strict=True))}
+    triples = [(t, u, v) for t in range(P) for u in range(t + 1, P) for v in range(u + 1, P)]
+    R3 = np.full((n, len(triples)), np.inf)
+    by_first: list[tuple[list[int], list[int]]] = [([], []) for _ in range(P)]
+    for k, (t, u, v) in enumerate(triples):
+        for first, a, b in ((t, u, v), (u, t, v), (v, t, u)):
+            by_first[first][0].append(k)
+            by_first[first][1].append(pidx[(a, b)])
+    cov = g.cover
+    for t in range(P):
+        A = np.full((n, R2f.shape[1]), np.inf)
+        for e in (i for i in range(n) if cov[i] >> t & 1):
+            np.minimum(A, C[:, e][:, None] + R2f[e][None, :], out=A)
+        ks, ps = by_first[t]
+        if ks:
+            k_arr, p_arr = np.array(ks), np.array(ps)
+            R3[:, k_arr] = np.minimum(R3[:, k_arr], A[:, p_arr])
+    bits = np.int64(1) << np.arange(P, dtype=np.int64)
+    masks = np.array([bits[t] | bits[u] | bits[v] for t, u, v in triples], dtype=np.int64)
+    return R3, masks
+
+
 class PairBound:
     """h(c, mask) for many states at once: max of R2[c, t, u] over unmeasured t ≤ u.
 
@@ -524,15 +556,21 @@ class PairBound:
     maximum; rows where none of the K is left fall back to the full scan.
     """
 
-    def __init__(self, g: ExplorationGraph, R2: np.ndarray, pair_bound: bool = True) -> None:
+    def __init__(
+        self, g: ExplorationGraph, R2: np.ndarray, pair_bound: bool = True, triple: bool = False
+    ) -> None:
         P = len(g.pairs)
         C = g.cost_matrix()
         bits = np.int64(1) << np.arange(P, dtype=np.int64)
         ti, ui = np.triu_indices(P) if pair_bound else (np.arange(P), np.arange(P))
         self.flat = R2[:, ti, ui]  # (n, T)
+        self.pm = bits[ti] | bits[ui]  # (T,) the two pairs of each entry as a bit mask
+        if triple and pair_bound and P >= 3:
+            R3, m3 = triple_bounds(g, self.flat, ti, ui)
+            self.flat = np.concatenate([self.flat, R3], axis=1)
+            self.pm = np.concatenate([self.pm, m3])
         K = min(48, self.flat.shape[1])
         top = np.argsort(-self.flat, axis=1, kind="stable")[:, :K]
-        self.pm = bits[ti] | bits[ui]  # (T,) the two pairs of each entry as a bit mask
         self.top_m = self.pm[top]
         self.top_v = np.take_along_axis(self.flat, top, axis=1)
         back = g.instance.return_to_start
@@ -620,6 +658,7 @@ def solve_dp(
     incumbent: Plan | None = None,
     pair_bound: bool = True,
     weight: float = 1.0,
+    triple: bool | None = None,
 ) -> Plan:
     """Exact A* over (covered pairs, configuration) with an admissible bound.
 
@@ -631,7 +670,8 @@ def solve_dp(
     nothing cheaper exists the incumbent is returned as proven optimal.  When the time or
     state budget runs out the least f on the queue is a proven lower bound.
     ``weight`` > 1 runs weighted A* (f = g + w·h): a fast plan within a factor w of the
-    optimum, reported as a heuristic.
+    optimum, reported as a heuristic.  ``triple`` adds the three-pair bound R3
+    (:func:`triple_bounds`; by default when its table has at most 3·10⁷ entries).
     """
     t0 = time.perf_counter()
     C = g.cost_matrix()
@@ -650,7 +690,9 @@ def solve_dp(
     ub = incumbent.cost if incumbent is not None and covers_all(g, incumbent.sequence) else np.inf
     slack = 1e-9 * max(1.0, ub if np.isfinite(ub) else 1.0)
 
-    hvec = PairBound(g, R2, pair_bound)
+    if triple is None:
+        triple = len(g.configs) * P * (P - 1) * (P - 2) // 6 <= 30_000_000
+    hvec = PairBound(g, R2, pair_bound, triple)
 
     NC = len(g.configs)  # states are keyed by the integer mask·NC + configuration
     start = (int(g.cover[g.start]), int(g.start))

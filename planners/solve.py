@@ -74,9 +74,13 @@ def solve(
     return heuristics.two_phase(g, method[len("two-phase-") :])
 
 
-def best_heuristic(g: ExplorationGraph, beam_width: int = 200) -> Plan:
+def best_heuristic(g: ExplorationGraph, beam_width: int | None = None) -> Plan:
     """The cheapest of the greedy rules, the two-phase method and (up to 62 pairs) a beam
-    search over the A*'s states, each polished by local search."""
+    search over the A*'s states, each polished by local search.  The beam is 50 wide up
+    to 24 pairs (the A* usually finishes there; the incumbent only prunes) and 200 above.
+    """
+    if beam_width is None:
+        beam_width = 50 if len(g.pairs) <= 24 else 200
     plans = [heuristics.greedy(g), heuristics.greedy(g, weighted=True)]
     plans.append(heuristics.two_phase(g, "nn2opt"))
     if len(g.pairs) <= 62:
@@ -89,10 +93,10 @@ def solve_exact(g: ExplorationGraph, time_limit: float = 60.0, solver: str = "bc
 
     1. An incumbent: the best of the polished heuristics and a beam search
        (:func:`best_heuristic`).
-    2. With at most 62 pairs, the A* over (covered pairs, configuration) with the two-pair
-       bound, pruned by the incumbent, for the rest of the budget: it proves optimality
-       itself (a complete state is reached, or nothing beats the incumbent), or its least
-       open f is the reported bound.
+    2. With at most 62 pairs, the A* over (covered pairs, configuration) with the two-
+       and three-pair bounds, pruned by the incumbent, for the rest of the budget: it
+       proves optimality itself (a complete state is reached, or nothing beats the
+       incumbent), or its least open f is the reported bound.
     3. Otherwise, the covering-path MILP with ``solver`` (default: SCIP branch-and-cut)
        warm-started with the incumbent.
     """

@@ -173,6 +173,9 @@ def test_branch_and_cut_and_astar_variants_match_brute_force(seed: int, k: int) 
     assert dp.status == "optimal" and dp.cost == pytest.approx(bf)
     one = exact.solve_dp(g, pair_bound=False)
     assert one.status == "optimal" and one.cost == pytest.approx(bf)
+    for tri in (False, True):
+        d3 = exact.solve_dp(g, triple=tri)
+        assert d3.status == "optimal" and d3.cost == pytest.approx(bf)
     w = exact.solve_dp(g, weight=1.5)
     assert w.status == "heuristic" and bf - 1e-9 <= w.cost <= 1.5 * bf + 1e-9
     beam = exact.beam_search(g, width=3)
@@ -184,12 +187,13 @@ def test_branch_and_cut_and_astar_variants_match_brute_force(seed: int, k: int) 
 
 
 def test_pair_bound_is_admissible_on_every_state() -> None:
-    """h(c, mask) never exceeds the true cost-to-go, computed by brute force."""
-    checked = 0
+    """h(c, mask) (two- and three-pair bounds) never exceeds the true cost-to-go, computed
+    by brute force, and the three-pair bound is the larger somewhere."""
+    checked = stronger = 0
     for seed in range(4):
         g = build(tiny(seed, 3, back=seed % 2 == 1, n=6, pairs=4))
         _, R2 = exact.pair_bounds(g)
-        h = exact.PairBound(g, R2)
+        hs = [exact.PairBound(g, R2), exact.PairBound(g, R2, triple=True)]
         C = g.cost_matrix()
         cands = [c for c in range(len(g.configs)) if g.cover[c]]
         back = g.instance.return_to_start
@@ -209,10 +213,13 @@ def test_pair_bound_is_admissible_on_every_state() -> None:
                         seq = [c, *sub]
                         cost = sum(C[a, b] for a, b in itertools.pairwise(seq))
                         togo = min(togo, cost + (C[seq[-1], g.start] if back else 0.0))
-                hv = float(h(np.array([c]), np.array([mask], dtype=np.int64))[0])
-                assert hv <= togo + 1e-9, (seed, c, mask, hv, togo)
+                hv = [float(h(np.array([c]), np.array([mask], dtype=np.int64))[0]) for h in hs]
+                assert max(hv) <= togo + 1e-9, (seed, c, mask, hv, togo)
+                assert hv[1] >= hv[0] - 1e-12
+                stronger += int(hv[1] > hv[0] + 1e-9)
                 checked += int(np.isfinite(togo))
     assert checked > 100  # states whose cost-to-go (≤ 3 more moves) was found
+    assert stronger > 0
 
 
 def _brute_tour(C: np.ndarray, covers: list[list[int]], partition: bool) -> float:
