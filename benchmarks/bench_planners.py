@@ -1,15 +1,20 @@
-"""Benchmark: exact planners against heuristics, in one run, on this machine.
+"""Benchmark: exact planners against heuristics and against the previous exact methods,
+in one run, on this machine.
 
 Writes ``benchmarks/results/planners.json`` with, side by side:
 
-* MOUT-scale (13 nodes, k = 3, |L1| = 12..20): time to proven optimality (target ≤ 10 s),
-  greedy's gap;
-* random roadmaps n = 20, 30, 40 (k = 3, |L1| ≈ n): status and gap after the time limit;
-* exact TSP on the TSPLIB files (published optimum proven?) next to LKH (elkai), OR-Tools
-  and Christofides gaps and times;
-* exact covering tour (GTSP) on the GTSPLIB files against the published optima.
+* MOUT-scale (13 nodes, k = 3, |L1| = 12..20): median time to proven optimality of the
+  exact portfolio (target ≤ 10 s, stretch ≤ 1 s) over ``--repeat`` runs, next to the
+  baseline (the A* with the single-pair bound and no incumbent), greedy's gap;
+* random roadmaps n = 20, 30, 40 (k = 3, |L1| ≈ n): status and gap after the time limit,
+  next to the same baseline;
+* exact TSP on the TSPLIB files by SCIP branch-and-cut and by cvxpy rounds (HiGHS), both
+  reported (the published optimum counts as proven when either proves it), next to LKH
+  (elkai), OR-Tools and Christofides gaps and times;
+* exact covering tour (GTSP) on the GTSPLIB files, branch-and-cut against cvxpy rounds.
 
-Run: ``python benchmarks/bench_planners.py [--limit 60] [--only mout,random,tsp,gtsp]``.
+Run: ``python benchmarks/bench_planners.py [--limit 60] [--only mout,random,tsp,gtsp]``;
+parts not run are kept from the existing results file.
 """
 
 from __future__ import annotations
@@ -17,10 +22,12 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import statistics
 import time
 from pathlib import Path
 
 from planners import exact, heuristics, tsplib
+from planners.branch_cut import covering_tour_bc
 from planners.exploration import build
 from planners.instances import mout as mout_instance
 from planners.instances import random_instance
@@ -49,14 +56,20 @@ GTSP_OPT = {
 }
 
 
-def bench_mout(limit: float) -> list[dict]:
+def bench_mout(limit: float, repeat: int = 3) -> list[dict]:
     rows = []
     for L in (12, 14, 16, 18, 20):
         g = build(mout_instance(L))
-        t0 = time.perf_counter()
-        p = solve(g, "exact", time_limit=limit)
-        dt = time.perf_counter() - t0
+        g.cost_matrix()
+        times, p = [], None
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            p = solve(g, "exact", time_limit=limit)
+            times.append(time.perf_counter() - t0)
+        assert p is not None
+        base = exact.solve_dp(g, time_limit=limit, pair_bound=False)
         gr = solve(g, "greedy")
+        med = statistics.median(times)
         rows.append(
             {
                 "pairs": L,
@@ -64,8 +77,17 @@ def bench_mout(limit: float) -> list[dict]:
                 "status": p.status,
                 "cost": p.cost,
                 "bound": p.lower_bound,
-                "seconds": round(dt, 3),
+                "seconds_median": round(med, 3),
+                "seconds_all": [round(t, 3) for t in times],
                 "method": p.method,
+                "stages": p.details.get("stages"),
+                "baseline": "A*, single-pair bound, no incumbent (session 1)",
+                "baseline_status": base.status,
+                "baseline_bound": base.lower_bound,
+                "baseline_seconds": round(base.seconds, 3),
+                "speedup_vs_baseline": round(base.seconds / med, 1)
+                if base.status == "optimal"
+                else None,
                 "greedy_cost": gr.cost,
                 "greedy_gap": (gr.cost - p.cost) / p.cost if p.status == "optimal" else None,
                 "target_seconds": 10,
@@ -82,10 +104,12 @@ def bench_random(limit: float) -> list[dict]:
         t0 = time.perf_counter()
         p = solve(g, "exact", time_limit=limit)
         dt = time.perf_counter() - t0
+        base = exact.solve_dp(g, time_limit=limit, pair_bound=False)
         gr = solve(g, "greedy")
         rows.append(
             {
                 "n": n,
+                "seed": n,
                 "pairs": len(g.pairs),
                 "configurations": len(g.configs),
                 "status": p.status,
@@ -93,7 +117,13 @@ def bench_random(limit: float) -> list[dict]:
                 "bound": p.lower_bound,
                 "gap": p.gap,
                 "seconds": round(dt, 3),
+                "stages": p.details.get("stages"),
+                "baseline": "A*, single-pair bound, no incumbent (session 1)",
+                "baseline_status": base.status,
+                "baseline_bound": base.lower_bound,
+                "baseline_seconds": round(base.seconds, 3),
                 "greedy_cost": gr.cost,
+                "greedy_gap_to_best": (gr.cost - p.cost) / p.cost,
             }
         )
         print("random", rows[-1])
@@ -107,17 +137,26 @@ def bench_tsp(limit: float) -> list[dict]:
         C = t.matrix()
         n = len(C)
         t0 = time.perf_counter()
-        r = exact.covering_tour_milp(C, [[i] for i in range(n)], root=0, time_limit=limit)
+        r = covering_tour_bc(C, [[i] for i in range(n)], root=0, time_limit=limit)
+        t_bc = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        b = exact.covering_tour_milp(C, [[i] for i in range(n)], root=0, time_limit=limit)
+        t_cvx = time.perf_counter() - t0
         row = {
             "instance": name,
             "n": n,
             "published": opt,
-            "exact_cost": r.cost,
-            "exact_status": r.status,
-            "exact_bound": r.lower_bound,
-            "exact_seconds": round(time.perf_counter() - t0, 3),
-            "rounds": r.rounds,
-            "proved_published": r.status == "optimal" and r.cost == opt,
+            "bc_cost": r.cost,
+            "bc_status": r.status,
+            "bc_bound": r.lower_bound,
+            "bc_seconds": round(t_bc, 3),
+            "cvxpy_rounds_cost": b.cost,
+            "cvxpy_rounds_status": b.status,
+            "cvxpy_rounds_bound": b.lower_bound,
+            "cvxpy_rounds_seconds": round(t_cvx, 3),
+            "cvxpy_rounds": b.rounds,
+            "proved_published": any(q.status == "optimal" and q.cost == opt for q in (r, b)),
+            "proved_by": [m for m, q in (("bc", r), ("cvxpy", b)) if q.status == "optimal"],
         }
         for m in ("lkh", "ortools", "christofides"):
             t1 = time.perf_counter()
@@ -137,22 +176,32 @@ def bench_gtsp(limit: float) -> list[dict]:
         t = tsplib.read(DATA / "gtsplib" / f"{name}.gtsp")
         C = t.matrix()
         t0 = time.perf_counter()
-        r = exact.covering_tour_milp(
+        r = covering_tour_bc(C, t.clusters or [], time_limit=limit, partition=True)
+        t_bc = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        b = exact.covering_tour_milp(
             C, t.clusters or [], root=None, time_limit=limit, partition=True
         )
+        t_cvx = time.perf_counter() - t0
         rows.append(
             {
                 "instance": name,
                 "n": len(C),
                 "clusters": len(t.clusters or []),
                 "published": opt,
+                "method": "SCIP branch-and-cut (PySCIPOpt)",
                 "cost": r.cost,
                 "status": r.status,
                 "bound": r.lower_bound,
-                "seconds": round(time.perf_counter() - t0, 3),
-                "rounds": r.rounds,
+                "seconds": round(t_bc, 3),
+                "bb_nodes": r.rounds,
                 "cuts": r.cuts,
                 "proved_published": r.status == "optimal" and r.cost == opt,
+                "baseline": "cvxpy + HiGHS, cuts in rounds (session 1)",
+                "baseline_status": b.status,
+                "baseline_cost": b.cost,
+                "baseline_bound": b.lower_bound,
+                "baseline_seconds": round(t_cvx, 3),
             }
         )
         print("gtsp", rows[-1])
@@ -163,10 +212,24 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--limit", type=float, default=60.0)
     ap.add_argument("--only", default="mout,random,tsp,gtsp")
+    ap.add_argument("--repeat", type=int, default=3, help="MOUT runs per size (median)")
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "planners.json")
     a = ap.parse_args()
     parts = a.only.split(",")
-    out = {"benchmark": "planners", "machine": platform.platform(), "limit_seconds": a.limit}
+    out = json.loads(a.out.read_text()) if a.out.exists() else {}
+    import pyscipopt
+
+    out.update(
+        {
+            "benchmark": "planners",
+            "machine": platform.platform(),
+            "limit_seconds": a.limit,
+            "versions": {
+                "pyscipopt": pyscipopt.__version__,
+                "scip": str(pyscipopt.Model().version()),
+            },
+        }
+    )
     for name, fn in (
         ("mout", bench_mout),
         ("random", bench_random),
@@ -174,7 +237,7 @@ def main() -> None:
         ("gtsp", bench_gtsp),
     ):
         if name in parts:
-            out[name] = fn(a.limit)
+            out[name] = fn(a.limit, a.repeat) if name == "mout" else fn(a.limit)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(out, indent=1, default=str) + "\n")
 

@@ -32,7 +32,7 @@ import time
 import networkx as nx
 import numpy as np
 import scipy.sparse as sps
-from scipy.sparse.csgraph import connected_components, maximum_flow
+from scipy.sparse.csgraph import breadth_first_order, connected_components, maximum_flow
 
 from .errors import PlannerError
 
@@ -48,6 +48,14 @@ def _import_scip():  # type: ignore[no-untyped-def]
             "branch-and-cut needs PySCIPOpt: python3 -m pip install pyscipopt"
         ) from exc
     return pyscipopt
+
+
+class _Best:
+    """The best tour the primal heuristic (or the warm start) has found."""
+
+    def __init__(self) -> None:
+        self.order: list[int] | None = None
+        self.cost: float = float("inf")
 
 
 class _Separator:
@@ -70,45 +78,57 @@ class _Separator:
         self.rooted = rooted
         # cover sets that meet R give no cover cut (S ∩ R = ∅ would exclude them)
         self.cover_targets = [t for t, K in enumerate(self.covers) if not self.in_source[K].any()]
+        # a node that is a cover set on its own is separated with its (stronger) cover cut
+        self.singleton = np.zeros(n, dtype=bool)
+        for t in self.cover_targets:
+            if len(self.covers[t]) == 1:
+                self.singleton[self.covers[t][0]] = True
 
     def delta(self, S: np.ndarray) -> np.ndarray:
         """Indices of the edges with exactly one end in the boolean node mask S."""
         return np.nonzero(S[self.iu] != S[self.ju])[0]
 
-    def _flow_cut(
-        self, xv: np.ndarray, support: np.ndarray, target: np.ndarray
-    ) -> tuple[float, np.ndarray]:
-        """Minimum cut between R and ``target`` (both contracted); the sink side mask."""
+    def _network(self, xv: np.ndarray, support: np.ndarray) -> tuple[sps.csr_matrix, np.ndarray]:
+        """The flow network of an LP point, built once per separation round.
+
+        Nodes 0..n−1, a super source s = n joined to R, a super sink t = n+1 joined to
+        every node by an arc of capacity 0 (``_flow_cut`` opens the target's arcs in
+        place).  Capacities are x_e scaled to integers (``maximum_flow`` needs int32).
+        """
         n = self.n
         s, t = n, n + 1
-        big = 4 * _SCALE * n
-        cap = np.floor(xv[support] * _SCALE).astype(np.int64)
+        scale = min(_SCALE, 2**29 // (4 * n + 4))
+        cap = np.floor(xv[support] * scale).astype(np.int64)
         a, b = self.iu[support], self.ju[support]
-        rows = np.concatenate([a, b, np.full(len(self.source), s), target])
-        cols = np.concatenate([b, a, self.source, np.full(len(target), t)])
-        vals = np.concatenate([cap, cap, np.full(len(self.source), big), np.full(len(target), big)])
-        G = sps.csr_matrix(
-            (vals.astype(np.int32 if big < 2**31 else np.int64), (rows, cols)), shape=(n + 2, n + 2)
-        )
+        nodes = np.arange(n)
+        rows = np.concatenate([a, b, np.full(len(self.source), s), nodes])
+        cols = np.concatenate([b, a, self.source, np.full(n, t)])
+        vals = np.concatenate([cap, cap, np.full(len(self.source), 2**30), np.zeros(n, np.int64)])
+        G = sps.csr_matrix((vals.astype(np.int32), (rows, cols)), shape=(n + 2, n + 2))
         G.sum_duplicates()
-        res = maximum_flow(G, s, t)
-        # sink side: nodes not reachable from s in the residual graph
-        resid = G - res.flow
+        row_of = np.repeat(np.arange(n + 2), np.diff(G.indptr))
+        at_sink = np.nonzero(G.indices == t)[0]
+        sinkpos = np.empty(n, dtype=np.int64)
+        sinkpos[row_of[at_sink]] = at_sink
+        self._scale = scale
+        return G, sinkpos
+
+    def _flow_cut(
+        self, net: tuple[sps.csr_matrix, np.ndarray], target: np.ndarray
+    ) -> tuple[float, np.ndarray]:
+        """Minimum cut between R and ``target`` (both contracted); the sink side mask."""
+        G, sinkpos = net
+        n = self.n
+        G.data[sinkpos] = 0
+        G.data[sinkpos[target]] = 2**30
+        res = maximum_flow(G, n, n + 1)
+        resid = G - res.flow  # residual capacities (reverse arcs included)
         resid.data[resid.data < 0] = 0
         resid.eliminate_zeros()
-        reach = np.zeros(n + 2, dtype=bool)
-        stack = [s]
-        reach[s] = True
-        indptr, indices, data = resid.indptr, resid.indices, resid.data
-        while stack:
-            u = stack.pop()
-            for k in range(indptr[u], indptr[u + 1]):
-                v = indices[k]
-                if data[k] > 0 and not reach[v]:
-                    reach[v] = True
-                    stack.append(v)
-        sink = ~reach[:n]
-        return res.flow_value / _SCALE, sink
+        reach = breadth_first_order(resid, n, directed=True, return_predecessors=False)
+        sink = np.ones(n + 2, dtype=bool)
+        sink[reach] = False
+        return res.flow_value / self._scale, sink[:n]
 
     def separate(
         self, xv: np.ndarray, yv: np.ndarray, max_cuts: int = 60
@@ -150,8 +170,9 @@ class _Separator:
             if cuts:
                 return cuts[:max_cuts]
         # exact: a maximum flow per cover set and per visited node outside R
+        net = self._network(xv, support)
         for t in self.cover_targets:
-            val, S = self._flow_cut(xv, support, self.covers[t])
+            val, S = self._flow_cut(net, self.covers[t])
             if val < 2.0 - 1e-4:
                 add(S, {}, 2.0)
             if len(cuts) >= max_cuts:
@@ -161,9 +182,9 @@ class _Separator:
         for i in order:
             if yv[i] <= 1e-3 or len(cuts) >= max_cuts:
                 break
-            if self.in_source[i] or done[i]:
+            if self.in_source[i] or done[i] or self.singleton[i]:
                 continue
-            val, S = self._flow_cut(xv, support, np.array([i]))
+            val, S = self._flow_cut(net, np.array([i]))
             if val < 2.0 * yv[i] - 1e-4:
                 j = int(np.argmax(np.where(S, yv, -1.0)))
                 add(S, {j: 2.0}, 0.0)
@@ -251,7 +272,7 @@ def covering_tour_bc(
     iu, ju = np.triu_indices(n, 1)
     m = len(iu)
     eidx = {(int(a), int(b)): e for e, (a, b) in enumerate(zip(iu, ju, strict=True))}
-    source = [root] if root is not None else list(min(covers, key=len))
+    source = [root] if root is not None else list(min(covers, key=lambda K: len(list(K))))
     sep = _Separator(n, iu, ju, covers, source, rooted=root is not None)
     forced = {eidx[(min(a, b), max(a, b))] for a, b in force_edges or []}
 
@@ -278,7 +299,7 @@ def covering_tour_bc(
         else:
             model.addCons(scip.quicksum(y[i] for i in K) >= 1)
     stats = {"cuts": 0, "sepa_rounds": 0, "heur_tours": 0}
-    best = {"order": None, "cost": np.inf}
+    best = _Best()
 
     def patch(chosen: list[int]) -> list[int]:
         first = root if root is not None else min(chosen)
@@ -414,9 +435,9 @@ def covering_tour_bc(
                 return {"result": scip.SCIP_RESULT.DIDNOTFIND}
             cost = tour_cost(C, order)
             stats["heur_tours"] += 1
-            if cost >= best["cost"] - 1e-9:
+            if cost >= best.cost - 1e-9:
                 return {"result": scip.SCIP_RESULT.DIDNOTFIND}
-            best["order"], best["cost"] = order, cost
+            best.order, best.cost = order, cost
             sol = self.model.createSol(self)
             xv, yv2 = order_to_values(order)
             for e in np.nonzero(xv)[0]:
@@ -470,12 +491,12 @@ def covering_tour_bc(
         ):
             sol = model.createSol()
             xv, yv = order_to_values(list(warm_order))
-            for e in np.nonzero(xv)[0]:
-                model.setSolVal(sol, x[e], float(xv[e]))
+            for e_ in np.nonzero(xv)[0].tolist():
+                model.setSolVal(sol, x[e_], float(xv[e_]))
             for i in range(n):
                 model.setSolVal(sol, y[i], float(yv[i]))
             model.addSol(sol)
-            best["order"], best["cost"] = list(warm_order), tour_cost(C, list(warm_order))
+            best.order, best.cost = list(warm_order), tour_cost(C, list(warm_order))
 
     model.setPresolve(scip.SCIP_PARAMSETTING.OFF)  # keep variables untouched for the callbacks
     model.optimize()
@@ -483,7 +504,7 @@ def covering_tour_bc(
     lb = float(model.getDualbound())
     sols = model.getSols()
     order: list[int] | None = None
-    cost = np.inf
+    cost = float("inf")
     if sols:
         bs = model.getBestSol()
         xv = np.round(np.array([model.getSolVal(bs, v) for v in x]))
@@ -491,8 +512,8 @@ def covering_tour_bc(
         if not sep.integer_cuts(xv, yv):
             order = _cycle(xv, iu, ju, np.nonzero(yv > 0.5)[0].tolist(), root)
             cost = tour_cost(C, order)
-    if best["order"] is not None and best["cost"] < cost - 1e-9:
-        order, cost = best["order"], best["cost"]
+    if best.order is not None and best.cost < cost - 1e-9:
+        order, cost = best.order, best.cost
     if small is not None and small[1] <= cost + 1e-12:
         order, cost = small[0], small[1]
         if status == "infeasible":  # no tour of three or more nodes beats it

@@ -118,7 +118,7 @@ def compare(
 
 def _versions() -> dict[str, str]:
     out = {"python": platform.python_version()}
-    for p in ("cvxpy", "highspy", "networkx", "scipy", "elkai", "ortools"):
+    for p in ("cvxpy", "highspy", "pyscipopt", "networkx", "scipy", "elkai", "ortools"):
         try:
             out[p] = metadata.version(p)
         except metadata.PackageNotFoundError:
@@ -144,6 +144,18 @@ def discussion(rows: list[dict[str, Any]]) -> list[str]:
             "Greedy loses where the cheapest next configuration measures one pair "
             "and leaves stragglers behind: the team later travels back for them. "
             "Weighting by cost per new pair helps on some instances, not all."
+        )
+    beam = [
+        r
+        for r in rows
+        if str(r.get("method", "")).startswith("beam") and r.get("gap_to_optimum") is not None
+    ]
+    if beam:
+        worst = max(beam, key=lambda r: r["gap_to_optimum"])
+        lines.append(
+            f"Beam search over the A*'s states (ranked by cost so far plus the admissible "
+            f"bound) is within {100 * worst['gap_to_optimum']:.1f} % of the optimum on all "
+            f"{len(beam)} instance(s) with a proven optimum; it seeds the exact method."
         )
     beat = [r for r in rows if r.get("beats_proven_optimum")]
     lines.append(

@@ -639,11 +639,11 @@ def beam_search(g: ExplorationGraph, width: int = 200, time_limit: float = 30.0)
         beam = [(m_, d, v[1], v[2]) for (m_, d), v in ranked]
     if best_seq is None:
         raise PlannerError(f"beam search found no plan in {time_limit} s")
-    seq = list(best_seq)
+    plan_seq = list(best_seq)
     return Plan(
         f"beam{width}",
-        seq,
-        plan_cost(g, seq),
+        plan_seq,
+        plan_cost(g, plan_seq),
         "heuristic",
         None,
         time.perf_counter() - t0,
@@ -736,7 +736,11 @@ def solve_dp(
     while heap:
         if time.perf_counter() - t0 > time_limit or len(best) > max_states:
             lbound = min(heap[0][0], ub) if weight == 1.0 else None
-            seq, cost = (incumbent.sequence, ub) if np.isfinite(ub) else ([g.start], np.inf)
+            seq, cost = (
+                (list(incumbent.sequence), ub)
+                if incumbent is not None and np.isfinite(ub)
+                else ([int(g.start)], np.inf)
+            )
             return Plan(
                 "dp",
                 list(seq),
