@@ -229,11 +229,13 @@ def covering_tour_bc(
     partition: bool = False,
     verbose: bool = False,
     seed: int = 0,
+    scip_params: dict[str, float | int | bool | str] | None = None,
 ):  # type: ignore[no-untyped-def]
     """Solve the covering tour problem by branch-and-cut in SCIP (module docstring).
 
     Returns a :class:`planners.exact.TourResult`; ``status`` is ``optimal`` only when
     SCIP proved it, else ``time_limit`` (best tour kept, SCIP's dual bound reported).
+    ``scip_params`` are passed to SCIP's ``setParam`` (e.g. ``{"limits/gap": 0.01}``).
     """
     from .exact import TourResult, nearest_neighbour, tour_cost, two_opt
 
@@ -282,6 +284,11 @@ def covering_tour_bc(
     model.setParam("limits/time", max(time_limit, 0.1))
     model.setParam("randomization/randomseedshift", seed)
     model.setParam("display/freq", 1000)
+    for key, val in (scip_params or {}).items():
+        try:
+            model.setParam(key, val)
+        except (KeyError, LookupError, ValueError) as exc:
+            raise PlannerError(f"SCIP parameter {key!r} = {val!r} was refused: {exc}") from exc
     x = [
         model.addVar(vtype="B", lb=1 if e in forced else 0, ub=1, obj=float(C[iu[e], ju[e]]))
         for e in range(m)
