@@ -394,3 +394,21 @@ def test_json_round_trip_and_cli(tmp_path: Path) -> None:
     bad.write_text(json.dumps({**BAD, "radiomap": [[1, 9]]}))
     res = CliRunner().invoke(app, ["plan", "solve", str(bad)])
     assert res.exit_code == 2 and "unknown node 9" in res.output
+
+
+def test_exact_beyond_62_pairs_uses_branch_and_cut() -> None:
+    """More pairs than the A*'s 64-bit mask holds: the portfolio hands over to the MILP."""
+    g = build(random_instance("grid", 20, 2, pairs=64, seed=3))
+    assert len(g.pairs) > 62
+    with pytest.raises(PlannerError, match="at most 62"):
+        exact.solve_dp(g)
+    p = solve(g, "exact", time_limit=60)
+    assert covers_all(g, p.sequence) and p.sequence[0] == g.start
+    assert p.cost == pytest.approx(plan_cost(g, p.sequence))
+    assert "milp" in p.method or "best found" in p.method
+    lkh = solve(g, "tsp-lkh")
+    if p.status == "optimal":
+        assert p.lower_bound == pytest.approx(p.cost)
+        assert lkh.cost >= p.cost - 1e-6
+    else:
+        assert p.lower_bound is not None and p.lower_bound <= p.cost + 1e-9
