@@ -114,21 +114,25 @@ class _Separator:
         return G, sinkpos
 
     def _flow_cut(
-        self, net: tuple[sps.csr_matrix, np.ndarray], target: np.ndarray
-    ) -> tuple[float, np.ndarray]:
-        """Minimum cut between R and ``target`` (both contracted); the sink side mask."""
+        self, net: tuple[sps.csr_matrix, np.ndarray], target: np.ndarray, need: float
+    ) -> tuple[float, np.ndarray | None]:
+        """Minimum cut between R and ``target`` (both contracted): its value, and the
+        sink side mask when the value is below ``need`` (else None: no cut to add)."""
         G, sinkpos = net
         n = self.n
         G.data[sinkpos] = 0
         G.data[sinkpos[target]] = 2**30
         res = maximum_flow(G, n, n + 1)
+        value = res.flow_value / self._scale
+        if value >= need - 1e-4:
+            return value, None
         resid = G - res.flow  # residual capacities (reverse arcs included)
         resid.data[resid.data < 0] = 0
         resid.eliminate_zeros()
         reach = breadth_first_order(resid, n, directed=True, return_predecessors=False)
         sink = np.ones(n + 2, dtype=bool)
         sink[reach] = False
-        return res.flow_value / self._scale, sink[:n]
+        return value, sink[:n]
 
     def separate(
         self, xv: np.ndarray, yv: np.ndarray, max_cuts: int = 60
@@ -172,8 +176,8 @@ class _Separator:
         # exact: a maximum flow per cover set and per visited node outside R
         net = self._network(xv, support)
         for t in self.cover_targets:
-            val, S = self._flow_cut(net, self.covers[t])
-            if val < 2.0 - 1e-4:
+            _, S = self._flow_cut(net, self.covers[t], 2.0)
+            if S is not None:
                 add(S, {}, 2.0)
             if len(cuts) >= max_cuts:
                 return cuts
@@ -184,8 +188,8 @@ class _Separator:
                 break
             if self.in_source[i] or done[i] or self.singleton[i]:
                 continue
-            val, S = self._flow_cut(net, np.array([i]))
-            if val < 2.0 * yv[i] - 1e-4:
+            _, S = self._flow_cut(net, np.array([i]), 2.0 * yv[i])
+            if S is not None:
                 j = int(np.argmax(np.where(S, yv, -1.0)))
                 add(S, {j: 2.0}, 0.0)
                 done |= S & (yv <= yv[i] + 1e-9)  # nodes behind the same cut
