@@ -19,7 +19,9 @@ connectivity inequalities at every node of the branch-and-bound tree:
 Fractional separation is exact for the first two families: one maximum flow from R to
 each candidate node i (to each cover set K_t) in the support graph with capacities x_e
 (``scipy.sparse.csgraph.maximum_flow`` on integer capacities, the violation re-checked in
-floating point).  A primal heuristic rounds the LP's y, repairs the cover and orders the
+floating point).  Each cut enters the LP in the sparser of two equivalent forms: over
+δ(S), or, by the degree equations, x(E(S)) − y(S) + ½ Σ a_i y_i ≤ −c/2 over the edges
+inside S.  A primal heuristic rounds the LP's y, repairs the cover and orders the
 chosen nodes by nearest neighbour + 2-opt.  SCIP's status decides the verdict: only
 ``optimal`` is reported as optimal; at the time limit the best tour and SCIP's dual
 bound are returned.
@@ -137,7 +139,9 @@ class _Separator:
     def separate(
         self, xv: np.ndarray, yv: np.ndarray, max_cuts: int = 60
     ) -> list[tuple[np.ndarray, dict[int, float], float]]:
-        """Violated cuts as (edge indices, y coefficients, constant): x(δ) − Σ a y ≥ c."""
+        """Violated cuts as (node mask S, y coefficients a, constant c) standing for
+        x(δ(S)) − Σ a_i y_i ≥ c: components of the support graph first, then one maximum
+        flow per cover set and per visited node (most violated node of each cut)."""
         cuts: list[tuple[np.ndarray, dict[int, float], float]] = []
         seen: set[bytes] = set()
         support = np.nonzero(xv > _EPS)[0]
