@@ -255,13 +255,21 @@ def test_branch_and_cut_covering_tour_and_gtsp_small(seed: int) -> None:
 
 
 def test_branch_and_cut_reports_time_limit_honestly() -> None:
+    """A budget far too small to prove 20kroA100's 9711 (12 s here): never 'optimal'
+    unless the bound matches; a kept tour is feasible and no better than the optimum."""
     t = tsplib.read(DATA / "gtsplib" / "20kroA100.gtsp")
     from planners.branch_cut import covering_tour_bc
 
-    r = covering_tour_bc(t.matrix(), t.clusters or [], partition=True, time_limit=0.5)
-    assert r.status == "time_limit"  # 0.5 s is far too little to prove 9711
+    C, clusters = t.matrix(), t.clusters or []
+    r = covering_tour_bc(C, clusters, partition=True, time_limit=0.5)
+    if r.status == "optimal":  # only on a machine ~25x faster than this one
+        assert r.cost == 9711 and r.lower_bound == 9711
+    else:
+        assert r.status == "time_limit"
+        assert r.lower_bound is None or r.lower_bound <= 9711 + 1e-6
     if r.order:
-        assert r.cost >= 9711 and (r.lower_bound is None or r.lower_bound <= 9711 + 1e-6)
+        assert r.cost >= 9711 and exact.tour_cost(C, r.order) == pytest.approx(r.cost)
+        assert sorted(len(set(r.order) & set(K)) for K in clusters) == [1] * len(clusters)
 
 
 def test_heuristics_never_beat_the_optimum() -> None:
