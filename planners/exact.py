@@ -576,7 +576,9 @@ class PairBound:
         back = g.instance.return_to_start
         self.home = C[:, g.start] if back else np.zeros(C.shape[0])
 
-    def __call__(self, ds: np.ndarray, masks: np.ndarray) -> np.ndarray:
+    def __call__(self, ds: np.ndarray, masks: np.ndarray, common: int = 0) -> np.ndarray:
+        """h for configurations ``ds`` with measured-pair ``masks``; ``common`` is a mask
+        every one of them contains (the parent's), which prunes the fallback's columns."""
         rows = np.arange(len(ds))
         ok = (self.top_m[ds] & masks[:, None]) == 0  # both pairs still to measure
         first = ok.argmax(axis=1)
@@ -584,8 +586,11 @@ class PairBound:
         h = np.where(hit, self.top_v[ds, first], -np.inf)
         if not hit.all():
             miss = np.nonzero(~hit)[0]
-            both = (self.pm[None, :] & masks[miss][:, None]) == 0
-            h[miss] = np.where(both, self.flat[ds[miss]], -np.inf).max(axis=1)
+            cols = np.nonzero((self.pm & common) == 0)[0]
+            if len(cols):
+                both = (self.pm[cols][None, :] & masks[miss][:, None]) == 0
+                vals = self.flat[np.ix_(ds[miss], cols)]
+                h[miss] = np.where(both, vals, -np.inf).max(axis=1)
         return np.maximum(h, self.home[ds])
 
 
@@ -626,7 +631,7 @@ def beam_search(g: ExplorationGraph, width: int = 200, time_limit: float = 30.0)
             sel = np.nonzero(new != mask)[0]
             ds, nm = keep[sel], new[sel]
             nc = cst + C[c, ds]
-            fs = nc + hvec(ds, nm)
+            fs = nc + hvec(ds, nm, mask)
             order = np.argsort(fs, kind="stable")[:width]
             for j in order.tolist():
                 if fs[j] >= best_cost - 1e-12:
@@ -766,7 +771,7 @@ def solve_dp(
         sel = np.nonzero(new != mask)[0]
         ds, nm = keep[sel], new[sel]
         nc = cst + C[c, ds]
-        hs = hvec(ds, nm)
+        hs = hvec(ds, nm, mask)
         fs = nc + weight * hs if weight != 1.0 else nc + hs
         live = nc + hs <= ub + slack  # admissible: nothing here can beat the incumbent
         pruned += int(len(fs) - live.sum())
