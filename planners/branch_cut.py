@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import time
 
-import networkx as nx
 import numpy as np
 import scipy.sparse as sps
 from scipy.sparse.csgraph import breadth_first_order, connected_components, maximum_flow
@@ -245,7 +244,7 @@ def covering_tour_bc(
     SCIP proved it, else ``time_limit`` (best tour kept, SCIP's dual bound reported).
     ``scip_params`` are passed to SCIP's ``setParam`` (e.g. ``{"limits/gap": 0.01}``).
     """
-    from .exact import TourResult, nearest_neighbour, tour_cost, two_opt
+    from .exact import TourResult, _tour_from_edges, patch_tour, tour_cost
 
     scip = _import_scip()
     t0 = time.perf_counter()
@@ -254,6 +253,15 @@ def covering_tour_bc(
     for t, K in enumerate(covers):
         if not K:
             raise PlannerError(f"element {t} can be covered by no node: the instance is infeasible")
+
+    def feasible_order(order: list[int]) -> bool:
+        s = set(order)
+        if root is not None and root not in s:
+            return False
+        if partition:
+            return all(len(s.intersection(K)) == 1 for K in covers)
+        return all(s.intersection(K) for K in covers)
+
     # tours of one or two nodes (a → b → a uses its edge twice) are enumerated; the
     # model below, with binary edges, holds the tours of three or more nodes
     forced_nodes = {v for e in force_edges or [] for v in e}
@@ -263,12 +271,7 @@ def covering_tour_bc(
     else:
         cand_sets = [[i] for i in range(n)] + [[i, j] for i in range(n) for j in range(i + 1, n)]
     for S in cand_sets:
-        if not forced_nodes <= set(S):
-            continue
-        if partition:
-            if not all(len(set(S).intersection(K)) == 1 for K in covers):
-                continue
-        elif not all(set(S).intersection(K) for K in covers):
+        if not forced_nodes <= set(S) or not feasible_order(S):
             continue
         c0 = tour_cost(C, S)
         if small is None or c0 < small[1] - 1e-12:
@@ -316,18 +319,13 @@ def covering_tour_bc(
     stats = {"cuts": 0, "sepa_rounds": 0, "heur_tours": 0}
     best = _Best()
 
+    path_end = None  # the dummy of an open path, next to the root
+    if force_edges and root is not None:
+        a, b = force_edges[0]
+        path_end = b if a == root else a
+
     def patch(chosen: list[int]) -> list[int]:
-        first = root if root is not None else min(chosen)
-        path_end = None
-        if force_edges and root is not None:
-            a, b = force_edges[0]
-            path_end = b if a == root else a
-        if path_end is not None:
-            body = [i for i in chosen if i != path_end]
-            order = nearest_neighbour(C, body, first)
-            return two_opt(C, order, fixed_first=True, closed=False) + [path_end]
-        order = nearest_neighbour(C, chosen, first)
-        return two_opt(C, order, fixed_first=True)
+        return patch_tour(C, chosen, root if root is not None else min(chosen), path_end)
 
     def order_to_values(order: list[int]) -> tuple[np.ndarray, np.ndarray]:
         xv, yv = np.zeros(m), np.zeros(n)
@@ -335,14 +333,6 @@ def covering_tour_bc(
         for a, b in zip(order, order[1:] + order[:1], strict=True):
             xv[eidx[(min(a, b), max(a, b))]] = 1.0
         return xv, yv
-
-    def feasible_order(order: list[int]) -> bool:
-        s = set(order)
-        if root is not None and root not in s:
-            return False
-        if partition:
-            return all(len(s.intersection(K)) == 1 for K in covers)
-        return all(s.intersection(K) for K in covers)
 
     class Connectivity(scip.Conshdlr):  # type: ignore[misc, name-defined]
         def _vals(self, sol) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
@@ -393,14 +383,18 @@ def covering_tour_bc(
                 return {"result": scip.SCIP_RESULT.INFEASIBLE}
             return {"result": scip.SCIP_RESULT.FEASIBLE}
 
-        def consenfolp(self, constraints, nusefulconss, solinfeasible):  # type: ignore[no-untyped-def]
-            xv, yv = self._vals(None)
-            cuts = sep.integer_cuts(np.round(xv), np.round(yv))
+        def _cut_result(self, cuts, none_found):  # type: ignore[no-untyped-def]
+            """Add the cuts; SCIP's result: ``none_found`` if there are none."""
             if not cuts:
-                return {"result": scip.SCIP_RESULT.FEASIBLE}
+                return {"result": none_found}
             if self._add_rows(cuts):
                 return {"result": scip.SCIP_RESULT.CUTOFF}
             return {"result": scip.SCIP_RESULT.SEPARATED}
+
+        def consenfolp(self, constraints, nusefulconss, solinfeasible):  # type: ignore[no-untyped-def]
+            xv, yv = self._vals(None)
+            cuts = sep.integer_cuts(np.round(xv), np.round(yv))
+            return self._cut_result(cuts, scip.SCIP_RESULT.FEASIBLE)
 
         def consenfops(self, constraints, nusefulconss, solinfeasible, objinfeasible):  # type: ignore[no-untyped-def]
             xv, yv = self._vals(None)
@@ -411,12 +405,7 @@ def covering_tour_bc(
         def conssepalp(self, constraints, nusefulconss):  # type: ignore[no-untyped-def]
             xv, yv = self._vals(None)
             stats["sepa_rounds"] += 1
-            cuts = sep.separate(xv, yv)
-            if not cuts:
-                return {"result": scip.SCIP_RESULT.DIDNOTFIND}
-            if self._add_rows(cuts):
-                return {"result": scip.SCIP_RESULT.CUTOFF}
-            return {"result": scip.SCIP_RESULT.SEPARATED}
+            return self._cut_result(sep.separate(xv, yv), scip.SCIP_RESULT.DIDNOTFIND)
 
         def conslock(self, constraint, locktype, nlockspos, nlocksneg):  # type: ignore[no-untyped-def]
             both = nlockspos + nlocksneg
@@ -525,7 +514,7 @@ def covering_tour_bc(
         xv = np.round(np.array([model.getSolVal(bs, v) for v in x]))
         yv = np.round(np.array([model.getSolVal(bs, v) for v in y]))
         if not sep.integer_cuts(xv, yv):
-            order = _cycle(xv, iu, ju, np.nonzero(yv > 0.5)[0].tolist(), root)
+            order = _tour_from_edges(xv, iu, ju, np.nonzero(yv > 0.5)[0].tolist(), root)
             cost = tour_cost(C, order)
     if best.order is not None and best.cost < cost - 1e-9:
         order, cost = best.order, best.cost
@@ -570,14 +559,3 @@ def covering_tour_bc(
         secs,
         log,
     )
-
-
-def _cycle(
-    xv: np.ndarray, iu: np.ndarray, ju: np.ndarray, chosen: list[int], root: int | None
-) -> list[int]:
-    """The node order of the single cycle (three or more nodes) of an integral x."""
-    gr = nx.Graph()
-    for e in np.nonzero(xv > 0.5)[0]:
-        gr.add_edge(int(iu[e]), int(ju[e]))
-    start = root if root is not None else chosen[0]
-    return [int(e[0]) for e in nx.find_cycle(gr, source=start)]

@@ -110,6 +110,21 @@ def nearest_neighbour(C: np.ndarray, nodes: list[int], first: int) -> list[int]:
     return order
 
 
+def patch_tour(
+    C: np.ndarray, chosen: list[int], first: int, path_end: int | None = None
+) -> list[int]:
+    """A tour through ``chosen`` starting at ``first``: nearest neighbour, then 2-opt.
+
+    With ``path_end`` (the zero-cost dummy of an open path) the tour is an open path from
+    ``first`` over the other nodes, closed through ``path_end`` at the end.
+    """
+    if path_end is not None:
+        body = [i for i in chosen if i != path_end]
+        order = nearest_neighbour(C, body, first)
+        return two_opt(C, order, fixed_first=True, closed=False) + [path_end]
+    return two_opt(C, nearest_neighbour(C, chosen, first), fixed_first=True)
+
+
 def covering_tour_milp(
     C: np.ndarray,
     covers: list[list[int]],
@@ -258,13 +273,7 @@ def covering_tour_milp(
         path_end = b if a == root else a  # the dummy of an open path
 
     def patch(chosen: list[int]) -> list[int]:
-        first = root if root is not None else min(chosen)
-        if path_end is not None:  # an open path from the root, closed through the dummy
-            body = [i for i in chosen if i != path_end]
-            order = nearest_neighbour(C, body, first)
-            return two_opt(C, order, fixed_first=True, closed=False) + [path_end]
-        order = nearest_neighbour(C, chosen, first)
-        return two_opt(C, order, fixed_first=True)
+        return patch_tour(C, chosen, root if root is not None else min(chosen), path_end)
 
     best_order = list(warm_order) if warm_order else None
     best_cost = tour_cost(C, best_order) if best_order else np.inf
@@ -717,24 +726,16 @@ def solve_dp(
             node = parent[node]
         seq.reverse()
         cost = plan_cost(g, seq)
-        if weight != 1.0:  # weighted A*: a plan within a factor `weight` of optimal
-            return Plan(
-                f"dp-w{weight:g}",
-                seq,
-                cost,
-                "heuristic",
-                None,
-                time.perf_counter() - t0,
-                {"expanded": expanded, "states": len(best), "weight": weight},
-            )
+        weighted = weight != 1.0  # weighted A*: a plan within a factor `weight` of optimal
+        details = {"expanded": expanded, "states": len(best), "pruned_by_incumbent": pruned}
         return Plan(
-            "dp",
+            f"dp-w{weight:g}" if weighted else "dp",
             seq,
             cost,
-            "optimal",
-            cost,
+            "heuristic" if weighted else "optimal",
+            None if weighted else cost,
             time.perf_counter() - t0,
-            {"expanded": expanded, "states": len(best), "pruned_by_incumbent": pruned},
+            {**details, "weight": weight} if weighted else details,
         )
 
     DONE = 1 << P  # flag bit of a return-to-start plan's terminal state

@@ -16,12 +16,13 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 
 import networkx as nx
 import numpy as np
 
 from .errors import PlannerError
-from .exact import nearest_neighbour, two_opt
+from .exact import _reduce, nearest_neighbour, two_opt
 from .exploration import ExplorationGraph
 from .plan import Plan, covers_all, plan_cost
 
@@ -241,6 +242,20 @@ def two_phase(g: ExplorationGraph, method: str = "lkh", time_limit: float = 5.0)
 # -- local search on a plan -----------------------------------------------------------------
 
 
+def _reorderings(seq: list[int]) -> Iterator[list[int]]:
+    """The start kept first: every or-opt move (one configuration moved elsewhere), then
+    every 2-opt move (a segment reversed), in index order."""
+    n = len(seq)
+    for i in range(1, n):
+        rest = seq[:i] + seq[i + 1 :]
+        for p in range(1, n):
+            if p != i:
+                yield rest[:p] + [seq[i]] + rest[p:]
+    for i in range(1, n - 1):
+        for j in range(i + 1, n):
+            yield seq[:i] + seq[i : j + 1][::-1] + seq[j + 1 :]
+
+
 def polish(g: ExplorationGraph, plan: Plan, max_passes: int = 50) -> Plan:
     """Improve a covering plan by local search; never returns a worse plan.
 
@@ -256,10 +271,7 @@ def polish(g: ExplorationGraph, plan: Plan, max_passes: int = 50) -> Plan:
     C = g.cost_matrix()
     cov = g.cover
     full = g.full
-    cand = np.array(
-        [c for c in range(len(g.configs)) if cov[c] & ~cov[g.start] or c == g.start],
-        dtype=np.int64,
-    )
+    cand = np.array(_reduce(g), dtype=np.int64)
     cov_c = np.array([cov[c] for c in cand], dtype=object)
     back = g.instance.return_to_start
     seq = list(plan.sequence)
@@ -310,27 +322,10 @@ def polish(g: ExplorationGraph, plan: Plan, max_passes: int = 50) -> Plan:
             if improved:
                 break
         if not improved:  # or-opt: move one configuration elsewhere; 2-opt: reverse a segment
-            n = len(seq)
-            for i in range(1, n):
-                s2 = seq[:i] + seq[i + 1 :]
-                for p in range(1, n):
-                    if p == i:
-                        continue
-                    s3 = s2[:p] + [seq[i]] + s2[p:]
-                    if cost(s3) < cur - 1e-9:
-                        seq, improved = s3, True
-                        break
-                if improved:
+            for s3 in _reorderings(seq):
+                if cost(s3) < cur - 1e-9:
+                    seq, improved = s3, True
                     break
-            if not improved:
-                for i in range(1, n - 1):
-                    for j in range(i + 1, n):
-                        s3 = seq[:i] + seq[i : j + 1][::-1] + seq[j + 1 :]
-                        if cost(s3) < cur - 1e-9:
-                            seq, improved = s3, True
-                            break
-                    if improved:
-                        break
         if not improved:
             break
         moves += 1
