@@ -33,7 +33,8 @@ from planners.instances import mout as mout_instance
 from planners.instances import random_instance
 from planners.solve import solve
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+#: vendored TSPLIB/GTSPLIB instances (provenance and checksums: data/README.md, data/SHA256SUMS)
+DATA = Path(__file__).resolve().parents[1] / "data"
 TSP_OPT = {
     "eil51": 426,
     "berlin52": 7542,

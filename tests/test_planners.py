@@ -19,9 +19,8 @@ from planners.instances import MOUT_SEED_PLAN, mout, random_instance, seed_small
 from planners.plan import covers_all, plan_cost
 from planners.solve import solve
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
-if not DATA.exists():
-    DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
+#: vendored TSPLIB/GTSPLIB instances (provenance and checksums: data/README.md, data/SHA256SUMS)
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 def brute_force(g) -> float:
