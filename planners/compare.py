@@ -18,6 +18,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from shapeverify.safety import ReportSet, check_name, names_unique, out_path
+
 from .exploration import build
 from .instance import Instance
 from .plan import plan_cost
@@ -46,8 +48,11 @@ def compare(
     quick: bool = False,
     stem: str = "planners",
 ) -> dict[str, Any]:
+    check_name(stem, "report name")
     out_dir.mkdir(parents=True, exist_ok=True)
     fig_dir = out_dir / f"{stem}_figures"
+    fig_dir.mkdir(exist_ok=True)
+    names_unique([i.name for i in instances], "instance name")
     rows: list[dict[str, Any]] = []
     t_all = time.perf_counter()
     for inst in instances:
@@ -61,7 +66,7 @@ def compare(
                 rows.append({"instance": inst.name, "method": m, "error": str(exc)})
         ex = plans.get("exact")
         opt = ex.cost if ex is not None and ex.status == "optimal" else None
-        fig = plot_plan(g, ex, fig_dir / f"{inst.name}.png") if ex is not None else None
+        fig = plot_plan(g, ex, out_path(fig_dir, f"{inst.name}.png")) if ex is not None else None
         for m, p in plans.items():
             row = {
                 "instance": inst.name,
@@ -110,9 +115,11 @@ def compare(
         "rows": rows,
         "discussion": discussion(rows),
     }
-    (out_dir / f"{stem}.json").write_text(json.dumps(data, indent=1, default=str) + "\n")
-    (out_dir / f"{stem}.md").write_text(_markdown(data))
-    (out_dir / f"{stem}.html").write_text(_html(data, out_dir))
+    # replaced as a set: all three staged, then renamed
+    with ReportSet(out_dir) as rs:
+        rs.add(f"{stem}.json", json.dumps(data, indent=1, default=str) + "\n")
+        rs.add(f"{stem}.md", _markdown(data))
+        rs.add(f"{stem}.html", _html(data, out_dir))
     return data
 
 

@@ -27,14 +27,29 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import networkx as nx
 import numpy as np
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictBool,
+    StrictFloat,
+    StrictInt,
+    ValidationError,
+)
+
+from shapeverify.safety import UnsafeInputError, check_name, is_safe_name
 
 from .errors import PlannerError
 
 NodeId = int | str
+
+#: size bounds of an instance file (an accident, not a real site, beyond these)
+MAX_NODES = 20_000
+MAX_EDGES = 200_000
 
 
 @dataclass
@@ -107,7 +122,12 @@ class Instance:
 
 def validate(inst: Instance) -> None:
     """Raise :class:`PlannerError` naming the first problem found."""
-    where = f"instance '{inst.name}'"
+    where = f"instance {inst.name!r}"
+    if not is_safe_name(inst.name):
+        try:
+            check_name(inst.name, "instance name")
+        except UnsafeInputError as exc:
+            raise PlannerError(str(exc)) from None
     if not inst.nodes:
         raise PlannerError(f"{where}: no nodes")
     if inst.cost not in ("hops", "euclidean"):
@@ -159,33 +179,75 @@ def validate(inst: Instance) -> None:
                 raise PlannerError(f"{where}: node {v!r} has non-finite coordinates")
 
 
-def from_dict(data: dict[str, Any], source: str = "<instance>") -> Instance:
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+NodeKey = StrictInt | Annotated[str, Field(min_length=1, max_length=64)]
+
+
+class _NodeSpec(_Strict):
+    id: NodeKey
+    x: StrictFloat
+    y: StrictFloat
+
+
+class _InstanceSpec(_Strict):
+    """The JSON instance format, read strictly: unknown keys, string booleans, missing
+    coordinates, repeated node ids and pairs that are not pairs are errors."""
+
+    format: Literal[1] = 1
+    name: str | None = None
+    robots: StrictInt = Field(le=16)  # k ≥ 2 is checked by validate() with its reason
+    start: list[NodeKey]
+    cost: str = "hops"  # "hops" | "euclidean", checked by validate() with its reason
+    return_to_start: StrictBool = False
+    nodes: list[_NodeSpec] = Field(min_length=1, max_length=MAX_NODES)
+    roadmap: list[tuple[NodeKey, NodeKey]] = Field(max_length=MAX_EDGES)
+    radiomap: list[tuple[NodeKey, NodeKey]] = Field(max_length=MAX_EDGES)
+    meta: dict[str, Any] = Field(default_factory=dict)
+
+
+def _safe_stem(source: str) -> str:
+    stem = "".join(
+        ch if ch.isascii() and (ch.isalnum() or ch in "_-") else "_" for ch in Path(source).stem
+    )[:64]
+    return stem if stem and stem[0].isalnum() else f"instance_{stem}"[:64]
+
+
+def from_dict(data: Any, source: str = "<instance>") -> Instance:
     """Build an :class:`Instance` from the JSON structure (see the module docstring)."""
+    if not isinstance(data, dict):
+        raise PlannerError(f"{source}: an instance is a JSON object, got {type(data).__name__}")
     try:
-        nodes = {}
-        for k, n in enumerate(data["nodes"]):
-            if "id" not in n:
-                raise PlannerError(f"{source}: nodes[{k}] has no 'id'")
-            nodes[n["id"]] = (float(n.get("x", 0.0)), float(n.get("y", 0.0)))
-        return Instance(
-            name=str(data.get("name", Path(source).stem)),
-            robots=data["robots"],
-            start=tuple(data["start"]),
-            nodes=nodes,
-            roadmap=[(e[0], e[1]) for e in data["roadmap"]],
-            radiomap=[(e[0], e[1]) for e in data["radiomap"]],
-            cost=data.get("cost", "hops"),
-            return_to_start=bool(data.get("return_to_start", False)),
-            meta=dict(data.get("meta", {})),
-        )
-    except KeyError as exc:
-        raise PlannerError(
-            f"{source}: missing key {exc.args[0]!r} (need robots, start, nodes, roadmap, radiomap)"
-        ) from None
-    except (TypeError, ValueError, IndexError) as exc:
-        if isinstance(exc, PlannerError):
-            raise
-        raise PlannerError(f"{source}: malformed instance: {exc}") from None
+        spec = _InstanceSpec.model_validate(data)
+    except ValidationError as exc:
+        lines = [f"{source}: {exc.error_count()} problem(s) in the instance:"]
+        for err in exc.errors()[:10]:
+            loc = ".".join(str(x) for x in err["loc"]) or "(top level)"
+            msg = err["msg"]
+            if err["type"] == "extra_forbidden":
+                msg = "unknown key (check the spelling)"
+            elif err["type"] == "missing":
+                msg = "required key is missing"
+            lines.append(f"  - {loc}: {msg}")
+        raise PlannerError("\n".join(lines)) from None
+    nodes: dict[NodeId, tuple[float, float]] = {}
+    for k, n in enumerate(spec.nodes):
+        if n.id in nodes:
+            raise PlannerError(f"{source}: nodes[{k}] repeats the node id {n.id!r}")
+        nodes[n.id] = (float(n.x), float(n.y))
+    return Instance(
+        name=spec.name if spec.name is not None else _safe_stem(source),
+        robots=spec.robots,
+        start=tuple(spec.start),
+        nodes=nodes,
+        roadmap=[(a, b) for a, b in spec.roadmap],
+        radiomap=[(a, b) for a, b in spec.radiomap],
+        cost=spec.cost,
+        return_to_start=spec.return_to_start,
+        meta=dict(spec.meta),
+    )
 
 
 def load(path: str | Path) -> Instance:
@@ -197,30 +259,82 @@ def load(path: str | Path) -> Instance:
         return from_graphml(p)
     try:
         data = json.loads(p.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, IsADirectoryError) as exc:
+        raise PlannerError(f"{p}: not a UTF-8 text file ({exc.__class__.__name__})") from None
     except json.JSONDecodeError as exc:
         raise PlannerError(f"{p}: not valid JSON: {exc}") from None
+    except RecursionError:
+        raise PlannerError(f"{p}: JSON nested too deeply") from None
+    if isinstance(data, dict) and "instance" in data and "plan" in data:
+        data = data["instance"]  # a plan file of `plan solve -o`: read its instance back
     return from_dict(data, str(p))
 
 
-def from_graphml(path: Path, robots: int = 3, start: list[NodeId] | None = None) -> Instance:
-    """Import a GraphML file: node attributes x, y; edge attribute kind = road | radio.
+def _graphml_bool(v: Any, what: str, source: str) -> bool:
+    if isinstance(v, bool):
+        return v
+    if isinstance(v, str) and v.strip().lower() in ("true", "false"):
+        return v.strip().lower() == "true"  # GraphML's own boolean literals
+    raise PlannerError(f"{source}: graph attribute {what} must be true or false, got {v!r}")
 
-    Graph attributes ``robots``, ``start`` (comma separated), ``cost`` are honoured.
+
+def from_graphml(path: Path, robots: int = 3, start: list[NodeId] | None = None) -> Instance:
+    """Import a GraphML file.
+
+    Nodes need attributes ``x`` and ``y``; each edge has ``kind = "road"`` (the default) or
+    ``"radio"``; the same two nodes may be joined by both (a multigraph is read, so a road
+    that is also a radio pair keeps both).  Graph attributes: ``robots`` (integer),
+    ``start`` (node ids, comma separated), ``cost`` (``hops`` | ``euclidean``),
+    ``return_to_start`` (boolean), ``name``.
     """
-    g = nx.read_graphml(path)
-    nodes = {n: (float(d.get("x", 0.0)), float(d.get("y", 0.0))) for n, d in g.nodes(data=True)}
-    road = [(a, b) for a, b, d in g.edges(data=True) if d.get("kind", "road") == "road"]
-    radio = [(a, b) for a, b, d in g.edges(data=True) if d.get("kind") == "radio"]
-    k = int(g.graph.get("robots", robots))
+    src = str(path)
+    try:
+        g = nx.read_graphml(path, force_multigraph=True)
+    except Exception as exc:  # networkx raises several types for malformed XML
+        raise PlannerError(f"{src}: not a readable GraphML file: {exc}") from None
+    nodes: dict[NodeId, tuple[float, float]] = {}
+    for n, d in g.nodes(data=True):
+        try:
+            x, y = d["x"], d["y"]
+        except KeyError as exc:
+            raise PlannerError(f"{src}: node {n!r} has no {exc.args[0]!r} attribute") from None
+        if isinstance(x, bool) or isinstance(y, bool):
+            raise PlannerError(f"{src}: node {n!r}: x and y must be numbers")
+        try:
+            nodes[n] = (float(x), float(y))
+        except (TypeError, ValueError):
+            raise PlannerError(f"{src}: node {n!r}: x and y must be numbers") from None
+        if not (math.isfinite(nodes[n][0]) and math.isfinite(nodes[n][1])):
+            raise PlannerError(f"{src}: node {n!r} has non-finite coordinates")
+    road, radio = [], []
+    for a, b, d in g.edges(data=True):
+        kind = d.get("kind", "road")
+        if kind == "road":
+            road.append((a, b))
+        elif kind == "radio":
+            radio.append((a, b))
+        else:
+            raise PlannerError(f"{src}: edge {a!r}-{b!r} has kind {kind!r}; use road or radio")
+    try:
+        k = g.graph.get("robots", robots)
+        if isinstance(k, bool) or int(k) != float(k):
+            raise ValueError
+        k = int(k)
+    except (TypeError, ValueError):
+        raise PlannerError(f"{src}: graph attribute robots must be an integer") from None
     st = start or [s.strip() for s in str(g.graph.get("start", "")).split(",") if s.strip()]
     if not st:
         st = list(nodes)[:k]
+    name = g.graph.get("name") or _safe_stem(src)
     return Instance(
-        name=path.stem,
+        name=str(name),
         robots=k,
         start=tuple(st),
         nodes=nodes,
         roadmap=road,
         radiomap=radio,
         cost=str(g.graph.get("cost", "hops")),
+        return_to_start=_graphml_bool(
+            g.graph.get("return_to_start", False), "return_to_start", src
+        ),
     )

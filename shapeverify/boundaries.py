@@ -15,6 +15,7 @@ The workspace is W = {‖q‖ ≤ R0} with β0 = R0² − ‖q‖² (Sec. 4.1, S
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -271,3 +272,40 @@ def check_inside_workspace(boundary: Boundary, ws: Workspace, n: int = 720) -> f
             f"(by {-margin:.3g}); enlarge R0"
         )
     return margin
+
+
+def check_star_shaped(boundary: Boundary, ws: Workspace, n_rays: int = 360, n_r: int = 600) -> None:
+    """Refuse a boundary that is not star-shaped about its centre inside W.
+
+    Eq. (4.2) and Sec. 4.2 need every ray from the centre to cross ∂S once: γ < 0 on the
+    ray up to ∂S and > 0 beyond it.  A self-intersecting or multi-component level set (a
+    figure eight, two loops) has rays with 0 or several sign changes of γ.  This is an
+    input check on ``n_rays`` rays × ``n_r`` radii (sampled, not a proof: the ledger's
+    certified claims are the proofs); it raises :class:`ModelError` naming the first bad
+    direction.
+    """
+    g = sp.lambdify((X, Y), boundary.gamma, "numpy")
+    cx, cy = (float(v) for v in boundary.center)
+    R0 = float(ws.R0)
+    reach = R0 + math.hypot(cx, cy)
+    th = np.linspace(0.0, 2 * np.pi, n_rays, endpoint=False)
+    r = np.linspace(reach * 1e-4, reach, n_r)
+    TH, RR = np.meshgrid(th, r, indexing="ij")
+    PX, PY = cx + RR * np.cos(TH), cy + RR * np.sin(TH)
+    inside_w = np.hypot(PX, PY) <= R0
+    with np.errstate(all="ignore"):
+        G = np.broadcast_to(np.asarray(g(PX, PY), dtype=float), PX.shape)
+    for k in range(n_rays):
+        v = G[k][inside_w[k]]
+        v = v[np.isfinite(v)]
+        s = np.sign(v[np.abs(v) > 1e-12 * max(1.0, float(np.max(np.abs(v), initial=0.0)))])
+        changes = int(np.count_nonzero(np.diff(s) != 0))
+        if changes != 1 or (len(s) and s[0] > 0):
+            ang = math.degrees(float(th[k]))
+            raise ModelError(
+                f"boundary '{boundary.name}' is not star-shaped about its centre "
+                f"({cx:g}, {cy:g}): the ray at {ang:.1f}° meets ∂S {changes} time(s) inside W "
+                "(a self-intersecting or multi-part curve); shape navigation functions "
+                "(Eq. (4.2)) need exactly one crossing per ray — fix the expression or its "
+                "'center'"
+            )

@@ -17,6 +17,8 @@ overhead is about 2 ms here: ``benchmarks/bench_campaign.py``).
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import json
 import os
 import time
@@ -27,6 +29,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from .errors import ShapeverifyError
+from .safety import atomic_write_text
 
 
 class CampaignError(ShapeverifyError):
@@ -219,16 +222,46 @@ def runner_for(
 # --------------------------------------------------------------------------- results
 
 
-def read_rows(path: Path, key: str) -> dict[Any, dict[str, Any]]:
+def task_digest(payload: Any) -> str:
+    """A digest of a task's payload (its settings: base scenario, seed, ranges, …), stored
+    in each row so that ``--resume`` never mixes rows of a different campaign."""
+    return hashlib.sha256(
+        json.dumps(_canonical(payload), sort_keys=True, default=repr).encode()
+    ).hexdigest()[:24]
+
+
+def _canonical(x: Any) -> Any:
+    if hasattr(x, "model_dump"):
+        return _canonical(x.model_dump(mode="json"))
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        return _canonical(dataclasses.asdict(x))
+    if isinstance(x, dict):
+        return {str(k): _canonical(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_canonical(v) for v in x]
+    if isinstance(x, float) and x != x:
+        return "nan"
+    return x
+
+
+def read_rows(
+    path: Path,
+    key: str,
+    check: Callable[[dict[str, Any]], str | None] | None = None,
+) -> dict[Any, dict[str, Any]]:
     """The rows of a results file by key.  A last line without its newline (a write cut
-    short by a kill) is dropped and the file truncated to its complete lines; a bad
-    complete line is an error."""
+    short by a kill) is dropped and the file truncated (atomically) to its complete lines;
+    a bad complete line — not JSON, no key, or refused by ``check`` (which returns what is
+    wrong) — is an error naming the line."""
     if not path.exists():
         return {}
-    text = path.read_text()
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise CampaignError(f"{path}: not a UTF-8 results file; run without --resume") from None
     whole, _, tail = text.rpartition("\n")
     if tail:  # the final write did not finish
-        path.write_text(whole + "\n" if whole else "")
+        atomic_write_text(path, whole + "\n" if whole else "")
     rows: dict[Any, dict[str, Any]] = {}
     for n, ln in enumerate(whole.split("\n") if whole else []):
         if not ln.strip():
@@ -242,6 +275,12 @@ def read_rows(path: Path, key: str) -> dict[Any, dict[str, Any]]:
             ) from exc
         if not isinstance(r, dict) or key not in r:
             raise CampaignError(f"{path}:{n + 1}: row without {key!r}; is this the right file?")
+        problem = check(r) if check is not None else None
+        if problem:
+            raise CampaignError(
+                f"{path}:{n + 1}: malformed row ({problem}); remove the line or run without "
+                "--resume to start over"
+            )
         rows[_hashable(r[key])] = r
     return rows
 
@@ -259,20 +298,37 @@ def run_tasks(
     rows_file: Path | None = None,
     resume: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    check: Callable[[dict[str, Any]], str | None] | None = None,
 ) -> tuple[dict[Any, dict[str, Any]], int]:
     """Run ``fn(payload)`` for every ``(key, payload)`` of ``tasks``; every row must carry
     its key under ``key``.  Returns the rows by key and how many came from ``rows_file``
-    (``resume``); ``progress(done, total)`` is called as rows arrive."""
+    (``resume``); ``progress(done, total)`` is called as rows arrive.
+
+    Each row records the digest of its task's payload (``_task``); resuming refuses a
+    row whose digest differs from the current task's (another campaign's row), and rows
+    refused by ``check`` (a function returning what is wrong, or ``None``)."""
     runner = runner or SerialRunner()
     keys = [_hashable(k) for k, _ in tasks]
+    digests = [task_digest(p) for _, p in tasks]
+    digest_of = dict(zip(keys, digests, strict=True))
     if len(set(keys)) != len(keys):
         raise CampaignError("campaign tasks need distinct keys")
     done: dict[Any, dict[str, Any]] = {}
     if rows_file is not None:
         rows_file.parent.mkdir(parents=True, exist_ok=True)
         if resume:
-            wanted = set(keys)
-            done = {k: r for k, r in read_rows(rows_file, key).items() if k in wanted}
+            wanted = dict(zip(keys, digests, strict=True))
+            for k, r in read_rows(rows_file, key, check).items():
+                if k not in wanted:
+                    continue
+                if r.get("_task") != wanted[k]:
+                    raise CampaignError(
+                        f"{rows_file}: the row for {key} {r[key]!r} was computed with "
+                        "different settings (scenario, ranges, horizon, …) than this command; "
+                        "resume only the same campaign — run without --resume to start over, "
+                        "or give another -o folder"
+                    )
+                done[k] = r
         elif rows_file.exists():
             rows_file.unlink()
     todo = [(k, p) for (k, p), hk in zip(tasks, keys, strict=True) if hk not in done]
@@ -285,6 +341,7 @@ def run_tasks(
             hk = _hashable(todo[i][0])
             if _hashable(row.get(key)) != hk:
                 raise CampaignError(f"task {todo[i][0]!r} returned a row keyed {row.get(key)!r}")
+            row = {**row, "_task": digest_of[hk]}
             done[hk] = row
             if sink is not None:
                 sink.write(json.dumps(row, default=str) + "\n")

@@ -61,7 +61,15 @@ from pathlib import Path
 from typing import Any, Literal
 
 import sympy as sp
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictFloat,
+    StrictInt,
+    ValidationError,
+    model_validator,
+)
 
 from . import boundaries as bd
 from .engine import PSD, Claim, Domain, FunctionSpec, Identity, Sign, along_flow
@@ -72,12 +80,25 @@ from .scenario import BoundarySpec, WorkspaceSpec
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # unknown keys are errors, NaN/inf are not numbers, no bool-as-int
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class Region(_Strict):
-    box: tuple[float, float, float, float] | None = None
-    disk: tuple[float, float, float] | None = None
+    box: tuple[StrictFloat, StrictFloat, StrictFloat, StrictFloat] | None = None
+    disk: tuple[StrictFloat, StrictFloat, StrictFloat] | None = None
+
+    @model_validator(mode="after")
+    def _one(self) -> Region:
+        if self.box is not None and self.disk is not None:
+            raise ValueError("give one of region.box and region.disk, not both")
+        if self.box is not None:
+            x0, x1, y0, y1 = self.box
+            if not (x0 < x1 and y0 < y1):
+                raise ValueError(f"region.box = {list(self.box)} is empty; need x0 < x1, y0 < y1")
+        if self.disk is not None and not self.disk[2] > 0:
+            raise ValueError(f"region.disk radius must be > 0, got {self.disk[2]}")
+        return self
 
 
 class ClaimSpec(_Strict):
@@ -90,15 +111,15 @@ class ClaimSpec(_Strict):
     relation: str | None = None
     region: Region | None = None
     controller: Literal["4.3", "5.3"] | None = None
-    robots: int = Field(default=2, ge=1, le=6)
+    robots: StrictInt = Field(default=2, ge=1, le=6)
     V: str | None = None
     claimed: str | None = None
     pair: str | None = None
     interaction: Literal["none", "5.4", "5.5"] = "none"
-    k: int = 4
-    Delta: float = 10.0
-    c: float | str = 1.0
-    points: list[tuple[float | str, float | str]] | None = None
+    k: StrictInt = 4
+    Delta: StrictFloat = 10.0
+    c: StrictFloat | str = 1.0
+    points: list[tuple[StrictFloat | str, StrictFloat | str]] | None = Field(None, max_length=1000)
 
 
 class ClaimFile(_Strict):
@@ -313,6 +334,8 @@ def load_claims(path: str | Path) -> list[Claim]:
         raise ClaimError(f"{p}: no such claim file")
     try:
         data: dict[str, Any] = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, IsADirectoryError) as exc:
+        raise ClaimError(f"{p}: not a UTF-8 text file ({exc.__class__.__name__})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ClaimError(f"{p}: not valid TOML: {exc}") from None
     try:

@@ -25,8 +25,10 @@ from typing import Any, NoReturn
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from .errors import ShapeverifyError
+from .safety import atomic_write_text, ensure_out_dir, out_path
 
 app = typer.Typer(
     add_completion=False,
@@ -57,8 +59,10 @@ def _interrupted(rows_file: Path, total: int, what: str) -> NoReturn:
     raise typer.Exit(code=130) from None
 
 
-def _fail(exc: Exception) -> None:
-    console.print(f"[bold red]error:[/] {exc}", highlight=False)
+def _fail(exc: Exception) -> NoReturn:
+    """One line (or the error's own lines) on stderr, no traceback; exit code 2.  The
+    message is printed literally (a '[boundary]' in it is not Rich markup)."""
+    console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False)
     raise typer.Exit(code=2)
 
 
@@ -165,16 +169,16 @@ def simulate_cmd(
             )  # fmt: skip
     except ShapeverifyError as exc:
         _fail(exc)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    pj = out_dir / f"{sc.meta.name}.json"
-    pj.write_text(_json.dumps(res.to_json(), indent=1) + "\n")
-    pp = plot_run(res, sc, out_dir / f"{sc.meta.name}.png")
+    ensure_out_dir(out_dir)
+    pj = out_path(out_dir, f"{sc.meta.name}.json")
+    atomic_write_text(pj, _json.dumps(res.to_json(), indent=1) + "\n")
+    pp = plot_run(res, sc, out_path(out_dir, f"{sc.meta.name}.png"))
     for w in res.settings.get("warnings", []):
         console.print(f"[yellow]warning:[/] {w}", highlight=False)
     if animate:
         from .simulate import animate_run
 
-        typer.echo(f"wrote {animate_run(res, sc, out_dir / f'{sc.meta.name}.gif')}")
+        typer.echo(f"wrote {animate_run(res, sc, out_path(out_dir, f'{sc.meta.name}.gif'))}")
     conv = (
         f"converged at t = {res.converged_at:.4g}"
         if res.converged_at is not None
@@ -239,11 +243,11 @@ def _simulate_mission(
         res = run_mission(m, seed)
     except ShapeverifyError as exc:
         _fail(exc)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    ensure_out_dir(out_dir)
     stem = m.mission.name if seed is None else f"{m.mission.name}_seed{res.seed}"
     data = res.to_json()
-    pt = plot_timeseries(res, out_dir / f"{stem}.png")
-    pm = plot_map(res, out_dir / f"{stem}_map.png")
+    pt = plot_timeseries(res, out_path(out_dir, f"{stem}.png"))
+    pm = plot_map(res, out_path(out_dir, f"{stem}_map.png"))
     typer.echo(f"{m.mission.name} (seed {res.seed}, {m.mission.duration:g} s):")
     for n, r in data["robots"].items():
         q = r["final_quality"]
@@ -254,7 +258,7 @@ def _simulate_mission(
             else f"  {n}: not started"
         )
     if check:
-        rows_file = out_dir / f"rows_{m.mission.name}_checks.jsonl"
+        rows_file = out_path(out_dir, f"rows_{m.mission.name}_checks.jsonl")
         try:
             with CampaignProgress(f"checks {m.mission.name}", console) as prog:
                 runner = runner_for(scheduler, workers, on_start=prog.note)
@@ -278,8 +282,8 @@ def _simulate_mission(
                 replay = f"shapeverify simulate {name} --seed {cx['seed']}"
                 line += f"; counterexample {cx} (replay: {replay})"
             typer.echo(line)
-    pj = out_dir / f"{stem}.json"
-    pj.write_text(_json.dumps(data, indent=1, default=str) + "\n")
+    pj = out_path(out_dir, f"{stem}.json")
+    atomic_write_text(pj, _json.dumps(data, indent=1, default=str) + "\n")
     typer.echo(f"wrote {pj}, {pt} and {pm}")
 
 
@@ -310,7 +314,7 @@ def falsify_cmd(
 
     from .campaigns import CampaignProgress
     from .falsify import Ranges, campaign, runner_for, write_counterexamples
-    from .scenario import resolve_scenario
+    from .scenario import load_scenario, resolve_scenario
 
     try:
         if instances < 1:
@@ -322,14 +326,15 @@ def falsify_cmd(
         ):
             raise ShapeverifyError("give both --failed-min and --failed-max with 0 ≤ min ≤ max")
         path = resolve_scenario(scenario)
-        base = tomllib.loads(path.read_text())
+        load_scenario(path)  # validated first: the name becomes file names below
+        base = tomllib.loads(path.read_text(encoding="utf-8"))
         ranges = Ranges(
             n=(n_min, n_max) if n_min is not None else None,
             failed=(failed_min, failed_max) if failed_min is not None else None,
             t_final=t_final,
         )
-        out_dir.mkdir(parents=True, exist_ok=True)
-        rows_file = out_dir / f"rows_{base['meta']['name']}_seed{seed}.jsonl"
+        ensure_out_dir(out_dir)
+        rows_file = out_path(out_dir, f"rows_{base['meta']['name']}_seed{seed}.jsonl")
         with CampaignProgress(f"falsify {base['meta']['name']}", console) as prog:
             runner = runner_for(scheduler, workers, batch, on_start=prog.note)
             prog.note(f"running on {runner.describe()}; results stream to {rows_file}")
@@ -341,10 +346,10 @@ def falsify_cmd(
         _fail(exc)
     except KeyboardInterrupt:
         _interrupted(rows_file, instances, "instances")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    ensure_out_dir(out_dir)
     write_counterexamples(rep, out_dir)
-    pj = out_dir / f"falsify_{rep['scenario']}.json"
-    pj.write_text(_json.dumps(rep, indent=1, default=str) + "\n")
+    pj = out_path(out_dir, f"falsify_{rep['scenario']}.json")
+    atomic_write_text(pj, _json.dumps(rep, indent=1, default=str) + "\n")
     typer.echo(
         f"{rep['scenario']}: {rep['ran']} instances run ({rep['skipped']} refused), "
         f"seeds {rep['seeds'][0]}..{rep['seeds'][1]}, {rep['seconds']:.0f} s on "
@@ -384,19 +389,31 @@ def replay_cmd(file: Path = typer.Argument(..., help="a counterexample JSON of `
 def prove(
     out_dir: Path = typer.Option(Path("reports"), "-o", "--out-dir", help="report folder"),
     only: str = typer.Option("", help="run only claims whose id contains this text"),
-    budget: float = typer.Option(8.0, help="seconds per strategy"),
+    guard: float = typer.Option(
+        600.0, "--guard", help="wall-clock guard per strategy, seconds (budgets count work)"
+    ),
+    budget: float = typer.Option(None, hidden=True, help="old name of --guard"),
+    jobs: int = typer.Option(0, "-j", "--jobs", help="parallel claims (0: all cores)"),
     seed: int = typer.Option(20261212, help="seed of the counterexample search"),
 ) -> None:
     """Run the seed's claims ledger and write the verification report."""
     from proofs import ledger
 
-    from .engine.runner import verify_all
+    from .engine.runner import default_jobs, verify_all
     from .report import write_reports
 
     claims = ledger.all_claims()
     if only:
         claims = [c for c in claims if only in c.id]
-    results = verify_all(claims, budget=budget, seed=seed, progress=True)
+    if not claims:
+        _fail(ShapeverifyError(f"--only {only!r} matches no claim id of the ledger"))
+    results = verify_all(
+        claims,
+        budget=budget if budget is not None else guard,
+        seed=seed,
+        progress=True,
+        jobs=jobs if jobs > 0 else default_jobs(),
+    )
     paths = write_reports(
         results, out_dir, title="shapeverify — the seed's claims ledger", seed=seed
     )
@@ -415,19 +432,29 @@ def prove(
 def check(
     file: Path = typer.Argument(..., help="claims TOML file"),
     out_dir: Path = typer.Option(None, "-o", "--out-dir", help="also write a report here"),
-    budget: float = typer.Option(8.0, help="seconds per strategy"),
+    guard: float = typer.Option(
+        600.0, "--guard", help="wall-clock guard per strategy, seconds (budgets count work)"
+    ),
+    budget: float = typer.Option(None, hidden=True, help="old name of --guard"),
+    jobs: int = typer.Option(0, "-j", "--jobs", help="parallel claims (0: all cores)"),
     seed: int = typer.Option(1, help="seed of the counterexample search"),
 ) -> None:
     """Verify the claims of a user's claim file (format: docs in shapeverify.claimfile)."""
     from .claimfile import load_claims
-    from .engine.runner import verify_all
+    from .engine.runner import default_jobs, verify_all
     from .report import write_reports
 
     try:
         claims = load_claims(file)
     except ShapeverifyError as exc:
         _fail(exc)
-    results = verify_all(claims, budget=budget, seed=seed, progress=True)
+    results = verify_all(
+        claims,
+        budget=budget if budget is not None else guard,
+        seed=seed,
+        progress=True,
+        jobs=jobs if jobs > 0 else default_jobs(),
+    )
     for r in results:
         typer.echo(f"{r.verdict.value:8s} {r.claim.id}: {r.summary}")
     if out_dir is not None:
@@ -521,7 +548,7 @@ def codegen_cmd(
                 )
             except tc.ToolMissing as exc:
                 console.print(f"[yellow]skipped footprint:[/] {exc}")
-        (Path(out) / "check.json").write_text(json.dumps(report, indent=1, default=str))
+        atomic_write_text(out_path(out, "check.json"), json.dumps(report, indent=1, default=str))
         if not ok:
             raise typer.Exit(code=1)
     except ShapeverifyError as exc:
@@ -583,8 +610,9 @@ def plan_solve(
     for r in data["robots"]:
         typer.echo(f"  robot from {r['start']}: {r['waypoints']}")
     if out is not None:
-        out.write_text(
-            _json.dumps({"instance": inst.to_json(), "plan": data}, indent=1, default=str) + "\n"
+        atomic_write_text(
+            out,
+            _json.dumps({"instance": inst.to_json(), "plan": data}, indent=1, default=str) + "\n",
         )
         typer.echo(f"wrote {out}")
     if plot is not None:
@@ -680,12 +708,35 @@ def plan_sweep(
     typer.echo(f"wrote {', '.join(str(p) for p in write(rep, out_dir))} ({rep['runner']})")
 
 
+def _guarded(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """Any refused input that reaches a command unhandled becomes one clear line on stderr
+    and exit code 2 (never a traceback); other exceptions are left alone (they are bugs)."""
+    import functools
+
+    from planners.errors import PlannerError
+
+    @functools.wraps(fn)
+    def run(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except (ShapeverifyError, PlannerError) as exc:
+            _fail(exc)
+
+    return run
+
+
+for _typer in (app, shape_app, scenario_app, plan_app):
+    for _cmd in _typer.registered_commands:
+        if _cmd.callback is not None:
+            _cmd.callback = _guarded(_cmd.callback)
+
+
 def main() -> None:
     """Entry point of the ``shapeverify`` script."""
     try:
         app()
-    except ShapeverifyError as exc:  # pragma: no cover - safety net
-        console.print(f"[bold red]error:[/] {exc}")
+    except ShapeverifyError as exc:  # a refused input anywhere: one clear line, exit 2
+        console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False)
         sys.exit(2)
 
 

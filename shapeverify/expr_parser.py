@@ -40,6 +40,19 @@ MAX_NODES = 2000
 MAX_EXPONENT = 64
 #: Largest magnitude of a numeric literal.
 MAX_LITERAL = 10**15
+#: Largest polynomial degree the expression can reach (``((x**64)**64)**64`` is refused):
+#: a bound tracked while building, products add degrees, powers multiply them.
+MAX_DEGREE = 512
+#: Deepest nesting of exponential growth (``exp``, ``sinh``, ``cosh`` and powers with a
+#: non-constant exponent): ``exp(exp(exp(exp(4))))`` is refused.
+MAX_TOWER = 3
+#: Working precision (decimal digits, and the most evalf may use) of constant evaluation.
+EVAL_DIGITS = 30
+EVAL_MAXN = 200
+#: Largest magnitude of an evaluated constant (a parameter, a point coordinate).
+MAX_MAGNITUDE = 1e300
+
+_GROWTH = {"exp", "sinh", "cosh"}
 
 
 def _atan2(yv: sp.Expr, xv: sp.Expr) -> sp.Expr:
@@ -107,6 +120,24 @@ class _Builder:
         self.source = source
         self.variables = dict(variables)
         self.nodes = 0
+        #: per syntax node: (degree bound, exponential tower depth)
+        self.size: dict[int, tuple[int, int]] = {}
+
+    def _bound(self, node: ast.AST, deg: int, tower: int) -> None:
+        if deg > MAX_DEGREE:
+            raise self.fail(
+                f"expression reaches degree {deg} (more than {MAX_DEGREE}); expand it less", node
+            )
+        if tower > MAX_TOWER:
+            raise self.fail(
+                f"exponentials nested {tower} deep (more than {MAX_TOWER}); such values "
+                "overflow every float format",
+                node,
+            )
+        self.size[id(node)] = (deg, tower)
+
+    def _sz(self, node: ast.AST) -> tuple[int, int]:
+        return self.size.get(id(node), (0, 0))
 
     def fail(self, msg: str, node: ast.AST, token: str | None = None) -> ExpressionError:
         return ExpressionError(
@@ -117,6 +148,33 @@ class _Builder:
         )
 
     def build(self, node: ast.AST, depth: int = 0) -> sp.Expr:
+        expr = self._build(node, depth)
+        if id(node) not in self.size:
+            self._bound(node, *self._combine(node))
+        return expr
+
+    def _combine(self, node: ast.AST) -> tuple[int, int]:
+        """Degree bound and tower depth of ``node`` from its children's."""
+        if isinstance(node, ast.Constant):
+            return (0, 0)
+        if isinstance(node, ast.Name):
+            return (1 if node.id in self.variables else 0, 0)
+        if isinstance(node, ast.UnaryOp):
+            return self._sz(node.operand)
+        if isinstance(node, ast.BinOp):
+            (da, ta), (db, tb) = self._sz(node.left), self._sz(node.right)
+            if isinstance(node.op, ast.Add | ast.Sub):
+                return (max(da, db), max(ta, tb))
+            return (da + db, max(ta, tb))  # products; quotients as numerator + denominator
+        if isinstance(node, ast.Call):
+            subs = [self._sz(a) for a in node.args]
+            d = max((x for x, _ in subs), default=0)
+            t = max((y for _, y in subs), default=0)
+            name = node.func.id if isinstance(node.func, ast.Name) else ""
+            return (d, t + 1 if name in _GROWTH else t)
+        return (0, 0)
+
+    def _build(self, node: ast.AST, depth: int = 0) -> sp.Expr:
         self.nodes += 1
         if self.nodes > MAX_NODES:
             raise self.fail(f"expression has more than {MAX_NODES} parts; simplify it", node)
@@ -219,6 +277,14 @@ class _Builder:
                 raise self.fail("numeric power too large (more than 300 digits)", node)
         if base == 0 and exponent.is_Number and exponent.is_negative:
             raise self.fail("zero raised to a negative power", node)
+        (db, tb), (de, te) = self._sz(node.left), self._sz(node.right)
+        if exponent.is_Number:
+            k = abs(exponent.p) if exponent.is_Rational else int(abs(float(exponent))) + 1
+            self._bound(node, db * int(min(k, MAX_DEGREE + 1)), tb)
+        elif de == 0 and te == 0 and exponent.free_symbols == set():
+            self._bound(node, db * MAX_EXPONENT, tb)  # a constant exponent such as pi
+        else:
+            self._bound(node, max(db, de), max(tb, te) + 1)
         return sp.Pow(base, exponent)
 
     def _call(self, node: ast.Call, depth: int) -> sp.Expr:
@@ -306,17 +372,42 @@ def parse_number(value: str | int | float, *, what: str = "value") -> float:
     if isinstance(value, int | float):
         v = float(value)
     else:
-        e = parse_expression(value, {})
-        try:
-            c = complex(sp.N(e, 30))
-        except (TypeError, ValueError):
-            raise ExpressionError(f"{what}: '{value}' is not a number") from None
-        if abs(c.imag) > 1e-12 * max(1.0, abs(c.real)):
-            raise ExpressionError(f"{what}: '{value}' is not a real number")
-        v = c.real
+        v = evaluate_constant(parse_expression(value, {}), what=what, text=value)
     if v != v or v in (float("inf"), float("-inf")):
         raise ExpressionError(f"{what}: '{value}' is not finite")
     return v
+
+
+def evaluate_constant(e: sp.Expr, *, what: str = "value", text: str | None = None) -> float:
+    """The value of a constant expression as a float, evaluated with bounded work: sympy's
+    ``evalf`` at :data:`EVAL_DIGITS` digits with ``strict=True`` and at most
+    :data:`EVAL_MAXN` digits of extra precision, so a quantity that cannot be told from 0
+    (``1/(sin(1)**2 + cos(1)**2 - 1)``) is refused instead of returning noise, and
+    magnitudes beyond :data:`MAX_MAGNITUDE` are refused."""
+    shown = text if text is not None else str(e)
+    if e.free_symbols:
+        raise ExpressionError(f"{what}: '{shown}' is not a number (it has free symbols)")
+    if e.has(sp.zoo, sp.oo, -sp.oo, sp.nan):
+        raise ExpressionError(f"{what}: '{shown}' is not finite")
+    try:
+        val = e.evalf(EVAL_DIGITS, strict=True, maxn=EVAL_MAXN)
+    except sp.core.evalf.PrecisionExhausted:
+        raise ExpressionError(
+            f"{what}: '{shown}' cannot be evaluated reliably (a part of it is "
+            "indistinguishable from zero at the working precision; is it exactly 0?)"
+        ) from None
+    except (TypeError, ValueError, ZeroDivisionError, OverflowError):
+        raise ExpressionError(f"{what}: '{shown}' is not a number") from None
+    re_, im_ = val.as_real_imag()
+    try:
+        c = complex(float(re_), float(im_))
+    except (TypeError, ValueError, OverflowError):
+        raise ExpressionError(f"{what}: '{shown}' is not a finite real number") from None
+    if c.imag != 0 and abs(c.imag) > 1e-12 * max(1.0, abs(c.real)):
+        raise ExpressionError(f"{what}: '{shown}' is not a real number")
+    if not abs(c.real) <= MAX_MAGNITUDE:
+        raise ExpressionError(f"{what}: '{shown}' is not finite (or beyond {MAX_MAGNITUDE:g})")
+    return c.real
 
 
 def parse_exact(value: str | int | float, *, what: str = "value") -> sp.Expr:
@@ -326,6 +417,8 @@ def parse_exact(value: str | int | float, *, what: str = "value") -> sp.Expr:
     if isinstance(value, int):
         return sp.Integer(value)
     if isinstance(value, float):
+        if value != value or value in (float("inf"), float("-inf")):
+            raise ExpressionError(f"{what}: {value!r} is not finite")
         return sp.Rational(repr(value))
     e = parse_expression(value, {})
     parse_number(value, what=what)

@@ -51,6 +51,7 @@ from .campaigns import (  # noqa: F401  (re-exported: the runners of every campa
     runner_for,
 )
 from .errors import ScenarioError
+from .safety import atomic_write_text, out_path
 from .scenario import Scenario, scenario_from_dict
 from .simulate import SimResult, simulate
 
@@ -344,6 +345,21 @@ def shrink(
 # --------------------------------------------------------------------------- campaigns
 
 
+def _row_problem(r: dict[str, Any]) -> str | None:
+    """What is wrong with a stored instance row (``None`` if nothing)."""
+    if not isinstance(r.get("seconds"), int | float):
+        return "no 'seconds'"
+    if "skipped" in r:
+        return None
+    for k in ("n", "failed", "steps"):
+        if not isinstance(r.get(k), int):
+            return f"no integer {k!r}"
+    v = r.get("violations")
+    if not isinstance(v, list) or not all(isinstance(x, dict) and "property" in x for x in v):
+        return "'violations' must be a list of objects with a 'property'"
+    return None
+
+
 def campaign(
     base: dict[str, Any],
     instances: int,
@@ -372,6 +388,7 @@ def campaign(
         rows_file=rows_file,
         resume=resume,
         progress=progress,
+        check=_row_problem,
     )
     rows = [done[s] for s in seeds]
     ran = [r for r in rows if "skipped" not in r]
@@ -423,7 +440,7 @@ def write_counterexamples(report: dict[str, Any], out_dir: Path) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for c in report["counterexamples"]:
-        p = out_dir / f"cex_{report['scenario']}_{c['property']}_seed{c['seed']}.json"
+        p = out_path(out_dir, f"cex_{report['scenario']}_{c['property']}_seed{c['seed']}.json")
         body = {
             "property": c["property"],
             "violation": c["violation"],
@@ -437,7 +454,7 @@ def write_counterexamples(report: dict[str, Any], out_dir: Path) -> list[Path]:
                 "ranges": report["ranges"],
             },
         }
-        p.write_text(json.dumps(body, indent=1) + "\n")
+        atomic_write_text(p, json.dumps(body, indent=1) + "\n")
         c["file"] = str(p)
         c["replay"] = f"shapeverify replay {p}"
         paths.append(p)

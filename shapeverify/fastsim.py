@@ -19,7 +19,9 @@ import hashlib
 import json
 import math
 import os
+import shutil
 import subprocess
+import tempfile
 import time
 from functools import cache
 from pathlib import Path
@@ -27,55 +29,57 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
-from jinja2 import Environment, PackageLoader, StrictUndefined
 
 from . import __version__
 from .errors import ScenarioError, ShapeverifyError
+from .safety import atomic_write_text, private_dir
 from .scenario import Scenario
+from .scenario import horizon as run_horizon
 
 _LIBS: dict[str, Any] = {}
 SUPPORTED = ("4.3", "4.8", "5.3", "hybrid")
 
 
 def cache_dir() -> Path:
+    """The compiled-library cache: ``$SHAPEVERIFY_CACHE/fastsim`` (default
+    ``~/.cache/shapeverify/fastsim``), private to the user (mode 0700, refused when others
+    can write it)."""
     root = Path(os.environ.get("SHAPEVERIFY_CACHE", Path.home() / ".cache" / "shapeverify"))
     return root / "fastsim"
 
 
+#: how the team library is compiled (part of the cache key)
+CFLAGS = ("-std=c99", "-O2", "-fopenmp", "-fPIC", "-shared", "-I.")
+
+
 @cache
-def _sources_digest() -> str:
-    """A digest of everything the compiled library is generated from (templates and the
-    generator's code), so that a cached library never outlives a change to them."""
-    h = hashlib.sha256()
-    here = Path(__file__).resolve().parent
-    files = sorted((here / "templates" / "c").glob("*")) + sorted((here / "codegen").glob("*.py"))
-    files += [
-        here / "controllers.py",
-        here / "navigation.py",
-        here / "casadi_bridge.py",
-        here / "fastsim.py",
-    ]
-    for f in files:
-        if f.is_file():
-            h.update(f.read_bytes())
-    return h.hexdigest()
+def _compiler_id() -> str:
+    try:
+        res = subprocess.run(["gcc", "--version"], capture_output=True, text=True, check=False)
+    except FileNotFoundError:
+        raise ShapeverifyError(
+            "the c backend needs gcc on PATH (Debian: apt-get install gcc); or use --backend casadi"
+        ) from None
+    return res.stdout.splitlines()[0] if res.stdout else "gcc"
 
 
 def _key(sc: Scenario, K: int) -> str:
-    c = sc.controller
+    """In-process key of a scenario's library (everything the generated sources depend on,
+    the name included)."""
     blob = json.dumps(
         [
             __version__,
-            _sources_digest(),
+            sc.meta.name,
             sc.boundary.model_dump(mode="json"),
             sc.workspace.model_dump(mode="json"),
-            c.model_dump(mode="json"),
+            sc.controller.model_dump(mode="json"),
+            sc.vehicle.model_dump(mode="json"),
             K,
         ],
         sort_keys=True,
         default=str,
     )
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+    return hashlib.sha256(blob.encode()).hexdigest()
 
 
 def _slots(sc: Scenario, K: int) -> tuple[int, int]:
@@ -85,51 +89,105 @@ def _slots(sc: Scenario, K: int) -> tuple[int, int]:
     return K, ka
 
 
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _verified_library(entry: Path) -> Path | None:
+    """The cached library of a cache entry if its recorded digest matches its bytes
+    (a truncated, replaced or planted file is not loaded), else ``None``."""
+    rec = entry / "libteam.sha256"
+    try:
+        digest = rec.read_text(encoding="ascii").strip()
+    except (OSError, UnicodeDecodeError):
+        return None
+    if len(digest) != 64 or any(ch not in "0123456789abcdef" for ch in digest):
+        return None
+    lib = entry / f"libteam-{digest[:16]}.so"
+    try:
+        if lib.is_symlink() or not lib.is_file() or _sha256(lib) != digest:
+            return None
+    except OSError:
+        return None
+    return lib
+
+
+TEAM_NAME = "team_law"
+
+
+def write_team_sources(sc: Scenario, K: int, out: Path) -> Any:
+    """Write the team library's C sources (``team_law.h/.c`` and ``team.c``) into ``out``;
+    returns the :class:`~shapeverify.codegen.emit.Generated` of the controller."""
+    from .codegen.emit import c_env, generate
+
+    kn, ka = _slots(sc, K)
+    g = generate(sc, out, precision="double", K=kn + ka, name=TEAM_NAME, golden=False)
+    text = (
+        c_env()
+        .get_template("team.c.j2")
+        .render(
+            name=TEAM_NAME,
+            P=TEAM_NAME.upper(),
+            scenario=sc.meta.name,
+            version=__version__,
+            order=g.kernelset.order,
+            law=g.kernelset.law,
+            has_radius=any(p.name == "radius" for p in g.kernelset.params),
+        )
+    )
+    (out / "team.c").write_text(text)
+    return g
+
+
+def _compile(sc: Scenario, K: int, root: Path) -> tuple[Path, Any]:
+    """Generate the team library's sources in a fresh private folder, key the cache by
+    the digest of those exact sources, the flags and the compiler, and return a verified
+    library (built and placed atomically when the cache has none)."""
+    name = TEAM_NAME
+    work = Path(tempfile.mkdtemp(prefix=".build-", dir=root))
+    try:
+        g = write_team_sources(sc, K, work)
+        h = hashlib.sha256()
+        for rel in (f"{name}.h", f"{name}.c", "team.c"):
+            h.update(rel.encode() + b"\0" + (work / rel).read_bytes() + b"\0")
+        h.update(json.dumps([CFLAGS, _compiler_id()]).encode())
+        entry = root / h.hexdigest()[:32]
+        lib = _verified_library(entry)
+        if lib is not None:
+            return lib, g
+        cmd = ["gcc", *CFLAGS, f"{name}.c", "team.c", "-lm", "-o", "libteam.so"]
+        res = subprocess.run(cmd, cwd=work, capture_output=True, text=True)
+        if res.returncode != 0:
+            raise ShapeverifyError(f"compiling the c backend failed:\n{res.stderr[-3000:]}")
+        digest = _sha256(work / "libteam.so")
+        entry.mkdir(mode=0o700, exist_ok=True)
+        final = entry / f"libteam-{digest[:16]}.so"
+        os.replace(work / "libteam.so", final)  # atomic; a racing build writes its own name
+        atomic_write_text(entry / "libteam.sha256", digest + "\n")
+        lib = _verified_library(entry)
+        if lib is None:  # another process replaced the record between our two writes
+            if _sha256(final) != digest:
+                raise ShapeverifyError(f"the c backend's library {final} changed while built")
+            lib = final
+        return lib, g
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
 def build(sc: Scenario, K: int = 8) -> tuple[Any, Any, list[str]]:
-    """Generate, compile and load the team library of a scenario (cached on disk)."""
+    """Generate, compile and load the team library of a scenario (cached on disk, keyed by
+    the digest of the generated sources and verified before every load)."""
     if sc.controller.law not in SUPPORTED:
         raise ScenarioError(
             f"{sc.meta.name}: the c backend runs Eqs. (4.3), (4.8), (5.3) and Fig. 4.13 (law "
             f"{sc.controller.law!r}); use --backend casadi"
         )
-    from .codegen.emit import generate
-
-    kn, ka = _slots(sc, K)
     key = _key(sc, K)
     if key in _LIBS:
         return _LIBS[key]
-    out = cache_dir() / key
-    so = out / "libteam.so"
-    name = "team_law"
-    g = None
-    if not so.exists():
-        g = generate(sc, out, precision="double", K=kn + ka, name=name, golden=False)
-        env = Environment(
-            loader=PackageLoader("shapeverify", "templates/c"),
-            undefined=StrictUndefined,
-            keep_trailing_newline=True,
-            autoescape=False,
-        )
-        (out / "team.c").write_text(
-            env.get_template("team.c.j2").render(
-                name=name,
-                P=name.upper(),
-                scenario=sc.meta.name,
-                version=__version__,
-                order=g.kernelset.order,
-                law=g.kernelset.law,
-                has_radius=any(p.name == "radius" for p in g.kernelset.params),
-            )
-        )
-        cmd = ["gcc", "-std=c99", "-O2", "-fopenmp", "-fPIC", "-shared", "-I.", f"{name}.c",
-               "team.c", "-lm", "-o", "libteam.so.tmp"]  # fmt: skip
-        res = subprocess.run(cmd, cwd=out, capture_output=True, text=True)
-        if res.returncode != 0:
-            raise ShapeverifyError(f"compiling the c backend failed:\n{res.stderr[-3000:]}")
-        os.replace(out / "libteam.so.tmp", so)
-    from .codegen.emit import kernels_for
-
-    params = [p.name for p in (g.kernelset.params if g else kernels_for(sc).params)]
+    root = private_dir(cache_dir())
+    so, g = _compile(sc, K, root)
+    params = [p.name for p in g.kernelset.params]
     lib = ctypes.CDLL(str(so))
 
     class Params(ctypes.Structure):
@@ -213,10 +271,20 @@ class Team:
             _ptr(o[0:], ctypes.c_int), _ptr(o[1:], ctypes.c_int), _ptr(o[2:], ctypes.c_int),
             _ptr(self.gap[0:], ctypes.c_double), _ptr(self.gap[1:], ctypes.c_double),
         )  # fmt: skip
+        if done < 0:
+            what = {
+                -2: "a size or buffer argument out of range",
+                -3: "a non-finite position, velocity, radius, parameter, step or range",
+            }.get(int(done), f"error code {int(done)}")
+            raise ShapeverifyError(
+                f"the c backend refused the team state: {what}; check the scenario's "
+                "positions and [controller] / [simulation] values (nothing was integrated)"
+            )
         return {
             "steps": int(done),
             "t": float(self.gap[1]),
-            "contact": bool(o[0]),
+            "contact": int(o[0]) == 1,
+            "nonfinite": int(o[0]) == 2,
             "pair": (int(o[1]), int(o[2])),
             "gap": float(self.gap[0]),
         }
@@ -240,8 +308,7 @@ def simulate_c(
             P[f.index] = [float(f.position[0]), float(f.position[1])]
     check_start(sc, b, ws, P)
     warnings = assumption_warnings(sc)
-    T = float(t_final if t_final is not None else sc.simulation.get("t_final", 200.0))
-    h = float(dt if dt is not None else sc.simulation.get("dt", 0.1))
+    T, h = run_horizon(sc, t_final, dt)
     n = len(P)
     fail_time = np.full(n, np.inf)
     for f in sc.failed:
@@ -328,6 +395,17 @@ def simulate_c(
             )
         t += r["t"]
         steps += r["steps"]
+        if r["nonfinite"]:
+            events.append(
+                {
+                    "kind": "non-finite state",
+                    "t": t,
+                    "robots": [],
+                    "message": f"the state became non-finite at t = {t:.4g} even with "
+                    f"dt = {h / 4096:.2g}: the run stops here",
+                }
+            )
+            break
         if r["contact"]:
             i, j = r["pair"]
             events.append(

@@ -8,6 +8,7 @@ versions of the tools that decided the verdicts, the machine and the timings.
 from __future__ import annotations
 
 import base64
+import hashlib
 import html
 import io
 import json
@@ -21,6 +22,7 @@ from typing import Any
 from jinja2 import Environment, PackageLoader, select_autoescape
 
 from .engine.verdict import Result
+from .safety import ReportSet, atomic_write_text, check_name
 
 
 def versions() -> dict[str, str]:
@@ -94,9 +96,18 @@ def _figure_png() -> str:
     return base64.b64encode(buf.getvalue()).decode()
 
 
-def certificate_path(out_dir: Path, claim_id: str) -> Path:
-    safe = "".join(ch if ch.isalnum() or ch in "-._" else "_" for ch in claim_id)
-    return out_dir / "certificates" / f"{safe}.json"
+def certificate_path(out_dir: Path, claim_id: str, taken: set[str] | None = None) -> Path:
+    """``out_dir/certificates/<id>.json`` with the id made a plain file name: ``/`` becomes
+    ``_``, other characters outside ASCII letters, digits and ``-._`` become ``_`` with a
+    short digest of the id appended (also when ``taken`` already holds the name), so two
+    ids never share a file and no id names a path."""
+    safe = claim_id.replace("/", "_")
+    cleaned = "".join(ch if (ch.isascii() and ch.isalnum()) or ch in "-._" else "_" for ch in safe)
+    if cleaned != safe or not cleaned.strip(".") or (taken is not None and cleaned in taken):
+        cleaned = f"{cleaned[:80]}-{hashlib.sha256(claim_id.encode()).hexdigest()[:8]}"
+    if taken is not None:
+        taken.add(cleaned)
+    return out_dir / "certificates" / f"{cleaned}.json"
 
 
 def save_certificates(
@@ -107,14 +118,15 @@ def save_certificates(
     from .engine.certified import draw_certificate
 
     pics: dict[str, str] = {}
+    taken: set[str] = set()
     by_id = {c["id"]: c for c in data["claims"]}
     for r in results:
         d = r.derivation
         if d is not None and d.strategy == "packing":  # the centres of the circle packing
-            p = certificate_path(out_dir, r.claim.id)
+            p = certificate_path(out_dir, r.claim.id, taken)
             p.parent.mkdir(parents=True, exist_ok=True)
             body = {"claim": r.claim.id, "kind": "packing", **d.replay}
-            p.write_text(json.dumps(body) + "\n", encoding="utf-8")
+            atomic_write_text(p, json.dumps(body) + "\n")
             by_id[r.claim.id]["certificate"] = {
                 "file": str(p.relative_to(out_dir)),
                 "centres": len(d.replay["angles"]),
@@ -124,9 +136,9 @@ def save_certificates(
         if d is None or d.strategy != "certified-bnb":
             continue
         cert = d.replay["certificate"]
-        p = certificate_path(out_dir, r.claim.id)
+        p = certificate_path(out_dir, r.claim.id, taken)
         p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_text(json.dumps(cert) + "\n", encoding="utf-8")
+        atomic_write_text(p, json.dumps(cert) + "\n")
         by_id[r.claim.id]["certificate"] = {
             "file": str(p.relative_to(out_dir)),
             "boxes": cert["leaves"],
@@ -143,7 +155,10 @@ def save_certificates(
 def _env() -> Environment:
     return Environment(
         loader=PackageLoader("shapeverify", "templates"),
-        autoescape=select_autoescape(["html"]),
+        # the HTML template is report.html.j2: escape by the name's inner extension too
+        autoescape=select_autoescape(
+            enabled_extensions=("html", "html.j2"), default_for_string=True, default=False
+        ),
         trim_blocks=True,
         lstrip_blocks=True,
         keep_trailing_newline=True,
@@ -160,20 +175,15 @@ def write_reports(
     elapsed: float | None = None,
     figures: bool = True,
 ) -> list[Path]:
-    """Write ``<stem>.json``, ``<stem>.md`` and ``<stem>.html`` into ``out_dir``."""
+    """Write ``<stem>.json``, ``<stem>.md`` and ``<stem>.html`` into ``out_dir``, atomically
+    as a set (a kill leaves the previous set whole)."""
+    check_name(stem, "report name")
     out_dir.mkdir(parents=True, exist_ok=True)
     el = elapsed if elapsed is not None else sum(r.seconds for r in results)
     data = report_dict(results, title=title, seed=seed, elapsed=el)
     pictures = save_certificates(results, out_dir, data, draw=figures)
-    paths = []
-    pj = out_dir / f"{stem}.json"
-    pj.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
-    paths.append(pj)
     env = _env()
     md = env.get_template("report.md.j2").render(d=data)
-    pm = out_dir / f"{stem}.md"
-    pm.write_text(md, encoding="utf-8")
-    paths.append(pm)
     mathml = {r.claim.id: r.claim.mathml() for r in results}
     page = env.get_template("report.html.j2").render(
         d=data,
@@ -183,7 +193,11 @@ def write_reports(
         generated=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         esc=html.escape,
     )
-    ph = out_dir / f"{stem}.html"
-    ph.write_text(page, encoding="utf-8")
-    paths.append(ph)
+    # the three files are replaced as a set: all staged first, then renamed
+    with ReportSet(out_dir) as rs:
+        paths = [
+            rs.add(f"{stem}.json", json.dumps(data, indent=1, ensure_ascii=False) + "\n"),
+            rs.add(f"{stem}.md", md),
+            rs.add(f"{stem}.html", page),
+        ]
     return paths

@@ -49,8 +49,11 @@ import numpy as np
 from pydantic import (
     AfterValidator,
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Field,
+    StrictBool,
+    StrictInt,
     ValidationError,
     field_validator,
     model_validator,
@@ -59,6 +62,7 @@ from pydantic import (
 from . import boundaries as bd
 from .errors import ExpressionError, ModelError, ScenarioError
 from .expr_parser import parse_exact, parse_number
+from .safety import UnsafeInputError, check_name
 
 
 def _num(v: Any, what: str) -> float:
@@ -74,12 +78,25 @@ def _check_number(v: float | int | str) -> float | int | str:
     return v
 
 
+#: bounds a file can not exceed by accident (raise them in code if you mean it)
+MAX_ROBOTS = 100_000
+MAX_STEPS = 10_000_000
+
+
+def _no_bool(v: Any) -> Any:
+    if isinstance(v, bool):
+        raise ValueError(f"expected a number, got the boolean {v!r}")
+    return v
+
+
 #: A scenario number: a TOML number or a safe expression string such as ``"pi/2"``.
-Number = Annotated[float | int | str, AfterValidator(_check_number)]
+Number = Annotated[float | int | str, BeforeValidator(_no_bool), AfterValidator(_check_number)]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # unknown keys are errors; NaN/inf are not numbers here; integer and boolean fields
+    # use pydantic's Strict* types (no "false" strings, no true-as-1)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 def _point(v: Any) -> tuple[float, float]:
@@ -193,7 +210,7 @@ class LayoutSpec(_Strict):
     """A seeded random initial layout (or a ring)."""
 
     kind: Literal["random_annulus", "random_box", "ring"]
-    seed: int = 0
+    seed: StrictInt = 0
     r_min: Number | None = None
     r_max: Number | None = None
     box: tuple[Number, Number, Number, Number] | None = None  # xmin, xmax, ymin, ymax
@@ -201,7 +218,7 @@ class LayoutSpec(_Strict):
 
 
 class RobotsSpec(_Strict):
-    count: int = Field(gt=0)
+    count: StrictInt = Field(gt=0, le=MAX_ROBOTS)
     radius: Number
     influence_range: Number | None = None
     sensing_range: Number | None = None
@@ -227,7 +244,7 @@ class ControllerSpec(_Strict):
     """Controller and parameters (Eqs. (4.3), (4.8), Fig. 4.13, Eq. (5.3))."""
 
     law: Literal["4.3", "4.8", "hybrid", "5.3"]
-    p1: int = 2
+    p1: StrictInt = 2
     p2: Number = 1
     t1: Number = 2
     t2: Number = 2
@@ -235,18 +252,18 @@ class ControllerSpec(_Strict):
     #: tangential priority of Eq. (4.5): "literal" compares θ ∈ [0, 2π) as numbers (as
     #: printed); "circular" says j is ahead when (θ_j − θ_i) mod 2π ∈ (0, π)
     theta_order: Literal["literal", "circular"] = "literal"
-    clockwise: bool = False
+    clockwise: StrictBool = False
     # Eq. (4.8): β0 at q_i as printed, or at the immobile robot; N̄_i with d_ij or d_ik
     beta: Literal["literal", "corrected"] = "corrected"
     nbar: Literal["literal", "corrected"] = "corrected"
     # Eq. (5.3)
     c: Number = 1.0
     interaction: Literal["none", "5.4", "5.5", "sum"] = "none"
-    k1: int = 4
-    k2: int = 4
+    k1: StrictInt = 4
+    k2: StrictInt = 4
     delta: Number = 2.0
     Delta: Number = 10.0
-    graph: Literal["proximity", "path", "none"] | list[tuple[int, int]] = "none"
+    graph: Literal["proximity", "path", "none"] | list[tuple[StrictInt, StrictInt]] = "none"
     # Eqs. (4.11)-(4.12), hybrid controller
     a: Number = 50
     b: Number = 0.8
@@ -268,7 +285,7 @@ class ControllerSpec(_Strict):
 class FailedSpec(_Strict):
     """A failed (immobile) robot: an index into the team, with the time it fails."""
 
-    index: int = Field(ge=0)
+    index: StrictInt = Field(ge=0)
     at_time: Number = 0.0
     position: tuple[Number, Number] | None = None
 
@@ -304,7 +321,7 @@ class VehicleSpec(_Strict):
     kd: Number = 0.0
     tau_d: Number = 0.2
     heading: Number | list[Number] | None = None
-    heading_seed: int | None = None
+    heading_seed: StrictInt | None = None
 
     @model_validator(mode="after")
     def _check(self) -> VehicleSpec:
@@ -355,11 +372,81 @@ class VehicleSpec(_Strict):
         return initial_headings(n, h, self.heading_seed)
 
 
+class SimulationSpec(_Strict):
+    """``[simulation]``: the run's horizon, step and options (all optional).
+
+    ``t_final / dt`` is bounded by ``max_steps`` (default :data:`MAX_STEPS`), so a typo
+    cannot run for days; raise ``max_steps`` explicitly for a longer run.
+    """
+
+    t_final: Number | None = None
+    dt: Number | None = None
+    gain: Number | None = None
+    converge_tol: Number | None = None
+    integrator: Literal["rk4", "cvodes"] | None = None
+    max_steps: StrictInt = Field(MAX_STEPS, gt=0)
+
+    @model_validator(mode="after")
+    def _bounds(self) -> SimulationSpec:
+        t = None if self.t_final is None else _num(self.t_final, "t_final")
+        h = None if self.dt is None else _num(self.dt, "dt")
+        if t is not None and not t > 0:
+            raise ValueError(f"simulation.t_final must be > 0, got {self.t_final!r}")
+        if h is not None and not h > 0:
+            raise ValueError(f"simulation.dt must be > 0, got {self.dt!r}")
+        if self.converge_tol is not None and not _num(self.converge_tol, "converge_tol") > 0:
+            raise ValueError(f"simulation.converge_tol must be > 0, got {self.converge_tol!r}")
+        steps = (t if t is not None else 200.0) / (h if h is not None else 0.1)
+        if steps > self.max_steps:
+            raise ValueError(
+                f"t_final / dt = {steps:.3g} steps exceeds max_steps = {self.max_steps}; "
+                "shorten the run, enlarge dt, or raise simulation.max_steps explicitly"
+            )
+        return self
+
+    def get(self, key: str, default: Any = None) -> Any:
+        """The value of ``key`` as a number (or the integrator's name), ``default`` if unset."""
+        v = getattr(self, key)
+        if v is None:
+            return default
+        return v if key in ("integrator", "max_steps") else _num(v, key)
+
+
+def horizon(
+    sc: Scenario, t_final: float | None, dt: float | None, dt_default: float = 0.1
+) -> tuple[float, float]:
+    """``(t_final, dt)`` of a run: the overrides or the scenario's, checked finite, positive
+    and within ``simulation.max_steps``."""
+    import math
+
+    T = float(t_final) if t_final is not None else float(sc.simulation.get("t_final", 200.0))
+    h = float(dt) if dt is not None else float(sc.simulation.get("dt", dt_default))
+    if not (math.isfinite(T) and T > 0):
+        raise ScenarioError(f"{sc.meta.name}: t_final must be a finite number > 0, got {T!r}")
+    if not (math.isfinite(h) and h > 0):
+        raise ScenarioError(f"{sc.meta.name}: dt must be a finite number > 0, got {h!r}")
+    if T / h > sc.simulation.max_steps:
+        raise ScenarioError(
+            f"{sc.meta.name}: t_final / dt = {T / h:.3g} steps exceeds simulation.max_steps = "
+            f"{sc.simulation.max_steps}; raise it in the scenario if you mean it"
+        )
+    return T, h
+
+
 class MetaSpec(_Strict):
     name: str
     figure: str | None = None
     description: str | None = None
     assumed: list[str] = Field(default_factory=list)
+
+    @field_validator("name")
+    @classmethod
+    def _safe_name(cls, v: str) -> str:
+        # the name becomes file names (-o DIR/<name>.json), C identifiers and comments
+        try:
+            return check_name(v, "meta.name")
+        except UnsafeInputError as exc:
+            raise ValueError(str(exc)) from None
 
 
 class Scenario(_Strict):
@@ -373,7 +460,7 @@ class Scenario(_Strict):
     controller: ControllerSpec
     failed: list[FailedSpec] = Field(default_factory=list)
     schedule: list[ScheduleSpec] = Field(default_factory=list)
-    simulation: dict[str, Any] = Field(default_factory=dict)
+    simulation: SimulationSpec = Field(default_factory=SimulationSpec)
     vehicle: VehicleSpec = Field(default_factory=VehicleSpec)
 
     @model_validator(mode="after")
@@ -497,6 +584,8 @@ def load_scenario(path: str | Path) -> Scenario:
         )
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, IsADirectoryError) as exc:
+        raise ScenarioError(f"{p}: not a UTF-8 text file ({exc.__class__.__name__})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{p}: not valid TOML: {exc}") from None
     return scenario_from_dict(data, str(p))
@@ -509,8 +598,11 @@ def scenario_from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scen
     except ValidationError as exc:
         raise ScenarioError(_format_validation(exc, source)) from None
     try:
-        sc.build_boundary()
-        sc.build_workspace()
+        b = sc.build_boundary()
+        ws = sc.build_workspace()
+        for spec in [sc.boundary, *(e.boundary for e in sc.schedule)]:
+            if spec.type == "expression":  # the other types are star-shaped by construction
+                bd.check_star_shaped(b if spec is sc.boundary else spec.build(), ws)
     except (ModelError, ExpressionError) as exc:
         raise ScenarioError(f"{source}: boundary/workspace: {exc}") from None
     return sc

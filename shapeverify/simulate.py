@@ -30,7 +30,7 @@ from .boundaries import Boundary, Workspace
 from .controllers import Law43, Law53
 from .errors import ModelError, ScenarioError
 from .navigation import ShapeModel
-from .scenario import Scenario
+from .scenario import Scenario, horizon
 from .vehicles import Carrier
 
 
@@ -279,8 +279,7 @@ def simulate(
     check_start(sc, b, ws, P)
     warnings = assumption_warnings(sc)
     simcfg = sc.simulation
-    T = float(t_final if t_final is not None else simcfg.get("t_final", 200.0))
-    h0 = float(dt if dt is not None else simcfg.get("dt", 0.1))
+    T, h0 = horizon(sc, t_final, dt)
     n = len(P)
     radii = np.full(n, float(sc.robots.radius))
     fail_time = np.full(n, np.inf)
@@ -664,6 +663,12 @@ def check_start(sc: Scenario, b: Boundary, ws: Workspace, P: np.ndarray) -> None
     """Refuse starts the seed's analysis excludes: overlapped robots, robots outside W."""
     r = float(sc.robots.radius)
     R0 = float(ws.R0)
+    bad = np.nonzero(~np.all(np.isfinite(P), axis=1))[0]
+    if len(bad):
+        raise ScenarioError(
+            f"{sc.meta.name}: robot {int(bad[0])} starts at a non-finite position "
+            f"{P[int(bad[0])].tolist()}; give finite coordinates"
+        )
     out = np.nonzero(np.hypot(P[:, 0], P[:, 1]) > R0)[0]
     if len(out):
         i = int(out[0])

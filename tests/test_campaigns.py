@@ -22,6 +22,7 @@ from shapeverify.campaigns import (
     read_rows,
     run_tasks,
     runner_for,
+    task_digest,
 )
 
 
@@ -52,7 +53,11 @@ def test_every_runner_gives_the_same_rows(tmp_path: Path) -> None:
 
 def test_resume_keeps_whole_rows_and_drops_a_half_written_one(tmp_path: Path) -> None:
     f = tmp_path / "rows.jsonl"
-    f.write_text('{"key": 0, "value": 0}\n{"key": 1, "value": 1}\n{"key": 2, "val')
+    d0, d1 = task_digest(0), task_digest(1)
+    f.write_text(
+        f'{{"key": 0, "value": 0, "_task": "{d0}"}}\n{{"key": 1, "value": 1, "_task": "{d1}"}}\n'
+        '{"key": 2, "val'
+    )
     seen: list[int] = []
 
     def progress(done: int, total: int) -> None:
@@ -70,6 +75,20 @@ def test_resume_keeps_whole_rows_and_drops_a_half_written_one(tmp_path: Path) ->
     # a fresh (non-resumed) run starts over
     rows, resumed = run_tasks(_square, TASKS[:2], SerialRunner(), rows_file=f)
     assert resumed == 0 and len(f.read_text().splitlines()) == 2
+
+
+def test_resume_refuses_rows_of_another_campaign(tmp_path: Path) -> None:
+    """Rows carry the digest of their task's settings: resuming with other settings (here
+    other payloads under the same keys) is refused, naming the fix."""
+    f = tmp_path / "rows.jsonl"
+    run_tasks(_square, TASKS[:3], SerialRunner(), rows_file=f)
+    other = [(k, k + 100) for k in range(3)]
+    with pytest.raises(CampaignError, match="different settings"):
+        run_tasks(_square, other, SerialRunner(), rows_file=f, resume=True)
+    # a row missing a field the campaign needs is an error naming the line
+    f.write_text('{"key": 0, "_task": "x"}\n')
+    with pytest.raises(CampaignError, match=r"rows.jsonl:1: malformed row \(no value\)"):
+        read_rows(f, "key", check=lambda r: None if "value" in r else "no value")
 
 
 def test_bad_runner_settings_are_refused() -> None:

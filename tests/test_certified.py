@@ -47,7 +47,7 @@ def test_certificate_proves_and_checks() -> None:
     assert ok, msg
     kinds = {leaf["leaf"] for leaf in _leaves(cert.to_json()["tree"])}
     assert kinds == {"sign", "outside"}
-    r = verify(c, budget=5.0)
+    r = verify(c)
     assert r.verdict is Verdict.PROVED
 
 
@@ -86,7 +86,7 @@ def test_false_only_on_a_tiny_sub_box_is_never_proved() -> None:
         box=((0, 1), (0, 1)),
         max_boxes=20000,
     )
-    r = verify(c, budget=5.0)
+    r = verify(c)
     assert r.verdict in (Verdict.REFUTED, Verdict.UNKNOWN)
     if r.verdict is Verdict.REFUTED:
         px, py = (sp.Rational(r.counterexample.point[k]) for k in ("x", "y"))
@@ -102,7 +102,7 @@ def test_a_disjunction_is_settled_branch_by_branch_and_never_proved_when_false()
         id="or", title="", provenance="test", expr=sp.Max(x - sp.Rational(1, 2),
         sp.Rational(1, 2) - x, 1 / x), rel=">0", variables=(x,), box=((-1, 1),),
     )  # fmt: skip
-    r = verify(good, budget=5.0)
+    r = verify(good)
     assert r.verdict is Verdict.PROVED
     cert = r.derivation.replay["certificate"]
     assert check_certificate(good, cert)[0]
@@ -118,7 +118,7 @@ def test_a_disjunction_is_settled_branch_by_branch_and_never_proved_when_false()
         id="or-false", title="", provenance="test", expr=sp.Max(x - sp.Rational(1, 2),
         sp.Rational(1, 2) - x), rel=">0", variables=(x,), box=((-1, 1),), max_boxes=5000,
     )  # fmt: skip
-    assert verify(false, budget=3.0).verdict is not Verdict.PROVED
+    assert verify(false).verdict is not Verdict.PROVED
 
 
 def test_false_only_at_one_boundary_point_is_never_proved() -> None:
@@ -132,7 +132,7 @@ def test_false_only_at_one_boundary_point_is_never_proved() -> None:
         box=((0, 1),),
         max_boxes=5000,
     )
-    r = verify(c, budget=3.0)
+    r = verify(c)
     assert r.verdict is not Verdict.PROVED
     assert "undecided" in r.summary or r.verdict is Verdict.REFUTED
 
@@ -166,7 +166,7 @@ def _star_packing(count: int, radius: int = 2) -> Packing:
 
 
 def test_packing_verdicts_and_tampered_certificates() -> None:
-    ok = verify(_star_packing(21), budget=8.0)
+    ok = verify(_star_packing(21))
     assert ok.verdict is Verdict.PROVED and ok.derivation is not None
     angles = list(ok.derivation.replay["angles"])
     assert check_packing(_star_packing(21), angles)[0]
@@ -182,11 +182,11 @@ def test_packing_verdicts_and_tampered_certificates() -> None:
 
     assert not recheck_derivation(_star_packing(31), d)[0]
     # more circles than L / 2d = 31.9: refuted by the length enclosure
-    no = verify(_star_packing(32), budget=8.0)
+    no = verify(_star_packing(32))
     assert no.verdict is Verdict.REFUTED and "length" in no.counterexample.explanation
     # radius 7: the procedure places 8, the length allows 9 — the 9th is undecided
-    assert verify(_star_packing(8, 7), budget=8.0).verdict is Verdict.PROVED
-    assert verify(_star_packing(9, 7), budget=8.0).verdict is Verdict.UNKNOWN
+    assert verify(_star_packing(8, 7)).verdict is Verdict.PROVED
+    assert verify(_star_packing(9, 7)).verdict is Verdict.UNKNOWN
 
 
 @pytest.mark.parametrize(
@@ -201,4 +201,4 @@ def test_packing_verdicts_and_tampered_certificates() -> None:
 )
 def test_seed_region_claims_prove(cid: str) -> None:
     c = next(c for c in ledger.all_claims() if c.id == cid)
-    assert verify(c, budget=8.0).verdict is Verdict.PROVED
+    assert verify(c).verdict is Verdict.PROVED

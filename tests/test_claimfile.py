@@ -18,7 +18,7 @@ EXAMPLE = ROOT / "examples" / "claims.toml"
 
 def test_example_claims() -> None:
     claims = load_claims(EXAMPLE)
-    res = {r.claim.id: r.verdict for r in verify_all(claims, budget=8.0, seed=1)}
+    res = {r.claim.id: r.verdict for r in verify_all(claims, seed=1)}
     assert res["pythagoras"] is Verdict.PROVED
     assert res["phi-is-psi-squared"] is Verdict.PROVED
     assert res["vdot-4.3"] is Verdict.PROVED

@@ -238,12 +238,12 @@ def true_claims() -> list:
 
 @pytest.fixture(scope="module")
 def false_results() -> list:
-    return verify_all(false_claims(), budget=6.0, seed=11)
+    return verify_all(false_claims(), seed=11, jobs=2)
 
 
 @pytest.fixture(scope="module")
 def true_results() -> list:
-    return verify_all(true_claims(), budget=10.0, seed=11)
+    return verify_all(true_claims(), seed=11, jobs=2)
 
 
 def test_at_least_twenty_each() -> None:
@@ -311,20 +311,22 @@ def test_tampered_counterexample_is_rejected(false_results: list) -> None:
     assert not ok
 
 
-def test_timeouts_give_unknown_and_the_run_completes() -> None:
+def test_the_wall_clock_guard_gives_unknown_and_the_run_completes() -> None:
+    """The only time limit is the outer guard: hitting it is UNKNOWN, named as such (a
+    guard of 0.05 s is hit on any machine, so this test does not depend on load)."""
     big = _vdot_claim(with_f=True)
     easy = _I("easy", sp.sin(x) ** 2 + sp.cos(x) ** 2 - 1)
     res = verify_all([big, easy], budget=0.05, seed=1)
     assert res[0].verdict is Verdict.UNKNOWN
     assert "timeout" in res[0].summary
-    assert any(a.outcome == "timeout" for a in res[0].attempts)
+    assert any(a.outcome == "timeout" and "wall-clock guard" in a.detail for a in res[0].attempts)
     assert len(res) == 2  # the run went on
 
 
 def test_numerical_agreement_alone_never_proves() -> None:
     # true on every float sample, but not provable by the strategies: stays UNKNOWN
     c = _S("hard-but-true", x**4 - 2 * x**2 * y + y**2 + sp.Rational(1, 10**9), ">0")
-    r = verify(c, budget=3.0, seed=2)
+    r = verify(c, seed=2)
     assert r.verdict in (Verdict.UNKNOWN, Verdict.PROVED)
     if r.verdict is Verdict.PROVED:
         assert r.derivation is not None and recheck_derivation(r.claim, r.derivation)[0]
@@ -332,7 +334,7 @@ def test_numerical_agreement_alone_never_proves() -> None:
 
 def test_same_seed_same_counterexample() -> None:
     c = _S("norm-at-least-one", x**2 + y**2 - 1, ">=0")
-    a, b2 = verify(c, 3.0, seed=5), verify(c, 3.0, seed=5)
+    a, b2 = verify(c, seed=5), verify(c, seed=5)
     assert a.counterexample is not None and b2.counterexample is not None
     assert a.counterexample.point == b2.counterexample.point
 

@@ -10,17 +10,17 @@ import pytest
 from proofs import ledger
 from shapeverify.engine import Verdict, verify_all
 from shapeverify.engine.recheck import recheck_counterexample
+from shapeverify.engine.runner import default_jobs
 from shapeverify.engine.verdict import Counterexample
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "reports" / "verification.json"
 SEED = 20261212  # the default seed of `shapeverify prove`
-BUDGET = 8.0
 
 
 @pytest.fixture(scope="module")
 def results() -> list:
-    return verify_all(ledger.all_claims(), budget=BUDGET, seed=SEED)
+    return verify_all(ledger.all_claims(), seed=SEED, jobs=default_jobs())
 
 
 def test_regenerated_verdicts_match_committed_report(results: list, tmp_path: Path) -> None:

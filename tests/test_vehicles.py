@@ -65,7 +65,7 @@ def test_saturation_keeps_direction_and_respects_limits() -> None:
 
 def test_ledger_offset_point_claims_are_proved() -> None:
     for c in ch2_vehicles.claims():
-        assert verify(c, budget=8.0).verdict is Verdict.PROVED, c.id
+        assert verify(c).verdict is Verdict.PROVED, c.id
 
 
 def _uni_dict(**veh: object) -> dict:

@@ -19,6 +19,7 @@ from jinja2 import Environment, PackageLoader, StrictUndefined
 
 from .. import __version__
 from ..errors import ScenarioError
+from ..safety import c_comment, cmake_comment
 from ..scenario import Scenario
 from ..vehicles import unicycle_function
 from .cprinter import Precision, print_function, used_math
@@ -55,6 +56,25 @@ class Generated:
     @property
     def prefix(self) -> str:
         return self.name.upper()
+
+
+def c_env() -> Environment:
+    """The Jinja environment of the C templates, with the escaping filters for the only
+    user text they carry (the scenario's name, in comments): ``c_comment``,
+    ``cmake_comment``, ``md_code``, ``shell_word`` (:mod:`shapeverify.safety`)."""
+    import shlex
+
+    env = Environment(
+        loader=PackageLoader("shapeverify", "templates/c"),
+        undefined=StrictUndefined,
+        keep_trailing_newline=True,
+        autoescape=False,
+    )
+    env.filters["c_comment"] = c_comment
+    env.filters["cmake_comment"] = cmake_comment
+    env.filters["md_code"] = lambda t: c_comment(t).replace("`", "'")
+    env.filters["shell_word"] = lambda t: shlex.quote(c_comment(t))
+    return env
 
 
 def c_identifier(name: str) -> str:
@@ -198,12 +218,7 @@ def generate(
         math = sorted(set(math) | used_math(uk, prec))
     out = Path(out_dir)
     (out / "test").mkdir(parents=True, exist_ok=True)
-    env = Environment(
-        loader=PackageLoader("shapeverify", "templates/c"),
-        undefined=StrictUndefined,
-        keep_trailing_newline=True,
-        autoescape=False,
-    )
+    env = c_env()
     bits = ("uint32_t", 8) if precision == "float" else ("uint64_t", 16)
     ctx = {
         "name": ident,

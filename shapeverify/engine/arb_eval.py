@@ -15,7 +15,39 @@ import sympy as sp
 
 
 class NotEnclosable(ValueError):
-    """The expression has a node the evaluator does not know."""
+    """The expression has a node the evaluator does not know, or its enclosure is not a
+    finite ball (NaN, ±∞: a division by a ball containing 0, log of a ball reaching 0, …).
+    Callers fail closed: no enclosure, no verdict."""
+
+
+def _abs(a: flint.arb) -> flint.arb:
+    """|a| as a ball, also for balls containing 0 (python-flint's ``abs`` keeps the
+    midpoint's sign information loosely; this is the hull [0, max(|lo|, |hi|)] then)."""
+    if a >= 0:
+        return a
+    if a <= 0:
+        return -a
+    hi = a.upper() if a.upper() > -a.lower() else -a.lower()
+    return flint.arb(0).union(hi)
+
+
+def ipow(b: flint.arb, n: int) -> flint.arb:
+    """b**n for an integer n ≥ 0, correct for balls that straddle 0 (python-flint's
+    ``arb ** int`` returns NaN there): even powers through |b| (tight), odd powers as
+    b·|b|^(n−1) (monotone, so the hull of the endpoints' powers contains it)."""
+    if n == 0:
+        return flint.arb(1)
+    if b > 0 or b < 0:
+        return b**n
+    m = _abs(b)
+    acc = flint.arb(1)
+    base, k = m, n - 1 if n % 2 else n
+    while k:  # |b|**k by squaring (all factors ≥ 0)
+        if k & 1:
+            acc = acc * base
+        base = base * base
+        k >>= 1
+    return acc if n % 2 == 0 else b * acc
 
 
 def _arb_of_number(e: sp.Expr) -> flint.arb:
@@ -53,8 +85,8 @@ def _enc(e: sp.Expr) -> flint.arb:
             eb = _enc(b)
             n = int(x)
             if n >= 0:
-                return eb**n
-            return flint.arb(1) / (eb ** (-n))
+                return ipow(eb, n)
+            return flint.arb(1) / ipow(eb, -n)
         if x == sp.Rational(1, 2):
             return _enc(b).sqrt()
         if x == sp.Rational(-1, 2):
@@ -76,12 +108,7 @@ def _enc(e: sp.Expr) -> flint.arb:
     if isinstance(e, sp.atan2):
         return flint.arb.atan2(_enc(e.args[0]), _enc(e.args[1]))
     if isinstance(e, sp.Abs):
-        a = _enc(e.args[0])
-        if a >= 0:
-            return a
-        if a <= 0:
-            return -a
-        return flint.arb(0).union(-a.lower() if -a.lower() > a.upper() else a.upper())
+        return _abs(_enc(e.args[0]))
     if isinstance(e, sp.sign):
         a = _enc(e.args[0])
         if a > 0:
@@ -99,9 +126,12 @@ def enclose(e: sp.Expr, digits: int = 60) -> flint.arb:
     old = flint.ctx.dps
     try:
         flint.ctx.dps = digits
-        return _enc(e)
+        b = _enc(e)
     finally:
         flint.ctx.dps = old
+    if not b.is_finite():
+        raise NotEnclosable(f"the enclosure is not finite ({b}): the value may be undefined")
+    return b
 
 
 def certain_sign(e: sp.Expr, digits: int = 60) -> int:

@@ -351,8 +351,14 @@ def _branches(claim: RegionSign, syms: list[sp.Symbol]) -> list[Callable]:
     return []
 
 
-def branch_and_bound(claim: RegionSign, time_limit: float = 10.0) -> Certificate:
-    """Subdivide until every box is settled, or the budget runs out."""
+def branch_and_bound(claim: RegionSign, time_limit: float | None = None) -> Certificate:
+    """Subdivide until every box is settled, or the work budget runs out.
+
+    The budget counts work, not time: at most ``claim.max_boxes`` boxes, none narrower
+    than ``claim.min_width``, so the certificate (and the verdict) is the same on every
+    machine and under any load.  ``time_limit`` is accepted for compatibility and
+    ignored; the runner's wall-clock guard is the only time limit."""
+    del time_limit
     t0 = time.perf_counter()
     syms = list(claim.variables)
     f = compile_arb(claim.expr, syms)
@@ -399,11 +405,7 @@ def branch_and_bound(claim: RegionSign, time_limit: float = 10.0) -> Certificate
                 return {"box": _box_text(box), "leaf": "undecided", "enclosure": _ball_text(b)}
         widest = max(range(len(box)), key=lambda i: box[i][1] - box[i][0])
         w = box[widest][1] - box[widest][0]
-        if (
-            w < claim.min_width
-            or count[0] > claim.max_boxes
-            or time.perf_counter() - t0 > time_limit
-        ):
+        if w < claim.min_width or count[0] > claim.max_boxes:
             undecided.append(box)
             return {"box": _box_text(box), "leaf": "undecided", "enclosure": _ball_text(b)}
         mid = (box[widest][0] + box[widest][1]) / 2
@@ -537,20 +539,21 @@ def bracket_min(
     lo: object,
     hi: object,
     tol: float = 1e-4,
-    time_limit: float = 5.0,
+    max_rounds: int = 60,
 ) -> tuple[float, float]:
     """A rigorous bracket [L, U] of min expr over [lo, hi] (1-D branch-and-bound).
 
     L is the least lower end of the enclosures of the boxes kept; U the least value
-    at a box centre (rigorously enclosed).  U − L ≤ tol (relative) unless the budget
-    runs out.
+    at a box centre (rigorously enclosed).  U − L ≤ tol (relative) unless the work
+    budget (``max_rounds`` bisection rounds, at most 20,000 boxes) runs out.
     """
     f = compile_arb(expr, [var])
-    t0 = time.perf_counter()
     boxes = [(Fraction(str(lo)), Fraction(str(hi)))]
     upper = float("inf")
     lower = float("-inf")
-    while boxes and time.perf_counter() - t0 < time_limit:
+    for _ in range(max_rounds):
+        if not boxes:
+            break
         encl = []
         for a, b in boxes:
             e = f([_arb_interval(a, b)])

@@ -135,16 +135,26 @@ class Domain:
         return pts[:, : len(want)]
 
     def contains_exact(self, point: dict[sp.Symbol, sp.Expr]) -> bool:
-        """Check interval membership and constraints at an exact point (60 digits)."""
-        for s, v in point.items():
-            lo, hi = self.interval(s)
-            fv = float(v)
-            if fv < lo - 1e-12 or fv > hi + 1e-12:
-                return False
-            if s.is_positive and not v > 0:
-                return False
+        """Whether an exact point lies in the domain, decided exactly: each interval's
+        float bounds are converted to the rationals they are (no slack), rational
+        coordinates are compared in exact arithmetic and other exact numbers by a
+        rigorous Arb sign (undecided means "not shown inside": fail closed); the
+        symbols' assumptions (positive, nonnegative, negative, integer) and the
+        constraints (Arb sign > 0) are checked too."""
         from .arb_eval import certain_sign
 
+        for s, v in point.items():
+            lo, hi = self.interval(s)
+            if not (_le_exact(exact_rational(lo), v) and _le_exact(v, exact_rational(hi))):
+                return False
+            if s.is_positive and not _lt_exact(sp.Integer(0), v):
+                return False
+            if s.is_nonnegative and not _le_exact(sp.Integer(0), v):
+                return False
+            if s.is_negative and not _lt_exact(v, sp.Integer(0)):
+                return False
+            if s.is_integer and not (isinstance(v, sp.Integer)):
+                return False
         for c in self.constraints:
             with sp.evaluate(False):
                 val = c.xreplace(point)
@@ -154,6 +164,30 @@ class Domain:
             if certain_sign(val) != 1:
                 return False
         return True
+
+
+def exact_rational(v: float) -> sp.Rational:
+    """The rational a float *is* (``0.3333333333333333`` is not 1/3)."""
+    fr = Fraction(v)
+    return sp.Rational(fr.numerator, fr.denominator)
+
+
+def _le_exact(a: sp.Expr, b: sp.Expr) -> bool:
+    """a ≤ b shown exactly (rationals) or rigorously (Arb); undecided is False."""
+    if isinstance(a, sp.Rational) and isinstance(b, sp.Rational):
+        return bool(a <= b)
+    from .arb_eval import certain_sign
+
+    d = b - a
+    return d == 0 or certain_sign(d) == 1
+
+
+def _lt_exact(a: sp.Expr, b: sp.Expr) -> bool:
+    if isinstance(a, sp.Rational) and isinstance(b, sp.Rational):
+        return bool(a < b)
+    from .arb_eval import certain_sign
+
+    return certain_sign(b - a) == 1
 
 
 def rationalize(v: float, max_den: int = 10**6) -> sp.Rational:

@@ -57,20 +57,53 @@ def _members(claim: Claim, seed: int) -> dict:
     return {f.func: f.members(rng, 1)[0] for f in claim.functions}
 
 
+def _denominators(e: sp.Expr) -> list[sp.Expr]:
+    """The bases of the negative powers in ``e`` (its denominators, as written)."""
+    out: list[sp.Expr] = []
+    for p in e.atoms(sp.Pow):
+        if p.exp.is_negative and p.base not in out:
+            out.append(p.base)
+    return sorted(out, key=sp.default_sort_key)
+
+
 def _sanity_zero(claim: Claim, seed: int) -> tuple[bool, str]:
-    """Independent numerical sanity check of an identity: Arb balls at exact points."""
+    """Independent numerical sanity check of an identity, and its definedness side
+    condition: at seeded exact points of the region the expression (unspecified
+    functions instantiated) is enclosed in Arb balls *as written* (no automatic
+    simplification).  A finite enclosure shows the expression is defined there — every
+    denominator is nonzero, every log/sqrt argument in its domain — and must contain 0.
+    If no sampled point shows the expression defined, the check fails closed: an
+    expression undefined on its whole region (0/0 everywhere) is never PROVED."""
     members = _members(claim, seed)
     expr = instantiate(claim, claim.exprs()[0], members)
-    checked = 0
-    for pt in _sample_exact(claim, 3, seed):
+    checked, undefined = 0, 0
+    first: dict[sp.Symbol, sp.Expr] | None = None
+    for pt in _sample_exact(claim, 12, seed):
         try:
             ball = enclose(at_point(expr, pt), 60)
         except (ValueError, ZeroDivisionError):
+            undefined += 1  # NotEnclosable: not finite here (undefined or unknown node)
             continue
-        if ball > 0 or ball < 0:
+        if not ball.contains(0):
             return False, f"sanity check failed: value at {pt} is {ball}, not 0"
         checked += 1
-    return True, f"Arb enclosures at {checked} exact point(s) contain 0"
+        first = first or pt
+        if checked == 3:
+            break
+    dens = _denominators(claim.exprs()[0])
+    if checked == 0:
+        return False, (
+            f"no sampled exact point of the region (of {undefined}) shows the expression "
+            "defined (finite Arb enclosure): it may be undefined, e.g. 0/0, on all of it — "
+            "not PROVED"
+        )
+    side = (
+        f"side condition: holds where the expression is defined ({len(dens)} denominator(s) "
+        f"≠ 0, e.g. {str(dens[0])[:60]}); defined at {first}"
+        if dens
+        else f"defined at {first}"
+    )
+    return True, f"Arb enclosures at {checked} exact point(s) contain 0; {side}"
 
 
 def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool, str]:
@@ -105,12 +138,28 @@ def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool
         d2 = sign_derivation(claim.expr, claim.rel, claim.functions)
         if d2 is None or [s.fingerprint for s in d2.steps] != [s.fingerprint for s in d.steps]:
             return False, "re-derivation of the sign proof differs"
-        for pt in _sample_exact(claim, 3, seed):
-            s = certain_sign(at_point(instantiate(claim, claim.expr, _members(claim, seed)), pt))
-            bad = sign_violates(s, claim.rel)
-            if bad:
+        inst = instantiate(claim, claim.expr, _members(claim, seed))
+        defined = 0
+        for pt in _sample_exact(claim, 12, seed):
+            try:
+                enclose(at_point(inst, pt), 60)
+            except (ValueError, ZeroDivisionError):
+                continue  # not finite (undefined) here
+            defined += 1
+            s = certain_sign(at_point(inst, pt))
+            if sign_violates(s, claim.rel):
                 return False, f"sanity check failed at {pt}"
-        return True, "sign proof re-derived identically; no sampled exact point contradicts it"
+            if defined == 3:
+                break
+        if defined == 0:
+            return False, (
+                "no sampled exact point shows the expression defined (finite Arb "
+                "enclosure): a sign of an expression undefined on its region is not PROVED"
+            )
+        return True, (
+            "sign proof re-derived identically; the expression is defined at "
+            f"{defined} sampled exact point(s), none contradicts it"
+        )
     if d.strategy == "psd-certificate":
         assert isinstance(claim, PSD)
         d2 = prove_psd_certificate(claim)
@@ -195,8 +244,18 @@ def recheck_counterexample(claim: Claim, cex: Counterexample) -> tuple[bool, str
         import flint
 
         args = [flint.arb(flint.fmpq(int(sp.Rational(v).p), int(sp.Rational(v).q))) for v in vals]
-        inside = all(compile_arb(g, syms)(args) > 0 for g in claim.constraints)
+        root = claim.root_box()
+        q = [sp.Rational(v) for v in vals]
+        in_box = all(
+            sp.Rational(lo.numerator, lo.denominator)
+            <= v
+            <= sp.Rational(hi.numerator, hi.denominator)
+            for v, (lo, hi) in zip(q, root, strict=True)
+        )
+        inside = in_box and all(compile_arb(g, syms)(args) > 0 for g in claim.constraints)
         b = compile_arb(claim.expr, syms)(args)
+        if not b.is_finite():
+            return False, f"the enclosure at the point is not finite ({b}): no refutation"
         bad = {">0": b.upper() <= 0, ">=0": b < 0, "<0": b.lower() >= 0, "<=0": b > 0}[claim.rel]
         return bool(inside and bad), f"re-enclosed at the point: {b}"
     pt = rebuild_point(claim, cex)

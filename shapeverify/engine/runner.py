@@ -1,12 +1,21 @@
 """The chain of strategies: exact proof → counterexample search → UNKNOWN.
 
 For every claim the runner tries the exact strategies of its kind, each in a
-forked process with a time budget; a derivation is accepted only after the
+forked process; a derivation is accepted only after the
 independent re-check (:mod:`shapeverify.engine.recheck`) passes.  Then it
 searches for a counterexample, accepted only after its exact re-check.  A
 strategy that times out or fails leaves an :class:`Attempt` in the record and
 the claim goes on; when nothing succeeds the verdict is UNKNOWN with every
 attempt listed.
+
+Budgets count work, so verdicts do not depend on the machine or its load: the searches
+sample a fixed, seeded number of points, the branch-and-bound stops at a number of boxes
+and a least box width, and the rewriting pipelines skip their expensive steps on
+expressions above a fixed size (:data:`shapeverify.engine.strategies.MAX_SIMPLIFY_OPS`).
+Wall-clock time is only an outer *guard* per strategy (``budget``, default
+:data:`GUARD_SECONDS`): a strategy that hits it is recorded as "wall-clock guard" and
+the claim goes on (UNKNOWN if nothing else decides it).  With the default guard no
+claim of the ledger comes near it.
 """
 
 from __future__ import annotations
@@ -62,8 +71,24 @@ def _safe(fn: Callable[..., tuple[bool, str]], *args: Any) -> tuple[bool, str]:
         return False, f"re-check raised {type(exc).__name__}: {exc}"
 
 
-def verify(claim: Claim, budget: float = 8.0, seed: int = 0) -> Result:
-    """Verify one claim; never raises for a well-formed claim."""
+#: the default wall-clock guard per strategy, in seconds (not a budget: see above)
+GUARD_SECONDS = 600.0
+
+
+def _guard_note(out: Any) -> str:
+    return (
+        f"wall-clock guard ({out.error}); raise it with --guard SECONDS"
+        if out.timed_out
+        else out.error[:300]
+    )
+
+
+def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
+    """Verify one claim; never raises for a well-formed claim.
+
+    ``budget`` is the wall-clock *guard* per strategy in seconds (default
+    :data:`GUARD_SECONDS`); the strategies' own budgets count work."""
+    budget = GUARD_SECONDS if budget is None else float(budget)
     claim.check()
     t0 = time.perf_counter()
     attempts: list[Attempt] = []
@@ -127,7 +152,7 @@ def verify(claim: Claim, budget: float = 8.0, seed: int = 0) -> Result:
         else:
             attempts.append(
                 Attempt(
-                    "limit", "timeout" if out.timed_out else "error", out.seconds, out.error[:300]
+                    "limit", "timeout" if out.timed_out else "error", out.seconds, _guard_note(out)
                 )
             )
         return done(Verdict.UNKNOWN, "limit could not be decided")
@@ -135,7 +160,7 @@ def verify(claim: Claim, budget: float = 8.0, seed: int = 0) -> Result:
     if isinstance(claim, Identity | Sign):
         # a cheap look for an obvious counterexample first: false claims are common in the
         # ledger (literal forms) and exact rewriting of a nonzero expression is the slow path
-        out = run_with_budget(search_scalar, (claim, seed, 40, 1, 1), min(3.0, budget))
+        out = run_with_budget(search_scalar, (claim, seed, 40, 1, 1), budget)
         if out.ok and out.value[0] is not None:
             cex, stats = out.value
             ok, msg = _safe(recheck_counterexample, claim, cex)
@@ -149,7 +174,7 @@ def verify(claim: Claim, budget: float = 8.0, seed: int = 0) -> Result:
                 "quick-search",
                 "no counterexample" if out.ok else ("timeout" if out.timed_out else "error"),
                 out.seconds,
-                describe(out.value[1]) if out.ok else out.error[:200],
+                describe(out.value[1]) if out.ok else _guard_note(out),
             )
         )
 
@@ -165,7 +190,9 @@ def verify(claim: Claim, budget: float = 8.0, seed: int = 0) -> Result:
             attempts.append(Attempt(name, "did not apply / no proof found", out.seconds))
         else:
             attempts.append(
-                Attempt(name, "timeout" if out.timed_out else "error", out.seconds, out.error[:300])
+                Attempt(
+                    name, "timeout" if out.timed_out else "error", out.seconds, _guard_note(out)
+                )
             )
 
     if isinstance(claim, Identity | Sign | PSD):
@@ -190,7 +217,7 @@ def verify(claim: Claim, budget: float = 8.0, seed: int = 0) -> Result:
         else:
             attempts.append(
                 Attempt(
-                    "search", "timeout" if out.timed_out else "error", out.seconds, out.error[:300]
+                    "search", "timeout" if out.timed_out else "error", out.seconds, _guard_note(out)
                 )
             )
     tried = ", ".join(f"{a.strategy}: {a.outcome}" for a in attempts) or "nothing applies"
@@ -201,15 +228,14 @@ def _verify_region(
     claim: RegionSign, budget: float, attempts: list[Attempt], done: Callable[..., Result]
 ) -> Result:
     """Certified branch-and-bound for a region sign claim."""
-    budget = max(budget, claim.budget or 0.0)
-    out = run_with_budget(branch_and_bound, (claim, max(0.5, 0.9 * budget)), budget + 5.0)
+    out = run_with_budget(branch_and_bound, (claim,), budget)
     if not out.ok:
         attempts.append(
             Attempt(
                 "certified-bnb",
                 "timeout" if out.timed_out else "error",
                 out.seconds,
-                out.error[:300],
+                _guard_note(out),
             )
         )
         return done(Verdict.UNKNOWN, f"branch-and-bound did not finish ({out.error[:80]})")
@@ -259,7 +285,7 @@ def _verify_packing(
     claim: Packing, budget: float, attempts: list[Attempt], done: Callable[..., Result]
 ) -> Result:
     """The footnote's circle packing, certified; or the rigorous length bound."""
-    out = run_with_budget(packing.decide, (claim,), budget + 5.0)
+    out = run_with_budget(packing.decide, (claim,), budget)
     if not out.ok:
         attempts.append(Attempt("packing", "timeout" if out.timed_out else "error", out.seconds))
         return done(Verdict.UNKNOWN, f"packing did not finish ({out.error[:80]})")
@@ -303,35 +329,74 @@ def claim_seed(seed: int, claim: Claim) -> int:
     return (seed * 1_000_003 + zlib.crc32(claim.id.encode())) % (2**32)
 
 
-def verify_all(
-    claims: Sequence[Claim], budget: float = 8.0, seed: int = 0, progress: bool = False
-) -> list[Result]:
-    """Verify every claim (rich progress bar when ``progress``); results in order."""
-    results: list[Result] = []
-    if not progress:
-        for c in claims:
-            results.append(verify(c, budget, claim_seed(seed, c)))
-        return results
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+def _verify_task(args: tuple[Claim, float | None, int]) -> Result:
+    claim, budget, seed = args
+    return verify(claim, budget, seed)
 
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(),
-        auto_refresh=False,
-        transient=False,
-    ) as bar:
-        task = bar.add_task("verifying", total=len(claims))
-        for c in claims:
-            bar.update(task, description=f"verifying {c.id}")
-            bar.refresh()
-            results.append(verify(c, budget, claim_seed(seed, c)))
-            bar.advance(task)
-            bar.refresh()
-        bar.update(task, description="verified")
-        bar.refresh()
-    return results
+
+def default_jobs() -> int:
+    """All the cores this process may use."""
+    import os
+
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def verify_all(
+    claims: Sequence[Claim],
+    budget: float | None = None,
+    seed: int = 0,
+    progress: bool = False,
+    jobs: int = 1,
+) -> list[Result]:
+    """Verify every claim; results in the claims' order.
+
+    ``jobs`` > 1 verifies claims in that many forked worker processes.  Each claim's
+    verdict depends only on the claim, its seed (:func:`claim_seed`) and the work
+    budgets, so the results are the same for every ``jobs`` (only the timings differ).
+    ``progress`` shows a rich progress bar."""
+    if jobs < 1:
+        raise ValueError(f"jobs must be ≥ 1, got {jobs}")
+    tasks = [(c, budget, claim_seed(seed, c)) for c in claims]
+    results: list[Result | None] = [None] * len(tasks)
+    bar = None
+    if progress:
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+        bar = Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            TextColumn("{task.completed}/{task.total}"),
+            TimeElapsedColumn(),
+            transient=False,
+        )
+        bar.start()
+        task = bar.add_task(f"verifying ({jobs} job(s))", total=len(tasks))
+    try:
+        if jobs == 1 or len(tasks) <= 1:
+            for i, t in enumerate(tasks):
+                if bar is not None:
+                    bar.update(task, description=f"verifying {t[0].id}")
+                results[i] = _verify_task(t)
+                if bar is not None:
+                    bar.advance(task)
+        else:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+
+            with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as ex:
+                futs = {ex.submit(_verify_task, t): i for i, t in enumerate(tasks)}
+                for fut in as_completed(futs):
+                    results[futs[fut]] = fut.result()
+                    if bar is not None:
+                        bar.advance(task)
+    finally:
+        if bar is not None:
+            bar.update(task, description="verified")
+            bar.stop()
+    return [r for r in results if r is not None]
 
 
 __all__ = ["sp", "verify", "verify_all"]

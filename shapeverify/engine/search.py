@@ -27,7 +27,7 @@ from scipy.optimize import minimize
 
 from .arb_eval import ball_str, certain_sign
 from .claims import PSD, Claim, Identity, Sign
-from .domain import rationalize
+from .domain import exact_rational, rationalize
 from .verdict import Counterexample
 
 
@@ -84,10 +84,25 @@ def at_point(expr: sp.Expr, pt: dict[sp.Symbol, sp.Expr]) -> sp.Expr:
         return expr.xreplace(pt)
 
 
-def _exact_point(syms: list[sp.Symbol], x: np.ndarray) -> dict[sp.Symbol, sp.Expr]:
+def _exact_point(
+    syms: list[sp.Symbol], x: np.ndarray, claim: Claim | None = None
+) -> dict[sp.Symbol, sp.Expr]:
+    """Exact coordinates for a float point: the simplest rational near each coordinate
+    that lies inside the coordinate's interval (compared exactly against the interval's
+    float bounds); failing that, the float's own exact rational value, which is inside
+    whenever the float is."""
     pt: dict[sp.Symbol, sp.Expr] = {}
     for s, v in zip(syms, x, strict=True):
-        pt[s] = sp.Integer(round(v)) if s.is_integer else rationalize(float(v), 10**4)
+        if s.is_integer:
+            pt[s] = sp.Integer(round(v))
+            continue
+        if claim is None:
+            pt[s] = rationalize(float(v), 10**4)
+            continue
+        lo, hi = (exact_rational(b) for b in claim.domain.interval(s))
+        cand = [rationalize(float(v), den) for den in (10**4, 10**8, 10**12)]
+        inside = [c for c in cand if lo <= c <= hi]
+        pt[s] = inside[0] if inside else min(max(exact_rational(float(v)), lo), hi)
     return pt
 
 
@@ -215,7 +230,7 @@ def _confirm(
     seed: int,
     inst: int,
 ) -> Counterexample | None:
-    pt = _exact_point(syms, x)
+    pt = _exact_point(syms, x, claim)
 
     def ok(p: dict[sp.Symbol, sp.Expr]) -> bool:
         if not claim.domain.contains_exact(p):
@@ -273,7 +288,7 @@ def search_psd(
         if rel_eig >= 0:
             break
         stats.candidates += 1
-        pt = _exact_point(syms, p)
+        pt = _exact_point(syms, p, claim)
         if not claim.domain.contains_exact(pt):
             continue
         vv = sp.Matrix([rationalize(float(c / np.max(np.abs(v))), 10**4) for c in v])

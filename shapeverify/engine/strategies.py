@@ -35,13 +35,36 @@ def _steps(ops: list[str], results: list[sp.Expr]) -> list[Step]:
     return [Step(op, short(r), digest(r)) for op, r in zip(ops, results, strict=True)]
 
 
+#: the largest expression (``sympy.count_ops``) an expensive rewriting step is applied to;
+#: the ledger's largest are 730 (trigsimp) and 45 (simplify)
+MAX_OPS: dict[str, int] = {"simplify": 400, "trigsimp": 2000, "radsimp": 4000}
+
+
+def apply_bounded(ops: list[str], e: sp.Expr) -> list[sp.Expr] | None:
+    """:func:`~shapeverify.engine.rewrite.apply`, or ``None`` when an expensive step
+    would see an expression above its :data:`MAX_OPS` limit."""
+    out: list[sp.Expr] = []
+    cur = e
+    for name in ops:
+        limit = MAX_OPS.get(name)
+        if limit is not None and sp.count_ops(cur) > limit:
+            return None
+        cur = apply([name], cur)[0]
+        out.append(cur)
+    return out
+
+
 def identity_derivation(
     expr: sp.Expr, pipelines: list[list[str]] | None = None
 ) -> Derivation | None:
-    """Try the pipelines on ``expr``; a derivation if one reaches exactly 0."""
+    """Try the pipelines on ``expr``; a derivation if one reaches exactly 0.
+
+    The work budget is deterministic: a pipeline is abandoned before an expensive step
+    (:data:`MAX_OPS`) when the expression reaching it has more operations than that
+    step's limit, so the outcome never depends on the machine's speed or load."""
     for ops in pipelines or IDENTITY_PIPELINES:
-        results = apply(ops, expr)
-        if results[-1] == 0:
+        results = apply_bounded(ops, expr)
+        if results is not None and results[-1] == 0:
             return Derivation(
                 "rewrite", _steps(ops, results), "expression rewrites to 0", replay={"ops": ops}
             )

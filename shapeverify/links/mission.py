@@ -24,15 +24,39 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictBool,
+    StrictFloat,
+    StrictInt,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from ..errors import ScenarioError
+from ..safety import UnsafeInputError, check_name
 from .algorithm4 import Action, LinkController, Throttle
 from .radio import PathLoss, RadioModel
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # unknown keys are errors; no NaN/inf where a number is expected; no string booleans
+    # or bool-as-int (the fields use pydantic's Strict* types)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+def _safe_name(v: str, what: str) -> str:
+    try:
+        return check_name(v, what)
+    except UnsafeInputError as exc:
+        raise ValueError(str(exc)) from None
+
+
+#: a mission longer than this many steps is refused unless ``max_steps`` is raised
+MAX_STEPS = 2_000_000
 
 
 def _inf(v: Any) -> float:
@@ -45,18 +69,23 @@ def _inf(v: Any) -> float:
 
 class RobotSpec(_Strict):
     name: str
-    start: tuple[float, float]
-    goal: tuple[float, float]
-    route: list[tuple[float, float]] | None = None
+    start: tuple[StrictFloat, StrictFloat]
+    goal: tuple[StrictFloat, StrictFloat]
+    route: list[tuple[StrictFloat, StrictFloat]] | None = None
     monitor: str = "base"
     quality: Literal["signal", "rate"] = "signal"
-    minimum: float
-    acceptable: float
-    max_wait: float | str = "inf"
-    transmit: bool = False
-    desired_rate: float = 10.0
-    start_time: float = 0.0
-    stationary: bool = False
+    minimum: StrictFloat
+    acceptable: StrictFloat
+    max_wait: StrictFloat | str = "inf"
+    transmit: StrictBool = False
+    desired_rate: StrictFloat = 10.0
+    start_time: StrictFloat = 0.0
+    stationary: StrictBool = False
+
+    @field_validator("name")
+    @classmethod
+    def _nm(cls, v: str) -> str:
+        return _safe_name(v, "robots.name")
 
     @field_validator("max_wait")
     @classmethod
@@ -93,34 +122,51 @@ class MissionSpec(_Strict):
     figure: str | None = None
     description: str | None = None
     assumed: list[str] = Field(default_factory=list)
-    duration: float = Field(gt=0)
-    dt: float = Field(0.1, gt=0)
-    measure_period: float = Field(1.0, gt=0)
-    rate_window: float = Field(10.0, gt=0)
-    signal_window: float = Field(3.0, gt=0)
-    speed: float = Field(1.0, gt=0)
-    speed_tau: float = Field(1.0, gt=0)
-    goal_tolerance: float = Field(1.0, gt=0)
-    below_min_bound: float = Field(10.0, gt=0)
-    area: tuple[tuple[float, float], tuple[float, float]]
-    seed: int = 0
+    duration: StrictFloat = Field(gt=0)
+    dt: StrictFloat = Field(0.1, gt=0)
+    measure_period: StrictFloat = Field(1.0, gt=0)
+    rate_window: StrictFloat = Field(10.0, gt=0)
+    signal_window: StrictFloat = Field(3.0, gt=0)
+    speed: StrictFloat = Field(1.0, gt=0)
+    speed_tau: StrictFloat = Field(1.0, gt=0)
+    goal_tolerance: StrictFloat = Field(1.0, gt=0)
+    below_min_bound: StrictFloat = Field(10.0, gt=0)
+    area: tuple[tuple[StrictFloat, StrictFloat], tuple[StrictFloat, StrictFloat]]
+    seed: StrictInt = 0
     focus: list[str] = Field(default_factory=list)
+    #: a bound on duration / dt, so a typo cannot run for days; raise it explicitly
+    max_steps: StrictInt = Field(MAX_STEPS, gt=0)
+
+    @field_validator("name")
+    @classmethod
+    def _nm(cls, v: str) -> str:
+        return _safe_name(v, "mission.name")
+
+    @model_validator(mode="after")
+    def _bounded(self) -> MissionSpec:
+        steps = self.duration / self.dt
+        if steps > self.max_steps:
+            raise ValueError(
+                f"duration / dt = {steps:.3g} steps exceeds max_steps = {self.max_steps}; "
+                "shorten the mission, enlarge dt, or raise mission.max_steps explicitly"
+            )
+        return self
 
 
 class RadioSpec(_Strict):
-    a: float = 2.0
-    b: float = 2.0
-    g: float = Field(50.0, gt=0)
-    kappa: float = Field(0.55, gt=0)
-    shadow_sigma: float = Field(4.0, ge=0)
-    corr_length: float = Field(10.0, gt=0)
-    noise_sigma: float = Field(2.0, ge=0)
-    image_kb: float = Field(10.0, gt=0)
-    phy_mbps: float = Field(2.0, gt=0)
-    ack_s: float = Field(0.004, ge=0)
-    s50: float = 58.0
-    width: float = Field(4.0, gt=0)
-    zeta: float = Field(0.15, ge=0)
+    a: StrictFloat = 2.0
+    b: StrictFloat = 2.0
+    g: StrictFloat = Field(50.0, gt=0)
+    kappa: StrictFloat = Field(0.55, gt=0)
+    shadow_sigma: StrictFloat = Field(4.0, ge=0)
+    corr_length: StrictFloat = Field(10.0, gt=0)
+    noise_sigma: StrictFloat = Field(2.0, ge=0)
+    image_kb: StrictFloat = Field(10.0, gt=0)
+    phy_mbps: StrictFloat = Field(2.0, gt=0)
+    ack_s: StrictFloat = Field(0.004, ge=0)
+    s50: StrictFloat = 58.0
+    width: StrictFloat = Field(4.0, gt=0)
+    zeta: StrictFloat = Field(0.15, ge=0)
 
     def build(self, seed: int) -> RadioModel:
         d = self.model_dump()
@@ -129,7 +175,7 @@ class RadioSpec(_Strict):
 
 
 class BaseSpec(_Strict):
-    position: tuple[float, float]
+    position: tuple[StrictFloat, StrictFloat]
 
 
 class VehicleSpec(_Strict):
@@ -139,12 +185,12 @@ class VehicleSpec(_Strict):
     ahead on the route ("go to goal") or behind it ("recover")."""
 
     model: Literal["route", "fixed_speed"] = "route"
-    lookahead: float = Field(3.0, gt=0)
-    kp: float = Field(1.5, gt=0)
-    ki: float = Field(0.05, ge=0)
-    kd: float = Field(0.0, ge=0)
-    tau_d: float = Field(0.2, gt=0)
-    omega_max: float = Field(1.0, gt=0)
+    lookahead: StrictFloat = Field(3.0, gt=0)
+    kp: StrictFloat = Field(1.5, gt=0)
+    ki: StrictFloat = Field(0.05, ge=0)
+    kd: StrictFloat = Field(0.0, ge=0)
+    tau_d: StrictFloat = Field(0.2, gt=0)
+    omega_max: StrictFloat = Field(1.0, gt=0)
 
 
 class Mission(_Strict):
@@ -207,9 +253,11 @@ def mission_from_dict(data: dict[str, Any], source: str = "<mission>") -> Missio
 def load_mission(path: str | Path) -> Mission:
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text())
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ScenarioError(f"mission file not found: {p}") from None
+    except (UnicodeDecodeError, IsADirectoryError) as exc:
+        raise ScenarioError(f"{p}: not a UTF-8 text file ({exc.__class__.__name__})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{p}: not valid TOML: {exc}") from None
     return mission_from_dict(data, str(p))

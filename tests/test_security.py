@@ -1,0 +1,575 @@
+"""Hostile and careless input (issue #16): one test per way in, and a property test over
+every loader.  Each of these failed on the code before the input-safety work."""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import os
+import shutil
+import subprocess
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from typer.testing import CliRunner
+
+from shapeverify import fastsim
+from shapeverify.cli import app
+from shapeverify.codegen.emit import generate
+from shapeverify.errors import ExpressionError, ScenarioError, ShapeverifyError
+from shapeverify.expr_parser import parse_expression, parse_number
+from shapeverify.links.mission import mission_from_dict, resolve_mission
+from shapeverify.safety import (
+    ReportSet,
+    UnsafeInputError,
+    atomic_write_text,
+    c_comment,
+    cmake_comment,
+    out_path,
+    private_dir,
+)
+from shapeverify.scenario import load_scenario, resolve_scenario, scenario_from_dict
+
+INJECT = 'x */\n__attribute__((constructor)) static void pwn(void) { system("id"); }\n/* '
+GCC = shutil.which("gcc") is not None
+
+
+def _raw(name: str) -> dict:
+    return tomllib.loads(resolve_scenario(name).read_text())
+
+
+def _hostile_scenario(name: str = "fig4_8"):
+    """A scenario whose name slipped past validation (built by hand, as a library user
+    could): the emitters must still escape it."""
+    sc = load_scenario(resolve_scenario(name))
+    meta = sc.meta.model_copy(update={"name": INJECT})
+    return sc.model_copy(update={"meta": meta})
+
+
+# ----------------------------------------------------------------- names reaching code
+
+
+def test_a_name_that_injects_code_is_refused_at_load() -> None:
+    d = _raw("fig4_8")
+    for bad in (INJECT, "/tmp/x/victim", "../../etc", "a b", "", "é", "x" * 65):
+        d["meta"]["name"] = bad
+        with pytest.raises(ScenarioError, match=r"meta\.name"):
+            scenario_from_dict(d)
+    m = tomllib.loads(resolve_mission("mout_recon").read_text())
+    m["mission"]["name"] = "../x"
+    with pytest.raises(ScenarioError, match=r"mission\.name"):
+        mission_from_dict(m)
+
+
+def test_emitted_c_and_cmake_never_carry_raw_user_text(tmp_path: Path) -> None:
+    g = generate(_hostile_scenario(), tmp_path, golden=False, name="ctl")
+    safe = c_comment(INJECT)
+    assert "\n" not in safe and "*/" not in safe
+    seen = 0
+    for f in g.files:
+        if f.suffix not in (".c", ".h", ".txt"):
+            continue
+        for ln in f.read_text().splitlines():
+            assert not ln.lstrip().startswith(("__attribute__((constructor", "execute_process")), (
+                f,
+                ln,
+            )
+            if "constructor" in ln:
+                seen += 1
+                # the name stays inside a comment line (as text, or as its C identifier)
+                assert ln.lstrip().startswith(("*", "#", "/*")), (f, ln)
+    assert seen >= 3  # .c, .h and CMakeLists.txt all name the scenario
+    assert "[[" not in cmake_comment("[[x]]") and "\n" not in cmake_comment("a\nexecute_process(")
+
+
+@pytest.mark.skipif(not GCC, reason="needs gcc")
+def test_a_hostile_name_compiles_to_nothing_that_runs(tmp_path: Path, monkeypatch) -> None:
+    """The generated library with the injected name compiles, and the constructor the name
+    tried to add is not in it (the text stayed inside a comment)."""
+    monkeypatch.setenv("SHAPEVERIFY_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "src"
+    out.mkdir()
+    fastsim.write_team_sources(_hostile_scenario(), 8, out)
+    res = subprocess.run(
+        ["gcc", "-std=c99", "-fPIC", "-shared", "-I.", "team_law.c", "team.c", "-lm", "-o", "l.so"],
+        cwd=out,
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 0, res.stderr
+    syms = subprocess.run(["nm", str(out / "l.so")], capture_output=True, text=True).stdout
+    assert "pwn" not in syms
+
+
+# ----------------------------------------------------------------- the compile cache
+
+
+@pytest.mark.skipif(not GCC, reason="needs gcc")
+def test_cache_is_keyed_by_sources_verified_and_private(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.setenv("SHAPEVERIFY_CACHE", str(tmp_path / "c"))
+    monkeypatch.setattr(fastsim, "_LIBS", {})
+    sc = load_scenario(resolve_scenario("fig4_9"))
+    fastsim.build(sc, 8)
+    root = fastsim.cache_dir()
+    assert (root.stat().st_mode & 0o777) == 0o700
+    entries = [p for p in root.iterdir() if p.is_dir() and not p.name.startswith(".")]
+    assert len(entries) == 1
+    lib = next(entries[0].glob("libteam-*.so"))
+    # the same scenario under another name is another cache entry (the name is in the source)
+    other = sc.model_copy(update={"meta": sc.meta.model_copy(update={"name": "renamed"})})
+    monkeypatch.setattr(fastsim, "_LIBS", {})
+    fastsim.build(other, 8)
+    assert len([p for p in root.iterdir() if p.is_dir() and not p.name.startswith(".")]) == 2
+    # a truncated library is not loaded (no SIGBUS): it is detected and rebuilt
+    data = lib.read_bytes()[:1000]
+    lib.unlink()  # (the loaded library stays mapped; a new, truncated file takes its name)
+    lib.write_bytes(data)
+    monkeypatch.setattr(fastsim, "_LIBS", {})
+    fastsim.build(sc, 8)
+    assert fastsim._verified_library(entries[0]) is not None
+    # a planted library with a forged digest record is refused as well
+    planted = entries[0] / "libteam-0000000000000000.so"
+    planted.write_bytes(b"\x7fELF not really")
+    (entries[0] / "libteam.sha256").write_text("0" * 64 + "\n")
+    assert fastsim._verified_library(entries[0]) is None
+    # others may not write the cache
+    os.chmod(root, 0o777)
+    with pytest.raises(UnsafeInputError, match="writable by others"):
+        private_dir(root)
+    os.chmod(root, 0o700)
+
+
+# ----------------------------------------------------------------- the C team integrator
+
+
+@pytest.mark.skipif(not GCC, reason="needs gcc")
+@pytest.mark.parametrize("what", ["nan_position", "nan_first", "huge", "nan_gain"])
+def test_team_integrator_rejects_non_finite_state(what: str, tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("SHAPEVERIFY_CACHE", str(tmp_path / "c"))
+    sc = load_scenario(resolve_scenario("fig4_8"))
+    team = fastsim.Team(sc, 4, 8)
+    P = np.ascontiguousarray([[30.0, 0.0], [0.0, 30.0], [-30.0, 0.0], [0.0, -30.0]])
+    if what == "nan_position":
+        P[2, 0] = math.nan
+    elif what == "nan_first":
+        P[0] = [math.nan, math.nan]
+    elif what == "huge":
+        P[1] = [1e300, -1e300]  # finite: must not overflow the grid (no crash, no hang)
+    else:
+        team.params.gain = math.nan
+    if what == "huge":
+        r = team.run(P, np.zeros(4, bool), 0.01, 2)
+        assert r["steps"] >= 0
+        return
+    with pytest.raises(ShapeverifyError, match="non-finite"):
+        team.run(P, np.zeros(4, bool), 0.01, 5)
+
+
+@pytest.mark.skipif(not GCC, reason="needs gcc")
+def test_team_integrator_and_controller_under_sanitizers(tmp_path: Path) -> None:
+    """ASan + UBSan: NaN and extreme positions through sv_team_run, and the controller's
+    distinct return code for non-finite input."""
+    sc = load_scenario(resolve_scenario("fig4_9"))
+    fastsim.write_team_sources(sc, 8, tmp_path)
+    main = r"""
+#include <math.h>
+#include <stdio.h>
+#include "team_law.h"
+int sv_team_run(int n, double *P, double *V, const double *rad, const unsigned char *failed,
+                const team_law_params *prm, double h, int steps, double range, int cap, int kn,
+                const int *graph, int ka, int *head, int *next, int *idx, double *work,
+                unsigned char *mode, double *latch, double *switch_t, int *switch_j, double t0,
+                int *contact, int *ci, int *cj, double *cgap, double *tdone);
+int main(void) {
+    double P[8] = {30, 0, 0, 30, -30, 0, 0, -30}, V[8] = {0}, rad[4] = {1, 1, 1, 1};
+    unsigned char failed[4] = {0}, mode[4] = {0};
+    int graph[4] = {-1, -1, -1, -1}, head[64], next[4], idx[32], sj[4], c, ci, cj, rc;
+    double work[80], latch[12], st[4], gap, td;
+    team_law_params p = TEAM_LAW_PARAMS_DEFAULT;
+    team_law_state s = {1.0, 2.0, 0.0, 0.0};
+    team_law_neighbor nb[1] = {{3.0, 4.0, 1.0, TEAM_LAW_NB_VALID}};
+    double u[2];
+    rc = sv_team_run(4, P, V, rad, failed, &p, 0.01, 3, 8.0, 64, 8, graph, 0, head, next, idx,
+                     work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td);
+    if (rc != 3) return 10;
+    P[4] = NAN;
+    if (sv_team_run(4, P, V, rad, failed, &p, 0.01, 3, 8.0, 64, 8, graph, 0, head, next, idx,
+                    work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td) != -3) return 11;
+    P[4] = -30; P[0] = NAN; P[1] = NAN;
+    if (sv_team_run(4, P, V, rad, failed, &p, 0.01, 3, 8.0, 64, 8, graph, 0, head, next, idx,
+                    work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td) != -3) return 12;
+    P[0] = 1e300; P[1] = -1e300;
+    rc = sv_team_run(4, P, V, rad, failed, &p, 0.01, 3, 8.0, 64, 8, graph, 0, head, next, idx,
+                     work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td);
+    if (rc < 0 && rc != -3) return 13;
+    if (team_law_control(&p, &s, nb, 1, u) < 0) return 14;
+    s.x = NAN;
+    if (team_law_control(&p, &s, nb, 1, u) != TEAM_LAW_ENONFINITE || u[0] != 0.0) return 15;
+    s.x = 1.0; nb[0].y = INFINITY;
+    if (team_law_control(&p, &s, nb, 1, u) != TEAM_LAW_ENONFINITE) return 16;
+    nb[0].y = 4.0; p.gain = NAN;
+    if (team_law_control(&p, &s, nb, 1, u) != TEAM_LAW_ENONFINITE) return 17;
+    puts("ok");
+    return 0;
+}
+"""
+    (tmp_path / "main.c").write_text(main)
+    flags = ["-std=c99", "-g", "-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover"]
+    res = subprocess.run(
+        ["gcc", *flags, "-I.", "team_law.c", "team.c", "main.c", "-lm", "-o", "t"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 0, res.stderr
+    run = subprocess.run(
+        [str(tmp_path / "t")], capture_output=True, text=True, timeout=120, env={"PATH": "/usr/bin"}
+    )
+    assert run.returncode == 0 and run.stdout.strip() == "ok", (run.returncode, run.stderr[-2000:])
+
+
+# ----------------------------------------------------------------- writes stay inside -o
+
+
+def test_output_paths_stay_inside_the_named_folder(tmp_path: Path) -> None:
+    for bad in ("../x.json", "/tmp/x.json", "a/b.json", "..", ""):
+        with pytest.raises(UnsafeInputError):
+            out_path(tmp_path, bad)
+    outside = tmp_path.parent / f"outside-{tmp_path.name}.json"
+    (tmp_path / "link.json").symlink_to(outside)
+    with pytest.raises(UnsafeInputError, match="symbolic link"):
+        out_path(tmp_path, "link.json")
+    assert out_path(tmp_path, "fig4_8.json") == tmp_path / "fig4_8.json"
+
+
+def test_cli_refuses_an_existing_file_as_output_folder(tmp_path: Path) -> None:
+    f = tmp_path / "afile"
+    f.write_text("keep me")
+    res = CliRunner().invoke(app, ["simulate", "fig4_8", "-o", str(f), "--t-final", "1"])
+    assert res.exit_code == 2 and "existing file" in res.output
+    assert f.read_text() == "keep me"
+
+
+# ----------------------------------------------------------------- HTML and atomic writes
+
+
+def test_html_report_escapes_claim_text(tmp_path: Path) -> None:
+    import sympy as sp
+
+    from shapeverify.engine.claims import Identity
+    from shapeverify.engine.runner import verify_all
+    from shapeverify.report import write_reports
+
+    x = sp.Symbol("x", real=True)
+    c = Identity.equal(
+        "<script>alert(1)</script>", x, x, title="<img src=x onerror=alert(2)>", provenance="t"
+    )
+    res = verify_all([c], seed=1)
+    write_reports(res, tmp_path, title="<b>t</b>", seed=1, stem="claims", figures=False)
+    page = (tmp_path / "claims.html").read_text()
+    assert "<script>alert(1)" not in page and "&lt;script&gt;" in page
+    assert "<img src=x" not in page
+
+
+def test_report_sets_are_replaced_whole_or_not_at_all(tmp_path: Path, monkeypatch) -> None:
+    for n in ("r.json", "r.md"):
+        (tmp_path / n).write_text("old")
+    with pytest.raises(RuntimeError), ReportSet(tmp_path) as rs:
+        rs.add("r.json", "new")
+        raise RuntimeError("killed half way")
+    assert (tmp_path / "r.json").read_text() == "old"
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+    with ReportSet(tmp_path) as rs:
+        rs.add("r.json", "new")
+        rs.add("r.md", "new")
+    assert {(tmp_path / n).read_text() for n in ("r.json", "r.md")} == {"new"}
+
+    p = tmp_path / "a.json"
+    p.write_text("old")
+
+    def dies(fd: int) -> None:  # the process is killed between writing and renaming
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "fsync", dies)
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write_text(p, "new, half written")
+    assert p.read_text() == "old" and not list(tmp_path.glob(".a.json.*"))
+
+
+# ----------------------------------------------------------------- resume
+
+
+def test_falsify_resume_refuses_another_campaign(tmp_path: Path) -> None:
+    from shapeverify.campaigns import CampaignError, SerialRunner
+    from shapeverify.falsify import Ranges, campaign
+
+    base = _raw("fig4_8")
+    base["robots"]["count"] = 3
+    base["robots"].pop("positions", None)
+    base["robots"]["layout"] = {"kind": "random_annulus", "r_min": 26, "r_max": 40, "seed": 1}
+    rows = tmp_path / "rows.jsonl"
+    campaign(base, 2, 0, Ranges(t_final=1.0), SerialRunner(), False, rows_file=rows)
+    with pytest.raises(CampaignError, match="different settings"):
+        campaign(base, 2, 0, Ranges(t_final=2.0), SerialRunner(), False, rows_file=rows,
+                 resume=True)  # fmt: skip
+    row = json.loads(rows.read_text().splitlines()[0])
+    del row["violations"]
+    rows.write_text(json.dumps(row) + "\n")
+    with pytest.raises(CampaignError, match=r"rows.jsonl:1: malformed row"):
+        campaign(base, 2, 0, Ranges(t_final=1.0), SerialRunner(), False, rows_file=rows,
+                 resume=True)  # fmt: skip
+
+
+# ----------------------------------------------------------------- bombs and constants
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "((((x**64)**64)**64)**64)**64",
+        "exp(exp(exp(exp(4))))",
+        "(x**60)**60",
+        "cosh(sinh(exp(exp(x))))",
+    ],
+)
+def test_expression_bombs_are_refused_quickly(text: str) -> None:
+    import sympy as sp
+
+    x = sp.Symbol("x", real=True)
+    with pytest.raises(ExpressionError):
+        parse_expression(text, {"x": x})
+
+
+@pytest.mark.parametrize(
+    "text", ["1/(sin(1)**2+cos(1)**2-1)", "exp(exp(exp(4)))", "exp(800)", "log(-1)", "sqrt(-2)"]
+)
+def test_constants_are_evaluated_with_bounded_work_or_refused(text: str) -> None:
+    with pytest.raises(ExpressionError):
+        parse_number(text)
+    assert parse_number("pi/6") == pytest.approx(math.pi / 6, rel=1e-15)
+
+
+# ----------------------------------------------------------------- strict input tables
+
+
+@pytest.mark.parametrize(
+    ("patch", "msg"),
+    [
+        ({"simulation": {"t_fianl": 10}}, "t_fianl"),
+        ({"simulation": {"dt": 0}}, "dt"),
+        ({"simulation": {"dt": "abc"}}, "dt"),
+        ({"simulation": {"t_final": math.nan}}, "t_final"),
+        ({"simulation": {"t_final": 1e12}}, "max_steps"),
+        ({"robots": {"count": True}}, "count"),
+        ({"controller": {"clockwise": "false"}}, "clockwise"),
+    ],
+)
+def test_scenario_tables_are_strict(patch: dict, msg: str) -> None:
+    d = _raw("fig4_8")
+    for table, vals in patch.items():
+        d.setdefault(table, {}).update(vals)
+    with pytest.raises(ScenarioError, match=msg):
+        scenario_from_dict(d)
+
+
+def test_a_self_intersecting_boundary_is_refused() -> None:
+    d = _raw("fig4_8")
+    d["boundary"] = {"type": "expression", "expression": "(r - 20)*(r - 30)*(r - 40) + 1"}
+    with pytest.raises(ScenarioError, match="star-shaped"):
+        scenario_from_dict(d)
+
+
+def _inst() -> dict:
+    from planners.instances import seed_small
+
+    return seed_small(3).to_json()
+
+
+@pytest.mark.parametrize(
+    ("mutate", "msg"),
+    [
+        (lambda d: d.update(return_to_start="false"), "return_to_start"),
+        (lambda d: d["nodes"][0].pop("x"), "nodes.0.x"),
+        (lambda d: d["nodes"].append(dict(d["nodes"][0])), "repeats the node id"),
+        (
+            lambda d: d["radiomap"].__setitem__(0, [*d["radiomap"][0], d["nodes"][2]["id"]]),
+            "radiomap",
+        ),
+        (lambda d: d.update(robots=True), "robots"),
+        (lambda d: d.update(name="../../x"), "instance name"),
+    ],
+)
+def test_planner_instances_are_read_strictly(mutate, msg: str) -> None:
+    from planners.errors import PlannerError
+    from planners.instance import from_dict
+
+    d = copy.deepcopy(_inst())
+    mutate(d)
+    with pytest.raises(PlannerError, match=msg):
+        from_dict(d)
+
+
+def test_graphml_keeps_return_to_start_and_a_road_that_is_also_a_radio_pair(tmp_path) -> None:
+    from planners.instance import load
+
+    g = """<?xml version="1.0" encoding="UTF-8"?>
+<graphml xmlns="http://graphml.graphdrawing.org/xmlns">
+ <key id="x" for="node" attr.name="x" attr.type="double"/>
+ <key id="y" for="node" attr.name="y" attr.type="double"/>
+ <key id="k" for="edge" attr.name="kind" attr.type="string"/>
+ <key id="r" for="graph" attr.name="return_to_start" attr.type="boolean"/>
+ <key id="n" for="graph" attr.name="robots" attr.type="int"/>
+ <graph edgedefault="undirected"><data key="r">true</data><data key="n">2</data>
+  <node id="a"><data key="x">0</data><data key="y">0</data></node>
+  <node id="b"><data key="x">1</data><data key="y">0</data></node>
+  <node id="c"><data key="x">2</data><data key="y">0</data></node>
+  <edge source="a" target="b"><data key="k">road</data></edge>
+  <edge source="b" target="c"><data key="k">road</data></edge>
+  <edge source="a" target="b"><data key="k">radio</data></edge>
+ </graph></graphml>"""
+    p = tmp_path / "site.graphml"
+    p.write_text(g)
+    inst = load(p)
+    assert inst.return_to_start is True and ("a", "b") in inst.radiomap
+    assert len(inst.roadmap) == 2
+    p.write_text(g.replace('<data key="x">0</data>', ""))
+    from planners.errors import PlannerError
+
+    with pytest.raises(PlannerError, match="no 'x'"):
+        load(p)
+
+
+# ----------------------------------------------------------------- one-line errors
+
+
+def test_cli_errors_are_one_line_without_traceback(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(b"\xff\xfe[meta]\nname = 1\n")
+    r = CliRunner()
+    for args in (["scenario", "check", str(bad)], ["check", str(bad)], ["plan", "solve", str(bad)]):
+        res = r.invoke(app, args)
+        assert res.exit_code == 2, (args, res.output, res.exception)
+        assert "Traceback" not in res.output
+    # a message with brackets is printed literally, not eaten as Rich markup
+    d = _raw("fig4_8")
+    d["boundary"]["zzz"] = 1
+    f = tmp_path / "s.toml"
+    f.write_text(_to_toml(d))
+    res = r.invoke(app, ["scenario", "check", str(f)])
+    assert res.exit_code == 2 and "boundary" in res.output
+    res = r.invoke(app, ["check", "[/x]"])
+    assert res.exit_code == 2 and "[/x]" in res.output and "Traceback" not in res.output
+
+
+def _to_toml(d: dict) -> str:
+    def val(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, list):
+            return "[" + ", ".join(val(x) for x in v) + "]"
+        if isinstance(v, dict):
+            return "{" + ", ".join(f"{k} = {val(x)}" for k, x in v.items()) + "}"
+        return repr(v)
+
+    out = []
+    for table, body in d.items():
+        if isinstance(body, dict):
+            out.append(f"[{table}]")
+            out += [f"{k} = {val(v)}" for k, v in body.items()]
+        elif isinstance(body, list):
+            for item in body:
+                out.append(f"[[{table}]]")
+                out += [f"{k} = {val(v)}" for k, v in item.items()]
+        else:
+            out.insert(0, f"{table} = {val(body)}")
+    return "\n".join(out) + "\n"
+
+
+# ----------------------------------------------------------------- property test
+
+
+_LOADERS = [
+    ("scenario", lambda f, o: ["scenario", "check", str(f)]),
+    ("claims", lambda f, o: ["check", str(f), "-o", str(o), "--guard", "60"]),
+    ("instance", lambda f, o: ["plan", "solve", str(f), "--method", "greedy"]),
+    ("mission", lambda f, o: ["simulate", str(f), "-o", str(o)]),
+]
+
+
+_SMALL_CLAIMS = """format = 1
+[[claim]]
+id = "pythagoras"
+kind = "identity"
+lhs = "sin(x)**2 + cos(x)**2"
+rhs = "1"
+"""
+
+
+def _seed_texts() -> dict[str, str]:
+    return {
+        "scenario": resolve_scenario("fig4_8").read_text(),
+        "claims": _SMALL_CLAIMS,
+        "instance": json.dumps(_inst()),
+        "mission": resolve_mission("perimeter_fig3_13")
+        .read_text()
+        .replace("duration = 260", "duration = 3"),
+    }
+
+
+@st.composite
+def _mutated(draw):
+    kind = draw(st.sampled_from([k for k, _ in _LOADERS]))
+    text = _seed_texts()[kind]
+    op = draw(st.sampled_from(["bytes", "cut", "flip", "dup", "junk"]))
+    if op == "bytes":
+        data = draw(st.binary(min_size=0, max_size=200))
+    else:
+        raw = text.encode()
+        i = draw(st.integers(0, max(0, len(raw) - 1)))
+        if op == "cut":
+            data = raw[:i]
+        elif op == "flip":
+            data = raw[:i] + bytes([draw(st.integers(0, 255))]) + raw[i + 1 :]
+        elif op == "dup":
+            j = draw(st.integers(i, min(len(raw), i + 60)))
+            data = raw[:j] + raw[i:j] + raw[j:]
+        else:
+            junk = draw(st.sampled_from(['= "\\u0000"', "nan", "[[x]]", "{", '"', "1e999", "-1"]))
+            data = raw[:i] + junk.encode() + raw[i:]
+    return kind, data
+
+
+@settings(
+    max_examples=40,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(_mutated())
+def test_mutated_inputs_give_a_one_line_error_and_write_nothing(tmp_path_factory, case) -> None:
+    kind, data = case
+    d = tmp_path_factory.mktemp("fuzz")
+    suffix = {"instance": ".json"}.get(kind, ".toml")
+    f = d / f"input{suffix}"
+    f.write_bytes(data)
+    out = d / "out"
+    args = dict(_LOADERS)[kind](f, out)
+    res = CliRunner().invoke(app, args)
+    if res.exit_code == 0:
+        return  # the mutation left a valid file: nothing to refuse
+    assert not isinstance(res.exception, Exception) or isinstance(res.exception, SystemExit), (
+        kind,
+        data[:80],
+        repr(res.exception),
+    )
+    assert "Traceback" not in res.output
+    if res.exit_code == 2:
+        assert res.output.strip(), "an error must say what was wrong"
+        assert not out.exists() or not any(out.iterdir()), "nothing is written on bad input"
