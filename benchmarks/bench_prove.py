@@ -2,14 +2,17 @@
 
 Writes ``benchmarks/results/prove.json``.  Two measurements, in one run:
 
-1. wall time of verifying the whole ledger (as ``shapeverify prove`` does), repeated
-   ``--repeats`` times: median and spread;
+1. wall time of verifying the whole ledger (as ``shapeverify prove`` does) with one job
+   and with ``--jobs`` parallel jobs, interleaved, repeated ``--repeats`` times: medians
+   and the ratio, and a check that both give the same verdicts, derivation fingerprints
+   and counterexamples; then the whole ``prove`` (reports and certificate pictures
+   included) with ``--jobs``.  Target (#17): ≤ 30 s wall on this 2-core machine;
 2. for the ledger's identity claims, the time of the engine's first rewriting pipeline
    (doit → together → cancel) next to a baseline of ``sympy.simplify`` on the same
    expression (capped at ``--cap`` seconds in a child process); per-claim ratios and their
    median.  The issue target is the ledger in under 60 s (aim 30 s) on a 2-core machine.
 
-Run: ``python benchmarks/bench_prove.py [--repeats 2] [--cap 20]``.
+Run: ``python benchmarks/bench_prove.py [--repeats 2] [--cap 20] [--jobs 2] [--no-simplify]``.
 """
 
 from __future__ import annotations
@@ -18,6 +21,9 @@ import argparse
 import json
 import platform
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -41,19 +47,44 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--cap", type=float, default=20.0)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--no-simplify", dest="simplify", action="store_false")
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "prove.json")
     a = ap.parse_args()
 
-    walls = []
+    def fingerprint(results: list) -> list:
+        return [
+            (
+                r.claim.id,
+                r.verdict.value,
+                None if r.derivation is None else [st.fingerprint for st in r.derivation.steps],
+                None if r.counterexample is None else r.counterexample.point,
+            )
+            for r in results
+        ]
+
+    walls: dict[int, list[float]] = {1: [], a.jobs: []}
+    prints = {}
     for _ in range(a.repeats):
-        t0 = time.perf_counter()
-        res = verify_all(ledger.all_claims(), budget=8.0, seed=20261212)
-        walls.append(time.perf_counter() - t0)
+        for j in (1, a.jobs):
+            t0 = time.perf_counter()
+            res = verify_all(ledger.all_claims(), seed=20261212, jobs=j)
+            walls[j].append(time.perf_counter() - t0)
+            prints[j] = fingerprint(res)
+    same = prints[1] == prints[a.jobs]
     counts = {
         v: sum(1 for r in res if r.verdict.value == v) for v in ("PROVED", "REFUTED", "UNKNOWN")
     }
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "shapeverify.cli", "prove", "-o", tmp, "-j", str(a.jobs)],
+            check=True,
+            capture_output=True,
+        )
+        prove_wall = time.perf_counter() - t0
     rows = []
-    for c in ledger.all_claims():
+    for c in ledger.all_claims() if a.simplify else []:
         if not isinstance(c, Identity):
             continue
         p = run_with_budget(_pipeline, (c.expr,), a.cap)
@@ -78,10 +109,15 @@ def main() -> None:
             "claims": len(res),
             "verdicts": counts,
             "repeats": a.repeats,
-            "wall_seconds": [round(w, 2) for w in walls],
-            "median_wall_seconds": round(statistics.median(walls), 2),
-            "target_seconds": 60,
-            "aim_seconds": 30,
+            "jobs": a.jobs,
+            "wall_seconds_j1": [round(w, 2) for w in walls[1]],
+            f"wall_seconds_j{a.jobs}": [round(w, 2) for w in walls[a.jobs]],
+            "median_wall_seconds_j1": round(statistics.median(walls[1]), 2),
+            f"median_wall_seconds_j{a.jobs}": round(statistics.median(walls[a.jobs]), 2),
+            "speedup": round(statistics.median(walls[1]) / statistics.median(walls[a.jobs]), 2),
+            "same_results_for_every_jobs": same,
+            "shapeverify_prove_wall_seconds": round(prove_wall, 2),
+            "target_seconds": 30,
         },
         "rewrite_vs_simplify": {
             "identities": len(rows),

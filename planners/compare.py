@@ -20,7 +20,7 @@ from typing import Any
 
 from shapeverify.safety import ReportSet, check_name, names_unique, out_path
 
-from .exploration import build
+from .exploration import build, sequence_of
 from .instance import Instance
 from .plan import plan_cost
 from .solve import plot_plan, solve
@@ -86,10 +86,9 @@ def compare(
             }
             rows.append(row)
         seed_plan = inst.meta.get("seed_plan")
-        idx = {tuple(sorted(g.label(c))): c for c in range(len(g.configs))}
-        if seed_plan and all(tuple(sorted(c)) in idx for c in seed_plan):
+        seq = sequence_of(g, [tuple(c) for c in seed_plan]) if seed_plan else None
+        if seq is not None:
             # (with fewer pairs some published configurations measure nothing: skipped)
-            seq = [idx[tuple(sorted(c))] for c in seed_plan]
             sc = plan_cost(g, seq)
             rows.append(
                 {

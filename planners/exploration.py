@@ -10,6 +10,15 @@ computed for all configuration pairs at once by enumerating the k! bijections
 beyond; both are exact.  Configurations are generated from the L1 pairs outward
 (each pair extended by k − 2 other nodes), so the k-subsets that measure nothing
 are never built.
+
+Return rule.  Without a return, robots are interchangeable at every move and the
+per-move optimal assignment is optimal for the whole sequence.  With ``return_to_start``
+and ``return_rule = "own"`` (the default, as in the seed) each robot must end at its own
+start, which couples the assignments along the whole sequence; G_k is then built over
+*labelled* configurations — slot r holds robot r — so that every method (exact search,
+MILP, heuristics) optimises the executed cost exactly: a move costs Σ_r d(p_r, p'_r)
+and the way home Σ_r d(p_r, start_r).  ``return_rule = "set"`` keeps interchangeable
+robots and returns the team to the start nodes in the cheapest assignment.
 """
 
 from __future__ import annotations
@@ -38,6 +47,8 @@ class ExplorationGraph:
     configs: list[tuple[int, ...]]
     cover: list[int]
     start: int
+    #: configurations are ordered tuples, slot r = robot r (``return_rule = "own"``)
+    labelled: bool = False
     _cost: np.ndarray | None = field(default=None, repr=False)
 
     @property
@@ -63,7 +74,14 @@ class ExplorationGraph:
     def cost_matrix(self) -> np.ndarray:
         """Symmetric C×C move costs (computed once)."""
         if self._cost is None:
-            self._cost = assignment_costs(self.D, np.array(self.configs, dtype=int))
+            cf = np.array(self.configs, dtype=int)
+            if self.labelled:  # robot r stays robot r: Σ_r d(a_r, b_r), no assignment
+                tot = np.zeros((len(cf), len(cf)))
+                for r in range(cf.shape[1]):
+                    tot += self.D[cf[:, r][:, None], cf[:, r][None, :]]
+                self._cost = tot
+            else:
+                self._cost = assignment_costs(self.D, cf)
         return self._cost
 
     def move_cost(self, a: int, b: int) -> float:
@@ -113,7 +131,19 @@ def build(inst: Instance) -> ExplorationGraph:
                     f"instance '{inst.name}': G_{k} has more than {MAX_CONFIGS} configurations;"
                     " use fewer robots, a smaller roadmap or the heuristics"
                 )
-    start = tuple(sorted(idx[v] for v in inst.start))
+    labelled = bool(inst.return_to_start and inst.return_rule == "own")
+    if labelled:
+        # every assignment of the k robots to a configuration's nodes (slot r = robot r)
+        confs = {perm for c in confs for perm in permutations(c)}
+        start = tuple(idx[v] for v in inst.start)
+        if len(confs) + 1 > MAX_CONFIGS:
+            raise PlannerError(
+                f"instance '{inst.name}': with return_rule = 'own' G_{k} has "
+                f"{len(confs)} labelled configurations (more than {MAX_CONFIGS}); use "
+                "return_rule = 'set', fewer robots or a smaller roadmap"
+            )
+    else:
+        start = tuple(sorted(idx[v] for v in inst.start))
     confs.add(start)
     configs = sorted(confs)
 
@@ -126,22 +156,71 @@ def build(inst: Instance) -> ExplorationGraph:
         return m
 
     cover = [cov(c) for c in configs]
-    return ExplorationGraph(inst, nodes, D, pairs, configs, cover, configs.index(start))
+    return ExplorationGraph(
+        inst, nodes, D, pairs, configs, cover, configs.index(start), labelled=labelled
+    )
+
+
+def sequence_of(g: ExplorationGraph, node_sets: list[tuple[NodeId, ...]]) -> list[int] | None:
+    """The configuration indices of a sequence of node sets (a published plan), starting
+    from the start configuration; on a labelled graph the robots' assignment along the
+    whole sequence is chosen jointly (a shortest path over the labelled variants of each
+    set, with the way home).  ``None`` if a set is not a configuration of ``g``."""
+    by_set: dict[tuple, list[int]] = {}
+    for c in range(len(g.configs)):
+        by_set.setdefault(tuple(sorted(map(str, g.label(c)))), []).append(c)
+    layers = []
+    for ns in node_sets:
+        key = tuple(sorted(map(str, ns)))
+        if key not in by_set:
+            return None
+        layers.append(by_set[key])
+    if not g.labelled:
+        seq = [layer[0] for layer in layers]
+        return seq if seq[:1] == [g.start] else [g.start, *seq]
+    C = g.cost_matrix()
+    cost = {g.start: 0.0}
+    back: list[dict[int, int]] = []
+    for layer in layers:
+        nxt, arg = {}, {}
+        for c in layer:
+            a = min(cost, key=lambda p, c=c: cost[p] + float(C[p, c]))
+            nxt[c], arg[c] = cost[a] + float(C[a, c]), a
+        back.append(arg)
+        cost = nxt
+    last = min(cost, key=lambda c: cost[c] + float(C[c, g.start]))
+    seq = [last]
+    for arg in reversed(back[1:]):
+        seq.append(arg[seq[-1]])
+    seq.append(back[0][seq[-1]])
+    seq.reverse()
+    return seq if seq[1] != g.start else seq[1:]
 
 
 def robot_waypoints(g: ExplorationGraph, sequence: list[int]) -> list[list[NodeId]]:
-    """Each robot's own waypoints (robots labelled by their start nodes, in start order).
+    """Each robot's own waypoints (robots labelled by their start nodes, in start order),
+    such that their total travel is the plan's cost exactly (:func:`plan_cost`).
 
-    Between consecutive configurations the robots follow the optimal assignment; with
-    ``return_to_start`` each robot's start is appended as its last waypoint (as the seed
-    did at the MOUT site).
+    Labelled graphs (``return_rule = "own"``) carry the robots' identities in the
+    configurations, and each robot's start is its last waypoint.  Otherwise the robots
+    follow the optimal assignment at each move (optimal for the whole sequence, the
+    robots being interchangeable) and, with ``return_rule = "set"``, return to the start
+    nodes in the cheapest assignment.
     """
     inst = g.instance
+    if g.labelled:
+        paths = [[g.nodes[g.configs[c][r]] for c in sequence] for r in range(g.k)]
+        if not sequence or g.configs[sequence[0]] != g.configs[g.start]:
+            paths = [[inst.start[r], *p] for r, p in enumerate(paths)]
+        for r in range(g.k):
+            paths[r].append(inst.start[r])
+        return paths
     idx = {v: i for i, v in enumerate(g.nodes)}
     pos = [idx[v] for v in inst.start]
     paths = [[v] for v in inst.start]
-    for c in sequence[1:]:
-        target = list(g.configs[c])
+
+    def move(target: list[int]) -> None:
+        nonlocal pos
         sub = g.D[np.ix_(pos, target)]
         r, col = linear_sum_assignment(sub)
         new = [0] * len(pos)
@@ -150,9 +229,11 @@ def robot_waypoints(g: ExplorationGraph, sequence: list[int]) -> list[list[NodeI
         pos = new
         for rb, v in enumerate(pos):
             paths[rb].append(g.nodes[v])
+
+    for c in sequence[1:]:
+        move(list(g.configs[c]))
     if inst.return_to_start:
-        for rb in range(len(paths)):
-            paths[rb].append(inst.start[rb])
+        move([idx[v] for v in inst.start])
     return paths
 
 

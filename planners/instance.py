@@ -12,6 +12,8 @@ JSON format
 
 ``cost`` is ``"hops"`` (each roadmap edge costs 1, as in Figs. 3.2–3.5) or
 ``"euclidean"`` (edge length from the node coordinates, as at the MOUT site).
+``return_to_start`` with ``return_rule`` ``"own"`` (default: each robot back to its own
+start, as in the seed) or ``"set"`` (the team back on the start nodes, any robot on any).
 Node ids are integers or strings.  GraphML import: :func:`from_graphml` (node
 attributes ``x``, ``y``; roadmap edges have ``kind="road"``, radiomap edges
 ``kind="radio"``).
@@ -64,6 +66,10 @@ class Instance:
     radiomap: list[tuple[NodeId, NodeId]]
     cost: str = "hops"
     return_to_start: bool = False
+    #: with ``return_to_start``: ``"own"`` — each robot ends at its own start, as the seed
+    #: does ("we assigned each robot its starting position as its last waypoint", Sec. 3.1)
+    #: — or ``"set"``: the team ends on the start nodes in any assignment
+    return_rule: str = "own"
     meta: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -113,6 +119,7 @@ class Instance:
             "start": list(self.start),
             "cost": self.cost,
             "return_to_start": self.return_to_start,
+            "return_rule": self.return_rule,
             "nodes": [{"id": k, "x": v[0], "y": v[1]} for k, v in self.nodes.items()],
             "roadmap": [list(e) for e in self.roadmap],
             "radiomap": [list(e) for e in self.radiomap],
@@ -130,6 +137,11 @@ def validate(inst: Instance) -> None:
             raise PlannerError(str(exc)) from None
     if not inst.nodes:
         raise PlannerError(f"{where}: no nodes")
+    if inst.return_rule not in ("own", "set"):
+        raise PlannerError(
+            f"{where}: return_rule must be 'own' (each robot to its own start) or 'set' "
+            f"(the team to the start nodes), got {inst.return_rule!r}"
+        )
     if inst.cost not in ("hops", "euclidean"):
         raise PlannerError(f"{where}: cost must be 'hops' or 'euclidean', got {inst.cost!r}")
     if not isinstance(inst.robots, int) or inst.robots < 2:
@@ -202,6 +214,7 @@ class _InstanceSpec(_Strict):
     start: list[NodeKey]
     cost: str = "hops"  # "hops" | "euclidean", checked by validate() with its reason
     return_to_start: StrictBool = False
+    return_rule: Literal["own", "set"] = "own"
     nodes: list[_NodeSpec] = Field(min_length=1, max_length=MAX_NODES)
     roadmap: list[tuple[NodeKey, NodeKey]] = Field(max_length=MAX_EDGES)
     radiomap: list[tuple[NodeKey, NodeKey]] = Field(max_length=MAX_EDGES)
@@ -246,6 +259,7 @@ def from_dict(data: Any, source: str = "<instance>") -> Instance:
         radiomap=[(a, b) for a, b in spec.radiomap],
         cost=spec.cost,
         return_to_start=spec.return_to_start,
+        return_rule=spec.return_rule,
         meta=dict(spec.meta),
     )
 
@@ -285,7 +299,7 @@ def from_graphml(path: Path, robots: int = 3, start: list[NodeId] | None = None)
     ``"radio"``; the same two nodes may be joined by both (a multigraph is read, so a road
     that is also a radio pair keeps both).  Graph attributes: ``robots`` (integer),
     ``start`` (node ids, comma separated), ``cost`` (``hops`` | ``euclidean``),
-    ``return_to_start`` (boolean), ``name``.
+    ``return_to_start`` (boolean), ``return_rule`` (``own`` | ``set``), ``name``.
     """
     src = str(path)
     try:
@@ -337,4 +351,5 @@ def from_graphml(path: Path, robots: int = 3, start: list[NodeId] | None = None)
         return_to_start=_graphml_bool(
             g.graph.get("return_to_start", False), "return_to_start", src
         ),
+        return_rule=str(g.graph.get("return_rule", "own")),
     )

@@ -19,6 +19,7 @@ Commands
 from __future__ import annotations
 
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NoReturn
@@ -43,6 +44,23 @@ plan_app = typer.Typer(no_args_is_help=True, help="Radio-map exploration planner
 app.add_typer(plan_app, name="plan")
 
 console = Console(stderr=True)
+
+
+def _version(value: bool) -> None:
+    if value:
+        from . import __version__
+
+        typer.echo(f"shapeverify {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="print the version and exit"
+    ),
+) -> None:
+    """Verify, simulate and ship decentralized multi-robot controllers."""
 
 
 def _interrupted(rows_file: Path, total: int, what: str) -> NoReturn:
@@ -407,15 +425,18 @@ def prove(
         claims = [c for c in claims if only in c.id]
     if not claims:
         _fail(ShapeverifyError(f"--only {only!r} matches no claim id of the ledger"))
+    nj = jobs if jobs > 0 else default_jobs()
+    t0 = time.perf_counter()
     results = verify_all(
-        claims,
-        budget=budget if budget is not None else guard,
-        seed=seed,
-        progress=True,
-        jobs=jobs if jobs > 0 else default_jobs(),
+        claims, budget=budget if budget is not None else guard, seed=seed, progress=True, jobs=nj
     )
     paths = write_reports(
-        results, out_dir, title="shapeverify — the seed's claims ledger", seed=seed
+        results,
+        out_dir,
+        title="shapeverify — the seed's claims ledger",
+        seed=seed,
+        elapsed=time.perf_counter() - t0,
+        jobs=nj,
     )
     counts = {
         v: sum(1 for r in results if r.verdict.value == v) for v in ("PROVED", "REFUTED", "UNKNOWN")
@@ -617,6 +638,46 @@ def plan_solve(
         typer.echo(f"wrote {out}")
     if plot is not None:
         typer.echo(f"wrote {plot_plan(g, p, plot)}")
+
+
+@plan_app.command("check")
+def plan_check(
+    plan_file: Path = typer.Argument(..., help="a plan JSON written by `plan solve -o`"),
+    instance: str = typer.Argument(
+        None, help="the instance to check against (default: the one stored in the plan file)"
+    ),
+) -> None:
+    """Re-verify a plan independently: coverage, moves, cost from the instance, return rule."""
+    import json as _json
+
+    from planners.check import check_plan
+    from planners.errors import PlannerError
+    from planners.instance import from_dict
+
+    try:
+        try:
+            data = _json.loads(plan_file.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, _json.JSONDecodeError) as exc:
+            raise PlannerError(f"{plan_file}: not a readable plan file ({exc})") from None
+        if not isinstance(data, dict) or "plan" not in data:
+            raise PlannerError(f"{plan_file}: no 'plan' object (write one with plan solve -o)")
+        inst = (
+            _load_instance(instance)
+            if instance
+            else from_dict(data.get("instance"), f"{plan_file} (instance)")
+        )
+        rep = check_plan(data["plan"], inst)
+    except PlannerError as exc:
+        _fail(exc)
+    if rep["ok"]:
+        typer.echo(
+            f"OK: {rep['pairs']} pairs covered in {rep['steps']} steps; cost {rep['cost']:.9g} "
+            "recomputed from the instance equals the reported cost"
+        )
+        return
+    for pr in rep["problems"]:
+        typer.echo(f"FAIL: {pr}")
+    raise typer.Exit(code=1)
 
 
 @plan_app.command("compare")

@@ -110,14 +110,25 @@ def certificate_path(out_dir: Path, claim_id: str, taken: set[str] | None = None
     return out_dir / "certificates" / f"{cleaned}.json"
 
 
-def save_certificates(
-    results: list[Result], out_dir: Path, data: dict[str, Any], draw: bool = True
-) -> dict[str, str]:
-    """Write each branch-and-bound certificate beside the report (and a picture of 2-D
-    subdivisions, returned base64-encoded for the HTML)."""
+def _draw(task: tuple[dict[str, Any], Path, str]) -> Path:
     from .engine.certified import draw_certificate
 
+    cert, png, title = task
+    return draw_certificate(cert, png, title=title)
+
+
+def save_certificates(
+    results: list[Result],
+    out_dir: Path,
+    data: dict[str, Any],
+    draw: bool = True,
+    jobs: int = 1,
+) -> dict[str, str]:
+    """Write each branch-and-bound certificate beside the report (and a picture of 2-D
+    subdivisions, returned base64-encoded for the HTML); the pictures are drawn in
+    ``jobs`` processes."""
     pics: dict[str, str] = {}
+    drawings: list[tuple[str, tuple[dict[str, Any], Path, str]]] = []
     taken: set[str] = set()
     by_id = {c["id"]: c for c in data["claims"]}
     for r in results:
@@ -147,8 +158,17 @@ def save_certificates(
         }
         if draw and len(cert["variables"]) == 2:
             png = p.with_suffix(".png")
-            draw_certificate(cert, png, title=f"{r.claim.id}: {cert['leaves']} boxes")
-            pics[r.claim.id] = base64.b64encode(png.read_bytes()).decode()
+            drawings.append((r.claim.id, (cert, png, f"{r.claim.id}: {cert['leaves']} boxes")))
+    if jobs > 1 and len(drawings) > 1:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as ex:
+            done = list(ex.map(_draw, [t for _, t in drawings]))
+    else:
+        done = [_draw(t) for _, t in drawings]
+    for (cid, _), png in zip(drawings, done, strict=True):
+        pics[cid] = base64.b64encode(png.read_bytes()).decode()
     return pics
 
 
@@ -174,6 +194,7 @@ def write_reports(
     stem: str = "verification",
     elapsed: float | None = None,
     figures: bool = True,
+    jobs: int = 1,
 ) -> list[Path]:
     """Write ``<stem>.json``, ``<stem>.md`` and ``<stem>.html`` into ``out_dir``, atomically
     as a set (a kill leaves the previous set whole)."""
@@ -181,7 +202,7 @@ def write_reports(
     out_dir.mkdir(parents=True, exist_ok=True)
     el = elapsed if elapsed is not None else sum(r.seconds for r in results)
     data = report_dict(results, title=title, seed=seed, elapsed=el)
-    pictures = save_certificates(results, out_dir, data, draw=figures)
+    pictures = save_certificates(results, out_dir, data, draw=figures, jobs=jobs)
     env = _env()
     md = env.get_template("report.md.j2").render(d=data)
     mathml = {r.claim.id: r.claim.mathml() for r in results}

@@ -61,7 +61,9 @@ def brute_force(g) -> float:
     return out
 
 
-def tiny(seed: int, k: int, back: bool = False, n: int = 6, pairs: int = 3) -> Instance:
+def tiny(
+    seed: int, k: int, back: bool = False, n: int = 6, pairs: int = 3, rule: str = "set"
+) -> Instance:
     rng = np.random.default_rng(seed)
     while True:
         gr = nx.gnp_random_graph(n, 0.5, seed=int(rng.integers(1 << 30)))
@@ -79,7 +81,84 @@ def tiny(seed: int, k: int, back: bool = False, n: int = 6, pairs: int = 3) -> I
         L,
         cost="euclidean",
         return_to_start=back,
+        return_rule=rule,
     )
+
+
+def own_rule_optimum(inst: Instance) -> float:
+    """The least executed cost when every robot must end at its own start, by Dijkstra
+    over (measured pairs, robot r's node for each r) on the roadmap's shortest-path
+    metric, moving to any k-tuple of distinct nodes — shares no code with G_k."""
+    import heapq
+
+    nodes = list(inst.nodes)
+    D = dict(nx.all_pairs_dijkstra_path_length(inst.graph(), weight="w"))
+    pairs = [frozenset(p) for p in {frozenset(p) for p in inst.radiomap}]
+    full = (1 << len(pairs)) - 1
+
+    def cov(pos: tuple) -> int:
+        return sum(1 << j for j, p in enumerate(pairs) if p <= set(pos))
+
+    tuples = list(itertools.permutations(nodes, inst.robots))
+    s0 = tuple(inst.start)
+    best = {(cov(s0), s0): 0.0}
+    heap = [(0.0, cov(s0), s0)]
+    out = np.inf
+    while heap:
+        c, m, pos = heapq.heappop(heap)
+        if c > best.get((m, pos), np.inf) or c >= out:
+            continue
+        if m == full:
+            out = min(out, c + sum(D[a][b] for a, b in zip(pos, s0, strict=True)))
+            continue
+        for nxt in tuples:
+            m2 = m | cov(nxt)
+            if m2 == m:
+                continue
+            c2 = c + sum(D[a][b] for a, b in zip(pos, nxt, strict=True))
+            if c2 < best.get((m2, nxt), np.inf):
+                best[(m2, nxt)] = c2
+                heapq.heappush(heap, (c2, m2, nxt))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("k", [2, 3])
+def test_own_start_return_is_optimised_and_executed_as_reported(seed: int, k: int) -> None:
+    """#22: with each robot back to its own start (the seed's rule, the default), the
+    reported optimum is the executed routes' total, equals an independent optimum, and
+    is never below the interchangeable-robot (set-return) optimum."""
+    from planners.check import check_plan
+
+    own = tiny(seed, k, back=True, rule="own")
+    g = build(own)
+    assert g.labelled
+    p = solve(g, "exact", time_limit=60)
+    assert p.status == "optimal"
+    assert p.cost == pytest.approx(own_rule_optimum(own), rel=1e-9)
+    rep = check_plan(p.to_json(g), own)
+    assert rep["ok"], rep["problems"]
+    assert sum(p.to_json(g)["per_robot_travel"]) == pytest.approx(p.cost, rel=1e-12)
+    for m in ("greedy", "beam"):
+        h = solve(g, m)
+        assert check_plan(h.to_json(g), own)["ok"] and h.cost >= p.cost - 1e-9
+    setp = solve(build(tiny(seed, k, back=True, rule="set")), "exact", time_limit=60)
+    assert setp.status == "optimal" and setp.cost <= p.cost + 1e-9
+    assert check_plan(setp.to_json(build(tiny(seed, k, back=True, rule="set"))),
+                      tiny(seed, k, back=True, rule="set"))["ok"]  # fmt: skip
+
+
+def test_plan_check_catches_a_wrong_plan() -> None:
+    from planners.check import check_plan
+
+    inst = tiny(1, 2, back=True, rule="own")
+    g = build(inst)
+    data = solve(g, "exact", time_limit=60).to_json(g)
+    data["cost"] = data["cost"] - 1.0
+    assert any("reports" in pr for pr in check_plan(data, inst)["problems"])
+    data = solve(g, "exact", time_limit=60).to_json(g)
+    data["robots"][0]["waypoints"][-1] = data["robots"][1]["waypoints"][0]
+    assert not check_plan(data, inst)["ok"]
 
 
 def test_gk_hand_worked_seed_example() -> None:

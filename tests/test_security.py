@@ -500,6 +500,7 @@ _LOADERS = [
     ("claims", lambda f, o: ["check", str(f), "-o", str(o), "--guard", "60"]),
     ("instance", lambda f, o: ["plan", "solve", str(f), "--method", "greedy"]),
     ("mission", lambda f, o: ["simulate", str(f), "-o", str(o)]),
+    ("graphml", lambda f, o: ["plan", "solve", str(f), "--method", "greedy"]),
 ]
 
 
@@ -512,8 +513,25 @@ rhs = "1"
 """
 
 
+_SMALL_GRAPHML = """<?xml version="1.0" encoding="UTF-8"?>
+<graphml xmlns="http://graphml.graphdrawing.org/xmlns">
+ <key id="x" for="node" attr.name="x" attr.type="double"/>
+ <key id="y" for="node" attr.name="y" attr.type="double"/>
+ <key id="k" for="edge" attr.name="kind" attr.type="string"/>
+ <key id="n" for="graph" attr.name="robots" attr.type="int"/>
+ <graph edgedefault="undirected"><data key="n">2</data>
+  <node id="a"><data key="x">0</data><data key="y">0</data></node>
+  <node id="b"><data key="x">1</data><data key="y">0</data></node>
+  <node id="c"><data key="x">2</data><data key="y">0</data></node>
+  <edge source="a" target="b"><data key="k">road</data></edge>
+  <edge source="b" target="c"><data key="k">road</data></edge>
+  <edge source="a" target="c"><data key="k">radio</data></edge>
+ </graph></graphml>"""
+
+
 def _seed_texts() -> dict[str, str]:
     return {
+        "graphml": _SMALL_GRAPHML,
         "scenario": resolve_scenario("fig4_8").read_text(),
         "claims": _SMALL_CLAIMS,
         "instance": json.dumps(_inst()),
@@ -547,7 +565,7 @@ def _mutated(draw):
 
 
 @settings(
-    max_examples=40,
+    max_examples=60,
     deadline=None,
     derandomize=True,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
@@ -556,7 +574,7 @@ def _mutated(draw):
 def test_mutated_inputs_give_a_one_line_error_and_write_nothing(tmp_path_factory, case) -> None:
     kind, data = case
     d = tmp_path_factory.mktemp("fuzz")
-    suffix = {"instance": ".json"}.get(kind, ".toml")
+    suffix = {"instance": ".json", "graphml": ".graphml"}.get(kind, ".toml")
     f = d / f"input{suffix}"
     f.write_bytes(data)
     out = d / "out"

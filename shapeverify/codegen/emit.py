@@ -216,7 +216,10 @@ def generate(
             doc="Sec. 2.1.2: (v, omega) = M(theta)^-1 u / alpha (shapeverify.vehicles)",
         )  # fmt: skip
         math = sorted(set(math) | used_math(uk, prec))
-    out = Path(out_dir)
+    # absolute: the toolchain runs the built harness from inside the folder
+    out = Path(out_dir).resolve()
+    if out.exists() and not out.is_dir():
+        raise ScenarioError(f"-o {out_dir}: is an existing file; name a folder")
     (out / "test").mkdir(parents=True, exist_ok=True)
     env = c_env()
     bits = ("uint32_t", 8) if precision == "float" else ("uint64_t", 16)

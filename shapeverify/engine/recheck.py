@@ -106,6 +106,25 @@ def _sanity_zero(claim: Claim, seed: int) -> tuple[bool, str]:
     return True, f"Arb enclosures at {checked} exact point(s) contain 0; {side}"
 
 
+def _second_check(exprs: list[sp.Expr]) -> tuple[bool, str]:
+    """The independent polynomial check (:mod:`.polycheck`) of every expression: PROVED
+    needs it to confirm; "not applicable" or "not a consequence of the recorded rules"
+    leaves the claim UNKNOWN, and says so."""
+    from .polycheck import independent_zero
+
+    notes = []
+    for k, e in enumerate(exprs):
+        ok, note = independent_zero(e)
+        if ok is not True:
+            where = f" (part {k + 1} of {len(exprs)})" if len(exprs) > 1 else ""
+            verdict = "not applicable" if ok is None else "DISAGREES"
+            return False, f"independent polynomial check {verdict}{where}: {note}"
+        notes.append(note)
+    return True, "independent polynomial check confirms: " + notes[0] + (
+        f" (and {len(exprs) - 1} more part(s))" if len(exprs) > 1 else ""
+    )
+
+
 def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool, str]:
     """Re-check a PROVED verdict's derivation; (ok, message)."""
     if d.strategy == "rewrite":
@@ -118,9 +137,14 @@ def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool
         if results[-1] != 0:
             return False, "replay does not end at 0"
         ok, msg = _sanity_zero(claim, seed)
-        return ok, (
-            f"replayed {len(ops)} operations (fingerprints match, ends at 0); " + msg
-        ) if ok else msg
+        if not ok:
+            return ok, msg
+        ok2, msg2 = _second_check([claim.expr])
+        if not ok2:
+            return False, msg2
+        return True, (
+            f"replayed {len(ops)} operations (fingerprints match, ends at 0); {msg}; {msg2}"
+        )
     if d.strategy == "rewrite-split":
         assert isinstance(claim, Identity)
         _, parts = split_parts(claim.expr)
@@ -132,7 +156,12 @@ def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool
             if res[-1] != 0 or digest(res[-1]) != step.fingerprint:
                 return False, f"replay of part {label} does not end at 0"
         ok, msg = _sanity_zero(claim, seed)
-        return ok, (f"replayed {len(parts)} parts, each ends at 0; " + msg) if ok else msg
+        if not ok:
+            return ok, msg
+        ok2, msg2 = _second_check([part for _, part in parts])
+        if not ok2:
+            return False, msg2
+        return True, f"replayed {len(parts)} parts, each ends at 0; {msg}; {msg2}"
     if d.strategy == "sign":
         assert isinstance(claim, Sign)
         d2 = sign_derivation(claim.expr, claim.rel, claim.functions)
