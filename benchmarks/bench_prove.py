@@ -130,6 +130,10 @@ def main() -> None:
         },
     }
     a.out.parent.mkdir(parents=True, exist_ok=True)
+    if not a.simplify and a.out.exists():  # keep the earlier rewrite-vs-simplify figures
+        prev = json.loads(a.out.read_text()).get("rewrite_vs_simplify")
+        if prev and prev.get("rows"):
+            out["rewrite_vs_simplify"] = {**prev, "note": "from an earlier run (--no-simplify)"}
     a.out.write_text(json.dumps(out, indent=1) + "\n")
     print(json.dumps({k: out[k] for k in ("ledger",)}, indent=1))
     print({k: v for k, v in out["rewrite_vs_simplify"].items() if k != "rows"})

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from shapeverify import boundaries as bd
 from shapeverify.engine import Claim, Domain, FunctionSpec, Identity
 from shapeverify.navigation import curl_z, grad, phi_hat, psi_hat
 
@@ -52,8 +53,8 @@ def claims() -> list[Claim]:
             erratum_of="4.5/phi-hat-one-on-dW",
         )
     )
-    x, y = sp.symbols("x y", real=True)
-    b0 = R0**2 - x**2 - y**2
+    x, y = bd.X, bd.Y
+    b0 = bd.beta0_of(R0, x, y)
     g = G(x, y)
     wdom = Domain(
         {x: (-30, 30), y: (-30, 30), R0: (45, 60)},

@@ -125,11 +125,11 @@ def claims() -> list[Claim]:
     # orthogonality, generic boundary S(x, y)
     x, y = bd.X, bd.Y
     g = S(x, y) - s0
-    b0 = R0**2 - x**2 - y**2
+    b0 = bd.beta0_of(R0, x, y)
     phi_g, psi_g = phi_of(g, b0), psi_of(g, b0)
     dom = Domain(
         {x: (-40, 40), y: (-40, 40), R0: (45, 60)},
-        constraints=(R0**2 - x**2 - y**2,),
+        constraints=(b0,),
         description="q in the interior of W",
     )
     out.append(
@@ -174,7 +174,7 @@ def claims() -> list[Claim]:
             provenance=f"{SEC}, Fig. 4.2",
             domain=Domain(
                 {x: (-45, 45), y: (-45, 45)},
-                constraints=(2500 - x**2 - y**2,),
+                constraints=(bd.beta0_of(50, x, y),),
                 description="q in the interior of W, R0 = 50",
             ),
         )

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import sympy as sp
 
+from shapeverify import boundaries as bd
+from shapeverify.controllers import beta_of
 from shapeverify.engine import Claim, Domain, Identity
 from shapeverify.navigation import curl_z
 
@@ -29,14 +31,15 @@ def claims() -> list[Claim]:
     dom = Domain(
         {xi: (-30, 30), yi: (-30, 30), xj: (-30, 30), yj: (-30, 30), rr: (0.5, 4), R0: (45, 60)},
         constraints=(
-            R0**2 - xi**2 - yi**2,
-            R0**2 - xj**2 - yj**2,
+            bd.beta0_of(R0, xi, yi),
+            bd.beta0_of(R0, xj, yj),
             (xi - xj) ** 2 + (yi - yj) ** 2 - rr**2,
         ),
         description="robots i, j inside W, not overlapping (d_ij > 0)",
     )
-    beta_lit = dij / sp.sqrt(dij**2 + R0**2 - xi**2 - yi**2)
-    beta_cor = dij / sp.sqrt(dij**2 + R0**2 - xj**2 - yj**2)
+    # β_j of Eq. (4.8) from the controllers' model: β0 at q_i as printed, at q_j corrected
+    beta_lit = beta_of(dij, bd.beta0_of(R0, xi, yi))
+    beta_cor = beta_of(dij, bd.beta0_of(R0, xj, yj))
     lit = Identity.perpendicular(
         "4.3.1/vorticity-perpendicular",
         qij,

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from shapeverify.controllers import DELTA, potential
 from shapeverify.engine import PSD, Claim, Domain, FunctionSpec, Identity, Sign
 
 from .common import robot
@@ -22,19 +23,19 @@ from .common import robot
 SEC = "Sec. 5.2.2, Eqs. (5.4)–(5.5)"
 
 k1, k2 = 4, 4  # Fig. 5.3
-Delta = sp.Symbol("Delta", positive=True)
+Delta = DELTA  # the controllers' Δ: g_ij below are the model's (controllers.potential)
 gfun = sp.Function("g")
 SPEC_g = FunctionSpec(gfun, 1, "arbitrary")
 
 
 def g54(r: sp.Expr) -> sp.Expr:
-    """Eq. (5.4): 1/r^k1 with k1 = 4."""
-    return 1 / r**k1
+    """Eq. (5.4): 1/r^k1 with k1 = 4 (the model's :func:`potential`)."""
+    return potential("5.4", k1, r)
 
 
 def g55(r: sp.Expr) -> sp.Expr:
-    """Eq. (5.5): 1/(Δ − r)^k2 with k2 = 4."""
-    return 1 / (Delta - r) ** k2
+    """Eq. (5.5): 1/(Δ − r)^k2 with k2 = 4 (the model's :func:`potential`)."""
+    return potential("5.5", k2, r)
 
 
 def claims() -> list[Claim]:

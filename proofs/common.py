@@ -78,7 +78,7 @@ def workspace_domain(
         x, y = robot(i)
         intervals[x] = (-radius, radius)
         intervals[y] = (-radius, radius)
-        cons.append(R0**2 - x**2 - y**2)
+        cons.append(bd.beta0_of(R0, x, y))
     intervals[R0] = (radius, 1.2 * radius)
     if extra:
         intervals.update(extra)

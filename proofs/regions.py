@@ -20,6 +20,7 @@ from functools import cache
 
 import sympy as sp
 
+from shapeverify import boundaries as bd
 from shapeverify.engine import Claim, Domain, Identity
 from shapeverify.engine.certified import RegionSign, bracket_min
 from shapeverify.engine.packing import Packing
@@ -31,8 +32,9 @@ STARS = {"5": ("fig4_8, fig4_14, fig5_3", 6), "6": ("fig4_9", 3), "4": ("fig4_10
 
 
 def curvature_parts(c0: int, a0: int = 20, b0: int = 1) -> tuple[sp.Symbol, sp.Expr, sp.Expr]:
+    """(θ, r² + 2r′² − r r″, r² + r′²) of the model's star r(θ) (:func:`bd.star_radius`)."""
     th = sp.Symbol("theta", real=True)
-    r = a0 + b0 * sp.cos(c0 * th)  # sin(c0 θ + π/2)
+    r = bd.star_radius(th, a0=a0, b0=b0, c0=c0)  # a0 + b0 sin(c0 θ + π/2) = a0 + b0 cos c0θ
     r1, r2 = sp.diff(r, th), sp.diff(r, th, 2)
     return th, r**2 + 2 * r1**2 - r * r2, r**2 + r1**2
 
@@ -47,9 +49,9 @@ def rho_min_bracket(c0: int) -> tuple[float, float]:
 
 def claims() -> list[Claim]:
     out: list[Claim] = []
-    x, y = sp.symbols("x y", real=True)
+    x, y = bd.X, bd.Y
     g = S(x, y) - s0
-    b0 = R0**2 - x**2 - y**2
+    b0 = bd.beta0_of(R0, x, y)
     G = 2 * b0 * grad(g) - g * grad(b0)
     phi = phi_of(g, b0)
     for k in (0, 1):
@@ -62,20 +64,18 @@ def claims() -> list[Claim]:
                 provenance="Eq. (4.2); the factorisation step for the critical points",
                 functions=(SPEC_S,),
                 literal=False,
-                domain=Domain(
-                    {x: (-30, 30), y: (-30, 30), R0: (45, 60)}, constraints=(R0**2 - x**2 - y**2,)
-                ),
+                domain=Domain({x: (-30, 30), y: (-30, 30), R0: (45, 60)}, constraints=(b0,)),
             )
         )
     rr = sp.Symbol("r", positive=True)
     t = sp.Symbol("t", real=True)
     for c0, (scen, _R) in STARS.items():
         c = int(c0)
-        gam = sp.sqrt(x**2 + y**2) - 20 - sp.expand_trig(sp.cos(c * sp.atan2(y, x)))
-        bb = 2500 - x**2 - y**2
+        gam = sp.expand_trig(bd.star(c0=c).gamma)  # the model's γ, cos(c θ) expanded
+        bb = bd.beta0_of(50, x, y)
         Gs = 2 * bb * grad(gam) - gam * grad(bb)
         qG = (Gs[0] * x + Gs[1] * y).subs({x: rr * sp.cos(t), y: rr * sp.sin(t)}, simultaneous=True)
-        polar = 2 * rr * (2500 - rr * (20 + sp.cos(c * t)))
+        polar = 2 * rr * (bd.beta0_of(50, 0, 0) - rr * bd.star_radius(t, c0=c))
         out.append(
             Identity.equal(
                 f"4.2.2/critical-points/star{c0}/polar-form",
@@ -180,7 +180,7 @@ ASSUMPTION_1: tuple[tuple[int, str, int, sp.Expr, str, bool], ...] = (
 def assumption_1(c0: int, scen: str, n: int, d: sp.Expr, sec: str, literal: bool) -> Packing:
     """Assumption 1 (N < N_max) for a star scenario as the packing of N + 1 circles."""
     t = sp.Symbol("t", real=True)
-    r = 20 + sp.cos(c0 * t)
+    r = bd.star_radius(t, c0=c0)
     ch5 = sec.startswith("Sec. 5")
     ident = f"{sec[5:]}/assumption-1/{scen.split('_i')[0]}"
     if ch5:
@@ -228,9 +228,13 @@ def assumption_3_margin(c0: int, R: int, frac: int, n: int = 1440) -> float:
     rule on n points)."""
     import numpy as np
 
+    ts = sp.Symbol("theta", real=True)
+    rs = bd.star_radius(ts, c0=c0)  # the model's curve and its derivatives, lambdified
     th = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    r = 20 + np.cos(c0 * th)
-    r1, r2 = -c0 * np.sin(c0 * th), -(c0**2) * np.cos(c0 * th)
+    r, r1, r2 = (
+        np.broadcast_to(np.asarray(sp.lambdify(ts, e, "numpy")(th), dtype=float), th.shape)
+        for e in (rs, sp.diff(rs, ts), sp.diff(rs, ts, 2))
+    )
     speed = np.sqrt(r**2 + r1**2)
     rho = speed**3 / np.abs(r**2 + 2 * r1**2 - r * r2)
     cum = np.concatenate([[0.0], np.cumsum(0.5 * (speed + np.roll(speed, -1)) * 2 * np.pi / n)])
@@ -256,9 +260,9 @@ def assumption_3(c0: int, scen: str, R: int, frac: int, sec: str) -> RegionSign:
     t0, D = sp.Symbol("theta0", real=True), sp.Symbol("D", real=True)
     th, num, den = curvature_parts(c0)
     num0, den0 = num.subs(th, t0), den.subs(th, t0)
-    ra, rb = 20 + sp.cos(c0 * t0), 20 + sp.cos(c0 * (t0 + D))
+    ra, rb = bd.star_radius(t0, c0=c0), bd.star_radius(t0 + D, c0=c0)
     chord2 = ra**2 + rb**2 - 2 * ra * rb * sp.cos(D)
-    S = sp.sqrt(441 + c0**2)
+    S = sp.sqrt((20 + 1) ** 2 + c0**2)  # ‖q′‖² = r² + r′² ≤ (a0 + b0)² + (b0 c0)²
     w = sp.pi - sp.Abs(sp.Abs(D) - sp.pi)
     A = chord2 - R**2
     B = sp.pi * den0 ** sp.Rational(3, 2) - frac * S * w * sp.Abs(num0)
@@ -336,7 +340,7 @@ def hessian_near_boundary() -> list[Claim]:
     hess = sp.hessian(gam, (X, Y))
     grad2 = gx**2 + gy**2
     quad = (sp.Matrix([[gx, gy]]) * hess * sp.Matrix([gx, gy]))[0, 0]
-    rho = 20 + sp.cos(5 * th) + sg
+    rho = bd.star_radius(th) + sg
     pt = {X: rho * sp.cos(th), Y: rho * sp.sin(th)}
     E = 2 * grad2**2 + 2 * sg * quad
     E = E.subs(sp.atan2(Y, X), th).subs(pt, simultaneous=True)
@@ -505,7 +509,7 @@ def phi_hat_minima() -> list[RegionSign]:
     """
     x, y, s, d2, gh = _hat_setting()
     r2 = x**2 + y**2
-    b0 = 2500 - r2
+    b0 = bd.beta0_of(50, x, y)
     gx, gy = sp.diff(gh, x), sp.diff(gh, y)
     kap = sp.Symbol("kappa", positive=True)
     G = [2 * kap * b0 * gx + 2 * gh * x, 2 * kap * b0 * gy + 2 * gh * y]

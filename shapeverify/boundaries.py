@@ -154,6 +154,26 @@ def superellipse(
     )
 
 
+def star_radius(
+    theta: sp.Expr,
+    a0: float | sp.Expr = 20,
+    b0: float | sp.Expr = 1,
+    c0: float | sp.Expr = 5,
+    d0: float | sp.Expr = sp.pi / 2,
+) -> sp.Expr:
+    """r(θ) = a0 + b0 sin(c0 θ + d0): the seed's star ∂S in polar form about its centre
+    (Figs. 4.1, 4.8–4.10; the zero set of :func:`star`'s γ).  The region proofs use this
+    (and its derivatives) instead of retyping the curve."""
+    a0e, b0e, c0e, d0e = (_exact(v) for v in (a0, b0, c0, d0))
+    return a0e + b0e * sp.sin(c0e * theta + d0e)
+
+
+def beta0_of(R0: float | sp.Expr, x: sp.Expr = X, y: sp.Expr = Y) -> sp.Expr:
+    """β0 = R0² − ‖q‖² of the workspace W (Sec. 4.2.2) at q = (x, y): the one place the
+    formula is written (:attr:`Workspace.beta0`, the proofs and the controllers use it)."""
+    return _exact(R0) ** 2 - x**2 - y**2
+
+
 def star(
     a0: float | sp.Expr = 20,
     b0: float | sp.Expr = 1,
@@ -256,7 +276,7 @@ class Workspace:
     @property
     def beta0(self) -> sp.Expr:
         """β0 = R0² − ‖q‖² (Sec. 4.2.2)."""
-        return self.R0**2 - X**2 - Y**2
+        return beta0_of(self.R0)
 
 
 def check_inside_workspace(boundary: Boundary, ws: Workspace, n: int = 720) -> float:

@@ -580,29 +580,33 @@ def draw_certificate(cert: dict[str, Any], path: Path, title: str = "") -> Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Rectangle
+    from matplotlib.collections import PolyCollection
+    from matplotlib.patches import Patch
 
     fig, ax = plt.subplots(figsize=(6, 6))
     colours = {"sign": "#8fd19e", "outside": "#dddddd", "undecided": "#e06666"}
-
-    def visit(node: dict[str, Any]) -> None:
+    polys: list[list[tuple[float, float]]] = []
+    faces: list[str] = []
+    stack = [cert["tree"]]
+    while stack:  # one PolyCollection instead of a patch per box (23k boxes: ~20× faster)
+        node = stack.pop()
         if "children" in node:
-            for c in node["children"]:
-                visit(c)
-            return
+            stack.extend(node["children"])
+            continue
         (x0, x1), (y0, y1) = ((float(Fraction(a)), float(Fraction(b))) for a, b in node["box"])
-        ax.add_patch(
-            Rectangle(
-                (x0, y0),
-                x1 - x0,
-                y1 - y0,
-                facecolor=colours[node["leaf"]],
-                edgecolor="k",
-                linewidth=0.15,
-            )
-        )
-
-    visit(cert["tree"])
+        polys.append([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+        faces.append(colours[node["leaf"]])
+    ax.add_collection(PolyCollection(polys, facecolors=faces, edgecolors="k", linewidths=0.15))
+    ax.legend(
+        handles=[Patch(facecolor=c, edgecolor="k", label=k) for k, c in colours.items()],
+        loc="upper right",
+        fontsize=7,
+        title="box settled by",
+        title_fontsize=7,
+    )
+    names = cert.get("variables", ["x", "y"])
+    ax.set_xlabel(str(names[0]))
+    ax.set_ylabel(str(names[1]) if len(names) > 1 else "")
     (x0, x1), (y0, y1) = ((float(Fraction(a)), float(Fraction(b))) for a, b in cert["tree"]["box"])
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)

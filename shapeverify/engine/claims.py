@@ -92,6 +92,9 @@ class Claim:
 
 
 def _latex(e: sp.Basic, limit: int = 900) -> str:
+    ops = sp.count_ops(e)
+    if ops > 400:  # cheaper than printing a huge expression only to drop it
+        return r"\text{(expression of " + str(ops) + " operations)}"
     s = sp.latex(e)
     return (
         s if len(s) <= limit else r"\text{(expression of " + str(sp.count_ops(e)) + " operations)}"

@@ -334,6 +334,27 @@ def _verify_task(args: tuple[Claim, float | None, int]) -> Result:
     return verify(claim, budget, seed)
 
 
+#: the claims of a parallel :func:`verify_all`, inherited by the forked workers: sympy
+#: expressions are slow to unpickle (seconds for the largest region claims), so workers
+#: get an index and return their result without the claim
+_SHARED: list[tuple[Claim, float | None, int]] = []
+
+
+def _verify_shared(i: int) -> Result:
+    r = _verify_task(_SHARED[i])
+    r.claim = None  # type: ignore[assignment]  # re-attached by the parent
+    return r
+
+
+def _weight(c: Claim) -> int:
+    """A cheap proxy for a claim's work (expression size; region claims weigh more)."""
+    try:
+        w = sum(sp.count_ops(e) for e in c.exprs())
+    except Exception:  # pragma: no cover - exotic claim types
+        w = 0
+    return w * (4 if isinstance(c, RegionSign) else 1)
+
+
 def default_jobs() -> int:
     """All the cores this process may use."""
     import os
@@ -386,12 +407,22 @@ def verify_all(
             import multiprocessing as mp
             from concurrent.futures import ProcessPoolExecutor, as_completed
 
-            with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as ex:
-                futs = {ex.submit(_verify_task, t): i for i, t in enumerate(tasks)}
-                for fut in as_completed(futs):
-                    results[futs[fut]] = fut.result()
-                    if bar is not None:
-                        bar.advance(task)
+            _SHARED[:] = tasks
+            try:
+                ctx = mp.get_context("fork")
+                with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as ex:
+                    # longest first (by the size of the claim), so the tail is short
+                    order = sorted(range(len(tasks)), key=lambda i: -_weight(tasks[i][0]))
+                    futs = {ex.submit(_verify_shared, i): i for i in order}
+                    for fut in as_completed(futs):
+                        i = futs[fut]
+                        r = fut.result()
+                        r.claim = tasks[i][0]
+                        results[i] = r
+                        if bar is not None:
+                            bar.advance(task)
+            finally:
+                _SHARED.clear()
     finally:
         if bar is not None:
             bar.update(task, description="verified")
