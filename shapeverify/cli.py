@@ -163,6 +163,9 @@ def simulate_cmd(
     backend: str = typer.Option(
         "auto", help="auto | casadi | c (generated C: Eqs. (4.3), (4.8)); auto picks c where it can"
     ),
+    threads: int = typer.Option(
+        None, help="c backend: threads (default: the free cores; one below 4000 robots)"
+    ),
 ) -> None:
     """Simulate a scenario (Eqs. (4.3), (4.8), (5.3)) or a link-maintenance mission
     (Algorithm 4, Sec. 3.2): JSON results and plots."""
@@ -183,7 +186,7 @@ def simulate_cmd(
             task = prog.add_task(f"simulate {sc.meta.name}", total=1.0)
             res = simulate(
                 sc, t_final=t_final, dt=dt, K=neighbours, record_every=10, backend=backend,
-                progress=lambda f: prog.update(task, completed=f),
+                progress=lambda f: prog.update(task, completed=f), threads=threads,
             )  # fmt: skip
     except ShapeverifyError as exc:
         _fail(exc)

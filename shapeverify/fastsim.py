@@ -36,7 +36,38 @@ from .safety import atomic_write_text, private_dir
 from .scenario import Scenario
 from .scenario import horizon as run_horizon
 
+# libgomp reads these when it starts: passive waiting (no spinning cores between parallel
+# regions — with other work on the machine active spin-waiting made runs 10-20× slower)
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+os.environ.setdefault("GOMP_SPINCOUNT", "0")
+
 _LIBS: dict[str, Any] = {}
+
+#: the least team size that runs the team integrator's loops in parallel (measured with
+#: benchmarks/bench_threads.py on 2 cores: two threads are 0.95× one at N = 10³ and 1.5× at
+#: N = 10⁴ idle; with passive waiting a parallel region costs tens of µs, so small teams
+#: lose up to 25× with two threads)
+PAR_MIN = 4000
+
+
+def threads_for(requested: int | None = None) -> int:
+    """Threads for the c backend: ``requested`` if given (≥ 1), else the cores this process
+    may use minus the load of *other* work (the 1-minute load average less the one core
+    this process keeps busy itself), at least 1.  Results do not depend on it."""
+    if requested is not None:
+        if requested < 1:
+            raise ShapeverifyError(f"--threads must be ≥ 1, got {requested}")
+        return requested
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cores = os.cpu_count() or 1
+    try:
+        busy = os.getloadavg()[0]
+    except OSError:  # pragma: no cover
+        busy = 0.0
+    others = max(0.0, busy - 1.0)
+    return max(1, min(cores, int(cores - others + 0.5)))
 SUPPORTED = ("4.3", "4.8", "5.3", "hybrid")
 
 
@@ -194,6 +225,8 @@ def build(sc: Scenario, K: int = 8) -> tuple[Any, Any, list[str]]:
         _fields_ = [(p, ctypes.c_double) for p in params]
 
     dp, ip = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
+    lib.sv_team_threads.restype = None
+    lib.sv_team_threads.argtypes = [ctypes.c_int, ctypes.c_int]
     lib.sv_team_run.restype = ctypes.c_int
     lib.sv_team_run.argtypes = [
         ctypes.c_int, dp, dp, dp, ctypes.POINTER(ctypes.c_ubyte), ctypes.POINTER(Params),
@@ -212,8 +245,9 @@ def _ptr(a: np.ndarray, t: Any) -> Any:
 class Team:
     """A loaded team integrator for one scenario and team size."""
 
-    def __init__(self, sc: Scenario, n: int, K: int = 8) -> None:
+    def __init__(self, sc: Scenario, n: int, K: int = 8, threads: int | None = None) -> None:
         self.lib, Params, names = build(sc, K)
+        self.threads = threads_for(threads) if n >= PAR_MIN else 1
         c = sc.controller
         from .codegen.emit import scenario_params
 
@@ -259,6 +293,7 @@ class Team:
         place) by ``steps`` steps."""
         fl = np.ascontiguousarray(failed, dtype=np.ubyte)
         o = self.out
+        self.lib.sv_team_threads(self.threads, PAR_MIN)
         Vb = V if V is not None else np.zeros_like(P)
         done = self.lib.sv_team_run(
             self.n, _ptr(P, ctypes.c_double), _ptr(Vb, ctypes.c_double),
@@ -296,6 +331,7 @@ def simulate_c(
     dt: float | None = None,
     record_every: int = 5,
     K: int = 8,
+    threads: int | None = None,
 ) -> Any:
     """Run an Eq. (4.3)/(4.8) scenario on the c backend; returns a :class:`SimResult`."""
     from .simulate import SimResult, assumption_warnings, check_start, min_gap
@@ -322,7 +358,7 @@ def simulate_c(
 
     def use(s2: Scenario) -> None:
         bb = s2.build_boundary()
-        cur["team"] = Team(s2, n, K)
+        cur["team"] = Team(s2, n, K, threads)
         cur["phi"] = sp.lambdify((xs, ys), ShapeModel(bb, ws).phi, "numpy")
         cur["gamma"] = sp.lambdify((xs, ys), bb.gamma, "numpy")
         cur["curve"] = np.vstack(bb.curves(1500))

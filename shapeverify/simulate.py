@@ -248,9 +248,12 @@ def simulate(
     K: int = 8,
     progress: Any = None,
     backend: str = "casadi",
+    threads: int | None = None,
 ) -> SimResult:
     """Run a scenario; see the module docstring.  ``backend="c"`` runs Eq. (4.3) on the
-    generated C controller and team integrator (:mod:`shapeverify.fastsim`)."""
+    generated C controller and team integrator (:mod:`shapeverify.fastsim`); ``threads``
+    caps its threads (default: the free cores, and one thread below
+    :data:`shapeverify.fastsim.PAR_MIN` robots).  Results do not depend on ``threads``."""
     import sympy as sp
 
     if backend not in ("casadi", "c", "auto"):
@@ -268,7 +271,9 @@ def simulate(
     ):
         from .fastsim import simulate_c
 
-        return simulate_c(sc, t_final=t_final, dt=dt, record_every=record_every, K=K)
+        return simulate_c(
+            sc, t_final=t_final, dt=dt, record_every=record_every, K=K, threads=threads
+        )
 
     law = sc.controller.law
     b, ws = sc.build_boundary(), sc.build_workspace()
