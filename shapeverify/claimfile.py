@@ -85,20 +85,63 @@ class _Strict(BaseModel):
 
 
 class Region(_Strict):
+    """Where a claim is stated: one bounding shape (``box``, ``disk``, ``annulus`` or a
+    convex ``polygon``; default: the workspace's bounding box), intersected with
+    ``inside = "S"`` (γ < 0), ``outside = "S"`` (γ > 0), ``within = "W"`` (β0 > 0) and
+    minus the disks of ``minus_disk``."""
+
     box: tuple[StrictFloat, StrictFloat, StrictFloat, StrictFloat] | None = None
     disk: tuple[StrictFloat, StrictFloat, StrictFloat] | None = None
+    annulus: tuple[StrictFloat, StrictFloat, StrictFloat, StrictFloat] | None = None
+    polygon: list[tuple[StrictFloat, StrictFloat]] | None = Field(None, max_length=64)
+    inside: Literal["S"] | None = None
+    outside: Literal["S"] | None = None
+    within: Literal["W"] | None = None
+    minus_disk: list[tuple[StrictFloat, StrictFloat, StrictFloat]] = Field(
+        default_factory=list, max_length=16
+    )
 
     @model_validator(mode="after")
     def _one(self) -> Region:
-        if self.box is not None and self.disk is not None:
-            raise ValueError("give one of region.box and region.disk, not both")
+        shapes = [k for k in ("box", "disk", "annulus", "polygon") if getattr(self, k) is not None]
+        if len(shapes) > 1:
+            raise ValueError(
+                f"give one bounding shape, not {' and '.join(shapes)} (intersect with "
+                "inside/outside/within/minus_disk instead)"
+            )
+        if self.inside and self.outside:
+            raise ValueError("region.inside and region.outside exclude each other")
         if self.box is not None:
             x0, x1, y0, y1 = self.box
             if not (x0 < x1 and y0 < y1):
                 raise ValueError(f"region.box = {list(self.box)} is empty; need x0 < x1, y0 < y1")
         if self.disk is not None and not self.disk[2] > 0:
             raise ValueError(f"region.disk radius must be > 0, got {self.disk[2]}")
+        if self.annulus is not None and not 0 <= self.annulus[2] < self.annulus[3]:
+            raise ValueError(
+                f"region.annulus = [cx, cy, r_in, r_out] needs 0 ≤ r_in < r_out, got "
+                f"{list(self.annulus)}"
+            )
+        if self.polygon is not None:
+            _check_convex(self.polygon)
+        for d in self.minus_disk:
+            if not d[2] > 0:
+                raise ValueError(f"region.minus_disk radius must be > 0, got {d[2]}")
         return self
+
+
+def _check_convex(poly: list[tuple[float, float]]) -> None:
+    if len(poly) < 3:
+        raise ValueError("region.polygon needs at least 3 vertices")
+    turns = []
+    for k in range(len(poly)):
+        (ax, ay), (bx, by), (cx, cy) = poly[k], poly[(k + 1) % len(poly)], poly[(k + 2) % len(poly)]
+        turns.append((bx - ax) * (cy - by) - (by - ay) * (cx - bx))
+    if not (all(t > 0 for t in turns) or all(t < 0 for t in turns)):
+        raise ValueError(
+            "region.polygon must be convex with its vertices in order (split a non-convex "
+            "region into convex claims)"
+        )
 
 
 class ClaimSpec(_Strict):
@@ -120,6 +163,8 @@ class ClaimSpec(_Strict):
     Delta: StrictFloat = 10.0
     c: StrictFloat | str = 1.0
     points: list[tuple[StrictFloat | str, StrictFloat | str]] | None = Field(None, max_length=1000)
+    #: work budget of the certified branch-and-bound (boxes); raise it for hard regions
+    max_boxes: StrictInt = Field(200_000, ge=1, le=5_000_000)
 
 
 class ClaimFile(_Strict):
@@ -146,31 +191,81 @@ def _names(model: ShapeModel | None) -> dict[str, sp.Expr]:
     return names
 
 
-def _region_domain(region: Region | None, ws_radius: float | None) -> Domain:
-    if region is None:
-        rad = ws_radius or 10.0
-        return Domain(
-            {bd.X: (-rad, rad), bd.Y: (-rad, rad)},
-            constraints=((rad**2 - bd.X**2 - bd.Y**2),) if ws_radius else (),
-            description=f"|x|, |y| ≤ {rad}",
+def _q(v: float) -> sp.Rational:
+    """A region bound exactly as written (the decimal the user typed)."""
+    return sp.Rational(repr(float(v)))
+
+
+def region_parts(
+    region: Region | None, model: ShapeModel | None, ws_radius: float | None
+) -> tuple[tuple[tuple[sp.Expr, sp.Expr], tuple[sp.Expr, sp.Expr]], list[sp.Expr], str]:
+    """(bounding box, constraints g > 0, description) of a claim's region."""
+    X, Y = bd.X, bd.Y
+    rad = _q(ws_radius) if ws_radius else sp.Integer(10)
+    cons: list[sp.Expr] = []
+    words: list[str] = []
+    reg = region or Region()
+    if reg.box is not None:
+        x0, x1, y0, y1 = (_q(v) for v in reg.box)
+        box = ((x0, x1), (y0, y1))
+        words.append(f"box {list(reg.box)}")
+    elif reg.disk is not None or reg.annulus is not None:
+        outer = (
+            reg.disk if reg.disk is not None else (reg.annulus[0], reg.annulus[1], reg.annulus[3])
+        )  # type: ignore[index]
+        cx, cy, r_out = (_q(v) for v in outer)
+        box = ((cx - r_out, cx + r_out), (cy - r_out, cy + r_out))
+        cons.append(r_out**2 - (X - cx) ** 2 - (Y - cy) ** 2)
+        if reg.annulus is not None:
+            r_in = _q(reg.annulus[2])
+            if r_in > 0:
+                cons.append((X - cx) ** 2 + (Y - cy) ** 2 - r_in**2)
+            words.append(f"annulus {list(reg.annulus)}")
+        else:
+            words.append(f"disk {list(reg.disk)}")  # type: ignore[arg-type]
+    elif reg.polygon is not None:
+        pts = [(_q(a), _q(b)) for a, b in reg.polygon]
+        box = ((min(p[0] for p in pts), max(p[0] for p in pts)),
+               (min(p[1] for p in pts), max(p[1] for p in pts)))  # fmt: skip
+        area2 = sum(
+            (b[0] - a[0]) * (b[1] + a[1]) for a, b in zip(pts, pts[1:] + pts[:1], strict=True)
         )
-    if region.box is not None:
-        x0, x1, y0, y1 = region.box
-        if not (x0 < x1 and y0 < y1):
-            raise ClaimError(
-                "region.box must be [xmin, xmax, ymin, ymax] with xmin < xmax and ymin < ymax"
-            )
-        return Domain({bd.X: (x0, x1), bd.Y: (y0, y1)}, description=f"box {region.box}")
-    if region.disk is not None:
-        cx, cy, rad = region.disk
-        if rad <= 0:
-            raise ClaimError("region.disk radius must be positive")
-        return Domain(
-            {bd.X: (cx - rad, cx + rad), bd.Y: (cy - rad, cy + rad)},
-            constraints=(rad**2 - (bd.X - cx) ** 2 - (bd.Y - cy) ** 2,),
-            description=f"disk centre ({cx}, {cy}) radius {rad}",
-        )
-    raise ClaimError("region needs 'box' or 'disk'")
+        sign = 1 if area2 < 0 else -1  # counter-clockwise: the interior is to the left
+        for a, b in zip(pts, pts[1:] + pts[:1], strict=True):
+            cons.append(sign * ((b[0] - a[0]) * (Y - a[1]) - (b[1] - a[1]) * (X - a[0])))
+        words.append(f"polygon of {len(pts)} vertices")
+    else:
+        box = ((-rad, rad), (-rad, rad))
+        if ws_radius:
+            cons.append(rad**2 - X**2 - Y**2)
+        words.append(f"|x|, |y| ≤ {rad}" + (" inside W" if ws_radius else ""))
+    if reg.inside or reg.outside or reg.within:
+        if model is None:
+            raise ClaimError("region.inside/outside/within need a [boundary] and [workspace]")
+        if reg.inside:
+            cons.append(-model.gamma)
+            words.append("inside S (γ < 0)")
+        if reg.outside:
+            cons.append(model.gamma)
+            words.append("outside S (γ > 0)")
+        if reg.within:
+            cons.append(model.beta0)
+            words.append("in W (β0 > 0)")
+    for cx, cy, r in reg.minus_disk:
+        cons.append((X - _q(cx)) ** 2 + (Y - _q(cy)) ** 2 - _q(r) ** 2)
+        words.append(f"minus the disk ({cx}, {cy}, {r})")
+    return box, cons, ", ".join(words)
+
+
+def _region_domain(
+    region: Region | None, ws_radius: float | None, model: ShapeModel | None = None
+) -> Domain:
+    (bx, by), cons, words = region_parts(region, model, ws_radius)
+    return Domain(
+        {bd.X: (float(bx[0]), float(bx[1])), bd.Y: (float(by[0]), float(by[1]))},
+        constraints=tuple(cons),
+        description=words,
+    )
 
 
 def _parse(text: str | None, names: dict[str, sp.Expr], field: str) -> sp.Expr:
@@ -188,7 +283,7 @@ def _build(
     names = _names(model)
     title = spec.title or spec.id
     prov = f"user claim file {source}"
-    dom = _region_domain(spec.region, ws_radius)
+    dom = _region_domain(spec.region, ws_radius, model)
     if spec.kind == "identity":
         if spec.expr is not None:
             e = _parse(spec.expr, names, "expr")
@@ -200,11 +295,24 @@ def _build(
         if rel not in (">=0", ">0", "<=0", "<0"):
             raise ClaimError(f"field 'relation': must be >=0, >0, <=0 or <0, got {rel!r}")
         e = _parse(spec.expr, names, "expr")
+        if e.free_symbols <= {bd.X, bd.Y} and e.free_symbols:
+            return [_region_sign(spec, e, rel, model, ws_radius, title, prov, dom)]
         return [Sign(id=spec.id, title=title, provenance=prov, expr=e, rel=rel, domain=dom)]
+    if spec.kind == "hessian_psd" and not spec.points and spec.region is None:
+        raise ClaimError(
+            "field 'points': give at least one [x, y] point, or a region for PSD on a region"
+        )
+    if spec.kind == "hessian_psd" and not spec.points:
+        # PSD on a region: the 2×2 Hessian's principal minors, min(H_xx, H_yy, det H) ≥ 0,
+        # through the same chain (exact sign, certified branch-and-bound, search)
+        e = _parse(spec.expr, names, "expr")
+        H = sp.hessian(e, (bd.X, bd.Y))
+        minors = sp.Min(H[0, 0], H[1, 1], H.det())
+        c = _region_sign(spec, minors, ">=0", model, ws_radius, title, prov, dom)
+        c.note = "PSD of the 2×2 Hessian ⟺ H_xx ≥ 0, H_yy ≥ 0 and det H ≥ 0 (principal minors)"
+        return [c]
     if spec.kind == "hessian_psd":
         e = _parse(spec.expr, names, "expr")
-        if not spec.points:
-            raise ClaimError("field 'points': give at least one [x, y] point")
         H = sp.hessian(e, (bd.X, bd.Y))
         out: list[Claim] = []
         for k, (px, py) in enumerate(spec.points):
@@ -223,6 +331,38 @@ def _build(
             )
         return out
     return [_derivative(spec, model, title, prov)]
+
+
+def _region_sign(
+    spec: ClaimSpec,
+    e: sp.Expr,
+    rel: str,
+    model: ShapeModel | None,
+    ws_radius: float | None,
+    title: str,
+    prov: str,
+    dom: Domain,
+) -> Claim:
+    """A sign claim in x, y on its region as a :class:`RegionSign`: the runner tries the
+    exact sign proof, then certified branch-and-bound (certificate re-checked), then the
+    counterexample search."""
+    from .engine.certified import RegionSign
+
+    box, cons, words = region_parts(spec.region, model, ws_radius)
+    return RegionSign(
+        id=spec.id,
+        title=title,
+        provenance=prov,
+        expr=e,
+        rel=rel,
+        variables=(bd.X, bd.Y),
+        box=box,
+        constraints=tuple(cons),
+        domain=dom,
+        max_boxes=spec.max_boxes,
+        exact_first=True,
+        assumptions=(f"region: {words}",),
+    )
 
 
 def _exact(v: float | str) -> sp.Expr:
@@ -329,6 +469,11 @@ def _derivative(spec: ClaimSpec, model: ShapeModel | None, title: str, prov: str
 
 def load_claims(path: str | Path) -> list[Claim]:
     """Read a claim file; every mistake is a :class:`ClaimError` naming file, claim, field."""
+    return load_claim_file(path)[0]
+
+
+def load_claim_file(path: str | Path) -> tuple[list[Claim], ShapeModel | None]:
+    """The claims of a claim file and its boundary model (``None`` without [boundary])."""
     p = Path(path)
     if not p.exists():
         raise ClaimError(f"{p}: no such claim file")
@@ -371,4 +516,4 @@ def load_claims(path: str | Path) -> list[Claim]:
             out.extend(_build(spec, model, ws_radius, str(p)))
         except ClaimError as exc:
             raise ClaimError(f"{p}: claim {k} (id {spec.id!r}): {exc}") from None
-    return out
+    return out, model

@@ -464,30 +464,59 @@ def check(
     seed: int = typer.Option(1, help="seed of the counterexample search"),
 ) -> None:
     """Verify the claims of a user's claim file (format: docs in shapeverify.claimfile)."""
-    from .claimfile import load_claims
+    from .claimfile import load_claim_file
     from .engine.runner import default_jobs, verify_all
     from .report import write_reports
 
     try:
-        claims = load_claims(file)
+        claims, model = load_claim_file(file)
     except ShapeverifyError as exc:
         _fail(exc)
+    g = budget if budget is not None else guard
     results = verify_all(
-        claims,
-        budget=budget if budget is not None else guard,
-        seed=seed,
-        progress=True,
-        jobs=jobs if jobs > 0 else default_jobs(),
+        claims, budget=g, seed=seed, progress=True, jobs=jobs if jobs > 0 else default_jobs()
     )
     for r in results:
-        typer.echo(f"{r.verdict.value:8s} {r.claim.id}: {r.summary}")
+        typer.echo(f"{r.verdict.value:8s} {r.claim.id}: {_evidence_line(r, g)}")
     if out_dir is not None:
+        fig = None
+        if model is not None:
+            what = f"{model.boundary.name} boundary of {file.name}"
+            fig = (model.boundary, model.workspace, f"{what}: φ of Eq. (4.2) and its fields")
         for p in write_reports(
-            results, out_dir, title=f"claims of {file}", seed=seed, stem="claims"
-        ):
+            results, out_dir, title=f"claims of {file.name}", seed=seed, stem="claims",
+            generated_by=f"shapeverify check {file.name}", figure=fig,
+        ):  # fmt: skip
             typer.echo(f"wrote {p}")
     if any(r.verdict.value == "REFUTED" for r in results):
         raise typer.Exit(code=1)
+
+
+def _evidence_line(r: Any, guard: float) -> str:
+    """One line a user can act on: the counterexample for REFUTED, the strategy and the
+    work for PROVED, what was tried and which budget ran out for UNKNOWN."""
+    if r.verdict.value == "REFUTED" and r.counterexample is not None:
+        cx = r.counterexample
+        where = ", ".join(f"{k} = {v}" for k, v in cx.point.items()) or "(no point)"
+        fn = (
+            f"; with {', '.join(f'{k}: {v}' for k, v in cx.functions.items())}"
+            if cx.functions
+            else ""
+        )
+        return f"counterexample at {where}{fn}: value {cx.value}"
+    if r.verdict.value == "PROVED" and r.derivation is not None:
+        d = r.derivation
+        work = next((a.detail for a in r.attempts if a.outcome == "proved" and a.detail), "")
+        return f"{d.strategy}: {d.conclusion}" + (f" ({work})" if work else "")
+    tried = "; ".join(f"{a.strategy}: {a.outcome}" for a in r.attempts) or "nothing applies"
+    hint = (
+        f" — the wall-clock guard ({guard:g} s) stopped a strategy: raise it with --guard"
+        if any(a.outcome == "timeout" for a in r.attempts)
+        else " — raise max_boxes in the claim for a finer subdivision"
+        if any(a.strategy == "certified-bnb" for a in r.attempts)
+        else ""
+    )
+    return f"not decided ({tried}){hint}"
 
 
 @app.command("codegen")

@@ -68,6 +68,8 @@ def threads_for(requested: int | None = None) -> int:
         busy = 0.0
     others = max(0.0, busy - 1.0)
     return max(1, min(cores, int(cores - others + 0.5)))
+
+
 SUPPORTED = ("4.3", "4.8", "5.3", "hybrid")
 
 

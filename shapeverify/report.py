@@ -63,10 +63,17 @@ def summary(results: list[Result]) -> dict[str, Any]:
     }
 
 
-def report_dict(results: list[Result], *, title: str, seed: int, elapsed: float) -> dict[str, Any]:
+def report_dict(
+    results: list[Result],
+    *,
+    title: str,
+    seed: int,
+    elapsed: float,
+    generated_by: str = "shapeverify prove",
+) -> dict[str, Any]:
     return {
         "title": title,
-        "generated_by": "shapeverify prove",
+        "generated_by": generated_by,
         "seed": seed,
         "versions": versions(),
         "machine": {"platform": platform.platform(), "processor": platform.machine()},
@@ -76,17 +83,20 @@ def report_dict(results: list[Result], *, title: str, seed: int, elapsed: float)
     }
 
 
-def _figure_png() -> str:
-    """The seed star's φ and the fields of Fig. 4.2, as a base64 PNG."""
+SEED_FIGURE_TITLE = "The seed's star: φ of Eq. (4.2) and the fields of Fig. 4.2"
+
+
+def _figure_png(boundary: Any = None, workspace: Any = None, title: str | None = None) -> str:
+    """φ and the fields of Fig. 4.2 for a boundary (default: the seed's star), base64 PNG."""
     import matplotlib.pyplot as plt
 
     from .boundaries import Workspace, star
     from .plotting import shape_figure
 
     fig = shape_figure(
-        star(),
-        Workspace.of(50),
-        title="The seed's star (Figs. 4.1–4.2), R0 = 50",
+        boundary if boundary is not None else star(),
+        workspace if workspace is not None else Workspace.of(50),
+        title=title or "The seed's star (Figs. 4.1–4.2), R0 = 50",
         n_grid=161,
         n_arrows=25,
     )
@@ -195,13 +205,15 @@ def write_reports(
     elapsed: float | None = None,
     figures: bool = True,
     jobs: int = 1,
+    generated_by: str = "shapeverify prove",
+    figure: tuple[Any, Any, str] | None = None,
 ) -> list[Path]:
     """Write ``<stem>.json``, ``<stem>.md`` and ``<stem>.html`` into ``out_dir``, atomically
     as a set (a kill leaves the previous set whole)."""
     check_name(stem, "report name")
     out_dir.mkdir(parents=True, exist_ok=True)
     el = elapsed if elapsed is not None else sum(r.seconds for r in results)
-    data = report_dict(results, title=title, seed=seed, elapsed=el)
+    data = report_dict(results, title=title, seed=seed, elapsed=el, generated_by=generated_by)
     pictures = save_certificates(results, out_dir, data, draw=figures, jobs=jobs)
     env = _env()
     md = env.get_template("report.md.j2").render(d=data)
@@ -209,7 +221,12 @@ def write_reports(
     page = env.get_template("report.html.j2").render(
         d=data,
         mathml=mathml,
-        figure=_figure_png() if figures else None,
+        figure=(_figure_png(*figure) if figure else _figure_png())
+        if figures and (figure or generated_by == "shapeverify prove")
+        else None,
+        figure_title=figure[2]
+        if figure
+        else "The seed's star: φ of Eq. (4.2) and the fields of Fig. 4.2",
         pictures=pictures,
         generated=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         esc=html.escape,

@@ -119,7 +119,7 @@ class CircleSpec(_BoundaryBase):
     radius: Number
 
     def build(self) -> bd.Boundary:
-        return bd.circle(self.center, _num(self.radius, "radius"))  # type: ignore[arg-type]
+        return bd.circle(self.center, parse_exact(self.radius, what="radius"))  # type: ignore[arg-type]
 
 
 class EllipseSpec(_BoundaryBase):
@@ -129,11 +129,12 @@ class EllipseSpec(_BoundaryBase):
     angle: Number = 0.0
 
     def build(self) -> bd.Boundary:
+        # exact parameters: angle = "pi/6" stays π/6 (sin(π/6) = 1/2 exactly)
         return bd.ellipse(
             self.center,
-            _num(self.a, "a"),
-            _num(self.b, "b"),  # type: ignore[arg-type]
-            _num(self.angle, "angle"),
+            parse_exact(self.a, what="a"),
+            parse_exact(self.b, what="b"),  # type: ignore[arg-type]
+            parse_exact(self.angle, what="angle"),
         )
 
 
@@ -146,9 +147,9 @@ class SuperellipseSpec(_BoundaryBase):
     def build(self) -> bd.Boundary:
         return bd.superellipse(
             self.center,
-            _num(self.a, "a"),
-            _num(self.b, "b"),  # type: ignore[arg-type]
-            _num(self.r, "r"),
+            parse_exact(self.a, what="a"),
+            parse_exact(self.b, what="b"),  # type: ignore[arg-type]
+            parse_exact(self.r, what="r"),
         )
 
 

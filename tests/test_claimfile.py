@@ -25,7 +25,7 @@ def test_example_claims() -> None:
     assert res["energy-5.3-no-interaction"] is Verdict.PROVED
     assert res["gamma-negative-near-centre"] is Verdict.REFUTED
     assert res["hessian-of-f-psd-off-boundary[1]"] is Verdict.REFUTED
-    assert res["phi-below-one-inside-W"] is not Verdict.REFUTED
+    assert res["phi-below-one-inside-W"] is Verdict.PROVED  # certified branch-and-bound
 
 
 BASE = 'format = 1\n[[claim]]\nid = "a"\nkind = "identity"\nexpr = "x - x"\n'

@@ -28,7 +28,45 @@ def _abs(a: flint.arb) -> flint.arb:
     if a <= 0:
         return -a
     hi = a.upper() if a.upper() > -a.lower() else -a.lower()
-    return flint.arb(0).union(hi)
+    # the hull [0, hi]; nonnegative_part() keeps its lower end exactly at 0 (the union's
+    # radius rounding would put it a hair below, and "≥ 0" could never be shown)
+    return flint.arb(0).union(hi).nonnegative_part()
+
+
+def abs_ball(a: flint.arb) -> flint.arb:
+    """|a| as a ball (see :func:`_abs`)."""
+    return _abs(a)
+
+
+def minmax(bs: list[flint.arb], big: bool) -> flint.arb:
+    """A ball containing max(bs) (``big``) or min(bs); NaN if any ball is not finite.
+
+    max(A, B) ∈ [max(lo), max(hi)]: any lower end is a valid lower bound of max(lo); for
+    max(hi) keep every upper end not certainly below another one and take their union —
+    mirrored for min.  When every ball is ≥ 0 (≤ 0) the result is clamped to it exactly
+    (the unions' radius rounding would otherwise reach a hair past 0)."""
+    if not all(b.is_finite() for b in bs):
+        return flint.arb("nan")
+    los, his = [b.lower() for b in bs], [b.upper() for b in bs]
+    if big:
+        lo = max(los, key=float)
+        keep = [h for h in his if not any(h2 > h for h2 in his)]
+        hi = keep[0]
+        for h in keep[1:]:
+            hi = hi.union(h)
+        res = lo.union(hi)
+    else:
+        hi = min(his, key=float)
+        keep = [x for x in los if not any(x2 < x for x2 in los)]
+        lo = keep[0]
+        for x in keep[1:]:
+            lo = lo.union(x)
+        res = lo.union(hi)
+    if all(b >= 0 for b in bs):
+        res = res.nonnegative_part()
+    elif all(b <= 0 for b in bs):
+        res = -((-res).nonnegative_part())
+    return res
 
 
 def ipow(b: flint.arb, n: int) -> flint.arb:
@@ -109,6 +147,8 @@ def _enc(e: sp.Expr) -> flint.arb:
         return flint.arb.atan2(_enc(e.args[0]), _enc(e.args[1]))
     if isinstance(e, sp.Abs):
         return _abs(_enc(e.args[0]))
+    if isinstance(e, sp.Max | sp.Min):
+        return minmax([_enc(a) for a in e.args], isinstance(e, sp.Max))
     if isinstance(e, sp.sign):
         a = _enc(e.args[0])
         if a > 0:

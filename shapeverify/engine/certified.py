@@ -32,6 +32,7 @@ import flint
 import sympy as sp
 
 from ..errors import ClaimError
+from .arb_eval import abs_ball, ipow, minmax
 from .claims import Sign
 
 Box = tuple[tuple[Fraction, Fraction], ...]
@@ -47,6 +48,20 @@ def _arb_q(q: Fraction) -> flint.arb:
 
 def _arb_interval(lo: Fraction, hi: Fraction) -> flint.arb:
     return _arb_q(lo).union(_arb_q(hi))
+
+
+def _periodic_atan2(arg: sp.Expr) -> tuple[int, sp.Expr, sp.Expr, sp.Expr] | None:
+    """(k, Y, X, c) when ``arg`` = k·atan2(Y, X) + c with an integer k ≠ 0 and c free of
+    atan2, else ``None``."""
+    atans = list(arg.atoms(sp.atan2))
+    if len(atans) != 1:
+        return None
+    a = atans[0]
+    k = arg.coeff(a)
+    c = sp.expand(arg - k * a)
+    if not (k.is_Integer and k != 0) or c.has(sp.atan2):
+        return None
+    return int(k), a.args[0], a.args[1], c
 
 
 def compile_arb(expr: sp.Expr, syms: Sequence[sp.Symbol]) -> Callable[[list[flint.arb]], flint.arb]:
@@ -120,10 +135,12 @@ def compile_arb(expr: sp.Expr, syms: Sequence[sp.Symbol]) -> Callable[[list[flin
             fb = build(e.base)
             x = e.exp
             if x.is_Integer:
+                # python-flint's arb ** int is NaN for a ball straddling 0: ipow encloses
+                # even powers through |b| and odd ones monotonically (arb_eval.ipow)
                 n = int(x)
                 if n >= 0:
-                    return lambda v: fb(v) ** n
-                return lambda v: flint.arb(1) / (fb(v) ** (-n))
+                    return lambda v: ipow(fb(v), n)
+                return lambda v: flint.arb(1) / ipow(fb(v), -n)
             if x == sp.Rational(1, 2):
                 return lambda v: fb(v).sqrt()
             if x == sp.Rational(-1, 2):
@@ -156,6 +173,21 @@ def compile_arb(expr: sp.Expr, syms: Sequence[sp.Symbol]) -> Callable[[list[flin
             sp.cosh: "cosh",
             sp.tanh: "tanh",
         }
+        if isinstance(e, sp.sin | sp.cos) and (per := _periodic_atan2(e.args[0])) is not None:
+            # sin/cos(k·atan2(Y, X) + c), k an integer: 2π-periodic in the angle, so where
+            # the box lies left of the origin the angle may be taken on the branch
+            # atan2(−Y, −X) + π ∈ (0, 2π), continuous across the negative x-axis (atan2's
+            # cut would otherwise make the enclosure [−π, π] at every depth)
+            k, fyy, fxx, fc = per[0], build(per[1]), build(per[2]), build(per[3])
+            pi = flint.arb.pi()
+            name = "sin" if isinstance(e, sp.sin) else "cos"
+
+            def periodic(v: list[flint.arb]) -> flint.arb:
+                yb, xb = fyy(v), fxx(v)
+                th = flint.arb.atan2(-yb, -xb) + pi if xb < 0 else flint.arb.atan2(yb, xb)
+                return getattr(k * th + fc(v), name)()
+
+            return periodic
         for cls, name in unary.items():
             if isinstance(e, cls):
                 fa = build(e.args[0])
@@ -172,13 +204,7 @@ def compile_arb(expr: sp.Expr, syms: Sequence[sp.Symbol]) -> Callable[[list[flin
             fa = build(e.args[0])
 
             def absval(v: list[flint.arb]) -> flint.arb:
-                a = fa(v)
-                if a >= 0:
-                    return a
-                if a <= 0:
-                    return -a
-                m = -a.lower() if -a.lower() > a.upper() else a.upper()
-                return flint.arb(0).union(m)  # |a| ∈ [0, max(−lo, hi)]
+                return abs_ball(fa(v))  # |a| ∈ [0, max(−lo, hi)], lower end exactly 0
 
             return absval
         if isinstance(e, (sp.Max, sp.Min)):
@@ -186,27 +212,7 @@ def compile_arb(expr: sp.Expr, syms: Sequence[sp.Symbol]) -> Callable[[list[flin
             big = isinstance(e, sp.Max)
 
             def extremum(v: list[flint.arb]) -> flint.arb:
-                bs = [f(v) for f in fs]
-                if not all(b.is_finite() for b in bs):
-                    return flint.arb("nan")
-                # max(A, B) ∈ [max(lo), max(hi)]: any lower end is a valid lower bound of
-                # max(lo); for max(hi) keep every upper end not certainly below another
-                # one (arb comparisons are certain) and take their union — and mirrored
-                # for min
-                los, his = [b.lower() for b in bs], [b.upper() for b in bs]
-                if big:
-                    lo = max(los, key=float)
-                    keep = [h for h in his if not any(h2 > h for h2 in his)]
-                    hi = keep[0]
-                    for h in keep[1:]:
-                        hi = hi.union(h)
-                    return lo.union(hi)
-                hi = min(his, key=float)
-                keep = [x for x in los if not any(x2 < x for x2 in los)]
-                lo = keep[0]
-                for x in keep[1:]:
-                    lo = lo.union(x)
-                return lo.union(hi)
+                return minmax([f(v) for f in fs], big)
 
             return extremum
         if isinstance(e, sp.sign):
@@ -277,8 +283,12 @@ class RegionSign(Sign):
     constraints: tuple[sp.Expr, ...] = ()
     max_boxes: int = 200_000
     min_width: float = 1e-6
-    #: seconds for the branch-and-bound when the ledger's per-claim budget is too small
+    #: unused (budgets count boxes); kept so older claim definitions still load
     budget: float | None = None
+    #: the full chain (user claims): exact sign proof first, then branch-and-bound, then
+    #: the counterexample search on the region; the ledger's region claims go straight to
+    #: the branch-and-bound (their certificates are the evidence the report shows)
+    exact_first: bool = False
     kind: ClassVar[str] = "region-sign"
 
     def check(self) -> None:

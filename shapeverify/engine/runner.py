@@ -227,7 +227,48 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
 def _verify_region(
     claim: RegionSign, budget: float, attempts: list[Attempt], done: Callable[..., Result]
 ) -> Result:
-    """Certified branch-and-bound for a region sign claim."""
+    """Certified branch-and-bound for a region sign claim (with ``claim.exact_first``: the
+    exact sign proof before it and the counterexample search after it)."""
+    if claim.exact_first:
+        out = run_with_budget(prove_sign, (claim,), budget)
+        if out.ok and isinstance(out.value, Derivation):
+            ok, msg = _safe(recheck_derivation, claim, out.value)
+            if ok:
+                attempts.append(Attempt("sign", "proved", out.seconds))
+                return done(Verdict.PROVED, out.value.conclusion, derivation=out.value, recheck=msg)
+            attempts.append(Attempt("sign", "derivation failed re-check", out.seconds, msg))
+        else:
+            attempts.append(
+                Attempt(
+                    "sign",
+                    "did not apply / no proof found" if out.ok else "timeout",
+                    out.seconds,
+                    "" if out.ok else _guard_note(out),
+                )
+            )
+    res = _verify_region_bnb(claim, budget, attempts, done)
+    if res.verdict is not Verdict.UNKNOWN or not claim.exact_first:
+        return res
+    out = run_with_budget(search_scalar, (claim, claim_seed(0, claim)), budget)
+    if out.ok and out.value[0] is not None:
+        cex, stats = out.value
+        ok, msg = _safe(recheck_counterexample, claim, cex)
+        if ok:
+            attempts.append(Attempt("search", "counterexample", out.seconds, describe(stats)))
+            return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
+        attempts.append(Attempt("search", "counterexample failed re-check", out.seconds, msg))
+    elif out.ok:
+        attempts.append(Attempt("search", "no counterexample", out.seconds, describe(out.value[1])))
+    tried = ", ".join(f"{a.strategy}: {a.outcome}" for a in attempts)
+    return done(
+        Verdict.UNKNOWN,
+        f"not decided ({tried}); raise the claim's max_boxes for a finer subdivision",
+    )
+
+
+def _verify_region_bnb(
+    claim: RegionSign, budget: float, attempts: list[Attempt], done: Callable[..., Result]
+) -> Result:
     out = run_with_budget(branch_and_bound, (claim,), budget)
     if not out.ok:
         attempts.append(
