@@ -334,8 +334,10 @@ def simulate_c(
     record_every: int = 5,
     K: int = 8,
     threads: int | None = None,
+    progress: Any = None,
 ) -> Any:
-    """Run an Eq. (4.3)/(4.8) scenario on the c backend; returns a :class:`SimResult`."""
+    """Run an Eq. (4.3)/(4.8) scenario on the c backend; returns a :class:`SimResult`.
+    ``progress(fraction)`` is called after every chunk of ``record_every`` steps."""
     from .simulate import SimResult, assumption_warnings, check_start, min_gap
 
     b, ws = sc.build_boundary(), sc.build_workspace()
@@ -460,6 +462,8 @@ def simulate_c(
         ts.append(t)
         traj.append(P.copy())
         record(t)
+        if progress is not None:
+            progress(min(1.0, t / T))
         if converged_at is None and met["max_dist_to_boundary"][-1] < tol:
             converged_at = t
     return SimResult(

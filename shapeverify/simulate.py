@@ -272,7 +272,13 @@ def simulate(
         from .fastsim import simulate_c
 
         return simulate_c(
-            sc, t_final=t_final, dt=dt, record_every=record_every, K=K, threads=threads
+            sc,
+            t_final=t_final,
+            dt=dt,
+            record_every=record_every,
+            K=K,
+            threads=threads,
+            progress=progress,
         )
 
     law = sc.controller.law

@@ -311,3 +311,20 @@ def test_cvodes_agrees_with_rk4_on_the_smooth_second_order_field() -> None:
     d3["simulation"]["integrator"] = "cvodes"
     with pytest.raises(ScenarioError, match="CVODES"):
         simulate(scenario_from_dict(d3))
+
+
+def test_c_backend_reports_progress_and_threads_do_not_change_results(monkeypatch) -> None:
+    """#21: the c backend's progress moves (chunked stepping), and the thread count is a
+    speed setting only: one and two threads give the same trajectory bit for bit."""
+    from shapeverify.scenario import load_scenario, resolve_scenario
+    from shapeverify.simulate import simulate
+
+    sc = load_scenario(resolve_scenario("fig4_8"))
+    seen: list[float] = []
+    a = simulate(sc, t_final=20, backend="c", progress=seen.append, threads=1)
+    assert len(seen) >= 4 and seen == sorted(seen) and seen[-1] == 1.0
+    from shapeverify import fastsim
+
+    monkeypatch.setattr(fastsim, "PAR_MIN", 1)  # two threads even for 20 robots
+    b = simulate(sc, t_final=20, backend="c", threads=2)
+    assert (a.traj == b.traj).all()
