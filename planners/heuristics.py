@@ -157,10 +157,16 @@ def _ortools(M: np.ndarray, time_limit: float, seed: int) -> list[int]:
     routing.SetArcCostEvaluatorOfAllVehicles(cb)
     params = pywrapcp.DefaultRoutingSearchParameters()
     params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    # guided local search never stops by itself; on small tours a greedy descent reaches its
+    # local optimum and returns at once instead of running to the time limit
     params.local_search_metaheuristic = (
-        routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
+        routing_enums_pb2.LocalSearchMetaheuristic.GREEDY_DESCENT
+        if n <= 12
+        else routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
     )
-    params.time_limit.FromMilliseconds(int(1000 * time_limit))
+    # guided local search: 1 s + 0.1 s per node, at most the time limit (its quality
+    # settles long before; running it to a 60 s limit on every tour bought nothing)
+    params.time_limit.FromMilliseconds(int(1000 * min(time_limit, 1.0 + 0.1 * n)))
     sol = routing.SolveWithParameters(params)
     if sol is None:
         raise PlannerError("OR-Tools found no tour")
@@ -176,8 +182,9 @@ def tsp_path(g: ExplorationGraph, method: str = "lkh", time_limit: float = 5.0) 
     t0 = time.perf_counter()
     if g.k != 2:
         raise PlannerError(
-            f"tsp_path is the k = 2 method (Algorithm 1); this instance has "
-            f"k = {g.k}: use two_phase"
+            f"the tsp-* methods are for k = 2 robots (Algorithm 1); this instance has "
+            f"k = {g.k}: use --method two-phase-lkh (or two-phase-ortools, "
+            "two-phase-christofides, two-phase-nn2opt), greedy, beam or exact"
         )
     s = g.cover[g.start]
     nodes = [g.start] + [

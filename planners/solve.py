@@ -33,19 +33,24 @@ from .exploration import ExplorationGraph, build
 from .instance import Instance
 from .plan import Plan
 
-HEURISTICS = (
-    "greedy",
-    "greedy-weighted",
-    "beam",
-    "tsp-lkh",
-    "tsp-ortools",
-    "tsp-christofides",
-    "two-phase-lkh",
-    "two-phase-ortools",
-    "two-phase-christofides",
-    "two-phase-nn2opt",
-)
-METHODS = ("exact", "dp", "milp", *HEURISTICS)
+#: the methods: name → what it is (``plan solve --method``, ``plan compare``)
+REGISTRY: dict[str, str] = {
+    "exact": "the exact portfolio: polished heuristics, then the A* (MILP beyond 62 pairs)",
+    "dp": "the A* over (covered pairs, configuration) alone",
+    "milp": "the covering-path MILP (--solver bc | highs | scip)",
+    "greedy": "the seed's greedy rule (Sec. 3.1.2)",
+    "greedy-weighted": "greedy by pairs covered per unit cost",
+    "beam": "beam search (width 200) over the A*'s states",
+    "tsp-lkh": "k = 2: open-path TSP over the pairs' configurations, LKH (elkai)",
+    "tsp-ortools": "k = 2: the same TSP with OR-Tools",
+    "tsp-christofides": "k = 2: the same TSP with Christofides (networkx)",
+    "two-phase-lkh": "k ≥ 3: greedy set cover, then an LKH tour",
+    "two-phase-ortools": "k ≥ 3: greedy set cover, then an OR-Tools tour",
+    "two-phase-christofides": "k ≥ 3: greedy set cover, then a Christofides tour",
+    "two-phase-nn2opt": "k ≥ 3: greedy set cover, then nearest neighbour + 2-opt",
+}
+METHODS = tuple(REGISTRY)
+HEURISTICS = tuple(m for m in METHODS if m not in ("exact", "dp", "milp"))
 
 
 def solve(
@@ -70,8 +75,8 @@ def solve(
     if method in ("greedy", "greedy-weighted"):
         return heuristics.greedy(g, weighted=method.endswith("weighted"))
     if method.startswith("tsp-"):
-        return heuristics.tsp_path(g, method[4:])
-    return heuristics.two_phase(g, method[len("two-phase-") :])
+        return heuristics.tsp_path(g, method[4:], time_limit=min(time_limit, 30.0))
+    return heuristics.two_phase(g, method[len("two-phase-") :], time_limit=min(time_limit, 30.0))
 
 
 def best_heuristic(g: ExplorationGraph, beam_width: int | None = None) -> Plan:

@@ -627,8 +627,9 @@ def plan_solve(
     ),
     method: str = typer.Option(
         "exact",
-        help="exact | dp | milp | greedy | greedy-weighted | beam | "
-        "tsp-lkh | tsp-ortools | tsp-christofides | two-phase-<tsp>",
+        help="one of: exact, dp, milp, greedy, greedy-weighted, beam, tsp-lkh, tsp-ortools, "
+        "tsp-christofides (k = 2), two-phase-lkh, two-phase-ortools, two-phase-christofides, "
+        "two-phase-nn2opt (k ≥ 3); see planners.solve.REGISTRY",
     ),
     time_limit: float = typer.Option(60.0, help="seconds"),
     solver: str = typer.Option(
@@ -638,20 +639,35 @@ def plan_solve(
     ),
     out: Path = typer.Option(None, "-o", "--out", help="write the plan as JSON here"),
     plot: Path = typer.Option(None, help="draw the plan on the roadmap (PNG)"),
+    as_json: bool = typer.Option(
+        False, "--json", help="print the plan (with its instance) as JSON on stdout"
+    ),
 ) -> None:
-    """Plan an exploration: configurations, per-robot waypoints, cost, bound and status."""
+    """Plan an exploration: configurations, per-robot waypoints, cost, bound and status.
+    A TSPLIB ``.tsp`` or GTSPLIB ``.gtsp`` file is solved exactly as a (generalised) TSP
+    by SCIP branch-and-cut."""
     import json as _json
 
     from planners.errors import PlannerError
     from planners.exploration import build
     from planners.solve import plot_plan, solve
 
+    if instance.lower().endswith((".tsp", ".gtsp")):
+        _solve_tsplib(instance, time_limit, as_json, out)
+        return
     try:
         inst = _load_instance(instance)
         g = build(inst)
         p = solve(g, method, time_limit=time_limit, solver=solver)
     except PlannerError as exc:
         _fail(exc)
+    if as_json:
+        data = p.to_json(g)
+        typer.echo(_json.dumps({"instance": inst.to_json(), "plan": data}, default=str))
+        if out is not None:
+            atomic_write_text(out, _json.dumps({"instance": inst.to_json(), "plan": data},
+                                               indent=1, default=str) + "\n")  # fmt: skip
+        return
     typer.echo(
         f"{inst.name}: G_{inst.robots} has {g.size()['configurations']} configurations, "
         f"{len(g.pairs)} pairs"
@@ -670,6 +686,39 @@ def plan_solve(
         typer.echo(f"wrote {out}")
     if plot is not None:
         typer.echo(f"wrote {plot_plan(g, p, plot)}")
+
+
+def _solve_tsplib(path: str, time_limit: float, as_json: bool, out: Path | None) -> None:
+    """``plan solve FILE.tsp|.gtsp``: the exact (generalised) TSP by branch-and-cut."""
+    import json as _json
+
+    from planners import tsplib
+    from planners.branch_cut import covering_tour_bc
+    from planners.errors import PlannerError
+
+    try:
+        try:
+            t = tsplib.read(path)
+        except (OSError, UnicodeDecodeError, ValueError, KeyError, IndexError) as exc:
+            raise PlannerError(f"{path}: not a readable TSPLIB/GTSPLIB file ({exc})") from None
+        C = t.matrix()
+        clusters = t.clusters or [[i] for i in range(C.shape[0])]
+        r = covering_tour_bc(C, clusters, partition=bool(t.clusters), time_limit=time_limit)
+    except PlannerError as exc:
+        _fail(exc)
+    data = {
+        "instance": {"file": str(path), "name": t.name, "dimension": int(C.shape[0]),
+                     "sets": len(t.clusters) if t.clusters else None},
+        "tour": {"status": r.status, "cost": r.cost, "lower_bound": r.lower_bound,
+                 "order_1_based": [int(i) + 1 for i in r.order]},
+    }  # fmt: skip
+    if out is not None:
+        atomic_write_text(out, _json.dumps(data, indent=1, default=str) + "\n")
+    if as_json:
+        typer.echo(_json.dumps(data, default=str))
+        return
+    status = "proven optimal" if r.status == "optimal" else f"{r.status}, bound {r.lower_bound}"
+    typer.echo(f"{t.name}: tour of {len(r.order)} nodes, cost {r.cost:.6g} ({status})")
 
 
 @plan_app.command("check")

@@ -498,3 +498,33 @@ def test_exact_beyond_62_pairs_uses_branch_and_cut() -> None:
         assert lkh.cost >= p.cost - 1e-6
     else:
         assert p.lower_bound is not None and p.lower_bound <= p.cost + 1e-9
+
+
+def test_cli_plan_json_tsplib_check_and_method_messages(tmp_path: Path) -> None:
+    """#22: --json on stdout, TSPLIB/GTSPLIB files given to plan solve, a plan written with
+    -o read back by plan check (and as an instance), error messages naming real methods."""
+    import json as _json
+
+    from typer.testing import CliRunner
+
+    from shapeverify.cli import app
+
+    r = CliRunner()
+    res = r.invoke(app, ["plan", "solve", str(DATA / "tsplib" / "burma14.tsp"), "--json"])
+    assert res.exit_code == 0, res.output
+    d = _json.loads(res.output)
+    assert d["tour"]["status"] == "optimal" and d["tour"]["cost"] == 3323
+    plan = tmp_path / "plan.json"
+    res = r.invoke(app, ["plan", "solve", "mout_L12", "--method", "greedy", "-o", str(plan)])
+    assert res.exit_code == 0, res.output
+    res = r.invoke(app, ["plan", "check", str(plan)])
+    assert res.exit_code == 0 and res.output.startswith("OK"), res.output
+    res = r.invoke(app, ["plan", "solve", str(plan), "--method", "greedy", "--json"])
+    assert res.exit_code == 0 and _json.loads(res.output)["plan"]["status"] == "heuristic"
+    bad = _json.loads(plan.read_text())
+    bad["plan"]["cost"] = bad["plan"]["cost"] / 2
+    plan.write_text(_json.dumps(bad))
+    res = r.invoke(app, ["plan", "check", str(plan)])
+    assert res.exit_code == 1 and "FAIL" in res.output
+    res = r.invoke(app, ["plan", "solve", "mout_L12", "--method", "tsp-lkh"])
+    assert res.exit_code == 2 and "two-phase-lkh" in res.output and "two_phase" not in res.output
