@@ -244,7 +244,8 @@ def covering_tour_bc(
     SCIP proved it, else ``time_limit`` (best tour kept, SCIP's dual bound reported).
     ``scip_params`` are passed to SCIP's ``setParam`` (e.g. ``{"limits/gap": 0.01}``).
     """
-    from .exact import TourResult, _tour_from_edges, patch_tour, tour_cost
+    from .tours import TourResult, patch_tour, tour_cost
+    from .tours import tour_from_edges as _tour_from_edges
 
     scip = _import_scip()
     t0 = time.perf_counter()

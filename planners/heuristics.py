@@ -22,9 +22,10 @@ import networkx as nx
 import numpy as np
 
 from .errors import PlannerError
-from .exact import _reduce, nearest_neighbour, two_opt
 from .exploration import ExplorationGraph
 from .plan import Plan, covers_all, plan_cost
+from .tours import nearest_neighbour, two_opt
+from .tours import reduce_configs as _reduce
 
 
 def greedy(g: ExplorationGraph, weighted: bool = False) -> Plan:

@@ -35,6 +35,7 @@ from .errors import ScenarioError, ShapeverifyError
 from .safety import atomic_write_text, private_dir
 from .scenario import Scenario
 from .scenario import horizon as run_horizon
+from .team import SimResult, assumption_warnings, check_start, graph_slots, min_gap
 
 # libgomp reads these when it starts: passive waiting (no spinning cores between parallel
 # regions — with other work on the machine active spin-waiting made runs 10-20× slower)
@@ -263,8 +264,6 @@ class Team:
         else:
             R = float(sc.robots.influence_range if sc.robots.influence_range is not None else 4 * r)
             self.range = R + 2 * r
-        from .simulate import graph_slots
-
         self.graph = (graph_slots(sc, n, self.ka) if self.ka else np.full((n, 1), -1)).astype(
             np.intc
         )
@@ -338,8 +337,6 @@ def simulate_c(
 ) -> Any:
     """Run an Eq. (4.3)/(4.8) scenario on the c backend; returns a :class:`SimResult`.
     ``progress(fraction)`` is called after every chunk of ``record_every`` steps."""
-    from .simulate import SimResult, assumption_warnings, check_start, min_gap
-
     b, ws = sc.build_boundary(), sc.build_workspace()
     schedule = sorted(((float(e.t), e.boundary) for e in sc.schedule), key=lambda e: e[0])
     P = np.ascontiguousarray(sc.initial_positions(), dtype=float)

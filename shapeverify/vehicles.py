@@ -35,6 +35,7 @@ import numpy as np
 import sympy as sp
 
 from .casadi_bridge import to_casadi
+from .expr_parser import parse_number
 
 if TYPE_CHECKING:
     from .scenario import Scenario
@@ -100,6 +101,11 @@ def unicycle_function() -> ca.Function:
 @cache
 def _mapped(n: int) -> ca.Function:
     return unicycle_function().map(n)
+
+
+def _num(v: object, what: str) -> float:
+    """A scenario number (already validated by :mod:`shapeverify.scenario`) as a float."""
+    return parse_number(v, what=what)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
@@ -209,8 +215,6 @@ class Carrier:
     saturated commands (counted once per integration step, at its first stage)."""
 
     def __init__(self, sc: Scenario, n: int) -> None:
-        from .scenario import _num
-
         v = sc.vehicle
         self.model = v.model
         self.n = n

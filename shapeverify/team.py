@@ -1,0 +1,172 @@
+"""What both simulation backends share (the CasADi team of :mod:`shapeverify.simulate`
+and the generated-C team of :mod:`shapeverify.fastsim`): the result type, the contact
+metric d_ij, the graph slots of Eq. (5.3), the start checks and the standing-assumption
+warnings.  Neither backend imports the other for these.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .boundaries import Boundary, Workspace
+from .errors import ScenarioError
+from .scenario import Scenario
+
+
+@dataclass
+class SimResult:
+    scenario: str
+    law: str
+    t: np.ndarray
+    traj: np.ndarray  # (steps, N, 2)
+    metrics: dict[str, list[float]]
+    events: list[dict[str, Any]] = field(default_factory=list)
+    converged_at: float | None = None
+    seconds: float = 0.0
+    steps: int = 0
+    settings: dict[str, Any] = field(default_factory=dict)
+    #: headings θ (steps, N) of unicycles and fixed-speed vehicles (None for point robots)
+    headings: np.ndarray | None = None
+
+    def path_lengths(self) -> np.ndarray:
+        """Each robot's path length over the recorded trajectory (the controlled point)."""
+        if len(self.traj) < 2:
+            return np.zeros(self.traj.shape[1])
+        return np.sum(np.linalg.norm(np.diff(self.traj, axis=0), axis=2), axis=0)
+
+    def to_json(self) -> dict[str, Any]:
+        extra: dict[str, Any] = {}
+        if self.headings is not None:
+            extra["final_headings"] = self.headings[-1].round(6).tolist()
+        return {
+            "scenario": self.scenario,
+            "law": self.law,
+            "steps": self.steps,
+            "wall_seconds": round(self.seconds, 3),
+            "robot_steps_per_second": round(
+                self.steps * self.traj.shape[1] / max(self.seconds, 1e-9)
+            ),
+            "converged_at": self.converged_at,
+            "events": self.events,
+            "settings": self.settings,
+            "final_positions": self.traj[-1].round(6).tolist(),
+            **extra,
+            "metrics": {k: [round(float(x), 8) for x in v] for k, v in self.metrics.items()},
+            "t": [round(float(x), 6) for x in self.t],
+        }
+
+
+def min_gap(P: np.ndarray, radii: np.ndarray) -> tuple[float, tuple[int, int] | None]:
+    """The least d_ij = ‖q_i − q_j‖ − (r_i + r_j) over the team, and that pair.
+
+    Uses each robot's 8 nearest neighbours (exact for equal radii, and for any radii
+    whenever the closest pair is among them, which the disks' sizes make the rule)."""
+    n = len(P)
+    if n < 2:
+        return math.inf, None
+    k = min(9, n)
+    dist, idx = cKDTree(P).query(P, k=k)
+    d = dist[:, 1:] - radii[:, None] - radii[idx[:, 1:]]
+    i, j = np.unravel_index(int(np.argmin(d)), d.shape)
+    return float(d[i, j]), (int(i), int(idx[i, j + 1]))
+
+
+def graph_slots(sc: Scenario, n: int, ka: int = 2) -> np.ndarray:
+    """The desired graph G^d of Eq. (5.5) as an (n, ka) table of neighbour indices (−1 for
+    none): the path 0–1–…–(n−1) (``graph = "path"``) or an explicit edge list."""
+    c = sc.controller
+    A = np.full((n, ka), -1)
+    if c.graph in ("path", "none"):
+        for i in range(n):
+            if i > 0:
+                A[i, 0] = i - 1
+            if i < n - 1:
+                A[i, 1] = i + 1
+    elif isinstance(c.graph, list):
+        deg = np.zeros(n, dtype=int)
+        for a, b2 in c.graph:
+            for u, w in ((a, b2), (b2, a)):
+                if deg[u] >= ka:
+                    raise ScenarioError(
+                        f"explicit graphs with degree > {ka} are not supported (robot {u})"
+                    )
+                A[u, deg[u]] = w
+                deg[u] += 1
+    return A
+
+
+def check_start(sc: Scenario, b: Boundary, ws: Workspace, P: np.ndarray) -> None:
+    """Refuse starts the seed's analysis excludes: overlapped robots, robots outside W."""
+    r = float(sc.robots.radius)
+    R0 = float(ws.R0)
+    bad = np.nonzero(~np.all(np.isfinite(P), axis=1))[0]
+    if len(bad):
+        raise ScenarioError(
+            f"{sc.meta.name}: robot {int(bad[0])} starts at a non-finite position "
+            f"{P[int(bad[0])].tolist()}; give finite coordinates"
+        )
+    out = np.nonzero(np.hypot(P[:, 0], P[:, 1]) > R0)[0]
+    if len(out):
+        i = int(out[0])
+        raise ScenarioError(
+            f"{sc.meta.name}: robot {i} starts at {P[i].round(3).tolist()}, "
+            f"outside the workspace ‖q‖ ≤ R0 = {R0} by "
+            f"{np.hypot(*P[i]) - R0:.3g}"
+        )
+    gap, pair = min_gap(P, np.full(len(P), r))
+    if gap <= 0:
+        raise ScenarioError(
+            f"{sc.meta.name}: robots {pair} start overlapped (d_ij = {gap:.3g} "
+            "≤ 0); the seed's analysis assumes disjoint disks"
+        )
+
+
+def assumption_warnings(sc: Scenario) -> list[str]:
+    """The seed's standing assumptions of Sec. 4.2.1 that a first-order scenario breaks,
+    each with its margin (numeric estimates on 4000 samples of ∂S, not proofs; the ledger
+    brackets ρ_min rigorously for the shipped stars):
+
+    * Assumption 1: N robots of radius r fit on ∂S, N < N_max = ⌊L(∂S)/(2r)⌋;
+    * Assumption 2: the influence range is below the smallest radius of curvature,
+      R < |ρ_min| with κ = |γ_x²γ_yy − 2γ_xγ_yγ_xy + γ_y²γ_xx| / ‖∇γ‖³ on ∂S.
+    """
+    import sympy as sp
+
+    if sc.controller.law == "5.3":
+        return []
+    from .boundaries import X, Y
+
+    b = sc.build_boundary()
+    out = []
+    r = float(sc.robots.radius)
+    curves = b.curves(4000)
+    L = sum(float(np.sum(np.hypot(*np.diff(np.vstack([c, c[:1]]), axis=0).T))) for c in curves)
+    n_max = int(L // (2 * r))
+    if sc.robots.count >= n_max:
+        out.append(
+            f"Assumption 1 (N < N_max): N = {sc.robots.count} robots of radius {r:g} do not fit "
+            f"on ∂S (length {L:.4g}, N_max = {n_max}) — by {sc.robots.count - n_max + 1}"
+        )
+    R = sc.robots.influence_range
+    if R is not None:
+        g = b.gamma
+        gx, gy = sp.diff(g, X), sp.diff(g, Y)
+        num = sp.Abs(
+            gx**2 * sp.diff(g, Y, 2) - 2 * gx * gy * sp.diff(gx, Y) + gy**2 * sp.diff(g, X, 2)
+        )
+        kap = sp.lambdify((X, Y), num / (gx**2 + gy**2) ** sp.Rational(3, 2), "numpy")
+        pts = np.vstack(curves)
+        with np.errstate(all="ignore"):
+            k = np.asarray(kap(pts[:, 0], pts[:, 1]), dtype=float)
+        kmax = float(np.nanmax(k)) if np.isfinite(k).any() else 0.0
+        if kmax > 0 and 1 / kmax <= float(R):
+            out.append(
+                f"Assumption 2 (|ρ_min| > R): the smallest radius of curvature of ∂S is about "
+                f"{1 / kmax:.3g} ≤ R = {float(R):g} — by {float(R) - 1 / kmax:.3g}"
+            )
+    return out
