@@ -7,6 +7,7 @@ from shapeverify.engine import Claim
 from . import (
     ch2_radio,
     ch2_vehicles,
+    ch4_dynamic,
     ch4_extension,
     ch4_navigation,
     ch4_obstacle,
@@ -23,6 +24,7 @@ MODULES = (
     ch4_navigation,
     ch4_switching,
     ch4_obstacle,
+    ch4_dynamic,
     ch4_stability,
     ch4_extension,
     ch5_potentials,

@@ -263,7 +263,11 @@ def recheck_counterexample(claim: Claim, cex: Counterexample) -> tuple[bool, str
             f"recomputed limit {L}; differs from the claimed {claim.value}"
         )
     from .certified import RegionSign, compile_arb
+    from .dynamic import Trajectory, revalidate
     from .packing import Packing, recheck_length
+
+    if isinstance(claim, Trajectory):
+        return revalidate(claim, cex.extra)
 
     if isinstance(claim, Packing):
         return recheck_length(claim, cex.value)

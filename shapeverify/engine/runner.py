@@ -32,6 +32,7 @@ from .arb_eval import ball_str
 from .budget import run_with_budget
 from .certified import RegionSign, branch_and_bound, refute_from_undecided
 from .claims import PSD, Claim, Identity, Limit, Sign, ZeroSet
+from .dynamic import Trajectory, validate
 from .packing import Packing
 from .recheck import recheck_counterexample, recheck_derivation
 from .search import describe, search_psd, search_scalar
@@ -98,6 +99,8 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
             claim, verdict, summary, attempts=attempts, seconds=time.perf_counter() - t0, **kw
         )
 
+    if isinstance(claim, Trajectory):
+        return _verify_trajectory(claim, budget, attempts, done)
     if isinstance(claim, RegionSign):
         return _verify_region(claim, budget, attempts, done)
     if isinstance(claim, Packing):
@@ -320,6 +323,48 @@ def _verify_region_bnb(
             return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
     attempts.append(Attempt("certified-bnb", "undecided boxes remain", out.seconds, detail))
     return done(Verdict.UNKNOWN, f"not decided: {detail}")
+
+
+def _verify_trajectory(
+    claim: Trajectory, budget: float, attempts: list[Attempt], done: Callable[..., Result]
+) -> Result:
+    """Validated simulation (:mod:`.dynamic`): REFUTED only by an independently
+    re-integrated violation beyond the integration-error estimate; never PROVED."""
+    out = run_with_budget(validate, (claim,), budget)
+    if not out.ok:
+        attempts.append(Attempt("validated-simulation", "error", out.seconds, _guard_note(out)))
+        return done(Verdict.UNKNOWN, f"re-integration did not finish ({out.error[:80]})")
+    ev = out.value
+    detail = (
+        f"worst gap {ev['worst_gap']:.6g} at t = {ev['t_worst']:.4g} (robots "
+        f"{ev['pair_worst']}), integration-error estimate {ev['error_estimate']:.2g}"
+    )
+    attempts.append(Attempt("validated-simulation", "computed", out.seconds, detail))
+    if ev["refuted"]:
+        t_hit = ev["t_first_contact"] if ev["t_first_contact"] is not None else ev["t_worst"]
+        cex = Counterexample(
+            point={"t": f"{t_hit:.6g}"},
+            functions={},
+            value=f"{ev['worst_gap']:.6g}",
+            precision_digits=0,
+            explanation=(
+                f"validated simulation: robots {ev['pair_worst']} overlap, d_ij = "
+                f"{ev['worst_gap']:.4g} at t = {ev['t_worst']:.4g} (first d_ij ≤ 0 at t ≈ "
+                f"{t_hit:.4g}); the violation is "
+                f"{abs(ev['worst_gap']) / max(ev['error_estimate'], 1e-300):.3g}× the "
+                "integration-error estimate of two independent DOP853 re-integrations"
+            ),
+            extra={"evidence": "validated simulation", "replay": claim.scenario, **ev},
+        )
+        ok, msg = _safe(recheck_counterexample, claim, cex)
+        if ok:
+            return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
+        attempts.append(Attempt("validated-simulation", "re-check failed", 0.0, msg))
+    return done(
+        Verdict.UNKNOWN,
+        f"no validated violation on [0, {claim.t_final:g}] ({detail}); a finite run cannot "
+        "prove the property",
+    )
 
 
 def _verify_packing(

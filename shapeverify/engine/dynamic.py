@@ -1,0 +1,172 @@
+"""Finite-time statements about closed-loop trajectories, decided by *validated
+simulation* (issue #20).
+
+A :class:`Trajectory` claim says that along the closed loop of a scenario some finite-time
+property holds (today: no contact, d_ij > 0 for every pair, Prop. 4.3.1).  A trajectory
+counterexample counts as REFUTED only when
+
+1. the team is re-integrated by a method independent of the simulator that found it —
+   scipy's adaptive DOP853 (8th order, error-controlled) instead of the fixed-step RK4
+   with step halving, every pair's distance computed directly and the neighbour sets
+   recomputed at every evaluation instead of held per step — at two tight tolerances;
+2. the violation at the tighter one exceeds the integration-error estimate (the largest
+   difference of the gap between the two tolerances over the horizon) by
+   :data:`FACTOR`, and exceeds :data:`MIN_VIOLATION` in absolute terms.
+
+The vector field is the model's (the CasADi law translated from the sympy model); what is
+independent is the integration.  The scenario (an explicit instance) is the replay file:
+:func:`revalidate` re-integrates it from the recorded text.  No finite run can *prove* a
+trajectory property, so such a claim is never PROVED; without a validated violation it is
+UNKNOWN with the margin found.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+import sympy as sp
+
+from .claims import Claim
+
+#: tolerances of the two independent re-integrations (relative; absolute = rel · 1e-2)
+TOLERANCES = (1e-9, 1e-11)
+#: the violation must exceed the integration-error estimate by this factor
+FACTOR = 1000.0
+#: and be at least this deep (length units)
+MIN_VIOLATION = 1e-6
+#: samples of the dense output over the horizon
+SAMPLES = 4001
+
+
+@dataclass
+class Trajectory(Claim):
+    """``property`` holds on [0, t_final] along the closed loop of ``scenario`` (a
+    scenario dict with explicit positions, validated by :mod:`shapeverify.scenario`)."""
+
+    scenario: dict[str, Any] = field(default_factory=dict)
+    property: str = "no_contact"
+    t_final: float = 0.0
+    kind: ClassVar[str] = "trajectory"
+
+    def exprs(self) -> list[sp.Expr]:
+        return []
+
+    def latex(self) -> str:
+        return r"d_{ij}(t) > 0 \ \forall t \in [0, " + f"{self.t_final:g}" + r"],\ \forall i \ne j"
+
+    def digest(self) -> str:
+        """The replay file's fingerprint (scenario, property, horizon)."""
+        blob = json.dumps([self.scenario, self.property, self.t_final], sort_keys=True)
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _all_pairs_gap(P: np.ndarray, r: np.ndarray) -> tuple[float, tuple[int, int]]:
+    d = np.linalg.norm(P[:, None, :] - P[None, :, :], axis=2) - (r[:, None] + r[None, :])
+    np.fill_diagonal(d, np.inf)
+    i, j = np.unravel_index(int(np.argmin(d)), d.shape)
+    return float(d[i, j]), (int(min(i, j)), int(max(i, j)))
+
+
+def integrate(claim: Trajectory, rtol: float) -> tuple[np.ndarray, np.ndarray, list]:
+    """The team's gap min_{i≠j} d_ij(t) on :data:`SAMPLES` times of [0, t_final], by DOP853
+    at ``rtol``; returns (times, gaps, pairs)."""
+    from scipy.integrate import solve_ivp
+
+    from ..scenario import scenario_from_dict
+    from ..simulate import _neighbours, _Team43, _Team48
+
+    sc = scenario_from_dict(claim.scenario, f"<claim {claim.id}>")
+    if sc.controller.law not in ("4.3", "4.8"):
+        raise ValueError("validated simulation covers the first-order laws 4.3 and 4.8")
+    b, ws = sc.build_boundary(), sc.build_workspace()
+    team = (_Team48 if sc.controller.law == "4.8" else _Team43)(sc, b, ws, 8)
+    P0 = sc.initial_positions().astype(float)
+    n = len(P0)
+    failed = np.zeros(n, dtype=bool)
+    for f in sc.failed:
+        if f.position is not None:
+            P0[f.index] = [float(f.position[0]), float(f.position[1])]
+        if float(f.at_time) <= 0:
+            failed[f.index] = True
+    radii = np.full(n, float(sc.robots.radius))
+    reach = team.R + 2 * float(sc.robots.radius)
+
+    def rhs(_t: float, z: np.ndarray) -> np.ndarray:
+        P = z.reshape(n, 2)
+        idx, mask = _neighbours(P, reach, team.K)  # recomputed at every evaluation
+        u = (
+            team.rates(P, idx, mask, failed)
+            if isinstance(team, _Team48)
+            else team.rates(P, idx, mask)
+        )
+        u = np.array(u, dtype=float)
+        u[failed] = 0.0
+        return u.ravel()
+
+    sol = solve_ivp(
+        rhs,
+        (0.0, claim.t_final),
+        P0.ravel(),
+        method="DOP853",
+        rtol=rtol,
+        atol=rtol * 1e-2,
+        dense_output=True,
+    )
+    if sol.status != 0:
+        raise ValueError(f"the re-integration failed: {sol.message}")
+    ts = np.linspace(0.0, claim.t_final, SAMPLES)
+    gaps, pairs = [], []
+    for t in ts:
+        g, pr = _all_pairs_gap(sol.sol(t).reshape(n, 2), radii)
+        gaps.append(g)
+        pairs.append(pr)
+    return ts, np.array(gaps), pairs
+
+
+def validate(claim: Trajectory) -> dict[str, Any]:
+    """Both re-integrations and the verdict they support (see the module docstring)."""
+    runs = [integrate(claim, tol) for tol in TOLERANCES]
+    ts, g_tight, pairs = runs[1]
+    err = float(np.max(np.abs(runs[0][1] - g_tight)))
+    k = int(np.argmin(g_tight))
+    worst = float(g_tight[k])
+    first = int(np.argmax(g_tight <= 0)) if (g_tight <= 0).any() else None
+    refuted = worst < -max(MIN_VIOLATION, FACTOR * err)
+    return {
+        "refuted": bool(refuted),
+        "worst_gap": worst,
+        "t_worst": float(ts[k]),
+        "pair_worst": list(pairs[k]),
+        "t_first_contact": None if first is None else float(ts[first]),
+        "error_estimate": err,
+        "tolerances": list(TOLERANCES),
+        "factor": FACTOR,
+        "method": "scipy DOP853 (adaptive, error-controlled), neighbours recomputed at every "
+        "evaluation, all-pairs d_ij",
+        "replay_digest": claim.digest(),
+    }
+
+
+def revalidate(claim: Trajectory, recorded: dict[str, Any]) -> tuple[bool, str]:
+    """Re-check a REFUTED trajectory claim from its recorded evidence: the replay file must
+    be the claim's (digest) and a fresh re-integration must show the violation again."""
+    if recorded.get("replay_digest") != claim.digest():
+        return False, "the replay file does not match the claim (tampered or stale)"
+    ev = validate(claim)
+    if not ev["refuted"]:
+        return (
+            False,
+            f"re-integration shows no validated violation (worst gap {ev['worst_gap']:.3g})",
+        )
+    if abs(ev["worst_gap"] - float(recorded["worst_gap"])) > 1e-6 + 10 * ev["error_estimate"]:
+        return False, "re-integration gives a different violation than the recorded one"
+    ratio = abs(ev["worst_gap"]) / max(ev["error_estimate"], 1e-300)
+    return True, (
+        f"re-integrated (DOP853 at rtol {TOLERANCES[0]:g} and {TOLERANCES[1]:g}): worst gap "
+        f"{ev['worst_gap']:.6g} at t = {ev['t_worst']:.4g}, error estimate "
+        f"{ev['error_estimate']:.2g} (the violation is {ratio:.3g}× it)"
+    )
