@@ -132,6 +132,8 @@ def scenario_check(file: Path = typer.Argument(..., help="scenario TOML file")) 
     )
     for a in sc.meta.assumed:
         typer.echo(f"  assumed: {a}")
+    for k in sc.meta.known:
+        typer.echo(f"  known: {k}")
 
 
 @scenario_app.command("list")
@@ -165,6 +167,9 @@ def simulate_cmd(
     ),
     threads: int = typer.Option(
         None, help="c backend: threads (default: the free cores; one below 4000 robots)"
+    ),
+    strict: bool = typer.Option(
+        False, "--strict", help="exit 1 on a safety event (contact, non-finite state)"
     ),
 ) -> None:
     """Simulate a scenario (Eqs. (4.3), (4.8), (5.3)) or a link-maintenance mission
@@ -211,7 +216,11 @@ def simulate_cmd(
     )
     for e in res.events:
         typer.echo(f"  {'SAFETY' if e['kind'] != 'switch' else 'switch'}: {e['message']}")
+    for k in sc.meta.known:
+        typer.echo(f"  known: {k}")
     typer.echo(f"wrote {pj} and {pp}")
+    if strict and any(e["kind"] != "switch" for e in res.events):
+        raise typer.Exit(code=1)
 
 
 @app.command("compare-vehicles")
@@ -327,6 +336,9 @@ def falsify_cmd(
     failed_max: int = typer.Option(None, help="most failed robots"),
     t_final: float = typer.Option(None, help="horizon of every instance"),
     shrink: bool = typer.Option(True, help="shrink counterexamples"),
+    strict: bool = typer.Option(
+        False, "--strict", help="exit 1 when a safety counterexample is found"
+    ),
     out_dir: Path = typer.Option(Path("reports/falsify"), "-o", "--out-dir"),
 ) -> None:
     """Search seeded random instances for violations of Props. 4.3.1-4.3.5 / 5.3.x."""
@@ -384,6 +396,8 @@ def falsify_cmd(
             f"  {c['kind']} {c['property']} (seed {c['seed']}, {n_small} robots): {c['replay']}"
         )
     typer.echo(f"wrote {pj}")
+    if strict and any(c["kind"] == "counterexample" for c in rep["counterexamples"]):
+        raise typer.Exit(code=1)
 
 
 @app.command("replay")

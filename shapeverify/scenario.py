@@ -439,6 +439,9 @@ class MetaSpec(_Strict):
     figure: str | None = None
     description: str | None = None
     assumed: list[str] = Field(default_factory=list)
+    #: known findings about this scenario (ledger claims, replayable counterexamples),
+    #: printed by ``simulate`` and ``scenario check``
+    known: list[str] = Field(default_factory=list)
 
     @field_validator("name")
     @classmethod

@@ -31,3 +31,19 @@ def test_scenario_check_ok_and_bad(tmp_path: Path) -> None:
     res = runner.invoke(app, ["scenario", "check", str(bad)])
     assert res.exit_code == 2
     assert "boundary: required key is missing" in res.output
+
+
+def test_strict_exit_codes(tmp_path) -> None:
+    """#23: --strict turns a safety event into exit 1; without one the exit is 0."""
+    from typer.testing import CliRunner
+
+    from shapeverify.cli import app
+
+    r = CliRunner()
+    bad = r.invoke(app, ["simulate", "fig4_10", "-o", str(tmp_path / "a"), "--strict"])
+    assert bad.exit_code == 1 and "SAFETY" in bad.output
+    loose = r.invoke(app, ["simulate", "fig4_10", "-o", str(tmp_path / "b")])
+    assert loose.exit_code == 0
+    ok = r.invoke(app, ["simulate", "fig4_8", "-o", str(tmp_path / "c"), "--t-final", "5",
+                        "--strict"])  # fmt: skip
+    assert ok.exit_code == 0, ok.output
