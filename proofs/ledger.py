@@ -7,6 +7,7 @@ from shapeverify.engine import Claim
 from . import (
     ch2_radio,
     ch2_vehicles,
+    ch3_exploration,
     ch4_dynamic,
     ch4_extension,
     ch4_navigation,
@@ -21,6 +22,7 @@ from . import (
 MODULES = (
     ch2_radio,
     ch2_vehicles,
+    ch3_exploration,
     ch4_navigation,
     ch4_switching,
     ch4_obstacle,
@@ -33,11 +35,43 @@ MODULES = (
 )
 
 
+#: claims that are the thesis's own statements (not steps of their proofs): id → statement.
+#: An id ending in "/" matches every claim below it.
+STATEMENTS: dict[str, str] = {
+    "2.2/path-loss-far": "Sec. 2.2, the path-loss model beyond the breakpoint",
+    "3.1.2/algorithm-1/": "Algorithm 1 (k = 2)",
+    "3.1.2/algorithm-2/": "Algorithm 2 (G3)",
+    "3.1.2/G3-example-optimum": "Sec. 3.1.2, the k = 3 example",
+    "3.1.3/": "Sec. 3.1.3, the MOUT experiment",
+    "4.2.1/assumption-1/": "Assumption 1 (N < N_max)",
+    "4.2.1/assumption-2/": "Assumption 2 (|ρ_min| > R)",
+    "4.2.1/assumption-3/": "Assumption 3 (no narrow corridors)",
+    "5.2.1/assumption-1/": "Assumption 1 of Ch. 5",
+    "5.2.1/assumption-3/": "Assumption 3 of Ch. 5",
+    "4.2.2/critical-points/star4": "Prop. 4.3.4: ∇φ = 0 iff q ∈ ∂S",
+    "4.2.2/critical-points/star5": "Prop. 4.3.4: ∇φ = 0 iff q ∈ ∂S",
+    "4.2.2/critical-points/star6": "Prop. 4.3.4: ∇φ = 0 iff q ∈ ∂S",
+    "4.3.1/collision-avoidance/": "Prop. 4.3.1 (collision avoidance)",
+    "4.5/hat-boundary/assumption-2": "Sec. 4.5: ∂Ŝ satisfies the assumptions of Sec. 4.2",
+    "4.5/phi-hat-minima/": "Sec. 4.5: the local minima of φ̂ lie on ∂Ŝ",
+    "5.3.3/hessian-P-near-boundary/": "Prop. 5.3.3 (Hessian condition)",
+}
+
+
+def _statement_of(cid: str) -> str | None:
+    for key, name in STATEMENTS.items():
+        if (key.endswith("/") and cid.startswith(key)) or cid == key:
+            return name
+    return None
+
+
 def all_claims() -> list[Claim]:
     """Every claim of the ledger; ids are unique."""
     out: list[Claim] = []
     for m in MODULES:
         out.extend(m.claims())
+    for c in out:
+        c.thesis_statement = c.thesis_statement or _statement_of(c.id)
     ids = [c.id for c in out]
     dup = {i for i in ids if ids.count(i) > 1}
     if dup:

@@ -79,6 +79,18 @@ def report_dict(
         "machine": {"platform": platform.platform(), "processor": platform.machine()},
         "elapsed_seconds": round(elapsed, 3),
         "summary": summary(results),
+        "statements": [
+            {
+                "statement": r.claim.thesis_statement,
+                "id": r.claim.id,
+                "title": r.claim.title,
+                "verdict": r.verdict.value,
+                "evidence": r.evidence,
+                "literal": r.claim.literal,
+            }
+            for r in results
+            if r.claim.thesis_statement
+        ],
         "claims": [r.to_json() for r in results],
     }
 

@@ -50,6 +50,8 @@ class Claim:
     erratum_of: str | None = None
     note: str = ""
     expect: str | None = None  # for tests/reports: the verdict the ledger expects, if known
+    #: the thesis's own statement this claim is (not a step of its proof): "Prop. 4.3.1", …
+    thesis_statement: str | None = None
 
     kind: ClassVar[str] = "claim"
 

@@ -189,6 +189,11 @@ def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool
             "sign proof re-derived identically; the expression is defined at "
             f"{defined} sampled exact point(s), none contradicts it"
         )
+    if d.strategy == "computation":
+        from .computed import Computed, recheck_proof
+
+        assert isinstance(claim, Computed)
+        return recheck_proof(claim, d.replay["digest"])
     if d.strategy == "psd-certificate":
         assert isinstance(claim, PSD)
         d2 = prove_psd_certificate(claim)
@@ -268,6 +273,12 @@ def recheck_counterexample(claim: Claim, cex: Counterexample) -> tuple[bool, str
 
     if isinstance(claim, Trajectory):
         return revalidate(claim, cex.extra)
+    from .computed import Computed
+
+    if isinstance(claim, Computed):
+        if claim.check_witness is None or "witness" not in cex.extra:
+            return False, "no witness checker"
+        return claim.check_witness(cex.extra["witness"])
 
     if isinstance(claim, Packing):
         return recheck_length(claim, cex.value)

@@ -32,6 +32,8 @@ from .arb_eval import ball_str
 from .budget import run_with_budget
 from .certified import RegionSign, branch_and_bound, refute_from_undecided
 from .claims import PSD, Claim, Identity, Limit, Sign, ZeroSet
+from .computed import Computed
+from .computed import run as run_computation
 from .dynamic import Trajectory, validate
 from .packing import Packing
 from .recheck import recheck_counterexample, recheck_derivation
@@ -101,6 +103,8 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
 
     if isinstance(claim, Trajectory):
         return _verify_trajectory(claim, budget, attempts, done)
+    if isinstance(claim, Computed):
+        return _verify_computed(claim, budget, attempts, done)
     if isinstance(claim, RegionSign):
         return _verify_region(claim, budget, attempts, done)
     if isinstance(claim, Packing):
@@ -323,6 +327,47 @@ def _verify_region_bnb(
             return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
     attempts.append(Attempt("certified-bnb", "undecided boxes remain", out.seconds, detail))
     return done(Verdict.UNKNOWN, f"not decided: {detail}")
+
+
+def _verify_computed(
+    claim: Computed, budget: float, attempts: list[Attempt], done: Callable[..., Result]
+) -> Result:
+    """Exact computation (:mod:`.computed`): PROVED with replayable evidence, REFUTED with
+    an independently re-checked witness, UNKNOWN when the computation cannot decide."""
+    out = run_with_budget(run_computation, (claim,), budget)
+    if not out.ok:
+        attempts.append(Attempt("computation", "error", out.seconds, _guard_note(out)))
+        return done(Verdict.UNKNOWN, f"the computation did not finish ({out.error[:80]})")
+    res = out.value
+    ev = res.get("evidence", {})
+    detail = "; ".join(f"{k} = {v}" for k, v in ev.items())[:300]
+    attempts.append(Attempt("computation", "computed", out.seconds, detail))
+    if res.get("holds") is True:
+        d = Derivation(
+            "computation",
+            [Step("exact computation", detail, res["digest"])],
+            res.get("conclusion", claim.statement),
+            [f"{k}: {v}" for k, v in ev.items()],
+            replay={"digest": res["digest"], "evidence": ev},
+        )
+        ok, msg = _safe(recheck_derivation, claim, d)
+        if ok:
+            return done(Verdict.PROVED, d.conclusion, derivation=d, recheck=msg)
+        return done(Verdict.UNKNOWN, f"the recomputation disagrees: {msg}")
+    if res.get("holds") is False and res.get("witness") is not None:
+        cex = Counterexample(
+            point={},
+            functions={},
+            value=str(res.get("value", "")),
+            precision_digits=0,
+            explanation=res.get("conclusion", "the computation refutes the statement"),
+            extra={"evidence": "exact computation", "witness": res["witness"], **ev},
+        )
+        ok, msg = _safe(recheck_counterexample, claim, cex)
+        if ok:
+            return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
+        attempts.append(Attempt("computation", "witness rejected", 0.0, msg))
+    return done(Verdict.UNKNOWN, f"not decided by the computation ({detail})")
 
 
 def _verify_trajectory(

@@ -132,11 +132,30 @@ class Result:
     seconds: float = 0.0
     recheck: str = ""
 
+    @property
+    def evidence(self) -> str:
+        """The kind of evidence behind the verdict, as the report names it."""
+        if self.verdict is Verdict.UNKNOWN:
+            return "none (UNKNOWN)"
+        if self.derivation is not None:
+            return {
+                "certified-bnb": "certified (interval branch-and-bound, re-checked)",
+                "packing": "certified (Arb packing certificate)",
+                "computation": "exact computation (replayed)",
+                "psd-minors": "certified (Arb-enclosed minors)",
+            }.get(self.derivation.strategy, "exact (replayed derivation)")
+        cx = self.counterexample
+        if cx is not None and cx.extra.get("evidence"):
+            return f"{cx.extra['evidence']} (re-checked)"
+        return "exact counterexample (Arb, re-checked at 100 digits)"
+
     def to_json(self) -> dict[str, Any]:
         return {
             "id": self.claim.id,
             "title": self.claim.title,
             "kind": self.claim.kind,
+            "thesis_statement": self.claim.thesis_statement,
+            "evidence": self.evidence,
             "statement_latex": self.claim.latex(),
             "provenance": self.claim.provenance,
             "assumptions": list(self.claim.assumptions),
