@@ -591,7 +591,20 @@ class _Team53:
 
 
 def plot_run(res: SimResult, sc: Scenario, out: Path) -> Path:
-    """Trajectory plot drawn like the seed's figures, plus time series of the metrics."""
+    """Draw :func:`run_figure` and save it to ``out`` (PNG); returns ``out``."""
+    import matplotlib.pyplot as plt
+
+    fig = run_figure(res, sc)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return out
+
+
+def run_figure(res: SimResult, sc: Scenario) -> Any:
+    """Trajectory plot drawn like the seed's figures, plus time series of the metrics:
+    start ×, final disks, heading triangles; returns the matplotlib Figure (saving is the
+    caller's choice)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -657,11 +670,13 @@ def plot_run(res: SimResult, sc: Scenario, out: Path) -> Path:
         a2.plot(res.t, res.metrics[key], lw=1.2)
         a2.set_ylabel(label, fontsize=8)
         a2.grid(alpha=0.3)
+        if k == 2:
+            a2.set_xlabel("t", fontsize=8)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
     fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    del plt
+    return fig
 
 
 def animate_run(res: SimResult, sc: Scenario, out: Path, frames: int = 120, fps: int = 15) -> Path:
