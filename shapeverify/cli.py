@@ -154,7 +154,9 @@ def simulate_cmd(
     dt: float = typer.Option(None, help="override the scenario's step"),
     neighbours: int = typer.Option(8, "--max-neighbors", help="neighbour buffer K"),
     seed: int = typer.Option(None, help="missions: the run's seed (replays a counterexample)"),
-    check: bool = typer.Option(False, help="missions: Monte-Carlo checks of Algorithm 4"),
+    check: bool = typer.Option(
+        False, help="missions: Monte-Carlo checks of Algorithm 4; scenarios: the [[check]]s"
+    ),
     runs: int = typer.Option(50, help="missions: seeded repetitions for --check"),
     animate: bool = typer.Option(False, help="also write an animated GIF of the run"),
     scheduler: str = typer.Option(
@@ -218,9 +220,39 @@ def simulate_cmd(
         typer.echo(f"  {'SAFETY' if e['kind'] != 'switch' else 'switch'}: {e['message']}")
     for k in sc.meta.known:
         typer.echo(f"  known: {k}")
+    violated = False
+    if check and sc.check:
+        from .figure_checks import evaluate
+
+        for v in evaluate(list(sc.check), res):
+            violated |= v["verdict"] == "violated"
+            what = f"{v['kind']}" + (f" ({v['bound']:g})" if v["bound"] is not None else "")
+            typer.echo(f"  check {what}: {v['verdict'].upper()} — {v['value']}")
     typer.echo(f"wrote {pj} and {pp}")
-    if strict and any(e["kind"] != "switch" for e in res.events):
+    if strict and (violated or any(e["kind"] != "switch" for e in res.events)):
         raise typer.Exit(code=1)
+
+
+@app.command("figures")
+def figures_cmd(
+    out_dir: Path = typer.Option(Path("reports"), "-o", "--out-dir", help="report folder"),
+    only: list[str] = typer.Option(None, help="scenarios to draw (default: every figure)"),
+    t_scale: float = typer.Option(1.0, help="shorten every horizon by this factor (0, 1]"),
+) -> None:
+    """The figure gallery: every seed figure's scenario run and drawn, with the figure's
+    point as checks and the run's key figures → reports/figures.{json,md,html}."""
+    from .gallery import gallery
+
+    try:
+        if not 0 < t_scale <= 1:
+            raise ShapeverifyError(f"--t-scale must be in (0, 1], got {t_scale}")
+        data = gallery(out_dir, list(only) if only else None, t_scale)
+    except ShapeverifyError as exc:
+        _fail(exc)
+    for r in data["figures"]:
+        checks = ", ".join(f"{c['kind']} {c['verdict']}" for c in r["checks"])
+        typer.echo(f"{r['figure']:14s} {r['scenario']:12s} {checks}")
+    typer.echo(f"wrote {out_dir / 'figures.json'}, .md, .html")
 
 
 @app.command("compare-vehicles")

@@ -62,6 +62,7 @@ from pydantic import (
 from . import boundaries as bd
 from .errors import ExpressionError, ModelError, ScenarioError
 from .expr_parser import parse_exact, parse_number
+from .figure_checks import CheckSpec
 from .safety import UnsafeInputError, check_name
 
 
@@ -464,6 +465,8 @@ class Scenario(_Strict):
     controller: ControllerSpec
     failed: list[FailedSpec] = Field(default_factory=list)
     schedule: list[ScheduleSpec] = Field(default_factory=list)
+    #: the figure's point as checks of a run (:mod:`shapeverify.figure_checks`)
+    check: list[CheckSpec] = Field(default_factory=list)
     simulation: SimulationSpec = Field(default_factory=SimulationSpec)
     vehicle: VehicleSpec = Field(default_factory=VehicleSpec)
 
