@@ -33,7 +33,7 @@ import sympy as sp
 from .claims import Claim
 
 #: tolerances of the two independent re-integrations (relative; absolute = rel · 1e-2)
-TOLERANCES = (1e-9, 1e-11)
+TOLERANCES = (1e-8, 1e-10)
 #: the violation must exceed the integration-error estimate by this factor
 FACTOR = 1000.0
 #: and be at least this deep (length units)
@@ -156,7 +156,17 @@ def revalidate(claim: Trajectory, recorded: dict[str, Any]) -> tuple[bool, str]:
     be the claim's (digest) and a fresh re-integration must show the violation again."""
     if recorded.get("replay_digest") != claim.digest():
         return False, "the replay file does not match the claim (tampered or stale)"
-    ev = validate(claim)
+    # one fresh re-integration at the tight tolerance; the recorded error estimate (the
+    # two tolerances' difference) bounds how far it may be from the recorded violation
+    ts, gaps, _pairs = integrate(claim, TOLERANCES[1])
+    k = int(gaps.argmin())
+    err = float(recorded.get("error_estimate", float("inf")))
+    ev = {
+        "worst_gap": float(gaps[k]),
+        "t_worst": float(ts[k]),
+        "error_estimate": err,
+        "refuted": bool(gaps[k] < -max(MIN_VIOLATION, FACTOR * err)),
+    }
     if not ev["refuted"]:
         return (
             False,

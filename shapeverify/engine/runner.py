@@ -478,7 +478,10 @@ def _verify_shared(i: int) -> Result:
 
 
 def _weight(c: Claim) -> int:
-    """A cheap proxy for a claim's work (expression size; region claims weigh more)."""
+    """A cheap proxy for a claim's work (expression size; region claims weigh more;
+    trajectory re-integrations most), so the longest claims start first."""
+    if isinstance(c, Trajectory):
+        return 10**9
     try:
         w = sum(sp.count_ops(e) for e in c.exprs())
     except Exception:  # pragma: no cover - exotic claim types
