@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from . import boundaries as bd
 from .boundaries import Boundary, circle, ellipse, star, superellipse
 from .engine import Verdict, verify
@@ -72,9 +74,7 @@ def scenario(
     ``robots`` disks of ``radius`` placed at seeded random positions in the annulus
     ``r_min ≤ ‖q‖ ≤ r_max`` (default: from 1.3× the boundary's size to 0.95 R0), law
     ``"4.3" | "4.8" | "hybrid" | "5.3"`` with its ``controller`` keys."""
-    pts = bd.Boundary.sample_boundary(boundary, 200)
-    import numpy as np
-
+    pts = boundary.sample_boundary(200)
     rb = float(np.max(np.hypot(pts[:, 0], pts[:, 1])))
     data: dict[str, Any] = {
         "format": 1,

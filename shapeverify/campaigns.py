@@ -309,19 +309,17 @@ def run_tasks(
     refused by ``check`` (a function returning what is wrong, or ``None``)."""
     runner = runner or SerialRunner()
     keys = [_hashable(k) for k, _ in tasks]
-    digests = [task_digest(p) for _, p in tasks]
-    digest_of = dict(zip(keys, digests, strict=True))
+    digest_of = {k: task_digest(p) for k, (_, p) in zip(keys, tasks, strict=True)}
     if len(set(keys)) != len(keys):
         raise CampaignError("campaign tasks need distinct keys")
     done: dict[Any, dict[str, Any]] = {}
     if rows_file is not None:
         rows_file.parent.mkdir(parents=True, exist_ok=True)
         if resume:
-            wanted = dict(zip(keys, digests, strict=True))
             for k, r in read_rows(rows_file, key, check).items():
-                if k not in wanted:
+                if k not in digest_of:
                     continue
-                if r.get("_task") != wanted[k]:
+                if r.get("_task") != digest_of[k]:
                     raise CampaignError(
                         f"{rows_file}: the row for {key} {r[key]!r} was computed with "
                         "different settings (scenario, ranges, horizon, …) than this command; "

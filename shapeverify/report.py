@@ -17,7 +17,7 @@ import time
 from collections import Counter
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from jinja2 import Environment, PackageLoader, select_autoescape
 
@@ -218,7 +218,7 @@ def write_reports(
     figures: bool = True,
     jobs: int = 1,
     generated_by: str = "shapeverify prove",
-    figure: tuple[Any, Any, str] | None = None,
+    figure: tuple[Any, Any, str] | Literal["seed"] | None = "seed",
 ) -> list[Path]:
     """Write ``<stem>.json``, ``<stem>.md`` and ``<stem>.html`` into ``out_dir``, atomically
     as a set (a kill leaves the previous set whole)."""
@@ -227,18 +227,17 @@ def write_reports(
     el = elapsed if elapsed is not None else sum(r.seconds for r in results)
     data = report_dict(results, title=title, seed=seed, elapsed=el, generated_by=generated_by)
     pictures = save_certificates(results, out_dir, data, draw=figures, jobs=jobs)
+    # figure: "seed" (the seed's star, for the ledger), a user's (boundary, workspace,
+    # title), or None (no figure)
+    fig_args = (None, None, None) if figure == "seed" or figure is None else figure
     env = _env()
     md = env.get_template("report.md.j2").render(d=data)
     mathml = {r.claim.id: r.claim.mathml() for r in results}
     page = env.get_template("report.html.j2").render(
         d=data,
         mathml=mathml,
-        figure=(_figure_png(*figure) if figure else _figure_png())
-        if figures and (figure or generated_by == "shapeverify prove")
-        else None,
-        figure_title=figure[2]
-        if figure
-        else "The seed's star: φ of Eq. (4.2) and the fields of Fig. 4.2",
+        figure=None if not figures or figure is None else _figure_png(*fig_args),
+        figure_title=SEED_FIGURE_TITLE if figure == "seed" else fig_args[2],
         pictures=pictures,
         generated=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         esc=html.escape,

@@ -234,19 +234,13 @@ class _Builder:
             if e.is_positive:
                 self.positive.add(name)
             return self.var(name) if build else None
-        if isinstance(e, sp.Add):
+        if isinstance(e, sp.Add | sp.Mul):
+            op = self.add if isinstance(e, sp.Add) else self.mul
             acc = None
             for a in e.args:
                 t = self.walk(a, build)
                 if build:
-                    acc = t if acc is None else self.add(acc, t)
-            return acc
-        if isinstance(e, sp.Mul):
-            acc = None
-            for a in e.args:
-                t = self.walk(a, build)
-                if build:
-                    acc = t if acc is None else self.mul(acc, t)
+                    acc = t if acc is None else op(acc, t)
             return acc
         if isinstance(e, sp.Pow):
             b, x = e.args

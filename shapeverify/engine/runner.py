@@ -106,7 +106,7 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
     if isinstance(claim, Computed):
         return _verify_computed(claim, budget, attempts, done)
     if isinstance(claim, RegionSign):
-        return _verify_region(claim, budget, attempts, done)
+        return _verify_region(claim, budget, attempts, done, seed)
     if isinstance(claim, Packing):
         return _verify_packing(claim, budget, attempts, done)
 
@@ -186,86 +186,88 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
         )
 
     for name, fn in _exact_chain(claim):
-        out = run_with_budget(fn, (claim,), budget)
-        if out.ok and isinstance(out.value, Derivation):
-            ok, msg = _safe(recheck_derivation, claim, out.value)
-            if ok:
-                attempts.append(Attempt(name, "proved", out.seconds))
-                return done(Verdict.PROVED, out.value.conclusion, derivation=out.value, recheck=msg)
-            attempts.append(Attempt(name, "derivation failed re-check", out.seconds, msg))
-        elif out.ok:
-            attempts.append(Attempt(name, "did not apply / no proof found", out.seconds))
-        else:
-            attempts.append(
-                Attempt(
-                    name, "timeout" if out.timed_out else "error", out.seconds, _guard_note(out)
-                )
-            )
-
+        if (res := _try_proof(name, fn, claim, budget, attempts, done)) is not None:
+            return res
     if isinstance(claim, Identity | Sign | PSD):
         searcher = search_psd if isinstance(claim, PSD) else search_scalar
-        out = run_with_budget(searcher, (claim, seed), budget)
-        if out.ok:
-            cex, stats = out.value
-            if cex is not None:
-                ok, msg = _safe(recheck_counterexample, claim, cex)
-                if ok:
-                    attempts.append(
-                        Attempt("search", "counterexample", out.seconds, describe(stats))
-                    )
-                    return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
-                attempts.append(
-                    Attempt("search", "counterexample failed re-check", out.seconds, msg)
-                )
-            else:
-                attempts.append(
-                    Attempt("search", "no counterexample", out.seconds, describe(stats))
-                )
-        else:
-            attempts.append(
-                Attempt(
-                    "search", "timeout" if out.timed_out else "error", out.seconds, _guard_note(out)
-                )
-            )
+        if (res := _try_search(searcher, claim, seed, budget, attempts, done)) is not None:
+            return res
     tried = ", ".join(f"{a.strategy}: {a.outcome}" for a in attempts) or "nothing applies"
     return done(Verdict.UNKNOWN, f"not decided ({tried})")
 
 
+def _try_proof(
+    name: str,
+    fn: Callable[[Any], Any],
+    claim: Claim,
+    budget: float,
+    attempts: list[Attempt],
+    done: Callable[..., Result],
+) -> Result | None:
+    """One exact strategy: PROVED if its derivation passes the re-check, else ``None``
+    with the attempt recorded."""
+    out = run_with_budget(fn, (claim,), budget)
+    if out.ok and isinstance(out.value, Derivation):
+        ok, msg = _safe(recheck_derivation, claim, out.value)
+        if ok:
+            attempts.append(Attempt(name, "proved", out.seconds))
+            return done(Verdict.PROVED, out.value.conclusion, derivation=out.value, recheck=msg)
+        attempts.append(Attempt(name, "derivation failed re-check", out.seconds, msg))
+    elif out.ok:
+        attempts.append(Attempt(name, "did not apply / no proof found", out.seconds))
+    else:
+        attempts.append(
+            Attempt(name, "timeout" if out.timed_out else "error", out.seconds, _guard_note(out))
+        )
+    return None
+
+
+def _try_search(
+    searcher: Callable[..., Any],
+    claim: Claim,
+    seed: int,
+    budget: float,
+    attempts: list[Attempt],
+    done: Callable[..., Result],
+) -> Result | None:
+    """The counterexample search: REFUTED if its counterexample passes the re-check, else
+    ``None`` with the attempt recorded."""
+    out = run_with_budget(searcher, (claim, seed), budget)
+    if not out.ok:
+        outcome = "timeout" if out.timed_out else "error"
+        attempts.append(Attempt("search", outcome, out.seconds, _guard_note(out)))
+        return None
+    cex, stats = out.value
+    if cex is None:
+        attempts.append(Attempt("search", "no counterexample", out.seconds, describe(stats)))
+        return None
+    ok, msg = _safe(recheck_counterexample, claim, cex)
+    if ok:
+        attempts.append(Attempt("search", "counterexample", out.seconds, describe(stats)))
+        return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
+    attempts.append(Attempt("search", "counterexample failed re-check", out.seconds, msg))
+    return None
+
+
 def _verify_region(
-    claim: RegionSign, budget: float, attempts: list[Attempt], done: Callable[..., Result]
+    claim: RegionSign,
+    budget: float,
+    attempts: list[Attempt],
+    done: Callable[..., Result],
+    seed: int = 0,
 ) -> Result:
     """Certified branch-and-bound for a region sign claim (with ``claim.exact_first``: the
     exact sign proof before it and the counterexample search after it)."""
-    if claim.exact_first:
-        out = run_with_budget(prove_sign, (claim,), budget)
-        if out.ok and isinstance(out.value, Derivation):
-            ok, msg = _safe(recheck_derivation, claim, out.value)
-            if ok:
-                attempts.append(Attempt("sign", "proved", out.seconds))
-                return done(Verdict.PROVED, out.value.conclusion, derivation=out.value, recheck=msg)
-            attempts.append(Attempt("sign", "derivation failed re-check", out.seconds, msg))
-        else:
-            attempts.append(
-                Attempt(
-                    "sign",
-                    "did not apply / no proof found" if out.ok else "timeout",
-                    out.seconds,
-                    "" if out.ok else _guard_note(out),
-                )
-            )
+    if (
+        claim.exact_first
+        and (res := _try_proof("sign", prove_sign, claim, budget, attempts, done)) is not None
+    ):
+        return res
     res = _verify_region_bnb(claim, budget, attempts, done)
     if res.verdict is not Verdict.UNKNOWN or not claim.exact_first:
         return res
-    out = run_with_budget(search_scalar, (claim, claim_seed(0, claim)), budget)
-    if out.ok and out.value[0] is not None:
-        cex, stats = out.value
-        ok, msg = _safe(recheck_counterexample, claim, cex)
-        if ok:
-            attempts.append(Attempt("search", "counterexample", out.seconds, describe(stats)))
-            return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
-        attempts.append(Attempt("search", "counterexample failed re-check", out.seconds, msg))
-    elif out.ok:
-        attempts.append(Attempt("search", "no counterexample", out.seconds, describe(out.value[1])))
+    if (res := _try_search(search_scalar, claim, seed, budget, attempts, done)) is not None:
+        return res
     tried = ", ".join(f"{a.strategy}: {a.outcome}" for a in attempts)
     return done(
         Verdict.UNKNOWN,
