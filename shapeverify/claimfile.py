@@ -153,7 +153,10 @@ class ClaimSpec(_Strict):
     rhs: str | None = None
     relation: str | None = None
     region: Region | None = None
-    controller: Literal["4.3", "5.3"] | None = None
+    controller: Literal["4.3", "5.3", "user"] | None = None
+    #: controller = "user": the scenario whose [controller.user] law the claim is about
+    #: (a path relative to the claim file's folder, inside it)
+    scenario: str | None = None
     robots: StrictInt = Field(default=2, ge=1, le=6)
     V: str | None = None
     claimed: str | None = None
@@ -278,7 +281,11 @@ def _parse(text: str | None, names: dict[str, sp.Expr], field: str) -> sp.Expr:
 
 
 def _build(
-    spec: ClaimSpec, model: ShapeModel | None, ws_radius: float | None, source: str
+    spec: ClaimSpec,
+    model: ShapeModel | None,
+    ws_radius: float | None,
+    source: str,
+    folder: Path | None = None,
 ) -> list[Claim]:
     names = _names(model)
     title = spec.title or spec.id
@@ -330,7 +337,93 @@ def _build(
                 )
             )
         return out
+    if spec.controller == "user":
+        return [_derivative_user(spec, _claim_scenario(spec, folder), title, prov)]
+    if spec.scenario is not None:
+        raise ClaimError("field 'scenario' is read with controller = 'user' only")
     return [_derivative(spec, model, title, prov)]
+
+
+def _claim_scenario(spec: ClaimSpec, folder: Path | None) -> Any:
+    """The scenario a user-law claim names: a relative path inside the claim file's folder."""
+    from .scenario import load_scenario
+
+    if spec.scenario is None:
+        raise ClaimError(
+            "field 'scenario': controller = 'user' names the scenario whose [controller.user] "
+            'law the claim is about, e.g. scenario = "user_law.toml"'
+        )
+    base = (folder or Path(".")).resolve()
+    rel = Path(spec.scenario)
+    target = (base / rel).resolve()
+    if rel.is_absolute() or ".." in rel.parts or not target.is_relative_to(base):
+        raise ClaimError(
+            f"field 'scenario': {spec.scenario!r} must be a relative path inside the claim "
+            f"file's folder {base}"
+        )
+    try:
+        sc = load_scenario(target)
+    except ScenarioError as exc:
+        raise ClaimError(f"field 'scenario': {exc}") from None
+    if sc.controller.user is None:
+        raise ClaimError(
+            f"field 'scenario': {spec.scenario} has law = {sc.controller.law!r}, not a user law"
+        )
+    return sc
+
+
+def _derivative_user(spec: ClaimSpec, sc: Any, title: str, prov: str) -> Claim:
+    """V̇ along a user law (:meth:`shapeverify.user_law.UserLaw.team_law`) for ``robots``
+    robots that all sense each other, at the scenario's parameter values (exact as written)
+    and radius.  V and ``claimed`` are per-robot expressions summed over the team, over the
+    boundary names, the field names of :data:`shapeverify.user_law.FIELD_NAMES` at each
+    robot and the law's parameters."""
+    from .expr_parser import parse_exact
+    from .user_law import RI, VX, VY
+
+    n = spec.robots
+    rel = spec.relation or "<=0"
+    if rel not in ("==", "<=0"):
+        raise ClaimError(f"field 'relation': derivative claims take == or <=0, got {rel!r}")
+    law = sc.user_law()
+    u = sc.controller.user
+    exact = {law.param_symbols[k]: parse_exact(v, what=k) for k, v in u.params.items()}
+    radius = parse_exact(sc.robots.radius, what="radius")
+    states, rates, sats = law.team_law(n)
+    fix = {**exact, sp.Symbol("r", positive=True): radius}
+    rates = [r.xreplace(fix) for r in rates]
+    sats = [k.xreplace(fix) for k in sats]
+    model = law.model
+    V, claimed = sp.Integer(0), sp.Integer(0)
+    for i in range(1, n + 1):
+        xi, yi = sp.symbols(f"x_{i} y_{i}", real=True)
+        vxi, vyi = sp.symbols(f"vx_{i} vy_{i}", real=True)
+        sub = {bd.X: xi, bd.Y: yi}
+        names = {k: v.subs(sub, simultaneous=True) for k, v in _names(model).items()}
+        own = law._names(model, (xi, yi), radius)
+        own.update({"vx": vxi, "vy": vyi, "sat": sats[i - 1]})
+        names.update({k: v.xreplace({VX: vxi, VY: vyi, RI: radius}) for k, v in own.items()})
+        names.update({k: law.param_symbols[k].xreplace(exact) for k in u.params})
+        if law.order == 1:
+            names.pop("vx"), names.pop("vy")
+        V += _parse(spec.V, names, "V")
+        if rel == "==":
+            claimed += _parse(spec.claimed, names, "claimed")
+    rad = float(model.workspace.R0) * 0.95
+    iv = {s: (-rad, rad) for s in states}
+    cons = [sp.Float(rad) ** 2 - states[2 * k] ** 2 - states[2 * k + 1] ** 2 for k in range(n)]
+    dom = Domain(iv, constraints=tuple(cons), description=f"{n} robots, all sensing each other")
+    return along_flow(
+        spec.id,
+        V,
+        states,
+        rates,
+        claimed if rel == "==" else sp.Integer(0),
+        "==" if rel == "==" else "<=",
+        title=title,
+        provenance=f"{prov}; along the user law of scenario {sc.meta.name}",
+        domain=dom,
+    )
 
 
 def _region_sign(
@@ -513,7 +606,7 @@ def load_claim_file(path: str | Path) -> tuple[list[Claim], ShapeModel | None]:
             raise ClaimError(f"{p}: claim {k} (id {spec.id!r}): the id is used twice")
         seen.add(spec.id)
         try:
-            out.extend(_build(spec, model, ws_radius, str(p)))
+            out.extend(_build(spec, model, ws_radius, str(p), p.parent))
         except ClaimError as exc:
             raise ClaimError(f"{p}: claim {k} (id {spec.id!r}): {exc}") from None
     return out, model

@@ -125,11 +125,16 @@ def scenario_check(file: Path = typer.Argument(..., help="scenario TOML file")) 
     typer.echo(f"  boundary {b.name}: γ = {b.gamma}")
     typer.echo(f"  workspace R0 = {ws.R0}; ∂S stays {margin:.3g} inside ∂W")
     typer.echo(f"  robots: {sc.robots.count} × radius {sc.robots.radius}, first at {pos[0]}")
-    typer.echo(
-        f"  controller: Eq. ({sc.controller.law})"
-        if sc.controller.law != "hybrid"
-        else "  controller: hybrid (Fig. 4.13)"
-    )
+    c = sc.controller
+    if c.user is not None:
+        typer.echo(f"  controller: user law of order {c.user.order}")
+        typer.echo(f"    field = {list(c.user.field)}")
+        typer.echo(f"    pair  = {list(c.user.pair)} (summed over sensed neighbours)")
+        if c.user.params:
+            typer.echo(f"    params: {', '.join(f'{k} = {v}' for k, v in c.user.params.items())}")
+    else:
+        law = f"Eq. ({c.law})" if c.law != "hybrid" else "hybrid (Fig. 4.13)"
+        typer.echo(f"  controller: {law}")
     for a in sc.meta.assumed:
         typer.echo(f"  assumed: {a}")
     for k in sc.meta.known:

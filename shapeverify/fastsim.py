@@ -214,7 +214,7 @@ def build(sc: Scenario, K: int = 8) -> tuple[Any, Any, list[str]]:
     if sc.controller.law not in SUPPORTED:
         raise ScenarioError(
             f"{sc.meta.name}: the c backend runs Eqs. (4.3), (4.8), (5.3) and Fig. 4.13 (law "
-            f"{sc.controller.law!r}); use --backend casadi"
+            f"{sc.controller.law!r}; user laws run on CasADi); use --backend casadi"
         )
     key = _key(sc, K)
     if key in _LIBS:

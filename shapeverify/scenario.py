@@ -242,10 +242,45 @@ class RobotsSpec(_Strict):
         return self
 
 
-class ControllerSpec(_Strict):
-    """Controller and parameters (Eqs. (4.3), (4.8), Fig. 4.13, Eq. (5.3))."""
+class UserLawSpec(_Strict):
+    """A user's own law (``[controller.user]``, :mod:`shapeverify.user_law`):
+    u_i = sat(field + Σ_j pair), each a pair of safe expressions over documented names."""
 
-    law: Literal["4.3", "4.8", "hybrid", "5.3"]
+    order: StrictInt = 1
+    field: tuple[str, str]
+    pair: tuple[str, str] = ("0", "0")
+    #: optional saturation: ‖u‖ is capped at max_speed (u · u_max / max(‖u‖, u_max))
+    max_speed: Number | None = None
+    params: dict[str, Number] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _parse(self) -> UserLawSpec:
+        from .user_law import MAX_PARAMS, check_param_name, parse_terms
+
+        if self.order not in (1, 2):
+            raise ValueError(
+                f"order must be 1 (dq/dt = u, Eq. (4.1)) or 2 (dv/dt = u, Eq. (5.1)), "
+                f"got {self.order}"
+            )
+        if len(self.params) > MAX_PARAMS:
+            raise ValueError(f"at most {MAX_PARAMS} parameters, got {len(self.params)}")
+        try:
+            names = [check_param_name(n) for n in self.params]
+            parse_terms(self.field, names, self.order, pair=False, what="field")
+            parse_terms(self.pair, names, self.order, pair=True, what="pair")
+        except ModelError as exc:
+            raise ValueError(str(exc)) from None
+        if self.max_speed is not None and _num(self.max_speed, "max_speed") <= 0:
+            raise ValueError("max_speed must be positive (or left out for no saturation)")
+        return self
+
+
+class ControllerSpec(_Strict):
+    """Controller and parameters (Eqs. (4.3), (4.8), Fig. 4.13, Eq. (5.3)), or a user law."""
+
+    law: Literal["4.3", "4.8", "hybrid", "5.3", "user"]
+    #: ``law = "user"``: the law's terms and parameters (:mod:`shapeverify.user_law`)
+    user: UserLawSpec | None = None
     p1: StrictInt = 2
     p2: Number = 1
     t1: Number = 2
@@ -275,6 +310,28 @@ class ControllerSpec(_Strict):
     phi_hat_form: Literal["literal", "corrected"] = "corrected"
     #: ψ̂ as printed (γ̂ > 0 inside Ŝ: circulation reverses at the switch) or with −γ̂
     psi_hat_orientation: Literal["literal", "corrected"] = "corrected"
+
+    @model_validator(mode="after")
+    def _user_table(self) -> ControllerSpec:
+        if self.law == "user" and self.user is None:
+            raise ValueError(
+                "law = 'user' needs a [controller.user] table with field = [ux, uy] "
+                "(and optionally pair, params, order, max_speed)"
+            )
+        if self.law != "user" and self.user is not None:
+            raise ValueError(
+                f"[controller.user] is only read with law = 'user' (this scenario has law = "
+                f"{self.law!r}); remove the table or set law = 'user'"
+            )
+        return self
+
+    @property
+    def order(self) -> int:
+        """1: q̇ = u (Eq. (4.1)); 2: v̇ = u (Eq. (5.1))."""
+        if self.law == "user":
+            assert self.user is not None
+            return self.user.order
+        return 2 if self.law == "5.3" else 1
 
     @field_validator("p1")
     @classmethod
@@ -473,10 +530,11 @@ class Scenario(_Strict):
     @model_validator(mode="after")
     def _failed_in_team(self) -> Scenario:
         v = self.vehicle
-        if v.model != "point" and self.controller.law == "5.3":
+        if v.model != "point" and self.controller.order == 2:
             raise ValueError(
                 f"vehicle.model = {v.model!r} carries the first-order laws (4.3, 4.8, hybrid); "
-                "Eq. (5.3) commands accelerations of a double integrator — use model = 'point'"
+                "a second-order law (Eq. (5.3), or order = 2) commands accelerations of a double "
+                "integrator — use model = 'point'"
             )
         if v.model == "unicycle":
             lr = _num(v.offset, "offset") + _num(v.body_radius, "body_radius")  # type: ignore[arg-type]
@@ -506,6 +564,23 @@ class Scenario(_Strict):
 
     def build_workspace(self) -> bd.Workspace:
         return self.workspace.build()
+
+    def user_law(self, boundary: bd.Boundary | None = None) -> Any:
+        """The :class:`shapeverify.user_law.UserLaw` of a ``law = "user"`` scenario."""
+        from .user_law import UserLaw
+
+        u = self.controller.user
+        if u is None:
+            raise ScenarioError(f"{self.meta.name}: law {self.controller.law!r} is not a user law")
+        return UserLaw(
+            boundary if boundary is not None else self.build_boundary(),
+            self.build_workspace(),
+            u.field,
+            u.pair,
+            tuple((n, _num(v, n)) for n, v in u.params.items()),
+            u.order,
+            None if u.max_speed is None else _num(u.max_speed, "max_speed"),
+        )
 
     def initial_positions(self) -> np.ndarray:
         """Initial positions, ``(N, 2)``; random layouts are seeded and reproducible."""

@@ -8,7 +8,8 @@ A contact (d_ij = ‖q_i − q_j‖ − (r_i + r_j) ≤ 0) is never integrated t
 is halved (up to 12 times) and, if the contact persists, the run stops and reports a
 safety violation with its time and robots.  Results are JSON-ready dicts.
 
-Implemented laws: Eq. (4.3) (``law = "4.3"``), Eq. (4.8) with immobile (failed) robots
+Implemented laws: a user's own law (``law = "user"``, :mod:`shapeverify.user_law`),
+Eq. (4.3) (``law = "4.3"``), Eq. (4.8) with immobile (failed) robots
 (``law = "4.8"``; a robot is immobile from its ``at_time``, which is what "‖v_j‖ = 0" tells
 its neighbours) and Eq. (5.3) (``law = "5.3"``).  A ``[[schedule]]`` switches the boundary
 at given times (Fig. 4.11), and the hybrid controller of Fig. 4.13 (``law = "hybrid"``)
@@ -33,6 +34,7 @@ from .errors import ModelError, ScenarioError
 from .navigation import ShapeModel
 from .scenario import Scenario, horizon
 from .team import SimResult, assumption_warnings, check_start, graph_slots, min_gap
+from .user_law import describe
 from .vehicles import Carrier
 
 
@@ -241,16 +243,17 @@ def simulate(
     for fspec in sc.failed:
         fail_time[fspec.index] = float(fspec.at_time)
     schedule = sorted(((float(e.t), e.boundary.build()) for e in sc.schedule), key=lambda e: e[0])
-    second = law == "5.3"
+    second = sc.controller.order == 2
     integ = simcfg.get("integrator", "rk4")
     if integ not in ("rk4", "cvodes"):
         raise ScenarioError(
             f"{sc.meta.name}: simulation.integrator must be 'rk4' or 'cvodes', got {integ!r}"
         )
-    if integ == "cvodes" and not second:
+    if integ == "cvodes" and law != "5.3":
         raise ScenarioError(
             f"{sc.meta.name}: CVODES is offered for the smooth second-order field of Eq. (5.3); "
-            "the first-order laws switch priorities between steps — use integrator = 'rk4'"
+            "the first-order laws switch priorities between steps, and user laws run on "
+            "RK4 — use integrator = 'rk4'"
         )
     xs, ys = sp.Symbol("x", real=True), sp.Symbol("y", real=True)
     state: dict[str, Any] = {}
@@ -261,7 +264,9 @@ def simulate(
         state["phi_np"] = sp.lambdify((xs, ys), model.phi, "numpy")
         state["curve"] = np.vstack(bb.curves(1500))
         state["ctree"] = cKDTree(state["curve"])
-        if second:
+        if law == "user":
+            state["team"] = _TeamUser(sc, bb, K)
+        elif second:
             state["team"] = _Team53(sc, bb, K)
         elif law == "4.8":
             state["team"] = _Team48(sc, bb, ws, K)
@@ -326,7 +331,7 @@ def simulate(
 
     def neighbours(P: np.ndarray) -> Any:
         team = state["team"]
-        if second:
+        if second or law == "user":
             return team.neighbours(P)
         return _neighbours(P, team.R + 2 * float(radii.max()), K)
 
@@ -441,8 +446,9 @@ def simulate(
             "record_every": record_every,
             "gain": float(simcfg.get("gain", 1.0)),
             "converge_tol": tol,
-            "sigma": c.sigma if law != "5.3" else None,
-            "theta_order": c.theta_order if law != "5.3" else None,
+            "sigma": c.sigma if law not in ("5.3", "user") else None,
+            "theta_order": c.theta_order if law not in ("5.3", "user") else None,
+            "user_law": describe(c.user) if c.user is not None else None,
             "beta": c.beta if law == "4.8" else None,
             "nbar": c.nbar if law == "4.8" else None,
             "failed": [int(f.index) for f in sc.failed],
@@ -494,6 +500,44 @@ class _Team48(_Team43):
             np.repeat(self.p48[:, None], n, axis=1),
         )
         return np.asarray(u).T
+
+
+class _TeamUser:
+    """A user law (:mod:`shapeverify.user_law`): the neighbours within the influence range
+    (first order) or sensing range (second order), centre to centre, at most K."""
+
+    def __init__(self, sc: Scenario, b: Boundary, K: int) -> None:
+        self.law = sc.user_law(b)
+        self.f = self.law.function(K)
+        self.K = K
+        r = float(sc.robots.radius)
+        rng = sc.robots.influence_range if self.law.order == 1 else sc.robots.sensing_range
+        self.R = float(rng if rng is not None else 4 * r)
+        self.radii = np.full(sc.robots.count, r)
+        self.p = np.array(self.law.parameter_vector())
+        self._maps: dict[Any, Any] = {}
+
+    def neighbours(self, P: np.ndarray) -> Any:
+        return _neighbours(P, self.R, self.K)
+
+    def _eval(self, P: np.ndarray, V: np.ndarray, nb: Any) -> np.ndarray:
+        idx, mask = nb
+        n = len(P)
+        if n not in self._maps:
+            self._maps[n] = self.f.map(n, "serial")
+        Qx, Qy = _padded(P, idx)
+        rj = self.radii[np.where(idx >= 0, idx, 0)]
+        u = self._maps[n](
+            P.T, V.T, Qx.T, Qy.T, mask.T, rj.T, self.radii[None, :],
+            np.repeat(self.p[:, None], n, axis=1),
+        )  # fmt: skip
+        return np.asarray(u).T
+
+    def rates(self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        return self._eval(P, np.zeros_like(P), (idx, mask))
+
+    def accel(self, P: np.ndarray, V: np.ndarray, nb: Any) -> np.ndarray:
+        return self._eval(P, V, nb)
 
 
 class _Team53:
@@ -656,7 +700,9 @@ def run_figure(res: SimResult, sc: Scenario) -> Any:
             ax.add_patch(Polygon(tri, closed=True, color="tab:red"))
     ax.set_aspect("equal")
     model = f", {veh['model']} vehicles" if veh.get("model", "point") != "point" else ""
-    ax.set_title(f"{sc.meta.name} ({sc.meta.figure or ''}): Eq. ({res.law}){model}", fontsize=10)
+    label = {"user": "user law", "hybrid": "hybrid (Fig. 4.13)"}.get(res.law, f"Eq. ({res.law})")
+    fig_txt = f" ({sc.meta.figure})" if sc.meta.figure else ""
+    ax.set_title(f"{sc.meta.name}{fig_txt}: {label}{model}", fontsize=10)
     for k, (key, label) in enumerate(
         (
             ("V", "V (Eq. 4.9)" if res.law == "4.3" else "V"),

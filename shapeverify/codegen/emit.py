@@ -24,13 +24,23 @@ from ..scenario import Scenario
 from ..vehicles import unicycle_function
 from .cprinter import Precision, print_function, used_math
 from .golden import Golden, make_golden
-from .kernels import D_MIN, R_MIN, KernelSet, kernels_43, kernels_48, kernels_53, kernels_hybrid
+from .kernels import (
+    D_MIN,
+    R_MIN,
+    KernelSet,
+    kernels_43,
+    kernels_48,
+    kernels_53,
+    kernels_hybrid,
+    kernels_user,
+)
 
 LAW_TITLES = {
     "4.3": "Eq. (4.3): shape navigation with priority-modulated speeds",
     "4.8": "Eq. (4.8): Eq. (4.3) plus vorticity around immobile robots",
     "5.3": "Eq. (5.3): second-order pattern generation with damping",
     "hybrid": "Fig. 4.13: Eq. (4.3) switching once to phi-hat of Eqs. (4.11)-(4.12)",
+    "user": "a user law: u = sat(F(q_i) + sum_j P(q_i, q_j)) (shapeverify.user_law)",
 }
 STEP_TITLES = {"euler": "explicit Euler", "rk4": "classical Runge-Kutta (RK4)"}
 _TEMPLATES = Path(__file__).resolve().parent.parent / "templates" / "c"
@@ -160,6 +170,8 @@ def kernels_for(sc: Scenario) -> KernelSet:
             reach=v["reach"],
             **first,
         )
+    if c.law == "user":
+        return kernels_user(sc.user_law(b), radius=v["radius"])
     if c.law == "5.3":
         return kernels_53(
             b,
@@ -262,6 +274,8 @@ def generate(
         "nbar_literal": ks.options.get("nbar") == "literal",
         "repulsive": bool(ks.options.get("repulsive")),
         "attractive": bool(ks.options.get("attractive")),
+        "user_params": list(ks.options.get("user_params") or []),  # type: ignore[call-overload]
+        "saturated": bool(ks.options.get("saturated")),
         "math": math,
         "bits_type": bits[0],
         "hex_digits": bits[1],

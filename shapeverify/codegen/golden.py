@@ -32,6 +32,8 @@ from .cprinter import Precision
 from .kernels import KernelSet
 
 VALID, IMMOBILE, LINKED = 1, 2, 4
+#: the generated code's return code for a user law undefined at the state
+EDOMAIN = -4
 TOL = {"double": 1e-12, "float": 1e-5}
 FLOOR = {"double": 1e-12, "float": 1e-4}
 
@@ -50,6 +52,7 @@ class Case:
     sensitivity: float = 0.0
     switched: int = 0  # hybrid: 1 if update_mode switches on this case
     mode: int = 0  # hybrid: the mode after update_mode
+    step_rc: int | None = None  # the step's return code when it differs from rc
 
 
 @dataclass
@@ -326,12 +329,19 @@ def _evaluate(
         )
         c.rc = sum(1 for *_, f in used if f & (VALID | LINKED if ks.law == "5.3" else VALID))
         c.u = [float(v) for v in np.asarray(ref(*args)).ravel()]
+        if ks.law == "user" and not all(math.isfinite(v) for v in c.u):
+            # a user law undefined here: the C returns EDOMAIN with u = 0 and keeps the state
+            c.rc, c.u = EDOMAIN, [0.0, 0.0]
+            c.step = list(c.s[:4]) if stp is not None else []
+            continue
         if not all(math.isfinite(v) for v in c.u):
             raise ShapeverifyError(f"golden case {c.label!r}: the reference is not finite: {c.u}")
         if stp is not None:
             c.step = [float(v) for v in np.asarray(stp(*args, c.dt)).ravel()]
+            if ks.law == "user" and not all(math.isfinite(v) for v in c.step):
+                c.step, c.step_rc = list(c.s[:4]), EDOMAIN  # undefined at an inner stage
         if precision == "float":
-            c.sensitivity = _sensitivity(ref, stp, args, c, rng)
+            c.sensitivity = _sensitivity(ref, stp if c.step_rc is None else None, args, c, rng)
 
 
 def parse_output(text: str, precision: str) -> list[dict[str, Any]]:
@@ -384,7 +394,8 @@ def compare(golden: Golden, rows: list[dict[str, Any]]) -> dict[str, Any]:
             if "step" not in r:
                 raise ShapeverifyError("the harness printed no step results; regenerate it")
             e = max(e, _relerr(r["step"], c.step, floor))
-        rc_ok = r["rc"] == c.rc and r.get("step_rc", c.rc) == c.rc
+        want_step = c.rc if c.step_rc is None else c.step_rc
+        rc_ok = r["rc"] == c.rc and r.get("step_rc", want_step) == want_step
         if "mode" in r:
             rc_ok = rc_ok and r["mode"] == c.mode and r["switched"] == c.switched
         if golden.precision == "float" and c.sensitivity > ILL_CONDITIONED:

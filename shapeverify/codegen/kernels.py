@@ -63,6 +63,7 @@ from ..controllers import (
 )
 from ..errors import ModelError
 from ..navigation import ShapeModel, grad, sigma_minus, sigma_plus
+from ..user_law import UserLaw
 
 #: contact saturation: d_ij is evaluated as max(d_ij, D_MIN) (workspace units)
 D_MIN = 1e-3
@@ -752,9 +753,103 @@ def _compose_53(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
     return ca.vertcat(cx, cy)
 
 
+# --------------------------------------------------------------------------- user laws
+
+
+def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
+    """A user law (:mod:`shapeverify.user_law`): ``self`` = the field term F, ``pair`` = one
+    neighbour's term P, ``sat`` = the speed saturation.  Each documented name is mapped to
+    the model's quantity: φ, ∇φ, ∇×ψ through the chain rule of :func:`_shape_fields` at the
+    projected position (like Eq. (4.3)), γ, ∇γ, β0 at it too; the own x, y as given;
+    d_ij as max(d_ij, D_MIN) and ρ as max(ρ, R_MIN) (saturations, documented above)."""
+    m = ShapeModel(algebraic(law.boundary), law.workspace)
+    fpar, ppar, ph = law.parsed()
+    names = [n for n, _ in law.params]
+    P = {n: ca.SX.sym(n) for n in names}
+    x, y, vx, vy, rad = _syms("x y vx vy radius")
+
+    def at(xx: ca.SX, yy: ca.SX) -> dict[str, ca.SX]:
+        px, py = _project(m, xx, yy)
+        gx, gy, cx, cy = _shape_fields(m, px, py)
+        g = m.gamma
+        gv = to_casadi(sp.Matrix([g, sp.diff(g, X), sp.diff(g, Y), m.beta0, m.phi]), {X: px, Y: py})
+        return {
+            "x": xx, "y": yy, "vx": vx, "vy": vy, "r_i": rad,
+            "gamma": gv[0], "gamma_x": gv[1], "gamma_y": gv[2], "beta0": gv[3], "phi": gv[4],
+            "phi_x": gx, "phi_y": gy, "curl_x": cx, "curl_y": cy,
+        }  # fmt: skip
+
+    def translate(exprs: list[sp.Expr], values: dict[str, ca.SX]) -> list[ca.SX]:
+        mp = {ph[k]: v for k, v in {**values, **P}.items() if k in ph}
+        return [to_casadi(e, mp) for e in exprs]
+
+    own = [x, y, vx, vy, rad]
+    pnames = " ".join(names)
+    ks = {
+        "self": _fn(
+            "self", [*own, *P.values()], translate(fpar, at(x, y)),
+            f"x y vx vy radius {pnames}", "fx fy",
+        )
+    }  # fmt: skip
+    xj, yj, rj = _syms("xj yj rj")
+    rho, _, _, dx, dy = _rel(x, y, xj, yj)
+    d = to_casadi(distance(), {XI: dx, YI: dy, XJ: 0.0, YJ: 0.0, RI: rad, RJ: rj})
+    pxj, pyj = _project(m, xj, yj)
+    values = {
+        **at(x, y),
+        "x_j": xj,
+        "y_j": yj,
+        "r_j": rj,
+        "rho": ca.fmax(rho, R_MIN),
+        "d_ij": ca.fmax(d, D_MIN),
+        "phi_j": to_casadi(m.phi, {X: pxj, Y: pyj}),
+    }
+    ks["pair"] = _fn(
+        "pair", [*own, xj, yj, rj, *P.values()], translate(ppar, values),
+        f"x y vx vy radius xj yj rj {pnames}", "px py",
+    )  # fmt: skip
+    params = [Param("radius", radius, "the robot's own disk radius r_i")]
+    params += [Param(n, v, f"user parameter {n}") for n, v in law.params]
+    docs = {
+        "self": "the field term F(q_i) of the user law: " + ", ".join(law.field_text),
+        "pair": "one sensed neighbour's term P(q_i, q_j): " + ", ".join(law.pair_text),
+    }
+    if law.max_speed is not None:
+        ux, uy, um = _syms("ux uy max_speed")
+        k = um / ca.fmax(ca.sqrt(ux * ux + uy * uy), um)
+        ks["sat"] = _fn("sat", [ux, uy, um], [ux * k, uy * k], "ux uy max_speed", "sx sy")
+        params.append(Param("max_speed", law.max_speed, "speed bound: |u| <= max_speed"))
+        docs["sat"] = "u * max_speed / max(|u|, max_speed) (the law's saturation)"
+    return KernelSet(
+        "user",
+        law.order,
+        ks,
+        docs,
+        params,
+        {"user_params": names, "saturated": law.max_speed is not None},
+    )
+
+
+def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
+    k = ks.kernels
+    names = list(ks.options["user_params"])  # type: ignore[call-overload]
+    up = [P[n] for n in names]
+    own = [s[0], s[1], s[2] if ks.order == 2 else 0.0, s[3] if ks.order == 2 else 0.0]
+    fx, fy = k["self"](*own, P["radius"], *up)
+    u = ca.vertcat(fx, fy)
+    for j in range(K):
+        a, b = k["pair"](*own, P["radius"], Nx[j], Ny[j], Nr[j], *up)
+        u = u + ca.vertcat(ca.if_else(flags[j][0], a, 0), ca.if_else(flags[j][0], b, 0))
+    if "sat" in k:
+        sx, sy = k["sat"](u[0], u[1], P["max_speed"])
+        u = ca.vertcat(sx, sy)
+    return u
+
+
 _COMPOSE: dict[str, Callable[..., ca.SX]] = {
     "4.3": _compose_43,
     "4.8": _compose_48,
     "5.3": _compose_53,
     "hybrid": _compose_hybrid,
+    "user": _compose_user,
 }

@@ -1,0 +1,323 @@
+"""A user's own law (``[controller] law = "user"``, #19): validation, the seed's laws written
+as user laws, simulation, the C round trip (host, Cortex-M4F, domain errors) and V̇ claims
+along it."""
+
+from __future__ import annotations
+
+import copy
+import math
+import shutil
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shapeverify.codegen import toolchain as tc
+from shapeverify.codegen.emit import generate, kernels_for
+from shapeverify.controllers import Law53
+from shapeverify.engine import verify
+from shapeverify.errors import ClaimError, ScenarioError
+from shapeverify.navigation import ShapeModel
+from shapeverify.scenario import load_scenario, scenario_from_dict
+from shapeverify.simulate import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "examples" / "user_law.toml"
+needs_arm = pytest.mark.skipif(not tc.have(tc.ARM_GCC), reason=tc.INSTALL_HINT)
+
+
+def _data() -> dict:
+    return tomllib.loads(EXAMPLE.read_text())
+
+
+def _with(**user) -> dict:
+    d = _data()
+    d["controller"]["user"].update(user)
+    return d
+
+
+# ------------------------------------------------------------------ validation
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"field": ["-k*phi_x - bogus", "0"]}, "field\\[0\\].*bogus"),
+        ({"field": ["-k*vx", "0"]}, "set order = 2"),
+        ({"field": ["-k*x_j", "0"]}, "belong in 'pair'"),
+        ({"pair": ["__import__('os')", "0"]}, "pair\\[0\\]"),
+        ({"params": {"int": 1}}, "C or Python keyword"),
+        ({"params": {"phi": 1}}, "a name the law can use"),
+        ({"params": {"radius": 1}}, "used by the generated code"),
+        ({"params": {"k-1": 1}}, "use a letter"),
+        ({"order": 3}, "order must be 1"),
+        ({"max_speed": 0}, "max_speed must be positive"),
+    ],
+)
+def test_bad_user_laws_are_clear_errors(change, message):
+    with pytest.raises(ScenarioError, match=message):
+        scenario_from_dict(_with(**change), "law.toml")
+
+
+def test_user_table_and_law_must_agree():
+    d = _data()
+    del d["controller"]["user"]
+    with pytest.raises(ScenarioError, match=r"needs a \[controller.user\] table"):
+        scenario_from_dict(d)
+    d = _data()
+    d["controller"]["law"] = "4.3"
+    with pytest.raises(ScenarioError, match="only read with law = 'user'"):
+        scenario_from_dict(d)
+    d = _with(order=2, field=["-vx", "-vy"])
+    d["vehicle"] = {"model": "unicycle", "offset": 0.5, "body_radius": 0.5}
+    with pytest.raises(ScenarioError, match="second-order law"):
+        scenario_from_dict(d)
+
+
+# ------------------------------------------------------------------ one model
+
+
+def test_field_names_are_the_models_expressions():
+    sc = load_scenario(EXAMPLE)
+    law = sc.user_law()
+    m = ShapeModel(sc.build_boundary(), sc.build_workspace())
+    k, w = law.param_symbols["k"], law.param_symbols["w"]
+    expected = -k * m.grad_phi() - w * m.curl_psi()
+    assert (law.field() - expected).applyfunc(lambda e: e.expand()) == expected * 0
+
+
+def test_eq_5_3_written_as_a_user_law_is_the_seeds_law():
+    """Eq. (5.3) with the repulsion of Eq. (5.4) (k1 = 4) as data: −∇f − c v with f = γ², and
+    −∇_i g_ij = 4 (q_i − q_j)/ρ⁶ per neighbour; equal to controllers.Law53 to 1e-12."""
+    d = _with(
+        order=2,
+        field=["-2*gamma*gamma_x - c*vx", "-2*gamma*gamma_y - c*vy"],
+        pair=["4*(x - x_j)/rho**6", "4*(y - y_j)/rho**6"],
+        params={"c": 1.5},
+    )
+    d["robots"]["sensing_range"] = 5
+    law = scenario_from_dict(d).user_law()
+    K = 3
+    f_user = law.function(K)
+    b = load_scenario(EXAMPLE).build_boundary()
+    f_seed = Law53(b, KR=K, KA=1, k1=4, repulsive=True, attractive=False).function()
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        q, v = rng.uniform(-30, 30, 2), rng.uniform(-2, 2, 2)
+        Qx, Qy = q[0] + rng.uniform(-4, 4, K), q[1] + rng.uniform(-4, 4, K)
+        mask = np.array([1.0, 1.0, 0.0])
+        u1 = np.asarray(f_user(q, v, Qx, Qy, mask, np.ones(K), 1.0, [1.5, 0.0])).ravel()
+        far = np.array([q[0] + 1e6]), np.array([q[1]])
+        u2 = np.asarray(f_seed(q, v, Qx, Qy, mask, *far, [0.0], [1.5, 10.0])).ravel()
+        assert np.allclose(u1, u2, rtol=1e-12, atol=1e-12)
+
+
+def test_generated_kernels_equal_the_simulated_law():
+    """The C kernels' reference (saturated distances, projected positions) and the
+    simulation's function agree at generic states, neighbours included."""
+    sc = load_scenario(EXAMPLE)
+    law = sc.user_law()
+    K = 4
+    ref, sim = kernels_for(sc).reference(K), law.function(K)
+    rng = np.random.default_rng(11)
+    for _ in range(25):
+        q = rng.uniform(-40, 40, 2)
+        ang = rng.uniform(0, 2 * math.pi, K)
+        dist = rng.uniform(2.5, 5, K)
+        Qx, Qy = q[0] + dist * np.cos(ang), q[1] + dist * np.sin(ang)
+        flags = np.array([1.0, 1.0, 1.0, 0.0])
+        p = [1.0, 40.0, 20.0, 0.5]
+        u_ref = np.asarray(ref([*q, 0, 0], Qx, Qy, np.ones(K), flags, p)).ravel()
+        u_sim = np.asarray(
+            sim(q, [0, 0], Qx, Qy, flags, np.ones(K), 1.0, law.parameter_vector())
+        ).ravel()
+        assert np.allclose(u_ref, u_sim, rtol=1e-10, atol=1e-12)
+
+
+# ------------------------------------------------------------------ simulation
+
+
+def test_example_user_law_simulates_safely_and_converges():
+    res = simulate(load_scenario(EXAMPLE), t_final=60.0)
+    assert not [e for e in res.events if e["kind"] == "contact"]
+    assert min(res.metrics["min_gap"]) > 0
+    V = res.metrics["V"]
+    assert V[-1] < 0.1 * V[0]
+    assert res.settings["user_law"]["params"]["k"] == 40
+
+
+def test_second_order_user_law_and_saturation():
+    """order = 2 integrates v̇ = u; max_speed caps ‖u‖ in every recorded command."""
+    d = _with(
+        order=2,
+        field=["-2*gamma*gamma_x - c*vx", "-2*gamma*gamma_y - c*vy"],
+        pair=["4*(x - x_j)/rho**6", "4*(y - y_j)/rho**6"],
+        params={"c": 1.5},
+        max_speed=3,
+    )
+    d["robots"]["sensing_range"] = 5
+    sc = scenario_from_dict(d)
+    res = simulate(sc, t_final=10.0)
+    assert res.steps > 0 and min(res.metrics["min_gap"]) > 0
+    speeds = np.linalg.norm(np.diff(res.traj, axis=0), axis=2) / np.diff(res.t)[:, None]
+    assert np.isfinite(speeds).all()
+    law = sc.user_law()
+    f = law.function(8)
+    u = np.asarray(
+        f([40, 0], [0, 0], np.full(8, 1e6), np.zeros(8), np.zeros(8), np.ones(8), 1.0,
+          law.parameter_vector())
+    ).ravel()  # fmt: skip
+    assert abs(np.hypot(*u) - 3.0) < 1e-12  # far out, the raw −∇f is much larger than 3
+
+
+# ------------------------------------------------------------------ C
+
+
+def test_user_law_c_roundtrip_double_rk4(tmp_path):
+    g = generate(load_scenario(EXAMPLE), tmp_path, precision="double", step="rk4")
+    res = tc.host_roundtrip(g)
+    assert res["ok"], res["failures"]
+    assert res["compared"] == res["cases"] and res["worst"] <= 1e-12
+    text = (tmp_path / f"{g.name}.c").read_text()
+    assert "_k_pair(" in text and "EDOMAIN" in text
+
+
+def test_user_law_undefined_state_returns_edomain(tmp_path):
+    """A law that divides by x − x_j is undefined at a coincident neighbour: the C returns
+    EDOMAIN (−4) with u = 0 there, like the golden reference, and is finite elsewhere."""
+    sc = scenario_from_dict(_with(pair=["c/(x - x_j)", "c/(y - y_j)"]))
+    g = generate(sc, tmp_path, precision="double", step="rk4")
+    edom = [c for c in g.golden.cases if c.rc == -4]
+    assert [c.label for c in edom] == ["coincident neighbour"]
+    res = tc.host_roundtrip(g, sanitize=shutil.which("gcc") is not None)
+    assert res["ok"], res["failures"]
+
+
+@needs_arm
+def test_user_law_float_cortex_m4f(tmp_path):
+    g = generate(load_scenario(EXAMPLE), tmp_path, precision="float")
+    res = tc.host_roundtrip(g)
+    assert res["ok"], res["failures"]
+    fp = tc.footprint(g)
+    assert fp["double_calls"] == []
+    assert 0 < fp["flash"] < 8000 and 0 < fp["stack"] <= 200
+
+
+# ------------------------------------------------------------------ claims
+
+
+CLAIMS = """
+format = 1
+[[claim]]
+id = "vdot"
+kind = "derivative"
+controller = "user"
+scenario = "{scenario}"
+robots = {robots}
+V = "{V}"
+relation = "{rel}"
+claimed = "{claimed}"
+"""
+
+
+def _circle_law(tmp_path: Path, **user) -> Path:
+    d = copy.deepcopy(_with(**user))
+    d["boundary"] = {"type": "circle", "radius": 10}
+    d["workspace"] = {"R0": 30}
+    d["robots"]["layout"] = {"kind": "ring", "r_min": 15, "r_max": 20}
+    lines = []
+
+    def emit(prefix: str, table: dict) -> None:
+        flat = {k: v for k, v in table.items() if not isinstance(v, dict)}
+        lines.append(f"[{prefix}]" if prefix else "")
+        for k, v in flat.items():
+            lines.append(f"{k} = {_toml(v)}")
+        for k, v in table.items():
+            if isinstance(v, dict):
+                emit(f"{prefix}.{k}" if prefix else k, v)
+
+    lines.append("format = 1")
+    for key in ("meta", "boundary", "workspace", "robots", "controller"):
+        emit(key, d[key])
+    path = tmp_path / "law.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _toml(v: object) -> str:
+    if isinstance(v, str):
+        return '"' + v + '"'
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_toml(x) for x in v) + "]"
+    return repr(v)
+
+
+def _check(tmp_path: Path, **kw) -> str:
+    from shapeverify.claimfile import load_claims
+
+    f = tmp_path / "claims.toml"
+    f.write_text(CLAIMS.format(**{"scenario": "law.toml", "robots": 1, **kw}))
+    return verify(load_claims(f)[0], seed=0).verdict.name
+
+
+def test_vdot_claims_along_a_user_law_are_proved_and_refuted(tmp_path):
+    """V̇ along the law that runs: one robot, V = φ, −k∇φ − w∇×ψ gives V̇ = −k‖∇φ‖²
+    (PROVED); claiming that the circulation decreases φ too is REFUTED with a point."""
+    _circle_law(tmp_path)
+    assert _check(tmp_path, V="phi", rel="==", claimed="-k*(phi_x**2 + phi_y**2)") == "PROVED"
+    wrong = "-k*(phi_x**2 + phi_y**2) - w*(curl_x**2 + curl_y**2)"
+    assert _check(tmp_path, V="phi", rel="==", claimed=wrong) == "REFUTED"
+
+
+def test_energy_claim_along_a_second_order_user_law(tmp_path):
+    """Second order: V = γ² + ½‖v‖² under −2γ∇γ − c v decreases as −c‖v‖² (Sec. 5.3)."""
+    _circle_law(
+        tmp_path,
+        order=2,
+        field=["-2*gamma*gamma_x - c*vx", "-2*gamma*gamma_y - c*vy"],
+        pair=["0", "0"],
+        params={"c": 1.5},
+    )
+    V = "gamma**2 + (vx**2 + vy**2)/2"
+    assert _check(tmp_path, V=V, rel="==", claimed="-c*(vx**2 + vy**2)") == "PROVED"
+
+
+def test_claim_scenario_must_stay_in_the_claim_folder(tmp_path):
+    from shapeverify.claimfile import load_claims
+
+    f = tmp_path / "claims.toml"
+    f.write_text(CLAIMS.format(scenario="../x.toml", robots=1, V="phi", rel="<=0", claimed="0"))
+    with pytest.raises(ClaimError, match="relative path inside"):
+        load_claims(f)
+    f.write_text(CLAIMS.format(scenario="/etc/passwd", robots=1, V="phi", rel="<=0", claimed="0"))
+    with pytest.raises(ClaimError, match="relative path inside"):
+        load_claims(f)
+
+
+# ------------------------------------------------------------------ falsify
+
+
+def test_falsify_runs_user_laws_and_finds_a_collision():
+    """The same instance under the example law keeps its robots apart; without the pair
+    term (field only) robots that reach ∂S together collide, and falsify says so."""
+    from shapeverify.falsify import run
+
+    d = _data()
+    d["simulation"]["t_final"] = 60.0
+    d["robots"]["layout"] = {"kind": "random_box", "seed": 1, "box": [30, 34, -4, 4]}
+    d["robots"]["count"] = 4
+    _, viol = run(copy.deepcopy(d), backend="casadi")
+    assert "no_contact" not in {v["property"] for v in viol}
+    d["controller"]["user"]["pair"] = ["0", "0"]
+    res, viol = run(d, backend="casadi")
+    assert "no_contact" in {v["property"] for v in viol}
+    assert any(e["kind"] == "contact" for e in res.events)
+
+
+def test_example_claim_file_builds_its_claims_from_the_example_law():
+    from shapeverify.claimfile import load_claims
+
+    claims = load_claims(ROOT / "examples" / "user_law_claims.toml")
+    assert [c.id for c in claims] == ["user-vdot-one-robot", "user-vdot-circulation-decreases"]
+    assert all("user law of scenario user_law_star" in c.provenance for c in claims)
