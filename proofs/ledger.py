@@ -16,6 +16,7 @@ from . import (
     ch4_switching,
     ch5_analysis,
     ch5_potentials,
+    ch5_statements,
     regions,
 )
 
@@ -31,6 +32,7 @@ MODULES = (
     ch4_extension,
     ch5_potentials,
     ch5_analysis,
+    ch5_statements,
     regions,
 )
 
@@ -55,6 +57,7 @@ STATEMENTS: dict[str, str] = {
     "4.5/hat-boundary/assumption-2": "Sec. 4.5: ∂Ŝ satisfies the assumptions of Sec. 4.2",
     "4.5/phi-hat-minima/": "Sec. 4.5: the local minima of φ̂ lie on ∂Ŝ",
     "5.3.3/hessian-P-near-boundary/": "Prop. 5.3.3 (Hessian condition)",
+    "5.3.1/statement/": "Lemma 5.3.1 (equilibria are extremal for φ_S)",
 }
 
 

@@ -1,0 +1,166 @@
+"""Lemma 5.3.1 of the seed as a statement (issue #20), beside the steps of its proof in
+:mod:`proofs.ch5_analysis`.
+
+As printed: *the equilibrium points of N robots with dynamics (5.1), shape function f and
+control (5.3) satisfy the necessary condition for the shape discrepancy function φ_S to be
+at an extremum*, that is ∇φ_S(q) = 0 (Eq. (5.7)).  The proof shows only that the *sum*
+Σ_i ∇_i φ_S = Σ_i 2 s(q_i)∇s(q_i) vanishes (the pair terms cancel by ∇_i g_ij = −∇_j g_ij)
+and then writes ∇φ_S as that sum; but ∇φ_S ∈ R^{2N} has the blocks ∇_i φ_S = ∇f(q_i),
+which at an equilibrium balance the pair forces, ∇f(q_i) = −Σ_j ∇_i g_ij, and need not
+vanish.
+
+* ``5.3.1/statement/as-printed`` — REFUTED by an exact equilibrium: two robots on the
+  x-axis at (±a, 0) around the circle s = ‖q‖ of radius R (Prop. 5.3.4's form) with the
+  repulsion g = 1/ρ^k of Eq. (5.4).  With a = 2, k = 4 and R = a − k/(2 (2a)^{k+1}) =
+  1023/512 both u_i are exactly 0 at v = 0, while ∇_1 φ_S = 2(a − R)(1, 0) = (1/256, 0).
+  The witness is rational; the checker re-evaluates it in exact fractions.
+* ``5.3.1/statement/corrected/N=n`` — PROVED (exact): at v = 0, Σ_i u_i + Σ_i ∇_i φ_S ≡ 0
+  for an arbitrary s and arbitrary pair potentials, so at every equilibrium the sum of the
+  blocks of ∇φ_S vanishes (∇φ_S is orthogonal to common translations of the team).
+* ``5.3.1/statement/no-pairs/N=n`` — PROVED (exact): with g_ij = 0 (Prop. 5.3.4's setting)
+  u_i|_{v=0} = −∇_i φ_S, so equilibria satisfy ∇φ_S = 0 as printed.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from typing import Any
+
+import sympy as sp
+
+from shapeverify import boundaries as bd
+from shapeverify.controllers import XI, XJ, YI, YJ, potential
+from shapeverify.engine import Claim, Identity
+from shapeverify.engine.computed import Computed
+from shapeverify.navigation import ShapeModel
+
+from .ch5_analysis import _domain, team
+
+#: the counterexample's data: robots at (±A, 0), g = 1/ρ^K of Eq. (5.4)
+A, K = Fraction(2), 4
+#: the circle's radius that makes (±A, 0) an equilibrium: 2(A − R) = K (2A)^{−K−1}
+RADIUS = A - Fraction(K, 2 * (2 * A) ** (K + 1))
+
+
+def _equilibrium() -> dict[str, Any]:
+    """u_1, u_2 at v = 0 and ∇_1 φ_S for the witness, exactly, from the model's f = γ²
+    (:class:`shapeverify.navigation.ShapeModel`) and g of Eq. (5.4)
+    (:func:`shapeverify.controllers.potential`)."""
+    R = sp.Rational(RADIUS.numerator, RADIUS.denominator)
+    model = ShapeModel(bd.circle(radius=R), bd.Workspace.of(10))
+    f = model.shape_function
+    g = potential("5.4", K)  # in x_i, y_i, x_j, y_j
+    a = sp.Rational(A.numerator, A.denominator)
+    q = {1: (a, sp.Integer(0)), 2: (-a, sp.Integer(0))}
+    out: dict[str, Any] = {}
+    for i, j in ((1, 2), (2, 1)):
+        at = {XI: q[i][0], YI: q[i][1], XJ: q[j][0], YJ: q[j][1]}
+        grad_f = [sp.diff(f, s).subs({bd.X: q[i][0], bd.Y: q[i][1]}) for s in (bd.X, bd.Y)]
+        grad_g = [sp.diff(g, s).subs(at) for s in (XI, YI)]
+        u = [sp.nsimplify(sp.simplify(-grad_f[k] - grad_g[k])) for k in (0, 1)]
+        out[f"u_{i}"] = [str(sp.Rational(c)) for c in u]
+        out[f"grad_{i}_phiS"] = [str(sp.Rational(sp.simplify(c))) for c in grad_f]
+    return out
+
+
+def lemma_as_printed() -> dict[str, Any]:
+    ev = _equilibrium()
+    at_rest = all(sp.Rational(c) == 0 for i in (1, 2) for c in ev[f"u_{i}"])
+    grad_zero = all(sp.Rational(c) == 0 for i in (1, 2) for c in ev[f"grad_{i}_phiS"])
+    witness = {
+        "boundary": "circle s = |q| centred at the origin",
+        "R": str(RADIUS),
+        "k": K,
+        "q1": [str(A), "0"],
+        "q2": [str(-A), "0"],
+        "v": ["0", "0", "0", "0"],
+        **ev,
+    }
+    holds = None if not at_rest else grad_zero
+    return {"holds": holds, "evidence": ev, "witness": witness}
+
+
+def check_equilibrium_witness(w: dict[str, Any]) -> tuple[bool, str]:
+    """Independent exact re-check in :class:`fractions.Fraction` (no sympy, no model code):
+    for robots at (±a, 0) on the x-axis, f = (|q| − R)² has ∇f(q_1) = 2(a − R)(1, 0) and
+    g = ρ^{−k} with ρ = 2a has ∇_1 g = −k ρ^{−k−1}(1, 0); u_1 = −∇f(q_1) − ∇_1 g, and u_2 is
+    its mirror image.  The witness is an equilibrium with ∇φ_S ≠ 0 iff u_1 = 0 and a ≠ R."""
+    try:
+        R, k = Fraction(w["R"]), int(w["k"])
+        a = Fraction(w["q1"][0])
+        if Fraction(w["q2"][0]) != -a or Fraction(w["q1"][1]) != 0 or Fraction(w["q2"][1]) != 0:
+            return False, "the witness is not the symmetric pair (±a, 0)"
+        if any(Fraction(x) != 0 for x in w["v"]):
+            return False, "the witness is not at rest"
+    except (KeyError, ValueError, TypeError, ZeroDivisionError) as exc:
+        return False, f"malformed witness: {exc}"
+    if a <= 0 or k < 1:
+        return False, "need a > 0 and k ≥ 1"
+    grad_f = 2 * (a - R)
+    grad_g = -k / (2 * a) ** (k + 1)
+    u1 = -grad_f - grad_g
+    if u1 != 0:
+        return False, f"not an equilibrium: u_1 = ({u1}, 0)"
+    if grad_f == 0:
+        return False, "∇φ_S = 0 at the witness: no counterexample"
+    return True, (
+        f"exact (fractions): robots at (±{a}, 0), R = {R}, g = 1/ρ^{k}: u_1 = u_2 = 0 at v = 0 "
+        f"but ∇_1 φ_S = ({grad_f}, 0) ≠ 0"
+    )
+
+
+def claims() -> list[Claim]:
+    out: list[Claim] = [
+        Computed(
+            id="5.3.1/statement/as-printed",
+            title="Lemma 5.3.1 as printed: every equilibrium of (5.1)/(5.3) satisfies "
+            "∇φ_S(q) = 0 (Eq. (5.7))",
+            provenance="Lemma 5.3.1, Eq. (5.7)",
+            compute=lemma_as_printed,
+            check_witness=check_equilibrium_witness,
+            statement="equilibria of (5.3) satisfy ∇φ_S = 0",
+            assumptions=(
+                "instance: the circle s = ‖q‖ of radius R = 1023/512 (Prop. 5.3.4's form), "
+                "N = 2, G^d complete, g of Eq. (5.4) with k = 4",
+            ),
+            note="At an equilibrium ∇f(q_i) = −Σ_j ∇_i g_ij: only the sum over i vanishes.",
+        )
+    ]
+    for n in (2, 3):
+        q, v, fi, _, u, _, _, specs = team(n)
+        at_rest = {s: 0 for i in v for s in v[i]}
+        phiS = sum(fi.values(), sp.Integer(0))
+        usum = [sum((u[i][k] for i in q), sp.Integer(0)).subs(at_rest) for k in (0, 1)]
+        gsum = [sum((sp.diff(phiS, q[i][k]) for i in q), sp.Integer(0)) for k in (0, 1)]
+        out.append(
+            Identity.equal(
+                f"5.3.1/statement/corrected/N={n}",
+                usum[0] + gsum[0],
+                sp.Integer(0),
+                title=f"Lemma 5.3.1 corrected: at v = 0, Σ_i u_i = −Σ_i ∇_i φ_S, so equilibria "
+                f"have Σ_i ∇_i φ_S = 0 (x-component; y by symmetry), N = {n}",
+                provenance="Lemma 5.3.1 (corrected reading)",
+                functions=specs,
+                domain=_domain(n),
+                literal=False,
+                erratum_of="5.3.1/statement/as-printed",
+                note="Composition: u_i = 0 for all i ⇒ Σ_i ∇_i φ_S = −Σ_i u_i = 0 (the identity "
+                "is exact for arbitrary s and g_ij).",
+            )
+        )
+        q0, v0, fi0, _, u0, _, _, specs0 = team(n, edges=[])
+        rest0 = {s: 0 for i in v0 for s in v0[i]}
+        phiS0 = sum(fi0.values(), sp.Integer(0))
+        out.append(
+            Identity.equal(
+                f"5.3.1/statement/no-pairs/N={n}",
+                u0[1][0].subs(rest0),
+                -sp.diff(phiS0, q0[1][0]),
+                title=f"Lemma 5.3.1 with g_ij = 0 (Prop. 5.3.4's setting): u_i|v=0 = −∇_i φ_S, "
+                f"so equilibria have ∇φ_S = 0 (robot 1, x; the others alike), N = {n}",
+                provenance="Lemma 5.3.1, Prop. 5.3.4",
+                functions=specs0,
+                domain=_domain(n),
+            )
+        )
+    return out
