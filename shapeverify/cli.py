@@ -4,16 +4,26 @@ Commands
 --------
 ``shapeverify shape show SCENARIO_OR_NAME -o out.png``
     Draw ∂S, ∂W, φ and the fields of Fig. 4.2.
-``shapeverify scenario check FILE``
-    Validate a scenario file.
-``shapeverify scenario list``
-    List the shipped scenarios.
+``shapeverify scenario check FILE`` / ``shapeverify scenario list``
+    Validate a scenario file (the seed's laws or a user law); list the shipped ones.
+``shapeverify simulate SCENARIO_OR_MISSION -o DIR``
+    Run a team (Eqs. (4.3), (4.8), (5.3), Fig. 4.13, a user law) or an Algorithm 4 mission.
+``shapeverify figures``
+    The seed's figures as scenarios, with their captions' checks → ``reports/figures.*``.
+``shapeverify compare-vehicles SCENARIO``
+    Point robots against unicycles and fixed-speed vehicles (Sec. 2.1.2).
+``shapeverify falsify SCENARIO`` / ``shapeverify replay FILE``
+    Seeded randomised campaigns against Props. 4.3.1–4.3.5 / 5.3.x; replay a counterexample.
 ``shapeverify prove``
     Run the seed's claims ledger and write ``reports/verification.{json,md,html}``.
 ``shapeverify check CLAIMS.toml``
     Verify a user's claims.
 ``shapeverify codegen SCENARIO -o DIR``
     Emit the C99 library of one robot's controller, and check it (host, Cortex-M4F, QEMU).
+``shapeverify plan solve|check|compare|sweep``
+    Radio-map exploration (Sec. 3.1): exact plans, independent plan checks, comparisons.
+
+Shell completion: ``shapeverify --install-completion`` (bash, zsh, fish, PowerShell).
 """
 
 from __future__ import annotations
@@ -32,7 +42,7 @@ from .errors import ShapeverifyError
 from .safety import atomic_write_text, ensure_out_dir, out_path
 
 app = typer.Typer(
-    add_completion=False,
+    add_completion=True,
     no_args_is_help=True,
     help="Verify, simulate and ship decentralized multi-robot controllers.",
 )

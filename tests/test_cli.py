@@ -47,3 +47,20 @@ def test_strict_exit_codes(tmp_path) -> None:
     ok = r.invoke(app, ["simulate", "fig4_8", "-o", str(tmp_path / "c"), "--t-final", "5",
                         "--strict"])  # fmt: skip
     assert ok.exit_code == 0, ok.output
+
+
+def test_shell_completion_completes_commands():
+    """``shapeverify --install-completion`` exists; the completion protocol answers."""
+    import os
+    import shutil
+    import subprocess
+
+    exe = shutil.which("shapeverify")
+    assert exe is not None
+    env = dict(os.environ, _SHAPEVERIFY_COMPLETE="complete_bash",
+               COMP_WORDS="shapeverify pl", COMP_CWORD="1")  # fmt: skip
+    out = subprocess.run([exe], env=env, capture_output=True, text=True, timeout=120)
+    assert out.stdout.split() == ["plan"]
+    show = subprocess.run([exe, "--show-completion", "bash"], capture_output=True, text=True,
+                          timeout=120)  # fmt: skip
+    assert "_shapeverify_completion" in show.stdout
