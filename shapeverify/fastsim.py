@@ -35,7 +35,14 @@ from .errors import ScenarioError, ShapeverifyError
 from .safety import atomic_write_text, private_dir
 from .scenario import Scenario
 from .scenario import horizon as run_horizon
-from .team import SimResult, assumption_warnings, check_start, graph_slots, min_gap
+from .team import (
+    SimResult,
+    assumption_warnings,
+    check_start,
+    energy_function,
+    graph_slots,
+    min_gap,
+)
 
 # libgomp reads these when it starts: passive waiting (no spinning cores between parallel
 # regions — with other work on the machine active spin-waiting made runs 10-20× slower)
@@ -372,6 +379,7 @@ def simulate_c(
     tol = float(sc.simulation.get("converge_tol", 0.5 * float(sc.robots.radius)))
 
     second = sc.controller.law == "5.3"
+    energy = energy_function(sc, n)
     V = np.zeros_like(P) if second else None
     met["E"], met["mean_tangential_speed"] = [], []
     prev: dict[str, Any] = {}
@@ -388,7 +396,7 @@ def simulate_c(
             if V is not None
             else ((P - prev["P"]) / max(t - prev["t"], 1e-12) if prev else np.zeros_like(P))
         )
-        met["E"].append(float(np.sum(g**2) + 0.5 * np.sum(vel**2)) if second else float("nan"))
+        met["E"].append(energy(P, vel, g) if energy is not None else float("nan"))
         met["min_gap"].append(min_gap(P, radii)[0])
         d, k = cur["ctree"].query(P[live])
         met["max_dist_to_boundary"].append(float(np.max(d)) if len(d) else 0.0)

@@ -33,7 +33,14 @@ from .controllers import Law43, Law53
 from .errors import ModelError, ScenarioError
 from .navigation import ShapeModel
 from .scenario import Scenario, horizon
-from .team import SimResult, assumption_warnings, check_start, graph_slots, min_gap
+from .team import (
+    SimResult,
+    assumption_warnings,
+    check_start,
+    energy_function,
+    graph_slots,
+    min_gap,
+)
 from .user_law import describe
 from .vehicles import Carrier
 
@@ -294,6 +301,7 @@ def simulate(
     tol = float(simcfg.get("converge_tol", 0.5 * float(sc.robots.radius)))
     t0 = time.perf_counter()
     steps = 0
+    energy = energy_function(sc, n)
 
     def live(t: float) -> np.ndarray:
         return fail_time > t
@@ -303,7 +311,7 @@ def simulate(
         with np.errstate(all="ignore"):
             met["V"].append(float(np.sum(state["phi_np"](P[ok, 0], P[ok, 1]))))
             g = np.asarray(state["gamma_np"](P[:, 0], P[:, 1]), dtype=float)
-        met["E"].append(float(np.sum(g**2) + 0.5 * np.sum(V**2)) if second else float("nan"))
+        met["E"].append(energy(P, V, g) if energy is not None else float("nan"))
         met["min_gap"].append(min_gap(P, radii)[0])
         curve = state["curve"]
         d, k = state["ctree"].query(P[ok])
@@ -712,7 +720,7 @@ def run_figure(res: SimResult, sc: Scenario) -> Any:
     ):
         a2 = fig.add_subplot(3, 2, 2 * (k + 1))
         if res.law == "5.3" and key == "V":
-            key, label = "E", "E = Σf + ½vᵀv (no pair terms)"
+            key, label = "E", "E (Eq. 5.8, each edge once)"
         a2.plot(res.t, res.metrics[key], lw=1.2)
         a2.set_ylabel(label, fontsize=8)
         a2.grid(alpha=0.3)

@@ -7,6 +7,7 @@ warnings.  Neither backend imports the other for these.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -74,6 +75,46 @@ def min_gap(P: np.ndarray, radii: np.ndarray) -> tuple[float, tuple[int, int] | 
     d = dist[:, 1:] - radii[:, None] - radii[idx[:, 1:]]
     i, j = np.unravel_index(int(np.argmin(d)), d.shape)
     return float(d[i, j]), (int(i), int(idx[i, j + 1]))
+
+
+def energy_function(sc: Scenario, n: int) -> Callable[..., float] | None:
+    """E of Eq. (5.8) for a ``law = "5.3"`` scenario, ``E(P, V, gamma_values)``, with each
+    edge counted once (the ledger's erratum ``5.3.2/Edot``: as printed, Σ_i Σ_j counts every
+    edge twice and Ė ≠ −c vᵀv): E = Σ_i f(q_i) + Σ_edges g_ij + ½ vᵀv, f = γ², the
+    repulsive g of Eq. (5.4) over the pairs within the sensing range (centre to centre; the
+    law itself uses at most K nearest) and the attractive g of Eq. (5.5) over the edges of
+    G^d.  The potentials are lambdified from :func:`shapeverify.controllers.potential`.
+    ``None`` for the other laws (a user law has no E of its own)."""
+    c = sc.controller
+    if c.law != "5.3":
+        return None
+    import sympy as sp
+
+    from .controllers import DELTA, potential
+
+    rho = sp.Symbol("rho", positive=True)
+    g54 = sp.lambdify(rho, potential("5.4", c.k1, rho), "numpy")
+    g55 = sp.lambdify((rho, DELTA), potential("5.5", c.k2, rho), "numpy")
+    rep = c.interaction in ("5.4", "sum")
+    att = c.interaction in ("5.5", "sum")
+    R = float(sc.robots.sensing_range or float(c.delta) * 2)
+    Delta = float(c.Delta)
+    A = graph_slots(sc, n, 2) if att else np.full((n, 2), -1)
+    edges = np.array(sorted({(min(i, j), max(i, j)) for i in range(n) for j in A[i] if j >= 0}))
+
+    def E(P: np.ndarray, V: np.ndarray, gamma_values: np.ndarray) -> float:
+        e = float(np.sum(gamma_values**2) + 0.5 * np.sum(V**2))
+        with np.errstate(all="ignore"):
+            if rep and len(P) > 1:
+                ij = cKDTree(P).query_pairs(R, output_type="ndarray")
+                if len(ij):
+                    e += float(np.sum(g54(np.hypot(*(P[ij[:, 0]] - P[ij[:, 1]]).T))))
+            if att and len(edges):
+                r = np.hypot(*(P[edges[:, 0]] - P[edges[:, 1]]).T)
+                e += float(np.sum(g55(r, Delta)))
+        return e
+
+    return E
 
 
 def graph_slots(sc: Scenario, n: int, ka: int = 2) -> np.ndarray:

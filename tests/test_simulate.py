@@ -328,3 +328,21 @@ def test_c_backend_reports_progress_and_threads_do_not_change_results(monkeypatc
     monkeypatch.setattr(fastsim, "PAR_MIN", 1)  # two threads even for 20 robots
     b = simulate(sc, t_final=20, backend="c", threads=2)
     assert (a.traj == b.traj).all()
+
+
+@pytest.mark.parametrize("backend", ["casadi", "c"])
+def test_energy_is_eq_5_8_with_the_pair_potentials_and_decreases(backend) -> None:
+    """E of Eq. (5.8), each edge once, includes Σ g_ij of Eq. (5.5) over the path graph
+    (so it exceeds Σ f + ½vᵀv) and is non-increasing (Ė = −c vᵀv), on both backends."""
+    from shapeverify.team import energy_function
+
+    sc = load_scenario(resolve_scenario("fig5_3_iii"))
+    res = simulate(sc, record_every=10, t_final=6.0, backend=backend)
+    E = np.array(res.metrics["E"])
+    assert np.all(np.diff(E) <= 1e-9 * max(1.0, E[0]))
+    P0 = res.traj[0]
+    g = np.asarray(sc.build_boundary().gamma_numeric()(P0[:, 0], P0[:, 1]))
+    bare = float(np.sum(g**2))
+    assert E[0] > bare + 1e-6  # the 39 edge potentials 1/(Δ − ρ)^4 at ρ = 5.0
+    efn = energy_function(sc, len(P0))
+    assert efn is not None and efn(P0, np.zeros_like(P0), g) == pytest.approx(E[0], rel=1e-9)
