@@ -517,13 +517,18 @@ class PairBound:
         return np.maximum(h, self.home[ds])
 
 
-def beam_search(g: ExplorationGraph, width: int = 200, time_limit: float = 30.0) -> Plan:
+def beam_search(g: ExplorationGraph, width: int = 200, time_limit: float = 600.0) -> Plan:
     """A heuristic plan by beam search over (covered pairs, configuration).
 
     Level by level, every state in the beam moves to each configuration that measures a
     new pair; the ``width`` states of least f = g + h (the A*'s bound) are kept (one per
     (mask, configuration), the cheapest).  Complete states are collected; the cheapest
     plan found is returned (a heuristic: states outside the beam are discarded).
+
+    The work is bounded by the instance (at most one level per pair, ``width`` states per
+    level), so the plan does not depend on the machine or its load; ``time_limit`` is a
+    wall-clock *guard* only: past it the search fails with :class:`PlannerError` instead of
+    returning whatever a loaded machine reached.
     """
     t0 = time.perf_counter()
     C = g.cost_matrix()
@@ -541,7 +546,12 @@ def beam_search(g: ExplorationGraph, width: int = 200, time_limit: float = 30.0)
     best_seq: tuple[int, ...] | None = None
     best_cost = np.inf
     levels = 0
-    while beam and time.perf_counter() - t0 < time_limit:
+    while beam:
+        if time.perf_counter() - t0 > time_limit:
+            raise PlannerError(
+                f"beam search passed its wall-clock guard of {time_limit:g} s at level "
+                f"{levels}; raise the time limit or use method 'exact'/'greedy'"
+            )
         levels += 1
         cand: dict[tuple[int, int], tuple[float, float, tuple[int, ...]]] = {}
         for mask, c, cst, seq in beam:

@@ -71,7 +71,7 @@ def solve(
     if method == "exact":
         return solve_exact(g, time_limit, solver)
     if method == "beam":
-        return exact.beam_search(g, 200, time_limit=min(time_limit, 30.0))
+        return exact.beam_search(g, 200, time_limit=max(time_limit, 600.0))
     if method in ("greedy", "greedy-weighted"):
         return heuristics.greedy(g, weighted=method.endswith("weighted"))
     if method.startswith("tsp-"):
@@ -89,7 +89,10 @@ def best_heuristic(g: ExplorationGraph, beam_width: int | None = None) -> Plan:
     plans = [heuristics.greedy(g), heuristics.greedy(g, weighted=True)]
     plans.append(heuristics.two_phase(g, "nn2opt"))
     if len(g.pairs) <= 62:
-        plans.append(exact.beam_search(g, beam_width, time_limit=10.0))
+        try:  # bounded work (deterministic); skipped only if it passes its guard
+            plans.append(exact.beam_search(g, beam_width))
+        except PlannerError:
+            pass
     return min((heuristics.polish(g, p) for p in plans), key=lambda q: (q.cost, q.method))
 
 

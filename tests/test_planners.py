@@ -528,3 +528,15 @@ def test_cli_plan_json_tsplib_check_and_method_messages(tmp_path: Path) -> None:
     assert res.exit_code == 1 and "FAIL" in res.output
     res = r.invoke(app, ["plan", "solve", "mout_L12", "--method", "tsp-lkh"])
     assert res.exit_code == 2 and "two-phase-lkh" in res.output and "two_phase" not in res.output
+
+
+def test_beam_search_is_bounded_by_work_not_the_clock() -> None:
+    """The beam's plan is fixed by the instance (levels ≤ pairs); its wall-clock limit is a
+    guard that fails closed (an error, never a partial plan that depends on load)."""
+    from planners.instances import mout
+
+    g = build(mout(16))
+    a, b = exact.beam_search(g, 50), exact.beam_search(g, 50, time_limit=1e6)
+    assert a.sequence == b.sequence and a.details["levels"] <= len(g.pairs)
+    with pytest.raises(PlannerError, match="guard"):
+        exact.beam_search(g, 50, time_limit=-1.0)
