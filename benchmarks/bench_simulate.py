@@ -1,6 +1,7 @@
 """Benchmark: robot-steps per second of the Eq. (4.3) team — the c backend (generated C
-controller and team integrator), CasADi + cKDTree, and a straightforward all-pairs NumPy
-implementation of the same law (the baseline), in one run.
+controller and team integrator), CasADi + cKDTree, and three NumPy versions of the same
+law in one run: all-pairs (naive), cKDTree + bincount and cKDTree + a numba pair loop (the
+honest anchors: what a competent user would write).
 
 Writes ``benchmarks/results/simulate.json``.  One "robot-step" is one RK4 step of one
 robot (four evaluations of its control law).  The NumPy baseline evaluates Eq. (4.3)
@@ -74,11 +75,7 @@ def rk4_casadi(team: _Team43, P: np.ndarray, steps: int, h: float) -> float:
 
 
 def make_numpy(R0: float, R: float, r: float):
-    m = ShapeModel(bd.star(), bd.Workspace.of(R0))
-    x, y = bd.X, bd.Y
-    phi = sp.lambdify((x, y), m.phi, "numpy")
-    gphi = sp.lambdify((x, y), list(m.grad_phi()), "numpy")
-    cpsi = sp.lambdify((x, y), list(m.curl_psi()), "numpy")
+    phi, gphi, cpsi = _fields(R0)
 
     def sig(w: np.ndarray) -> np.ndarray:
         return 1.0 / (1.0 + np.exp(-2.0 * (w + 2.0)))
@@ -105,6 +102,89 @@ def make_numpy(R0: float, R: float, r: float):
     return rates
 
 
+def _fields(R0: float):
+    m = ShapeModel(bd.star(), bd.Workspace.of(R0))
+    x, y = bd.X, bd.Y
+    return (
+        sp.lambdify((x, y), m.phi, "numpy"),
+        sp.lambdify((x, y), list(m.grad_phi()), "numpy"),
+        sp.lambdify((x, y), list(m.curl_psi()), "numpy"),
+    )
+
+
+def make_kdtree(R0: float, R: float, r: float, pair_sums=None):
+    """What a competent NumPy user writes: neighbour pairs from ``cKDTree.query_pairs``
+    once per step (held over the four RK4 stages, like the CasADi backend), the pair sums
+    of Eqs. (4.4)–(4.5) with ``np.bincount`` (or a numba loop, ``pair_sums``), the fields
+    lambdified from the same sympy model."""
+    from scipy.spatial import cKDTree
+
+    phi, gphi, cpsi = _fields(R0)
+
+    def sig(w: np.ndarray) -> np.ndarray:
+        return 1.0 / (1.0 + np.exp(-2.0 * (w + 2.0)))
+
+    def pairs(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ij = cKDTree(P).query_pairs(R + 1.0, output_type="ndarray")
+        return np.r_[ij[:, 0], ij[:, 1]], np.r_[ij[:, 1], ij[:, 0]]
+
+    def rates(P: np.ndarray, ij: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        n = len(P)
+        i, j = ij
+        ph = phi(P[:, 0], P[:, 1])
+        th = np.mod(np.arctan2(P[:, 1], P[:, 0]), 2 * np.pi)
+        if pair_sums is not None:
+            N, T = pair_sums(P, i, j, ph, th, 2 * r)
+        else:
+            d = np.hypot(P[i, 0] - P[j, 0], P[i, 1] - P[j, 1]) - 2 * r
+            term = -1.0 / d**2
+            N = np.bincount(i, weights=np.where(ph[j] < ph[i], term, 0.0), minlength=n)
+            T = np.bincount(i, weights=np.where(th[j] > th[i], term, 0.0), minlength=n)
+        g = np.array(gphi(P[:, 0], P[:, 1]))
+        c = np.array(cpsi(P[:, 0], P[:, 1]))
+        return (-g * sig(N) - c * sig(T)).T
+
+    return pairs, rates
+
+
+def numba_pair_sums():
+    """The pair sums as a numba-compiled loop (None when numba is not installed)."""
+    try:
+        import numba
+    except ImportError:
+        return None
+
+    @numba.njit(cache=False, fastmath=False)
+    def sums(P, i, j, ph, th, rr):  # pragma: no cover - compiled
+        n = P.shape[0]
+        N = np.zeros(n)
+        T = np.zeros(n)
+        for k in range(i.shape[0]):
+            a, b = i[k], j[k]
+            dx, dy = P[a, 0] - P[b, 0], P[a, 1] - P[b, 1]
+            d = math.sqrt(dx * dx + dy * dy) - rr
+            term = -1.0 / (d * d)
+            if ph[b] < ph[a]:
+                N[a] += term
+            if th[b] > th[a]:
+                T[a] += term
+        return N, T
+
+    return sums
+
+
+def rk4_kdtree(pairs, rates, P: np.ndarray, steps: int, h: float) -> float:
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        ij = pairs(P)
+        k1 = rates(P, ij)
+        k2 = rates(P + 0.5 * h * k1, ij)
+        k3 = rates(P + 0.5 * h * k2, ij)
+        k4 = rates(P + h * k3, ij)
+        P = P + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return time.perf_counter() - t0
+
+
 def rk4_numpy(rates, P: np.ndarray, steps: int, h: float) -> float:
     t0 = time.perf_counter()
     for _ in range(steps):
@@ -124,6 +204,18 @@ def rk4_c(team, P: np.ndarray, steps: int, h: float) -> float:
     if r["contact"] or r["steps"] != steps:
         raise RuntimeError(f"the c backend stopped early: {r}")
     return dt
+
+
+def _versions() -> dict[str, str]:
+    import importlib.metadata as md
+
+    out = {}
+    for pkg in ("numpy", "scipy", "casadi", "numba", "shapeverify"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
 
 
 def main() -> None:
@@ -165,6 +257,19 @@ def main() -> None:
                     "speedup_c_over_numpy": round(row["c_robot_steps_per_s"] / n_rate, 1),
                 }
             )
+        # the honest anchors: cKDTree + NumPy (bincount), and cKDTree + a numba pair loop
+        ksteps = max(2, int(200000 / n))
+        for label, sums in (("kdtree_numpy", None), ("kdtree_numba", numba_pair_sums())):
+            if label == "kdtree_numba" and sums is None:
+                row[label] = "numba not installed (pip install numba)"
+                continue
+            pairs, krates = make_kdtree(R0, 2.0, 0.5, sums)
+            rk4_kdtree(pairs, krates, P, 1, 0.01)  # warm-up (numba compiles here)
+            kt = [rk4_kdtree(pairs, krates, P, ksteps, 0.01) for _ in range(a.repeats)]
+            k_rate = n * ksteps / statistics.median(kt)
+            row[f"{label}_steps"] = ksteps
+            row[f"{label}_robot_steps_per_s"] = round(k_rate)
+            row[f"speedup_c_over_{label}"] = round(row["c_robot_steps_per_s"] / k_rate, 1)
         rows.append(row)
         print(rows[-1], flush=True)
     from shapeverify.scenario import load_scenario, resolve_scenario, shipped_scenarios
@@ -197,8 +302,13 @@ def main() -> None:
         "backends": {
             "c": "generated C controller + C team RK4, grid neighbours, OpenMP (fastsim.py)",
             "casadi": "CasADi map over robots + cKDTree (simulate.py)",
-            "numpy": "all-pairs NumPy of the same law (baseline)",
+            "numpy": "all-pairs NumPy of the same law (the naive baseline)",
+            "kdtree_numpy": "cKDTree.query_pairs + NumPy bincount pair sums (what a competent "
+            "NumPy user writes; the honest anchor)",
+            "kdtree_numba": "cKDTree.query_pairs + a numba-compiled pair loop",
         },
+        "versions": _versions(),
+        "statistic": "median of --repeats runs; ratios of medians",
         "rows": rows,
         "scenarios": scen,
         "scenario_target_seconds": 2.0,
