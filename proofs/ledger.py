@@ -13,6 +13,7 @@ from . import (
     ch4_navigation,
     ch4_obstacle,
     ch4_stability,
+    ch4_statements,
     ch4_switching,
     ch5_analysis,
     ch5_potentials,
@@ -30,6 +31,7 @@ MODULES = (
     ch4_dynamic,
     ch4_stability,
     ch4_extension,
+    ch4_statements,
     ch5_potentials,
     ch5_analysis,
     ch5_statements,
@@ -58,6 +60,7 @@ STATEMENTS: dict[str, str] = {
     "4.5/phi-hat-minima/": "Sec. 4.5: the local minima of φ̂ lie on ∂Ŝ",
     "5.3.3/hessian-P-near-boundary/": "Prop. 5.3.3 (Hessian condition)",
     "5.3.1/statement/": "Lemma 5.3.1 (equilibria are extremal for φ_S)",
+    "4.3.3/statement/": "Prop. 4.3.3 (liveness: no configuration at rest off ∂S)",
 }
 
 

@@ -486,7 +486,13 @@ def prove(
 
     claims = ledger.all_claims()
     if only:
-        claims = [c for c in claims if only in c.id]
+        from .engine.composed import Composed
+
+        picked = {c.id for c in claims if only in c.id}
+        for c in claims:  # a composed statement brings the steps it rests on
+            if isinstance(c, Composed) and c.id in picked:
+                picked |= set(c.steps)
+        claims = [c for c in claims if c.id in picked]
     if not claims:
         _fail(ShapeverifyError(f"--only {only!r} matches no claim id of the ledger"))
     nj = jobs if jobs > 0 else default_jobs()

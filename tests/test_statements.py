@@ -36,3 +36,49 @@ def test_lemma_5_3_1_verdicts():
     assert got["5.3.1/statement/as-printed"] == "REFUTED"
     assert got["5.3.1/statement/corrected/N=2"] == "PROVED"
     assert got["5.3.1/statement/no-pairs/N=3"] == "PROVED"
+
+
+def _claims_for_composition():
+    import sympy as sp
+
+    from shapeverify.engine import Identity, Sign
+    from shapeverify.engine.composed import Composed
+
+    x = sp.Symbol("x", real=True)
+    good = Identity(id="good", title="t", provenance="-", expr=sp.sin(x) ** 2 + sp.cos(x) ** 2 - 1)
+    bad = Sign(id="bad", title="t", provenance="-", expr=x, rel=">0")
+
+    def comp(cid, steps):
+        return Composed(id=cid, title=cid, provenance="-", steps=steps, argument="a ∧ b ⇒ c")
+
+    return good, bad, comp
+
+
+def test_composed_claims_follow_their_steps_and_never_refute():
+    from shapeverify.engine import verify, verify_all
+
+    good, bad, comp = _claims_for_composition()
+    both = comp("both-good", ("good",))
+    with_bad = comp("with-bad", ("good", "bad"))
+    missing = comp("missing", ("good", "absent"))
+    got = {r.claim.id: r for r in verify_all([good, bad, both, with_bad, missing], seed=0)}
+    assert got["bad"].verdict.name == "REFUTED"
+    assert got["both-good"].verdict.name == "PROVED"
+    assert "composed" in got["both-good"].evidence
+    assert got["with-bad"].verdict.name == "UNKNOWN" and "bad (REFUTED)" in got["with-bad"].summary
+    assert got["missing"].verdict.name == "UNKNOWN" and "absent" in got["missing"].summary
+    assert verify(both).verdict.name == "UNKNOWN"  # alone, without its steps
+
+
+def test_prop_4_3_3_is_composed_from_proved_steps():
+    from proofs import ledger
+    from shapeverify.engine import verify_all
+
+    want = {"4.3.3/statement/star5"}
+    claims = ledger.all_claims()
+    comp = next(c for c in claims if c.id in want)
+    run = [c for c in claims if c.id in want or c.id in comp.steps]
+    got = {r.claim.id: r for r in verify_all(run, seed=20261212, jobs=1)}
+    r = got["4.3.3/statement/star5"]
+    assert r.verdict.name == "PROVED", r.summary
+    assert [s.op for s in r.derivation.steps] == [f"step {s}" for s in comp.steps]

@@ -32,6 +32,7 @@ from .arb_eval import ball_str
 from .budget import run_with_budget
 from .certified import RegionSign, branch_and_bound, refute_from_undecided
 from .claims import PSD, Claim, Identity, Limit, Sign, ZeroSet
+from .composed import Composed, compose
 from .computed import Computed
 from .computed import run as run_computation
 from .dynamic import Trajectory, validate
@@ -101,6 +102,12 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
             claim, verdict, summary, attempts=attempts, seconds=time.perf_counter() - t0, **kw
         )
 
+    if isinstance(claim, Composed):
+        return done(
+            Verdict.UNKNOWN,
+            "a composed claim is decided from its steps' verdicts (run it with its steps "
+            "through verify_all)",
+        )
     if isinstance(claim, Trajectory):
         return _verify_trajectory(claim, budget, attempts, done)
     if isinstance(claim, Computed):
@@ -563,7 +570,7 @@ def verify_all(
         if bar is not None:
             bar.update(task, description="verified")
             bar.stop()
-    return [r for r in results if r is not None]
+    return compose([r for r in results if r is not None])
 
 
 __all__ = ["sp", "verify", "verify_all"]

@@ -143,6 +143,7 @@ class Result:
                 "packing": "certified (Arb packing certificate)",
                 "computation": "exact computation (replayed)",
                 "psd-minors": "certified (Arb-enclosed minors)",
+                "composition": "exact (composed from PROVED steps; the argument recorded)",
             }.get(self.derivation.strategy, "exact (replayed derivation)")
         cx = self.counterexample
         if cx is not None and cx.extra.get("evidence"):
