@@ -82,4 +82,36 @@ def claims() -> list[Claim]:
                 "robots crowd.",
             )
         )
-    return out
+    return out + asymptotic_statements()
+
+
+def asymptotic_statements() -> list[Claim]:
+    """Convergence statements whose steps the ledger proves but whose composing argument
+    has a recorded gap (so they stay UNKNOWN, with the gap named)."""
+    return [
+        Composed(
+            id="4.3.4/statement/star5",
+            title="Prop. 4.3.4: under Eq. (4.3) the team converges to ∂S (5-lobe star)",
+            provenance="Prop. 4.3.4",
+            steps=(
+                "4.3.4/Vdot/star/N=3",
+                "4.3.4/Vdot-nonpositive",
+                "4.3.3/sigma-minus-positive/corrected",
+                "4.2.2/critical-points/star5",
+                "4.2.2/phi-one-on-dW/star",
+            ),
+            argument=(
+                "Each robot's own φ_i is non-increasing (φ̇_i = −‖∇φ_i‖² f(N_i) ≤ 0 by the "
+                "orthogonality), so robots starting outside S stay in W and never enter S "
+                "(φ = 0 only on ∂S); V = Σφ_i is non-increasing, and by LaSalle the team "
+                "approaches {V̇ = 0} = {∇φ_i = 0 for all i} (f > 0), which is ∂S by the "
+                "certified critical points."
+            ),
+            statement="Prop. 4.3.4 for the 5-lobe star",
+            gaps=(
+                "the closed loop is discontinuous where priorities switch (φ_j = φ_i in "
+                "Eq. (4.4), θ_j = θ_i in Eq. (4.5)); LaSalle's invariance principle is used "
+                "as in the seed without the nonsmooth (Filippov) analysis it then needs",
+            ),
+        ),
+    ]

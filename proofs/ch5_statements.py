@@ -163,4 +163,69 @@ def claims() -> list[Claim]:
                 domain=_domain(n),
             )
         )
-    return out
+    return out + convergence_statements()
+
+
+def convergence_statements() -> list[Claim]:
+    """Props. 5.3.2 and 5.3.4 as statements: their steps are PROVED, their composing
+    arguments have recorded gaps (UNKNOWN, the gaps named)."""
+    from shapeverify.engine.composed import Composed
+
+    return [
+        Composed(
+            id="5.3.2/statement/N=3",
+            title="Prop. 5.3.2: from Ω_0 the team converges to an invariant set of extremal "
+            "points of φ_S (N = 3)",
+            provenance="Prop. 5.3.2",
+            steps=(
+                "5.3.2/Edot/N=3/corrected",
+                "5.3.2/Edot/general-N/edge",
+                "5.3.2/Edot/general-N/robot",
+                "5.3.2/speed-bound/corrected",
+                "5.3.1/statement/corrected/N=3",
+            ),
+            argument=(
+                "E (each edge once) has Ė = −c vᵀv ≤ 0, so Ω_0 = {E ≤ e0} is forward "
+                "invariant; bounded since f is radially unbounded and ‖v‖² ≤ 2E; by LaSalle "
+                "the trajectories approach the largest invariant set in {v = 0}, whose points "
+                "are equilibria with Σ_i ∇_i φ_S = 0 (the corrected Lemma 5.3.1)."
+            ),
+            statement="Prop. 5.3.2 with E counting each edge once",
+            gaps=(
+                "as printed E counts every edge twice and Ė ≠ −c vᵀv (5.3.2/Edot/N=3 "
+                "REFUTED): this composes the corrected E only",
+                "with the repulsive g of Eq. (5.4) the sensed graph switches and E jumps by "
+                "g_ij when an edge appears or disappears: Ė = −c vᵀv holds between switches",
+                "f = γ² is not differentiable at the boundary's centre q_c, where the field "
+                "is undefined; trajectories through q_c are outside the argument",
+                "its conclusion 'minimize the shape discrepancy' needs more than the "
+                "extremum condition, and only Σ_i ∇_i φ_S = 0 holds (Lemma 5.3.1 REFUTED as "
+                "printed)",
+            ),
+        ),
+        Composed(
+            id="5.3.4/statement/superellipse/N=3",
+            title="Prop. 5.3.4: with g_ij = 0 the team converges to ∂S (Fig. 5.1's "
+            "superellipse, N = 3)",
+            provenance="Prop. 5.3.4",
+            steps=(
+                "5.3.2/Edot/N=3/corrected",
+                "5.3.1/statement/no-pairs/N=3",
+                "5.2.2/superellipse/critical-points",
+            ),
+            argument=(
+                "With g = 0 the law is smooth off q_c: Ė = −c vᵀv, Ω_0 compact, so by "
+                "LaSalle the team approaches the equilibria, where ∇f(q_i) = 0 for each i "
+                "(Lemma 5.3.1 with g = 0), i.e. q_i ∈ ∂S by the critical points of f."
+            ),
+            statement="Prop. 5.3.4 for the superellipse",
+            gaps=(
+                "f = γ² is not differentiable at the centre q_c (γ is a cone there) and the "
+                "critical-point certificate excludes a 0.1-disk about it: a trajectory that "
+                "passes through that disk is outside the argument",
+                "for a general star the seed argues by a diffeomorphism to a circle; that "
+                "it maps the critical points of f_star to those of f_circle needs f_star to "
+                "be a function of f_circle composed with it, which is not shown",
+            ),
+        ),
+    ]

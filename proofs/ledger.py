@@ -61,6 +61,9 @@ STATEMENTS: dict[str, str] = {
     "5.3.3/hessian-P-near-boundary/": "Prop. 5.3.3 (Hessian condition)",
     "5.3.1/statement/": "Lemma 5.3.1 (equilibria are extremal for φ_S)",
     "4.3.3/statement/": "Prop. 4.3.3 (liveness: no configuration at rest off ∂S)",
+    "4.3.4/statement/": "Prop. 4.3.4 (convergence to ∂S under Eq. (4.3))",
+    "5.3.2/statement/": "Prop. 5.3.2 (convergence to an invariant set)",
+    "5.3.4/statement/": "Prop. 5.3.4 (convergence to ∂S with g_ij = 0)",
 }
 
 

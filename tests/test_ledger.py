@@ -85,7 +85,20 @@ def test_errata_of_the_seed(results: list) -> None:
     ]
     for cid in proved:
         assert v[cid] is Verdict.PROVED, cid
-    assert all(r.verdict is not Verdict.UNKNOWN for r in results)
+    # UNKNOWN only for statements whose composing argument has a recorded gap, and every
+    # step of those is PROVED
+    from shapeverify.engine.composed import Composed
+
+    unknown = [r for r in results if r.verdict is Verdict.UNKNOWN]
+    assert all(isinstance(r.claim, Composed) and r.claim.gaps for r in unknown), [
+        r.claim.id for r in unknown
+    ]
+    assert {r.claim.id for r in unknown} == {
+        "4.3.4/statement/star5",
+        "5.3.2/statement/N=3",
+        "5.3.4/statement/superellipse/N=3",
+    }
+    assert all("all" in r.summary and "steps PROVED" in r.summary for r in unknown)
 
 
 def test_committed_counterexamples_replay_from_json() -> None:

@@ -82,3 +82,14 @@ def test_prop_4_3_3_is_composed_from_proved_steps():
     r = got["4.3.3/statement/star5"]
     assert r.verdict.name == "PROVED", r.summary
     assert [s.op for s in r.derivation.steps] == [f"step {s}" for s in comp.steps]
+
+
+def test_a_gap_keeps_a_composed_statement_unknown():
+    from shapeverify.engine import verify_all
+    from shapeverify.engine.composed import Composed
+
+    good, _, _ = _claims_for_composition()
+    gap = Composed(id="gap", title="t", provenance="-", steps=("good",), argument="a ⇒ b",
+                   gaps=("b needs a nonsmooth LaSalle argument",))  # fmt: skip
+    r = {x.claim.id: x for x in verify_all([good, gap], seed=0)}["gap"]
+    assert r.verdict.name == "UNKNOWN" and "nonsmooth LaSalle" in r.summary

@@ -7,9 +7,11 @@ the statement, which the engine does not machine-check.  Its verdict is decided 
 
 * PROVED when every step is PROVED; the derivation lists the steps with their verdicts and
   evidence and states the argument as *argued, not machine-checked*;
-* UNKNOWN otherwise, naming the steps that are not PROVED (or missing).  A composition
-  never REFUTES: a refuted step refutes that step, not the statement, which may hold for
-  another reason.
+* UNKNOWN otherwise, naming the steps that are not PROVED (or missing), or — when every
+  step is PROVED — the recorded ``gaps``: what the argument needs that no claim
+  establishes (a nonsmooth LaSalle argument, a point where the field is undefined).  A
+  composition never REFUTES: a refuted step refutes that step, not the statement, which
+  may hold for another reason.
 
 Verified alone (without its steps), a composed claim is UNKNOWN.
 """
@@ -34,6 +36,9 @@ class Composed(Claim):
     steps: tuple[str, ...] = ()
     argument: str = ""
     statement: str = ""
+    #: what the composing argument needs but no claim establishes: with any gap the
+    #: statement stays UNKNOWN even when every step is PROVED (the report names the gaps)
+    gaps: tuple[str, ...] = ()
     kind: ClassVar[str] = "composed"
 
     def exprs(self) -> list[sp.Expr]:
@@ -74,6 +79,18 @@ def compose(results: Sequence[Result]) -> list[Result]:
                 Result(c, Verdict.UNKNOWN, "its steps do not all hold: " + "; ".join(why),
                        attempts=r.attempts, seconds=r.seconds)
             )  # fmt: skip
+            continue
+        if c.gaps:
+            out.append(
+                Result(
+                    c,
+                    Verdict.UNKNOWN,
+                    f"all {len(c.steps)} steps PROVED, but the argument is not closed: "
+                    + "; ".join(c.gaps),
+                    attempts=r.attempts,
+                    seconds=r.seconds,
+                )
+            )
             continue
         steps = [
             Step(
