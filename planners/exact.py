@@ -664,8 +664,14 @@ def solve_dp(
 
     DONE = 1 << P  # flag bit of a return-to-start plan's terminal state
     while heap:
-        if time.perf_counter() - t0 > time_limit or len(best) > max_states:
+        over_states = len(best) > max_states
+        if over_states or time.perf_counter() - t0 > time_limit:
             lbound = min(heap[0][0], ub) if weight == 1.0 else None
+            cause = (
+                f"state budget ({max_states} states; deterministic)"
+                if over_states
+                else f"wall-clock limit ({time_limit:g} s; depends on the machine)"
+            )
             seq, cost = (
                 (list(incumbent.sequence), ub)
                 if incumbent is not None and np.isfinite(ub)
@@ -678,7 +684,12 @@ def solve_dp(
                 "time_limit",
                 lbound,
                 time.perf_counter() - t0,
-                {"expanded": expanded, "note": "A* stopped; bound = least f on the queue"},
+                {
+                    "expanded": expanded,
+                    "states": len(best),
+                    "stop": cause,
+                    "note": "A* stopped; bound = least f on the queue",
+                },
             )
         _, cst, mask, c = heapq.heappop(heap)
         if mask & DONE:  # terminal state of a return-to-start plan

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -34,6 +35,8 @@ class Plan:
     def describe(self) -> str:
         if self.status == "optimal":
             return f"{self.method}: cost {self.cost:.6g}, proven optimal"
+        if self.lower_bound is not None and not math.isfinite(self.cost):
+            return f"{self.method}: no plan found yet, bound {self.lower_bound:.6g} ({self.status})"
         if self.lower_bound is not None:
             return (
                 f"{self.method}: best found {self.cost:.6g}, bound {self.lower_bound:.6g}, "

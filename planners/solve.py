@@ -58,18 +58,25 @@ def solve(
     method: str = "exact",
     time_limit: float = 60.0,
     solver: str = "bc",
+    max_states: int | None = None,
 ) -> Plan:
-    """Plan with one method; bad method names are refused with the list of choices."""
+    """Plan with one method; bad method names are refused with the list of choices.
+
+    ``max_states`` is the A*'s work budget (``exact`` and ``dp``): stopping there gives
+    the same plan and bound on every machine, unlike ``time_limit``, which is wall-clock."""
     g = inst if isinstance(inst, ExplorationGraph) else build(inst)
     if method not in METHODS:
         raise PlannerError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    budget = {} if max_states is None else {"max_states": max_states}
+    if max_states is not None and max_states < 1:
+        raise PlannerError(f"max_states must be at least 1, got {max_states}")
     if method == "dp":
-        return exact.solve_dp(g, time_limit)
+        return exact.solve_dp(g, time_limit, **budget)
     if method == "milp":
         warm = heuristics.greedy(g)
         return exact.solve_milp(g, time_limit, solver, warm=warm)
     if method == "exact":
-        return solve_exact(g, time_limit, solver)
+        return solve_exact(g, time_limit, solver, **budget)
     if method == "beam":
         return exact.beam_search(g, 200, time_limit=max(time_limit, 600.0))
     if method in ("greedy", "greedy-weighted"):
@@ -96,7 +103,9 @@ def best_heuristic(g: ExplorationGraph, beam_width: int | None = None) -> Plan:
     return min((heuristics.polish(g, p) for p in plans), key=lambda q: (q.cost, q.method))
 
 
-def solve_exact(g: ExplorationGraph, time_limit: float = 60.0, solver: str = "bc") -> Plan:
+def solve_exact(
+    g: ExplorationGraph, time_limit: float = 60.0, solver: str = "bc", max_states: int = 5_000_000
+) -> Plan:
     """The exact portfolio (measured in ``benchmarks/bench_planners.py``).
 
     1. An incumbent: the best of the polished heuristics and a beam search
@@ -119,7 +128,7 @@ def solve_exact(g: ExplorationGraph, time_limit: float = 60.0, solver: str = "bc
     dt = time.perf_counter() - t0
     stages: list[str] = [f"incumbent {inc.method} {inc.cost:.6g} ({dt:.2f} s)"]
     if len(g.pairs) <= 62:
-        p = exact.solve_dp(g, left(), incumbent=inc)
+        p = exact.solve_dp(g, left(), max_states=max_states, incumbent=inc)
         stages.append(f"A* ({p.seconds:.2f} s, {p.details.get('expanded')} expanded): {p.status}")
         bound = p.lower_bound
     else:

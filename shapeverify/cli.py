@@ -698,7 +698,13 @@ def plan_solve(
         "tsp-christofides (k = 2), two-phase-lkh, two-phase-ortools, two-phase-christofides, "
         "two-phase-nn2opt (k ≥ 3); see planners.solve.REGISTRY",
     ),
-    time_limit: float = typer.Option(60.0, help="seconds"),
+    time_limit: float = typer.Option(60.0, help="seconds (wall clock: depends on the machine)"),
+    max_states: int = typer.Option(
+        None,
+        "--max-states",
+        help="A* work budget in states (exact, dp): the same plan and bound on any machine; "
+        "default 5,000,000",
+    ),
     solver: str = typer.Option(
         "bc",
         help="MILP back-end: bc (SCIP branch-and-cut, lazy cuts, PySCIPOpt) | "
@@ -725,7 +731,7 @@ def plan_solve(
     try:
         inst = _load_instance(instance)
         g = build(inst)
-        p = solve(g, method, time_limit=time_limit, solver=solver)
+        p = solve(g, method, time_limit=time_limit, solver=solver, max_states=max_states)
     except PlannerError as exc:
         _fail(exc)
     if as_json:
@@ -740,6 +746,8 @@ def plan_solve(
         f"{len(g.pairs)} pairs"
     )
     typer.echo(p.describe())
+    if p.details.get("stop"):
+        typer.echo(f"  stopped by the {p.details['stop']}")
     data = p.to_json(g)
     for c in data["configurations"]:
         typer.echo(f"  {c}")

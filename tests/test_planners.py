@@ -540,3 +540,19 @@ def test_beam_search_is_bounded_by_work_not_the_clock() -> None:
     assert a.sequence == b.sequence and a.details["levels"] <= len(g.pairs)
     with pytest.raises(PlannerError, match="guard"):
         exact.beam_search(g, 50, time_limit=-1.0)
+
+
+def test_a_star_work_budget_gives_the_same_bound_everywhere() -> None:
+    """--max-states stops the A* by work: the same bound and stop cause on every run (the
+    wall-clock limit is set far away so it cannot decide)."""
+    from planners.instances import mout
+    from planners.solve import solve
+
+    g = build(mout(16))
+    a = solve(g, "dp", time_limit=1e6, max_states=2000)
+    b = solve(g, "dp", time_limit=1e6, max_states=2000)
+    assert a.status == b.status == "time_limit"
+    assert a.lower_bound == b.lower_bound and a.details["states"] == b.details["states"]
+    assert "state budget" in a.details["stop"] and "no plan found yet" in a.describe()
+    with pytest.raises(PlannerError, match="max_states"):
+        solve(g, "dp", max_states=0)
