@@ -37,6 +37,13 @@ Format
     relation = "=="                # == (with claimed) | <=0
     claimed = "-(phi_x**2 + phi_y**2)*fN"
 
+    [[claim]]                      # gradient claims on a region (each an exact sign claim)
+    id = "gamma-grows-outwards"
+    kind = "monotone"              # monotone (along = x|y|r|theta, direction) |
+    expr = "gamma"                 # lipschitz (L = 5: ‖∇expr‖ ≤ L) | no_critical_points
+    along = "r"
+    region = { annulus = [0, 0, 1, 45] }
+
     [[claim]]                      # Hessian positive semidefinite at given points
     id = "convex"
     kind = "hessian_psd"
@@ -146,7 +153,20 @@ def _check_convex(poly: list[tuple[float, float]]) -> None:
 
 class ClaimSpec(_Strict):
     id: str = Field(min_length=1)
-    kind: Literal["identity", "sign", "derivative", "hessian_psd"]
+    kind: Literal[
+        "identity",
+        "sign",
+        "derivative",
+        "hessian_psd",
+        "monotone",
+        "lipschitz",
+        "no_critical_points",
+    ]
+    #: monotone: the variable (x, y, r or theta) and the direction
+    along: Literal["x", "y", "r", "theta"] | None = None
+    direction: Literal["increasing", "decreasing"] = "increasing"
+    #: lipschitz: the constant L (‖∇expr‖ ≤ L on the region)
+    L: StrictFloat | StrictInt | str | None = None
     title: str = ""
     expr: str | None = None
     lhs: str | None = None
@@ -337,11 +357,60 @@ def _build(
                 )
             )
         return out
+    if spec.kind in ("monotone", "lipschitz", "no_critical_points"):
+        return [_gradient_claim(spec, names, model, ws_radius, title, prov, dom)]
     if spec.controller == "user":
         return [_derivative_user(spec, _claim_scenario(spec, folder), title, prov)]
     if spec.scenario is not None:
         raise ClaimError("field 'scenario' is read with controller = 'user' only")
     return [_derivative(spec, model, title, prov)]
+
+
+def _gradient_claim(
+    spec: ClaimSpec,
+    names: dict[str, sp.Expr],
+    model: ShapeModel | None,
+    ws_radius: float | None,
+    title: str,
+    prov: str,
+    dom: Domain,
+) -> Claim:
+    """Claims about the gradient of ``expr`` on a region, each an exact reduction to a sign
+    claim on that region (the full chain: exact sign, certified branch-and-bound, search):
+
+    * ``monotone`` along x or y: ±∂e/∂x ≥ 0; along r or theta (polar about the boundary's
+      centre): ±q̃·∇e ≥ 0 or ±q̃^⊥·∇e ≥ 0 with q̃ = q − c (r ∂/∂r and ∂/∂θ, the same sign
+      for r > 0; the region must then exclude the centre);
+    * ``lipschitz``: L² − ‖∇e‖² ≥ 0 (a bound on the gradient, hence a Lipschitz constant on
+      convex regions);
+    * ``no_critical_points``: ‖∇e‖² > 0."""
+    if spec.region is None:
+        raise ClaimError(f"field 'region': a {spec.kind} claim needs a region")
+    e = _parse(spec.expr, names, "expr")
+    if not e.free_symbols <= {bd.X, bd.Y}:
+        raise ClaimError(f"field 'expr': a {spec.kind} claim is about a function of x and y")
+    gx, gy = sp.diff(e, bd.X), sp.diff(e, bd.Y)
+    if spec.kind == "monotone":
+        if spec.along is None:
+            raise ClaimError("field 'along': give x, y, r or theta")
+        cx, cy = model.boundary.center if model else (sp.Integer(0), sp.Integer(0))
+        dx, dy = bd.X - cx, bd.Y - cy
+        rate = {"x": gx, "y": gy, "r": dx * gx + dy * gy, "theta": -dy * gx + dx * gy}
+        sign = 1 if spec.direction == "increasing" else -1
+        target, rel = sign * rate[spec.along], ">=0"
+        what = f"{spec.direction} in {spec.along}"
+    elif spec.kind == "lipschitz":
+        if spec.L is None:
+            raise ClaimError("field 'L': give the Lipschitz constant (‖∇expr‖ ≤ L)")
+        L = _exact(spec.L)
+        if not (L.is_real and L.is_nonnegative):
+            raise ClaimError(f"field 'L': must be a nonnegative number, got {spec.L!r}")
+        target, rel, what = L**2 - gx**2 - gy**2, ">=0", f"‖∇e‖ ≤ {spec.L}"
+    else:
+        target, rel, what = gx**2 + gy**2, ">0", "∇e ≠ 0"
+    c = _region_sign(spec, target, rel, model, ws_radius, title, prov, dom)
+    c.note = f"{spec.kind} ({what}) reduced exactly to a sign claim on the region"
+    return c
 
 
 def _claim_scenario(spec: ClaimSpec, folder: Path | None) -> Any:

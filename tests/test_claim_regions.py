@@ -102,3 +102,90 @@ def test_exact_parameters_stay_exact(tmp_path: Path) -> None:
     claims, model = load_claim_file(f)
     assert not model.gamma.atoms(sp.Float)
     assert verify_all(claims, seed=1)[0].verdict is Verdict.PROVED
+
+
+GRADIENT_CLAIMS = """
+format = 1
+[boundary]
+type = "circle"
+radius = 10
+[workspace]
+R0 = 30
+
+[[claim]]
+id = "gamma-increasing-in-r"
+kind = "monotone"
+expr = "gamma"
+along = "r"
+region = {{ annulus = [0, 0, 1, 29] }}
+
+[[claim]]
+id = "lipschitz-5"
+kind = "lipschitz"
+expr = "x**2 + y"
+L = 5
+region = {{ box = [-1, 1, -1, 1] }}
+
+[[claim]]
+id = "lipschitz-2"
+kind = "lipschitz"
+expr = "x**2 + y"
+L = 2
+region = {{ box = [-1, 1, -1, 1] }}
+
+[[claim]]
+id = "no-crit"
+kind = "no_critical_points"
+expr = "x**3 + x + y"
+region = {{ box = [-2, 2, -2, 2] }}
+
+[[claim]]
+id = "x2-decreasing"
+kind = "monotone"
+expr = "x**2"
+along = "x"
+direction = "decreasing"
+region = {{ box = [-1, 1, -1, 1] }}
+{extra}
+"""
+
+
+def test_gradient_claim_kinds_prove_and_refute(tmp_path):
+    """monotone / lipschitz / no_critical_points reduce exactly to region sign claims: true
+    ones are PROVED, false ones REFUTED with a point (x² is not decreasing on [−1, 1]: the
+    certified branch-and-bound finds x = 1/2 even though the budget could run out near
+    x = 0, where −2x ≥ 0 is tight)."""
+    from shapeverify.claimfile import load_claims
+    from shapeverify.engine import verify
+
+    f = tmp_path / "g.toml"
+    f.write_text(GRADIENT_CLAIMS.format(extra=""))
+    got = {c.id: verify(c, seed=0) for c in load_claims(f)}
+    assert {k: r.verdict.name for k, r in got.items()} == {
+        "gamma-increasing-in-r": "PROVED",
+        "lipschitz-5": "PROVED",
+        "lipschitz-2": "REFUTED",
+        "no-crit": "PROVED",
+        "x2-decreasing": "REFUTED",
+    }
+    pt = got["x2-decreasing"].counterexample.point
+    assert set(pt) == {"x", "y"} and Fraction(pt["x"]) > 0
+
+
+def test_gradient_claims_need_their_fields(tmp_path):
+    from shapeverify.claimfile import load_claims
+    from shapeverify.errors import ClaimError
+
+    f = tmp_path / "g.toml"
+    bad = '[[claim]]\nid = "m"\nkind = "monotone"\nexpr = "x"\nregion = { box = [0, 1, 0, 1] }\n'
+    f.write_text(GRADIENT_CLAIMS.format(extra=bad))
+    with pytest.raises(ClaimError, match="'along'"):
+        load_claims(f)
+    bad = '[[claim]]\nid = "l"\nkind = "lipschitz"\nexpr = "x"\nregion = { box = [0, 1, 0, 1] }\n'
+    f.write_text(GRADIENT_CLAIMS.format(extra=bad))
+    with pytest.raises(ClaimError, match="'L'"):
+        load_claims(f)
+    bad = '[[claim]]\nid = "n"\nkind = "no_critical_points"\nexpr = "x"\n'
+    f.write_text(GRADIENT_CLAIMS.format(extra=bad))
+    with pytest.raises(ClaimError, match="needs a region"):
+        load_claims(f)

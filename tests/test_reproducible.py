@@ -7,12 +7,15 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import time
+from pathlib import Path
 from typing import Any
 
 import pytest
 
 from proofs import ledger
 from shapeverify.engine import verify_all
+
+ROOT = Path(__file__).resolve().parents[1]
 
 SEED = 20261212
 #: rewriting, split rewriting, sign, limit, PSD certificate, packing, branch-and-bound
@@ -90,3 +93,28 @@ def test_parallel_jobs_give_the_same_results(claims: list) -> None:
     one = _fingerprint(verify_all(claims[:6], seed=SEED, jobs=1))
     two = _fingerprint(verify_all(claims[:6], seed=SEED, jobs=2))
     assert one == two
+
+
+def test_derivation_fingerprints_do_not_depend_on_the_hash_seed() -> None:
+    """sympy's Dummy symbols (bound variables of Subs/Derivative) are numbered from a random
+    start per process; the fingerprints of a derivation must not be."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "from proofs import ledger\n"
+        "from shapeverify.engine import verify_all\n"
+        "ids = ('5.2.2/grad-antisymmetric/generic/x', '5.3.3/pair-hessian/00-22')\n"
+        "cl = [c for c in ledger.all_claims() if c.id in ids]\n"
+        "for r in verify_all(cl, seed=20261212):\n"
+        "    print(r.claim.id, [s.fingerprint for s in r.derivation.steps])\n"
+    )
+    outs = []
+    for h in ("1", "2"):
+        env = dict(os.environ, PYTHONHASHSEED=h)
+        run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, timeout=600, cwd=ROOT)  # fmt: skip
+        assert run.returncode == 0, run.stderr[-1500:]
+        outs.append(run.stdout)
+    assert outs[0] == outs[1] and outs[0].count("[") == 2

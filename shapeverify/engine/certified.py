@@ -296,6 +296,12 @@ class RegionSign(Sign):
         if len(self.variables) != len(self.box):
             raise ClaimError(f"claim {self.id}: one interval per variable is needed")
 
+    def free_symbols(self) -> list[sp.Symbol]:
+        """The region's variables as well as the expression's: a point of the region
+        names every coordinate, also one the expression does not depend on."""
+        syms = set(super().free_symbols()) | set(self.variables)
+        return sorted(syms, key=lambda s: s.name)
+
     def exprs(self) -> list[sp.Expr]:
         return [self.expr, *self.constraints]
 
@@ -416,6 +422,11 @@ def branch_and_bound(claim: RegionSign, time_limit: float | None = None) -> Cert
         widest = max(range(len(box)), key=lambda i: box[i][1] - box[i][0])
         w = box[widest][1] - box[widest][0]
         if w < claim.min_width or count[0] > claim.max_boxes:
+            # a leaf for good: one last look at its centre (the budget can run out in one
+            # corner of a depth-first tree while a violation sits in a box never split)
+            c = [_arb_q((lo + hi) / 2) for lo, hi in box]
+            if all(g(c) > 0 for g in gs) and _bad_sign(f(c), claim.rel):
+                violated.append(box)
             undecided.append(box)
             return {"box": _box_text(box), "leaf": "undecided", "enclosure": _ball_text(b)}
         mid = (box[widest][0] + box[widest][1]) / 2
@@ -530,7 +541,9 @@ def refute_from_undecided(claim: RegionSign, undecided: Sequence[Box]) -> dict[s
     syms = list(claim.variables)
     f = compile_arb(claim.expr, syms)
     gs = [compile_arb(g, syms) for g in claim.constraints]
-    for box in sorted(undecided, key=_volume)[:200]:
+    order = sorted(undecided, key=_volume)
+    # the smallest boxes (where the subdivision stalled) and the largest (never split)
+    for box in order[:200] + order[200:][-200:]:
         pt = [(lo + hi) / 2 for lo, hi in box]
         v = [_arb_q(q) for q in pt]
         if not all((g(v) > 0) for g in gs):

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import enum
 import hashlib
+import re
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -28,8 +29,24 @@ class Verdict(enum.Enum):
 
 
 def digest(expr: Any) -> str:
-    """A short stable fingerprint of a sympy object (sha256 of its srepr)."""
-    return hashlib.sha256(sp.srepr(expr).encode()).hexdigest()[:16]
+    """A short stable fingerprint of a sympy object (sha256 of its srepr).
+
+    sympy numbers its Dummy symbols (the bound variables of Subs/Derivative) from a random
+    start in each process, and srepr prints that number; each ``dummy_index=…`` is replaced
+    by the Dummy's rank of first appearance, so the same derivation has the same
+    fingerprints in every process and under every PYTHONHASHSEED."""
+    text = sp.srepr(expr)
+    if "dummy_index=" in text:
+        ranks: dict[str, int] = {}
+
+        def rank(m: re.Match[str]) -> str:
+            return f"dummy_index={ranks.setdefault(m.group(1), len(ranks))}"
+
+        text = _DUMMY_INDEX.sub(rank, text)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+_DUMMY_INDEX = re.compile(r"dummy_index=(-?\d+)")
 
 
 def short(expr: Any, limit: int = 300) -> str:
