@@ -238,8 +238,9 @@ def simulate_cmd(
     violated = False
     if check and sc.check:
         from .figure_checks import evaluate
+        from .gallery import run_shipped
 
-        for v in evaluate(list(sc.check), res):
+        for v in evaluate(list(sc.check), res, run_other=run_shipped):
             violated |= v["verdict"] == "violated"
             what = f"{v['kind']}" + (f" ({v['bound']:g})" if v["bound"] is not None else "")
             typer.echo(f"  check {what}: {v['verdict'].upper()} — {v['value']}")

@@ -31,6 +31,19 @@ def figure_scenarios() -> list[str]:
     return out
 
 
+def run_shipped(name: str, t_final: float) -> Any:
+    """A shipped scenario (by name only) run to ``t_final``: the other variant of a
+    ``final_positions_differ`` check."""
+    from .errors import ScenarioError
+    from .scenario import shipped_scenarios
+    from .simulate import simulate
+
+    if name not in shipped_scenarios():
+        raise ScenarioError(f"check.other = {name!r} is not a shipped scenario")
+    return simulate(load_scenario(resolve_scenario(name)), t_final=t_final, backend="auto",
+                    record_every=10)  # fmt: skip
+
+
 def gallery(out_dir: Path, names: list[str] | None = None, t_scale: float = 1.0) -> dict[str, Any]:
     import matplotlib.pyplot as plt
 
@@ -57,7 +70,9 @@ def gallery(out_dir: Path, names: list[str] | None = None, t_scale: float = 1.0)
                 "figure": sc.meta.figure,
                 "caption": sc.meta.description,
                 "t_final": T,
-                "checks": evaluate(list(sc.check), res, shortened=t_scale < 1),
+                "checks": evaluate(
+                    list(sc.check), res, shortened=t_scale < 1, run_other=run_shipped
+                ),
                 "converged_at": res.converged_at,
                 "min_separation": float(min(res.metrics["min_gap"])),
                 "contacts": [e["message"] for e in res.events if e["kind"] != "switch"],

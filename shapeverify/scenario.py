@@ -211,8 +211,14 @@ class WorkspaceSpec(_Strict):
 class LayoutSpec(_Strict):
     """A seeded random initial layout (or a ring)."""
 
-    kind: Literal["random_annulus", "random_box", "ring"]
+    kind: Literal["random_annulus", "random_box", "ring", "jittered_ring"]
     seed: StrictInt = 0
+    #: jittered_ring: each robot's angle moves by up to ±jitter × half the even spacing
+    #: (seeded), its radius is uniform in [r_min, r_max]
+    jitter: Number = 0.5
+    #: "angle": robots numbered by their polar angle about ``center`` (so that the path
+    #: graph 0–1–…–(N−1) of Eq. (5.5) links angular neighbours); "drawn": as sampled
+    order: Literal["drawn", "angle"] = "drawn"
     r_min: Number | None = None
     r_max: Number | None = None
     box: tuple[Number, Number, Number, Number] | None = None  # xmin, xmax, ymin, ymax
@@ -583,7 +589,16 @@ class Scenario(_Strict):
         )
 
     def initial_positions(self) -> np.ndarray:
-        """Initial positions, ``(N, 2)``; random layouts are seeded and reproducible."""
+        """Initial positions, ``(N, 2)``; random layouts are seeded and reproducible, and
+        numbered by angle about the layout's centre with ``order = "angle"``."""
+        P = self._positions()
+        lay = self.robots.layout
+        if self.robots.positions is None and lay is not None and lay.order == "angle":
+            cx, cy = _num(lay.center[0], "center"), _num(lay.center[1], "center")
+            P = P[np.argsort(np.arctan2(P[:, 1] - cy, P[:, 0] - cx), kind="stable")]
+        return P
+
+    def _positions(self) -> np.ndarray:
         n = self.robots.count
         if self.robots.positions is not None:
             return np.array([[_num(p[0], "x"), _num(p[1], "y")] for p in self.robots.positions])
@@ -591,13 +606,23 @@ class Scenario(_Strict):
         assert lay is not None
         rng = np.random.default_rng(lay.seed)
         cx, cy = _num(lay.center[0], "center"), _num(lay.center[1], "center")
-        if lay.kind in ("random_annulus", "ring"):
+        if lay.kind in ("random_annulus", "ring", "jittered_ring"):
             if lay.r_min is None or lay.r_max is None:
-                raise ScenarioError("[robots.layout] kind = 'random_annulus' needs r_min and r_max")
+                raise ScenarioError(
+                    f"[robots.layout] kind = {lay.kind!r} needs r_min and r_max"
+                )
             r0, r1 = _num(lay.r_min, "r_min"), _num(lay.r_max, "r_max")
             if lay.kind == "ring":
                 th = np.linspace(0, 2 * np.pi, n, endpoint=False)
                 return np.column_stack([cx + r1 * np.cos(th), cy + r1 * np.sin(th)])
+            if lay.kind == "jittered_ring":
+                j = _num(lay.jitter, "jitter")
+                if not 0 <= j < 1:
+                    raise ScenarioError(f"[robots.layout] jitter must be in [0, 1), got {j}")
+                step = 2 * np.pi / n
+                th = np.arange(n) * step + rng.uniform(-j, j, n) * step / 2
+                rr = rng.uniform(r0, r1, n)
+                return np.column_stack([cx + rr * np.cos(th), cy + rr * np.sin(th)])
             return _poisson_annulus(rng, n, cx, cy, r0, r1, 2 * _num(self.robots.radius, "r"))
         if lay.box is None:
             raise ScenarioError(

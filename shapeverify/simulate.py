@@ -675,6 +675,14 @@ def run_figure(res: SimResult, sc: Scenario) -> Any:
         for c in e.boundary.build().curves(800):
             ax.plot(np.r_[c[:, 0], c[0, 0]], np.r_[c[:, 1], c[0, 1]], "k:", lw=1.0)
     tr = res.traj
+    c = sc.controller
+    if c.law == "5.3" and c.interaction in ("5.5", "sum") and tr.shape[1] > 1:
+        A = graph_slots(sc, tr.shape[1], 2)  # the desired graph G^d at the final positions
+        for i in range(tr.shape[1]):
+            for j in A[i]:
+                if j > i:
+                    seg = tr[-1, [i, j]]
+                    ax.plot(seg[:, 0], seg[:, 1], "-", lw=1.4, color="tab:orange", alpha=0.9)
     for i in range(tr.shape[1]):
         ax.plot(tr[:, i, 0], tr[:, i, 1], "-", lw=0.8, color="tab:blue", alpha=0.7)
         ax.plot(tr[0, i, 0], tr[0, i, 1], "x", color="k", ms=4)

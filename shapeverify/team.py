@@ -165,6 +165,21 @@ def check_start(sc: Scenario, b: Boundary, ws: Workspace, P: np.ndarray) -> None
             f"{sc.meta.name}: robots {pair} start overlapped (d_ij = {gap:.3g} "
             "≤ 0); the seed's analysis assumes disjoint disks"
         )
+    c = sc.controller
+    if c.law == "5.3" and c.interaction in ("5.5", "sum"):
+        # Sec. 5.2.1: G^d must be a subgraph of the initial proximity graph; g of Eq. (5.5)
+        # is singular at ‖q_ij‖ = Δ and undefined beyond it
+        A = graph_slots(sc, len(P), 2)
+        Delta = float(c.Delta)
+        for i in range(len(P)):
+            for j in A[i]:
+                if j > i and np.hypot(*(P[i] - P[j])) >= Delta:
+                    raise ScenarioError(
+                        f"{sc.meta.name}: robots {i} and {j} are linked in G^d but start "
+                        f"{np.hypot(*(P[i] - P[j])):.3g} apart, not closer than Delta = "
+                        f"{Delta:g} (Sec. 5.2.1: G^d must be a subgraph of the initial "
+                        "proximity graph); move them closer or use layout order = 'angle'"
+                    )
 
 
 def assumption_warnings(sc: Scenario) -> list[str]:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from shapeverify.cli import app
@@ -35,3 +36,48 @@ def test_gallery_on_a_reduced_horizon(tmp_path: Path) -> None:
     assert conv["verdict"] == "not evaluated"  # the horizon was shortened, not a failure
     page = (tmp_path / "figures.html").read_text()
     assert 'name="viewport"' in page and 'href="#fig4_8"' in page and "data:image/png" in page
+
+
+def test_fig5_3_variants_start_alike_and_their_final_positions_are_compared():
+    """Fig. 5.3: a seeded jittered ring, the same start in all four variants, numbered by
+    angle so that the path graph links neighbours closer than Δ; the caption's "difference
+    in the final positions" is a check against another variant: collision avoidance (ii)
+    moves the team (HELD), proximity maintenance (iii) hardly does (VIOLATED, a finding)."""
+    import numpy as np
+
+    from shapeverify.figure_checks import evaluate
+    from shapeverify.gallery import run_shipped
+    from shapeverify.scenario import load_scenario, resolve_scenario
+    from shapeverify.simulate import simulate
+
+    scs = {v: load_scenario(resolve_scenario(f"fig5_3_{v}")) for v in ("i", "ii", "iii")}
+    P = scs["i"].initial_positions()
+    assert np.array_equal(P, scs["iii"].initial_positions())
+    assert np.linalg.norm(np.diff(P, axis=0), axis=1).max() < float(scs["iii"].controller.Delta)
+    got = {}
+    for v in ("ii", "iii"):
+        res = simulate(scs[v], record_every=10)
+        checks = [c for c in scs[v].check if c.kind == "final_positions_differ"]
+        got[v] = evaluate(checks, res, run_other=run_shipped)[0]
+    assert got["ii"]["verdict"] == "held" and "fig5_3_i" in got["ii"]["value"]
+    assert got["iii"]["verdict"] == "violated"
+    short = evaluate(
+        [c for c in scs["ii"].check if c.kind == "final_positions_differ"],
+        simulate(scs["ii"], t_final=1.0),
+        shortened=True,
+        run_other=run_shipped,
+    )
+    assert short[0]["verdict"] == "not evaluated"  # fmt: skip
+
+
+def test_linked_robots_must_start_within_delta():
+    import tomllib
+
+    from shapeverify.errors import ScenarioError
+    from shapeverify.scenario import resolve_scenario, scenario_from_dict
+    from shapeverify.simulate import simulate
+
+    d = tomllib.loads(resolve_scenario("fig5_3_iii").read_text())
+    d["robots"]["layout"] = {"kind": "random_annulus", "seed": 3, "r_min": 27, "r_max": 36}
+    with pytest.raises(ScenarioError, match="linked in G\\^d"):
+        simulate(scenario_from_dict(d), t_final=0.1)
