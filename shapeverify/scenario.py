@@ -608,9 +608,7 @@ class Scenario(_Strict):
         cx, cy = _num(lay.center[0], "center"), _num(lay.center[1], "center")
         if lay.kind in ("random_annulus", "ring", "jittered_ring"):
             if lay.r_min is None or lay.r_max is None:
-                raise ScenarioError(
-                    f"[robots.layout] kind = {lay.kind!r} needs r_min and r_max"
-                )
+                raise ScenarioError(f"[robots.layout] kind = {lay.kind!r} needs r_min and r_max")
             r0, r1 = _num(lay.r_min, "r_min"), _num(lay.r_max, "r_max")
             if lay.kind == "ring":
                 th = np.linspace(0, 2 * np.pi, n, endpoint=False)
