@@ -143,7 +143,7 @@ def ellipse(
 def superellipse(
     center: Sequence[float] = (0.0, 0.0), a: float = 7.0, b: float = 7.0, r: float = 2.5
 ) -> Boundary:
-    """Piet Hein's superellipse |x/a|^r + |y/b|^r − 1 (Fig. 5.1: a = b = 7, r = 2.5)."""
+    """Piet Hein's superellipse ``|x/a|^r + |y/b|^r − 1`` (Fig. 5.1: a = b = 7, r = 2.5)."""
     if a <= 0 or b <= 0 or r <= 0:
         raise ModelError(f"superellipse needs a, b, r > 0, got a={a}, b={b}, r={r}")
     c = (_exact(center[0]), _exact(center[1]))
@@ -184,7 +184,7 @@ def star(
     """The seed's star r − (a0 + b0 sin(c0 θ + d0)) = 0 (Figs. 4.1, 4.8–4.10, 4.12).
 
     Encoded as s = r − b0 sin(c0 θ + d0), s0 = a0 (see the module docstring).
-    Star-shaped about its centre when a0 > |b0|.
+    Star-shaped about its centre when ``a0 > |b0|``.
     """
     a0e, b0e, c0e, d0e = (_exact(v) for v in (a0, b0, c0, d0))
     if not bool(a0e > abs(b0e)):
