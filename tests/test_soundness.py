@@ -305,3 +305,27 @@ def test_no_true_claim_is_refuted(verdicts) -> None:
 
 def test_suite_size() -> None:
     assert len(TRUE) >= 30 and len(FALSE) >= 30
+
+
+def test_one_compiler_encloses_floats_at_their_binary_value() -> None:
+    """The engine's one sympy → Arb compiler (engine/arb_compile.py) serves point
+    enclosures and region boxes alike; a Float is the binary number it is (its str() keeps
+    15 digits: enclosing 0.1 as "0.100000000000000" would be a different number), and
+    rationals are rounded at the evaluation's precision, not at compile time."""
+    from fractions import Fraction
+
+    import flint
+    import sympy as sp
+
+    from shapeverify.engine.arb_compile import compile_arb
+    from shapeverify.engine.arb_eval import enclose
+
+    b = enclose(sp.Float(0.1), 60)
+    exact = Fraction(0.1)  # the double's exact value
+    assert b.contains(flint.arb(flint.fmpq(exact.numerator, exact.denominator)))
+    assert not b.contains(flint.arb(flint.fmpq(1, 10)))
+    third = compile_arb(sp.Rational(1, 3), [], 100)([])
+    assert third.rad() < flint.arb(10) ** -90
+    x = sp.Symbol("x")
+    f = compile_arb(x**2 - sp.Rational(1, 3), [x], 60)
+    assert f([flint.arb(0)]) < 0 and f([flint.arb(1)]) > 0
