@@ -530,6 +530,9 @@ def check(
     budget: float = typer.Option(None, hidden=True, help="old name of --guard"),
     jobs: int = typer.Option(0, "-j", "--jobs", help="parallel claims (0: all cores)"),
     seed: int = typer.Option(1, help="seed of the counterexample search"),
+    as_json: bool = typer.Option(
+        False, "--json", help="print the results as JSON on stdout (and nothing else there)"
+    ),
 ) -> None:
     """Verify the claims of a user's claim file (format: docs in shapeverify.claimfile)."""
     from .claimfile import load_claim_file
@@ -542,10 +545,24 @@ def check(
         _fail(exc)
     g = budget if budget is not None else guard
     results = verify_all(
-        claims, budget=g, seed=seed, progress=True, jobs=jobs if jobs > 0 else default_jobs()
+        claims,
+        budget=g,
+        seed=seed,
+        progress=not as_json,
+        jobs=jobs if jobs > 0 else default_jobs(),
     )
-    for r in results:
-        typer.echo(f"{r.verdict.value:8s} {r.claim.id}: {_evidence_line(r, g)}")
+    if as_json:
+        import json
+
+        typer.echo(
+            json.dumps(
+                {"file": str(file), "seed": seed, "claims": [r.to_json() for r in results]},
+                default=str,
+            )
+        )
+    else:
+        for r in results:
+            typer.echo(f"{r.verdict.value:8s} {r.claim.id}: {_evidence_line(r, g)}")
     if out_dir is not None:
         fig = None
         if model is not None:
@@ -555,7 +572,7 @@ def check(
             results, out_dir, title=f"claims of {file.name}", seed=seed, stem="claims",
             generated_by=f"shapeverify check {file.name}", figure=fig,
         ):  # fmt: skip
-            typer.echo(f"wrote {p}")
+            typer.echo(f"wrote {p}", err=as_json)
     if any(r.verdict.value == "REFUTED" for r in results):
         raise typer.Exit(code=1)
 
@@ -600,7 +617,8 @@ def codegen_cmd(
     ),
     seed: int = typer.Option(20261212, help="seed of the golden vectors"),
 ) -> None:
-    """Generate the C controller of a scenario (Eqs. (4.3), (4.8), (5.3))."""
+    """Generate the C controller of a scenario (Eqs. (4.3), (4.8), (5.3), Fig. 4.13 or a
+    user law)."""
     import json
 
     from .codegen import toolchain as tc

@@ -86,3 +86,24 @@ def test_cli_prove_subset(tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     assert "REFUTED" in (tmp_path / "verification.md").read_text()
     assert "0 UNKNOWN" in res.output
+
+
+def test_cli_check_json_is_the_only_stdout(tmp_path: Path) -> None:
+    """``check --json``: stdout is one JSON document (no progress bar, no report lines —
+    those go to stderr), with each claim's verdict and evidence; the exit code still says
+    REFUTED."""
+    import json
+    import subprocess
+    import sys
+
+    f = tmp_path / "c.toml"
+    f.write_text(BASE.replace('"x - x"', '"x - 1"'))
+    run = subprocess.run(
+        [sys.executable, "-m", "shapeverify", "check", str(f), "--json", "-o", str(tmp_path)],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert run.returncode == 1, run.stderr
+    data = json.loads(run.stdout)
+    assert [c["verdict"] for c in data["claims"]] == ["REFUTED"]
+    assert data["claims"][0]["counterexample"]["point"]
+    assert "wrote" in run.stderr
