@@ -86,9 +86,34 @@ def claims() -> list[Claim]:
 
 
 def asymptotic_statements() -> list[Claim]:
-    """Convergence statements whose steps the ledger proves but whose composing argument
-    has a recorded gap (so they stay UNKNOWN, with the gap named)."""
+    """Convergence statements whose steps the ledger proves (or refutes) but whose
+    composing argument has a recorded gap (so they stay UNKNOWN, with the gap named)."""
     return [
+        Composed(
+            id="4.3.5/statement/fig4_10",
+            title="Prop. 4.3.5: under Eq. (4.8) with one immobile robot the team converges to "
+            "∂S (Fig. 4.10's 4-lobe star)",
+            provenance="Prop. 4.3.5",
+            steps=(
+                "4.3.1/vorticity-perpendicular/corrected",
+                "4.3.1/collision-avoidance/eq-4.8/fig4_10-seed12",
+                "4.3.3/statement/star4",
+                "4.2.2/critical-points/star4",
+            ),
+            argument=(
+                "V̇ = −Σ‖∇φ_i‖² f(N_i) − Σ ∇φ_iᵀ(vorticity terms); h(·) makes every robot leave "
+                "the avoidance mode at a lower φ than it entered it, so V decreases overall and "
+                "the team converges to ∂S as in Prop. 4.3.4."
+            ),
+            statement="Prop. 4.3.5 for Fig. 4.10",
+            gaps=(
+                "the seed never defines h(q_i, q_j) concretely; 'exits at a lower φ' is a design "
+                "requirement, not a property of a given h",
+                "the argument needs collision-free runs, and Prop. 4.3.1 fails under Eq. (4.8) "
+                "(4.3.1/collision-avoidance/eq-4.8/fig4_10-seed12 REFUTED by a validated run)",
+                "the nonsmooth LaSalle argument of Prop. 4.3.4 is needed here too",
+            ),
+        ),
         Composed(
             id="4.3.4/statement/star5",
             title="Prop. 4.3.4: under Eq. (4.3) the team converges to ∂S (5-lobe star)",

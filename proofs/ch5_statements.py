@@ -163,7 +163,7 @@ def claims() -> list[Claim]:
                 domain=_domain(n),
             )
         )
-    return out + convergence_statements()
+    return out + convergence_statements() + topology_statements()
 
 
 def convergence_statements() -> list[Claim]:
@@ -226,6 +226,65 @@ def convergence_statements() -> list[Claim]:
                 "for a general star the seed argues by a diffeomorphism to a circle; that "
                 "it maps the critical points of f_star to those of f_circle needs f_star to "
                 "be a function of f_circle composed with it, which is not shown",
+            ),
+        ),
+    ]
+
+
+def topology_statements() -> list[Claim]:
+    """Props. 5.3.5 and 5.3.6 as statements: their hypotheses are claims of the ledger, the
+    stability arguments are recorded gaps (UNKNOWN, named)."""
+    from shapeverify.engine.composed import Composed
+
+    return [
+        Composed(
+            id="5.3.5/statement/fig5_3",
+            title="Prop. 5.3.5: with only repulsive forces (5.4), a stable equilibrium has "
+            "every robot on ∂S (Fig. 5.3's star and team)",
+            provenance="Prop. 5.3.5",
+            steps=(
+                "5.2.1/assumption-1/fig5_3/corrected",
+                "5.2.1/assumption-3/star5/delta",
+                "5.3.1/statement/corrected/N=3",
+            ),
+            argument=(
+                "At an equilibrium off ∂S take the robot q_N of largest θ; its repulsive "
+                "neighbours push it towards larger θ, which ∇f can balance only if ρ_min < δ "
+                "or a corridor narrower than δ exists, both excluded by the assumptions."
+            ),
+            statement="Prop. 5.3.5 for Fig. 5.3",
+            gaps=(
+                "'the net force pushes q_N in the general direction of (q_N − q̂)^⊥' is not "
+                "quantified: the radial components of the repulsion and of ∇f are not bounded",
+                "'the radius of curvature increases monotonically away from the boundary' (for "
+                "the level sets of s) is asserted, not shown",
+                "stability (as opposed to equilibrium) is never established: no Hessian or "
+                "Lyapunov argument is given for the configurations excluded",
+                "Assumption 1 holds only with circles of radius δ/2 (as printed, with δ, it "
+                "fails for Fig. 5.3's 40 robots: 5.2.1/assumption-1/fig5_3 REFUTED)",
+            ),
+        ),
+        Composed(
+            id="5.3.6/statement/tree",
+            title="Prop. 5.3.6: with attractive forces (5.5) on a tree G^d and a convex S, a "
+            "stable equilibrium has every robot on ∂S",
+            provenance="Prop. 5.3.6",
+            steps=(
+                "5.3.3/hessian-P-on-boundary/5.5",
+                "5.3.1/statement/corrected/N=3",
+            ),
+            argument=(
+                "At an equilibrium ∇_i f = −Σ_j ∇_i g_ij; the robot of largest f, if outside ∂S, "
+                "would need a neighbour of larger f; inside, a tree has a vertex whose "
+                "perturbation breaks the balance; leaf by leaf ∇_i g_ij = 0."
+            ),
+            statement="Prop. 5.3.6",
+            gaps=(
+                "'any perturbation of q_d and its neighbours breaks the equality (5.10)' shows "
+                "a perturbation leaves the equilibrium, not that the equilibrium is unstable",
+                "the case s(q_N) < 0 (the team inside S) has no quantitative argument; the "
+                "Hessian of P is PSD only on ∂S (5.3.3/hessian-P-on-boundary/5.5) and not "
+                "near it (5.3.3/hessian-P-near-boundary/5.5 REFUTED)",
             ),
         ),
     ]

@@ -64,6 +64,9 @@ STATEMENTS: dict[str, str] = {
     "4.3.4/statement/": "Prop. 4.3.4 (convergence to ∂S under Eq. (4.3))",
     "5.3.2/statement/": "Prop. 5.3.2 (convergence to an invariant set)",
     "5.3.4/statement/": "Prop. 5.3.4 (convergence to ∂S with g_ij = 0)",
+    "4.3.5/statement/": "Prop. 4.3.5 (convergence under Eq. (4.8))",
+    "5.3.5/statement/": "Prop. 5.3.5 (repulsion: stable equilibria on ∂S)",
+    "5.3.6/statement/": "Prop. 5.3.6 (tree G^d: stable equilibria on ∂S)",
 }
 
 

@@ -95,10 +95,14 @@ def test_errata_of_the_seed(results: list) -> None:
     ]
     assert {r.claim.id for r in unknown} == {
         "4.3.4/statement/star5",
+        "4.3.5/statement/fig4_10",
         "5.3.2/statement/N=3",
         "5.3.4/statement/superellipse/N=3",
+        "5.3.5/statement/fig5_3",
+        "5.3.6/statement/tree",
     }
-    assert all("all" in r.summary and "steps PROVED" in r.summary for r in unknown)
+    # a refuted step is named; otherwise every step is PROVED and the gaps are named
+    assert all("steps PROVED" in r.summary or "REFUTED" in r.summary for r in unknown)
 
 
 def test_committed_counterexamples_replay_from_json() -> None:
