@@ -482,17 +482,8 @@ def _derivative_user(spec: ClaimSpec, sc: Any, title: str, prov: str) -> Claim:
     iv = {s: (-rad, rad) for s in states}
     cons = [sp.Float(rad) ** 2 - states[2 * k] ** 2 - states[2 * k + 1] ** 2 for k in range(n)]
     dom = Domain(iv, constraints=tuple(cons), description=f"{n} robots, all sensing each other")
-    return along_flow(
-        spec.id,
-        V,
-        states,
-        rates,
-        claimed if rel == "==" else sp.Integer(0),
-        "==" if rel == "==" else "<=",
-        title=title,
-        provenance=f"{prov}; along the user law of scenario {sc.meta.name}",
-        domain=dom,
-    )
+    prov = f"{prov}; along the user law of scenario {sc.meta.name}"
+    return _vdot(spec.id, V, states, rates, claimed, rel, title, prov, dom)
 
 
 def _region_sign(
@@ -615,16 +606,35 @@ def _derivative(spec: ClaimSpec, model: ShapeModel | None, title: str, prov: str
             states += list(vs[i])
             rates += u_all[i]
     dom = Domain(iv, constraints=tuple(cons), description=f"{n} robots")
+    return _vdot(spec.id, V, states, rates, claimed, rel, title, prov, dom, tuple(functions))
+
+
+def _vdot(
+    cid: str,
+    V: sp.Expr,
+    states: list[sp.Symbol],
+    rates: list[sp.Expr],
+    claimed: sp.Expr,
+    rel: str,
+    title: str,
+    prov: str,
+    dom: Domain,
+    functions: tuple[FunctionSpec, ...] = (),
+) -> Claim:
+    """V̇ along the rates: == claimed, or <= 0."""
+    eq = rel == "=="
+    bound = claimed if eq else sp.Integer(0)
+    op = "==" if eq else "<="
     return along_flow(
-        spec.id,
+        cid,
         V,
         states,
         rates,
-        claimed if rel == "==" else sp.Integer(0),
-        "==" if rel == "==" else "<=",
+        bound,
+        op,
         title=title,
         provenance=prov,
-        functions=tuple(functions),
+        functions=functions,
         domain=dom,
     )
 
