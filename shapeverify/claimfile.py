@@ -44,6 +44,22 @@ Format
     along = "r"
     region = { annulus = [0, 0, 1, 45] }
 
+    [[claim]]                      # every critical point of expr in the region is on a curve
+    id = "phi-critical-on-boundary"
+    kind = "critical_points"
+    expr = "phi"
+    on = "gamma"                   # the curve gamma = 0, i.e. the boundary
+    region = { within = "W", minus_disk = [[0, 0, 1]] }
+
+    [[claim]]                      # a limit, optionally with positive parameters
+    id = "decay"
+    kind = "limit"
+    parameters = ["a"]
+    expr = "a*x/(1 + x)"
+    var = "x"
+    at = "oo"                      # a number, oo or -oo; side = "+" | "-" for a finite one
+    value = "a"
+
     [[claim]]                      # Hessian positive semidefinite at given points
     id = "convex"
     kind = "hessian_psd"
@@ -62,6 +78,7 @@ to V; ``interaction`` = none | 5.4 | 5.5 with ``k``, ``Delta`` and damping ``c``
 
 from __future__ import annotations
 
+import re
 import tomllib
 from itertools import combinations
 from pathlib import Path
@@ -161,7 +178,19 @@ class ClaimSpec(_Strict):
         "monotone",
         "lipschitz",
         "no_critical_points",
+        "critical_points",
+        "limit",
     ]
+    #: critical_points: the curve (an expression, the curve is where it is 0) on which
+    #: every critical point of expr in the region lies
+    on: str | None = None
+    #: limit: lim_{var → at (side)} expr == value; var is x, y or one of ``parameters``
+    var: str | None = None
+    at: str | None = None
+    side: Literal["+", "-"] = "+"
+    value: str | None = None
+    #: limit: names of positive real parameters the expressions may use
+    parameters: list[str] = Field(default_factory=list, max_length=8)
     #: monotone: the variable (x, y, r or theta) and the direction
     along: Literal["x", "y", "r", "theta"] | None = None
     direction: Literal["increasing", "decreasing"] = "increasing"
@@ -357,6 +386,10 @@ def _build(
                 )
             )
         return out
+    if spec.kind == "critical_points":
+        return [_critical_claim(spec, names, model, ws_radius, title, prov, dom)]
+    if spec.kind == "limit":
+        return [_limit_claim(spec, names, title, prov)]
     if spec.kind in ("monotone", "lipschitz", "no_critical_points"):
         return [_gradient_claim(spec, names, model, ws_radius, title, prov, dom)]
     if spec.controller == "user":
@@ -411,6 +444,80 @@ def _gradient_claim(
     c = _region_sign(spec, target, rel, model, ws_radius, title, prov, dom)
     c.note = f"{spec.kind} ({what}) reduced exactly to a sign claim on the region"
     return c
+
+
+def _critical_claim(
+    spec: ClaimSpec,
+    names: dict[str, sp.Expr],
+    model: ShapeModel | None,
+    ws_radius: float | None,
+    title: str,
+    prov: str,
+    dom: Domain,
+) -> Claim:
+    """Every critical point of ``expr`` in the region lies on the curve ``on`` = 0
+    (:class:`~shapeverify.engine.critical.CriticalSet`: an exact cofactor with a region
+    proof, z3, or a certified critical point off the curve)."""
+    from .engine.critical import CriticalSet
+
+    if spec.region is None:
+        raise ClaimError("field 'region': a critical_points claim needs a region")
+    e = _parse(spec.expr, names, "expr")
+    c = _parse(spec.on, names, "on")
+    for what, v in (("expr", e), ("on", c)):
+        if not v.free_symbols <= {bd.X, bd.Y}:
+            raise ClaimError(f"field '{what}': a critical_points claim is about x and y only")
+    box, cons, words = region_parts(spec.region, model, ws_radius)
+    return CriticalSet(
+        id=spec.id,
+        title=title,
+        provenance=prov,
+        expr=e,
+        curve=c,
+        variables=(bd.X, bd.Y),
+        box=box,
+        constraints=tuple(cons),
+        domain=dom,
+        max_boxes=spec.max_boxes,
+        assumptions=(f"region: {words}",),
+    )
+
+
+_PARAM = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,30}$")
+
+
+def _limit_claim(spec: ClaimSpec, names: dict[str, sp.Expr], title: str, prov: str) -> Claim:
+    """lim_{var → at (side)} expr == value, with optional positive parameters."""
+    from .engine.claims import Limit
+
+    names = dict(names)
+    for p in spec.parameters:
+        if not _PARAM.match(p) or p in names:
+            raise ClaimError(
+                f"field 'parameters': {p!r} must be a new name (a letter, then letters, digits "
+                "or _) that is not x, y, r, theta or a boundary function"
+            )
+        names[p] = sp.Symbol(p, positive=True)
+    if spec.var is None or spec.var not in {"x", "y", *spec.parameters}:
+        raise ClaimError("field 'var': the limit variable must be x, y or one of 'parameters'")
+    var = names[spec.var]
+    if spec.at is None:
+        raise ClaimError("field 'at': give the limit point (a number, 'oo' or '-oo')")
+    at = {"oo": sp.oo, "+oo": sp.oo, "-oo": -sp.oo}.get(spec.at.strip())
+    if at is None:
+        at = _parse(spec.at, {p: names[p] for p in spec.parameters}, "at")
+    e = _parse(spec.expr, names, "expr")
+    v = _parse(spec.value, names, "value")
+    return Limit(
+        id=spec.id,
+        title=title,
+        provenance=prov,
+        expr=e,
+        var=var,
+        point=at,
+        direction=spec.side,
+        value=v,
+    )
 
 
 def _claim_scenario(spec: ClaimSpec, folder: Path | None) -> Any:

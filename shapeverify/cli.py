@@ -591,7 +591,14 @@ def _evidence_line(r: Any, guard: float) -> str:
         return f"counterexample at {where}{fn}: value {cx.value}"
     if r.verdict.value == "PROVED" and r.derivation is not None:
         d = r.derivation
-        work = next((a.detail for a in r.attempts if a.outcome == "proved" and a.detail), "")
+        work = next(
+            (
+                a.detail
+                for a in reversed(r.attempts)
+                if a.outcome == "proved" and a.strategy == d.strategy and a.detail
+            ),
+            "",
+        )
         return f"{d.strategy}: {d.conclusion}" + (f" ({work})" if work else "")
     tried = "; ".join(f"{a.strategy}: {a.outcome}" for a in r.attempts) or "nothing applies"
     hint = (

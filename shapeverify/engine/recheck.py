@@ -127,6 +127,10 @@ def _second_check(exprs: list[sp.Expr]) -> tuple[bool, str]:
 
 def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool, str]:
     """Re-check a PROVED verdict's derivation; (ok, message)."""
+    from .critical import CriticalSet, recheck_critical
+
+    if isinstance(claim, CriticalSet):
+        return recheck_critical(claim, d)
     if d.strategy == "rewrite":
         assert isinstance(claim, Identity)
         ops = d.replay["ops"]
@@ -225,6 +229,16 @@ def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool
     if d.strategy == "zeroset":
         assert isinstance(claim, ZeroSet)
         return (prove_zeroset(claim) is not None), "factorisation and strict signs re-derived"
+    if d.strategy == "decision-procedure":
+        from .decide import decide
+
+        dec = decide(claim)
+        if dec.status != "proved":
+            return False, f"re-run of the decision procedure: {dec.status} ({dec.detail})"
+        return True, (
+            "re-run of z3 nlsat from the claim: unsatisfiable again (the same procedure, not "
+            "an independent check)"
+        )
     return False, f"no re-checker for strategy {d.strategy!r}"
 
 
@@ -273,6 +287,10 @@ def recheck_counterexample(claim: Claim, cex: Counterexample) -> tuple[bool, str
 
     if isinstance(claim, Trajectory):
         return revalidate(claim, cex.extra)
+    from .critical import CriticalSet, recheck_refutation
+
+    if isinstance(claim, CriticalSet):
+        return recheck_refutation(claim, cex)
     from .computed import Computed
 
     if isinstance(claim, Computed):

@@ -23,6 +23,8 @@ from __future__ import annotations
 import time
 import zlib
 from collections.abc import Callable, Sequence
+from dataclasses import replace
+from fractions import Fraction
 from typing import Any
 
 import sympy as sp
@@ -35,6 +37,8 @@ from .claims import PSD, Claim, Identity, Limit, Sign, ZeroSet
 from .composed import Composed, compose
 from .computed import Computed
 from .computed import run as run_computation
+from .critical import CriticalSet, verify_critical
+from .decide import decide
 from .dynamic import Trajectory, validate
 from .packing import Packing
 from .recheck import recheck_counterexample, recheck_derivation
@@ -114,6 +118,8 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
         return _verify_computed(claim, budget, attempts, done)
     if isinstance(claim, RegionSign):
         return _verify_region(claim, budget, attempts, done, seed)
+    if isinstance(claim, CriticalSet):
+        return verify_critical(claim, budget, seed)
     if isinstance(claim, Packing):
         return _verify_packing(claim, budget, attempts, done)
 
@@ -270,6 +276,20 @@ def _verify_region(
         and (res := _try_proof("sign", prove_sign, claim, budget, attempts, done)) is not None
     ):
         return res
+    decided = _try_decision(claim, budget, attempts, done) if claim.exact_first else None
+    if isinstance(decided, Result):
+        return decided
+    if decided is not None:
+        # the decision procedure proved it: try to upgrade to a re-checked interval
+        # certificate on a smaller budget, else PROVED on the procedure's word (named)
+        quick = replace(claim, max_boxes=min(claim.max_boxes, DECIDED_BOXES))
+        res = _verify_region_bnb(quick, budget, attempts, done)
+        if res.verdict is Verdict.PROVED:
+            return res
+        ok, msg = _safe(recheck_derivation, claim, decided)
+        if ok:
+            return done(Verdict.PROVED, decided.conclusion, derivation=decided, recheck=msg)
+        attempts.append(Attempt("decision-procedure", "re-run disagrees", 0.0, msg))
     res = _verify_region_bnb(claim, budget, attempts, done)
     if res.verdict is not Verdict.UNKNOWN or not claim.exact_first:
         return res
@@ -280,6 +300,61 @@ def _verify_region(
         Verdict.UNKNOWN,
         f"not decided ({tried}); raise the claim's max_boxes for a finer subdivision",
     )
+
+
+#: the branch-and-bound's box budget when the decision procedure has already proved the
+#: claim (it only upgrades the evidence to a re-checked certificate)
+DECIDED_BOXES = 20_000
+
+
+def _try_decision(
+    claim: RegionSign, budget: float, attempts: list[Attempt], done: Callable[..., Result]
+) -> Result | Derivation | None:
+    """z3's nonlinear real arithmetic on an algebraic region claim
+    (:mod:`shapeverify.engine.decide`): a REFUTED result from its model replayed exactly, a
+    derivation when it proves the claim, else ``None`` with the attempt recorded."""
+    out = run_with_budget(decide, (claim,), budget)
+    if not out.ok:
+        outcome = "timeout" if out.timed_out else "error"
+        attempts.append(Attempt("decision-procedure", outcome, out.seconds, _guard_note(out)))
+        return None
+    dec = out.value
+    work = f"z3 nlsat, rlimit {dec.rlimit_used:,} used"
+    if dec.status == "counterexample" and dec.point is not None:
+        q = tuple((Fraction(dec.point[s.name]),) * 2 for s in claim.variables)
+        pt = refute_from_undecided(claim, [q])
+        if pt is not None:
+            value = pt.pop("_value")
+            cex = Counterexample(
+                point=pt,
+                functions={},
+                value=value,
+                precision_digits=30,
+                explanation=f"at this exact point inside the region the value is {value}, "
+                f"which violates {claim.rel} (a model of z3's nonlinear arithmetic, replayed "
+                "exactly)",
+                extra={"evidence": "exact counterexample from a decision procedure's model"},
+            )
+            ok, msg = _safe(recheck_counterexample, claim, cex)
+            if ok:
+                attempts.append(Attempt("decision-procedure", "counterexample", out.seconds, work))
+                return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
+        attempts.append(
+            Attempt("decision-procedure", "model not confirmed by the exact replay",
+                    out.seconds, work)
+        )  # fmt: skip
+        return None
+    if dec.status == "proved":
+        attempts.append(Attempt("decision-procedure", "proved", out.seconds, work))
+        return Derivation(
+            "decision-procedure",
+            [Step("z3 nlsat", dec.detail, f"{dec.rlimit_used:016d}")],
+            "no point of the region violates the relation (decision procedure, z3 nlsat: "
+            f"{dec.detail}); not independently re-checked",
+            [work, "evidence: decision procedure (z3), not independently re-checked"],
+        )
+    attempts.append(Attempt("decision-procedure", dec.status, out.seconds, dec.detail))
+    return None
 
 
 def _verify_region_bnb(

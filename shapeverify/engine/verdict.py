@@ -161,6 +161,16 @@ class Result:
                 "computation": "exact computation (replayed)",
                 "psd-minors": "certified (Arb-enclosed minors)",
                 "composition": "exact (composed from PROVED steps; the argument recorded)",
+                "decision-procedure": "decision procedure (z3 nlsat), not independently re-checked",
+                "critical-factor": "exact (∇ = curve·V, re-derived), V ≠ 0 by "
+                + next(
+                    (
+                        f[len("V ≠ 0 evidence: ") :]
+                        for f in self.derivation.facts
+                        if f.startswith("V ≠ 0 evidence: ")
+                    ),
+                    "a region proof",
+                ),
             }.get(self.derivation.strategy, "exact (replayed derivation)")
         cx = self.counterexample
         if cx is not None and cx.extra.get("evidence"):

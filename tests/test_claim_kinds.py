@@ -1,0 +1,132 @@
+"""Every claim kind of a claim file (#18): examples/kinds.toml on a rotated ellipse with an
+exact angle, critical-point and limit claims, each REFUTED counterexample replayed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import sympy as sp
+
+from shapeverify.claimfile import load_claim_file
+from shapeverify.engine import Verdict, verify_all
+from shapeverify.engine.critical import CriticalSet, krawczyk
+from shapeverify.engine.recheck import recheck_counterexample
+from shapeverify.errors import ClaimError
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "kinds.toml"
+
+
+@pytest.fixture(scope="module")
+def results() -> dict:
+    claims, _ = load_claim_file(EXAMPLE)
+    return {r.claim.id: r for r in verify_all(claims, seed=1)}
+
+
+def test_every_kind_decided_as_expected(results: dict) -> None:
+    false = {k for k in results if k.endswith("-false")}
+    assert false == {"gamma-negative-inside-disk-false", "f-critical-on-boundary-false"}
+    got = {k: r.verdict for k, r in results.items()}
+    assert got == {k: Verdict.REFUTED if k in false else Verdict.PROVED for k in results}
+    kinds = {r.claim.kind for r in results.values()}
+    assert {"identity", "region-sign", "critical-set", "limit", "psd"} <= kinds
+
+
+def test_every_refutation_replays(results: dict) -> None:
+    for r in results.values():
+        if r.verdict is Verdict.REFUTED:
+            ok, msg = recheck_counterexample(r.claim, r.counterexample)
+            assert ok, (r.claim.id, msg)
+
+
+def test_exact_angle_keeps_the_identity_exact(results: dict) -> None:
+    r = results["gamma-rotated-form"]
+    assert r.verdict is Verdict.PROVED and r.derivation.strategy.startswith("rewrite")
+
+
+def test_tight_lipschitz_bound_needs_the_decision_procedure(results: dict) -> None:
+    # ‖∇γ‖ reaches 6 on ∂W: interval boxes cannot close there, z3 proves it
+    r = results["gamma-lipschitz-in-W"]
+    assert r.verdict is Verdict.PROVED
+    assert r.derivation.strategy == "decision-procedure"
+    assert "not independently re-checked" in r.evidence
+
+
+def test_critical_points_proof_and_certified_counterexample(results: dict) -> None:
+    ok = results["f-critical-on-boundary"]
+    assert ok.derivation.strategy == "critical-factor"
+    assert "certified" in ok.evidence or "decision" in ok.evidence
+    bad = results["f-critical-on-boundary-false"]
+    cx = bad.counterexample
+    assert "Krawczyk" in bad.evidence
+    # the recorded box holds the centre, the maximum of f = γ² inside S
+    assert all(abs(float(sp.Rational(v))) < 1e-6 for v in cx.point.values())
+    # a box around a point that is no critical point fails the test
+    claim = bad.claim
+    assert isinstance(claim, CriticalSet)
+    from fractions import Fraction
+
+    assert not krawczyk(claim, (Fraction(1, 2), Fraction(1, 3)), Fraction(1, 10**9))[0]
+
+
+def _file(tmp_path: Path, body: str) -> Path:
+    p = tmp_path / "c.toml"
+    p.write_text("format = 1\n" + body)
+    return p
+
+
+def test_limit_with_parameters_proved_and_refuted(tmp_path: Path) -> None:
+    p = _file(
+        tmp_path,
+        """
+[[claim]]
+id = "ok"
+kind = "limit"
+parameters = ["a", "b"]
+expr = "a*x**2/(b + x**2)"
+var = "x"
+at = "oo"
+value = "a"
+
+[[claim]]
+id = "bad"
+kind = "limit"
+parameters = ["a"]
+expr = "a*x/(1 + x)"
+var = "x"
+at = "oo"
+value = "1"
+
+[[claim]]
+id = "one-sided"
+kind = "limit"
+expr = "x*log(x)"
+var = "x"
+at = "0"
+side = "+"
+value = "0"
+""",
+    )
+    claims, _ = load_claim_file(p)
+    res = {r.claim.id: r for r in verify_all(claims, seed=0)}
+    assert res["ok"].verdict is Verdict.PROVED
+    assert res["one-sided"].verdict is Verdict.PROVED
+    bad = res["bad"]
+    assert bad.verdict is Verdict.REFUTED
+    assert recheck_counterexample(bad.claim, bad.counterexample)[0]
+
+
+@pytest.mark.parametrize(
+    ("body", "says"),
+    [
+        ('kind = "limit"\nexpr = "x"\nvar = "z"\nat = "0"\nvalue = "0"', "field 'var'"),
+        ('kind = "limit"\nparameters = ["x"]\nexpr = "x"\nvar = "x"\nat = "0"\nvalue = "0"',
+         "field 'parameters'"),
+        ('kind = "limit"\nparameters = ["__import__"]\nexpr = "1"\nvar = "x"\nat = "0"\n'
+         'value = "1"', "field 'parameters'"),
+        ('kind = "critical_points"\nexpr = "x**2"\non = "x"', "needs a region"),
+    ],
+)  # fmt: skip
+def test_bad_kind_fields_are_clear_errors(tmp_path: Path, body: str, says: str) -> None:
+    with pytest.raises(ClaimError, match=says):
+        load_claim_file(_file(tmp_path, f'[[claim]]\nid = "c"\n{body}\n'))
