@@ -130,3 +130,33 @@ value = "0"
 def test_bad_kind_fields_are_clear_errors(tmp_path: Path, body: str, says: str) -> None:
     with pytest.raises(ClaimError, match=says):
         load_claim_file(_file(tmp_path, f'[[claim]]\nid = "c"\n{body}\n'))
+
+
+def test_claims_benchmark_files_parse_and_hold_forty_true_claims() -> None:
+    # the claims benchmark (benchmarks/bench_claims.py) reads these; each must load, and
+    # the issue asks for at least 40 claims over the four boundary types
+    folder = EXAMPLE.parents[1] / "benchmarks" / "claims"
+    n = 0
+    for f in sorted(folder.glob("*.toml")):
+        claims, model = load_claim_file(f)
+        assert model is not None
+        n += len(claims)
+    assert {f.stem for f in folder.glob("*.toml")} == {"circle", "ellipse", "star", "superellipse"}
+    assert n >= 40
+
+
+def test_superellipse_phi_has_saddles_near_the_centre(tmp_path: Path) -> None:
+    # why the benchmark's superellipse φ claim excludes the disk of radius 2: with it, the
+    # claim is REFUTED by a certified critical point at |x| ≈ 1.22 on an axis
+    folder = EXAMPLE.parents[1] / "benchmarks" / "claims"
+    text = (folder / "superellipse.toml").read_text()
+    text = text.replace("minus_disk = [[0, 0, 2]]", "minus_disk = [[0, 0, 0.5]]")
+    (tmp_path / "s.toml").write_text(text)
+    claims, _ = load_claim_file(tmp_path / "s.toml")
+    (c,) = [c for c in claims if c.id == "superellipse/phi-critical-on-boundary"]
+    r = verify_all([c], seed=0)[0]
+    assert r.verdict is Verdict.REFUTED
+    x, y = (abs(float(sp.Rational(r.counterexample.point[k]))) for k in ("x", "y"))
+    # on an axis |x| ≈ 1.2268, on a diagonal x = y ≈ 1.228 (3x⁴ − 1600x² + 2401 = 0 and
+    # 6t⁴ − 1600t² + 2401 = 0)
+    assert 1.22 < max(x, y) < 1.235
