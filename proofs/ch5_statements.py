@@ -163,7 +163,52 @@ def claims() -> list[Claim]:
                 domain=_domain(n),
             )
         )
-    return out + convergence_statements() + topology_statements()
+    return out + convergence_statements() + topology_statements() + equilibrium_statements()
+
+
+#: the instance of the certified equilibrium: the ellipse (x/3)² + (y/2)² = 1 (smooth,
+#: star-shaped, least radius of curvature b²/a = 4/3 > δ = 1), two robots, g = 1/ρ⁴
+ELLIPSE_A, ELLIPSE_B, G_K = 3, 2, 4
+
+
+def equilibrium_statements() -> list[Claim]:
+    """Prop. 5.3.5's conclusion as printed, decided by a certified stable equilibrium
+    (:mod:`shapeverify.engine.equilibrium`): with g of Eq. (5.4), which is small but never
+    zero beyond δ, two robots near the ends of an ellipse's major axis repel each other
+    off ∂S into a locally exponentially stable equilibrium."""
+    from shapeverify.engine.equilibrium import StableEquilibriaOn
+
+    x1, y1, x2, y2 = sp.symbols("x_1 y_1 x_2 y_2", real=True)
+    ell = bd.ellipse(a=ELLIPSE_A, b=ELLIPSE_B)
+    s1 = ell.gamma.subs({bd.X: x1, bd.Y: y1}, simultaneous=True)
+    s2 = ell.gamma.subs({bd.X: x2, bd.Y: y2}, simultaneous=True)
+    g = potential("5.4", k=G_K, r=sp.sqrt((x1 - x2) ** 2 + (y1 - y2) ** 2))
+    P = s1**2 + s2**2 + g
+    a = float(ELLIPSE_A)
+    return [
+        StableEquilibriaOn(
+            id="5.3.5/statement/as-printed/ellipse-N=2",
+            title="Prop. 5.3.5 as printed: with only repulsive forces (Eq. (5.4)) the team can "
+            "be in stable equilibrium only with every q_i on ∂S (ellipse a = 3, b = 2, N = 2, "
+            "k₁ = 4, c = 1)",
+            provenance="Prop. 5.3.5, Eqs. (5.3), (5.4); Assumptions 1–3 hold (N = 2 < N_max, "
+            "least radius of curvature 4/3 > δ = 1, a convex S)",
+            thesis_statement="Prop. 5.3.5 (as printed, g of Eq. (5.4) never 0: an ellipse)",
+            potential=P,
+            variables=(x1, y1, x2, y2),
+            on=(s1, s2),
+            damping=sp.Integer(1),
+            guesses=((a, 0.0, -a, 0.0),),
+            expect="REFUTED",
+            literal=True,
+            note="g = 1/ρ^k₁ is 'negligible' beyond δ but never 0: at the ends of the major "
+            "axis the robots, 6 apart, still push each other outwards to γ ≈ 3.9·10⁻⁴, and "
+            "the Hessian of Σf + g is positive definite there, so with damping c > 0 the "
+            "equilibrium is locally exponentially stable. The corrected reading — a "
+            "repulsion of compact support (g = 0 for ρ ≥ δ) — keeps the equilibrium on ∂S; "
+            "it is not machine-checked here.",
+        )
+    ]
 
 
 def convergence_statements() -> list[Claim]:

@@ -93,3 +93,32 @@ def test_a_gap_keeps_a_composed_statement_unknown():
                    gaps=("b needs a nonsmooth LaSalle argument",))  # fmt: skip
     r = {x.claim.id: x for x in verify_all([good, gap], seed=0)}["gap"]
     assert r.verdict.name == "UNKNOWN" and "nonsmooth LaSalle" in r.summary
+
+
+def test_prop_5_3_5_refuted_by_a_certified_stable_equilibrium() -> None:
+    """#20 *certified*: a Krawczyk box holding a unique equilibrium, its Hessian positive
+    definite on the box, the robots off ∂S; the re-check repeats it from the recorded box
+    and a tampered box fails."""
+    from fractions import Fraction
+
+    from proofs.ch5_statements import equilibrium_statements
+    from shapeverify.engine import Verdict, verify
+    from shapeverify.engine.recheck import recheck_counterexample
+
+    (claim,) = equilibrium_statements()
+    r = verify(claim)
+    assert r.verdict is Verdict.REFUTED
+    assert "Krawczyk" in r.evidence
+    cx = r.counterexample
+    assert float(Fraction(cx.point["x_1"])) > 3 and float(Fraction(cx.point["x_2"])) < -3
+    assert recheck_counterexample(claim, cx)[0]
+    # tampering with the recorded box: moved by 10⁻⁶, it holds no equilibrium
+    bad = type(cx)(**{**cx.__dict__, "point": {**cx.point, "x_1": str(
+        Fraction(cx.point["x_1"]) + Fraction(1, 10**6))}})  # fmt: skip
+    assert not recheck_counterexample(claim, bad)[0]
+    # the Newton search from the robots *on* ∂S at the minor axis finds no stable
+    # equilibrium there (the robots 4 apart are pushed along the boundary): never PROVED
+    from dataclasses import replace
+
+    other = replace(claim, guesses=((0.0, 2.0, 0.0, -2.0),))
+    assert verify(other).verdict is not Verdict.PROVED

@@ -26,7 +26,6 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any, ClassVar
 
-import flint
 import numpy as np
 import sympy as sp
 
@@ -113,24 +112,17 @@ def cofactor(claim: CriticalSet) -> tuple[sp.Expr, sp.Expr] | None:
     return out[0], out[1]
 
 
-def _arb(q: Fraction) -> flint.arb:
-    return flint.arb(flint.fmpq(q.numerator, q.denominator))
-
-
 def krawczyk(
     claim: CriticalSet, centre: tuple[Fraction, Fraction], radius: Fraction
 ) -> tuple[bool, str]:
-    """The Krawczyk test on the box centre ± radius, with the region and curve checks."""
+    """The Krawczyk test of ∇expr on the box centre ± radius, with the region and curve
+    checks (:func:`shapeverify.engine.krawczyk.krawczyk`)."""
     from .arb_compile import compile_arb
+    from .krawczyk import ball_box
+    from .krawczyk import krawczyk as krawczyk_test
 
-    x, y = claim.variables
-    gx, gy = claim.gradient()
-    syms = [x, y]
-    H = [[sp.diff(gx, x), sp.diff(gx, y)], [sp.diff(gy, x), sp.diff(gy, y)]]
-    fg = [compile_arb(g, syms) for g in (gx, gy)]
-    fH = [[compile_arb(h, syms) for h in row] for row in H]
-    m = [_arb(c) for c in centre]
-    X = [_arb(c) + flint.arb(0, _arb(radius)) for c in centre]
+    syms = list(claim.variables)
+    X = ball_box(centre, radius)
     for (lo, hi), c in zip(claim.box, centre, strict=True):
         if not (Fraction(str(lo)) < c - radius and c + radius < Fraction(str(hi))):
             return False, "the box is not inside the region's bounding box"
@@ -141,25 +133,9 @@ def krawczyk(
     cb = compile_arb(sp.S(claim.curve), syms)(X)
     if not (cb.is_finite() and (cb > 0 or cb < 0)):
         return False, "the curve's enclosure on the box contains 0"
-    fm = [f(m) for f in fg]
-    J = [[h(X) for h in row] for row in fH]
-    if not all(v.is_finite() for v in fm) or not all(v.is_finite() for row in J for v in row):
-        return False, "the gradient or Hessian is not finite on the box"
-    # Y: a floating-point inverse of the Hessian at the centre (any matrix works)
-    Hm = np.array([[float(h(m).mid()) for h in row] for row in fH])
-    if abs(np.linalg.det(Hm)) < 1e-300:
-        return False, "the Hessian is singular at the centre"
-    Yf = np.linalg.inv(Hm)
-    Y = [[flint.arb(float(Yf[i, j])) for j in range(2)] for i in range(2)]
-    d = [X[k] - m[k] for k in range(2)]
-    for i in range(2):
-        k_i = m[i] - (Y[i][0] * fm[0] + Y[i][1] * fm[1])
-        for j in range(2):
-            eye = flint.arb(1 if i == j else 0)
-            k_i += (eye - (Y[i][0] * J[0][j] + Y[i][1] * J[1][j])) * d[j]
-        lo, hi = _arb(centre[i] - radius), _arb(centre[i] + radius)
-        if not (k_i > lo and k_i < hi):
-            return False, f"K(X) is not inside X in coordinate {i}"
+    ok, why = krawczyk_test(claim.gradient(), syms, centre, radius)
+    if not ok:
+        return False, why
     return True, (
         f"Krawczyk test: K(X) ⊂ int X for the box {float(centre[0]):.12g} ± {float(radius):.2g}, "
         f"{float(centre[1]):.12g} ± {float(radius):.2g} (a unique critical point), strictly in "

@@ -291,6 +291,10 @@ def recheck_counterexample(claim: Claim, cex: Counterexample) -> tuple[bool, str
 
     if isinstance(claim, CriticalSet):
         return recheck_refutation(claim, cex)
+    from .equilibrium import StableEquilibriaOn, recheck_equilibrium
+
+    if isinstance(claim, StableEquilibriaOn):
+        return recheck_equilibrium(claim, cex)
     from .computed import Computed
 
     if isinstance(claim, Computed):

@@ -40,6 +40,7 @@ from .computed import run as run_computation
 from .critical import CriticalSet, verify_critical
 from .decide import decide
 from .dynamic import Trajectory, validate
+from .equilibrium import StableEquilibriaOn, verify_equilibrium
 from .packing import Packing
 from .recheck import recheck_counterexample, recheck_derivation
 from .search import describe, search_psd, search_scalar
@@ -120,6 +121,8 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
         return _verify_region(claim, budget, attempts, done, seed)
     if isinstance(claim, CriticalSet):
         return verify_critical(claim, budget, seed)
+    if isinstance(claim, StableEquilibriaOn):
+        return verify_equilibrium(claim, budget, seed)
     if isinstance(claim, Packing):
         return _verify_packing(claim, budget, attempts, done)
 
