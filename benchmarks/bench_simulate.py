@@ -27,7 +27,7 @@ import sympy as sp
 from shapeverify import boundaries as bd
 from shapeverify.navigation import ShapeModel
 from shapeverify.scenario import scenario_from_dict
-from shapeverify.simulate import _neighbours, _Team43
+from shapeverify.simulate import Team43, neighbour_indices
 
 
 def _scenario(n: int, R0: float):
@@ -62,10 +62,10 @@ def positions(n: int, seed: int = 0, s: float = 1.5) -> tuple[np.ndarray, float]
     return np.ascontiguousarray(P), rad * 1.05
 
 
-def rk4_casadi(team: _Team43, P: np.ndarray, steps: int, h: float) -> float:
+def rk4_casadi(team: Team43, P: np.ndarray, steps: int, h: float) -> float:
     t0 = time.perf_counter()
     for _ in range(steps):
-        nb = _neighbours(P, team.R + 1.0, team.K)
+        nb = neighbour_indices(P, team.R + 1.0, team.K)
         k1 = team.rates(P, *nb)
         k2 = team.rates(P + 0.5 * h * k1, *nb)
         k3 = team.rates(P + 0.5 * h * k2, *nb)
@@ -238,9 +238,9 @@ def main() -> None:
         row["c_steps"] = csteps
         row["c_robot_steps_per_s"] = round(n * csteps / statistics.median(cc))
         if n <= 10000:
-            team = _Team43(sc, sc.build_boundary(), sc.build_workspace(), K=8)
+            team = Team43(sc, sc.build_boundary(), sc.build_workspace(), K=8)
             steps = max(2, int(20000 / n))
-            team.rates(P, *_neighbours(P, team.R + 1.0, 8))  # build the map once
+            team.rates(P, *neighbour_indices(P, team.R + 1.0, 8))  # build the map once
             ct = [rk4_casadi(team, P, steps, 0.01) for _ in range(a.repeats)]
             rates = make_numpy(R0, team.R, 0.5)
             nsteps = max(1, min(steps, int(2000 / max(1, n // 100))))

@@ -107,7 +107,7 @@ def compare(
             )
     data = {
         "title": "shapeverify — exact versus heuristic exploration planners",
-        "versions": _versions(),
+        "versions": versions(),
         "machine": platform.platform(),
         "time_limit_s": time_limit,
         "elapsed_s": round(time.perf_counter() - t_all, 2),
@@ -122,7 +122,7 @@ def compare(
     return data
 
 
-def _versions() -> dict[str, str]:
+def versions() -> dict[str, str]:
     out = {"python": platform.python_version()}
     for p in ("cvxpy", "highspy", "pyscipopt", "networkx", "scipy", "elkai", "ortools"):
         try:

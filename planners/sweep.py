@@ -19,7 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .compare import _versions, methods_for
+from .compare import methods_for, versions
 from .errors import PlannerError
 from .exploration import build
 from .instances import random_instance
@@ -135,7 +135,7 @@ def sweep(
                     }
             summary.append(entry)
     return {
-        "versions": _versions(),
+        "versions": versions(),
         "runner": (runner or SerialRunner()).describe(),
         "families": list(families),
         "sizes": list(sizes),

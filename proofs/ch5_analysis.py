@@ -66,7 +66,7 @@ def team(n: int, edges: list[tuple[int, int]] | None = None):
     return q, v, fi, gij, u_all, states, rates, specs
 
 
-def _domain(n: int) -> Domain:
+def team_domain(n: int) -> Domain:
     iv = {}
     for i in range(1, n + 1):
         for s in (*robot(i), *velocity(i)):
@@ -95,7 +95,7 @@ def claims() -> list[Claim]:
                 title=f"Ė = −c vᵀv for E of Eq. (5.8) as printed (Σ_i Σ_j g_ij), N = {n}",
                 provenance="Prop. 5.3.2, Eq. (5.8)",
                 functions=specs,
-                domain=_domain(n),
+                domain=team_domain(n),
                 assumptions=(
                     "G^d complete and symmetric: A^d_ij = A^d_ji = 1",
                     "g_ij arbitrary functions of ‖q_ij‖, s arbitrary, f = s²",
@@ -114,7 +114,7 @@ def claims() -> list[Claim]:
                 title=f"Ė = −c vᵀv with each edge counted once (½ Σ_i Σ_j g_ij), N = {n}",
                 provenance="Prop. 5.3.2, Eq. (5.8) (corrected)",
                 functions=specs,
-                domain=_domain(n),
+                domain=team_domain(n),
                 literal=False,
                 erratum_of=f"5.3.2/Edot/N={n}",
             )
@@ -133,7 +133,7 @@ def claims() -> list[Claim]:
                 title=f"at v = 0, Σ_i u_i = Σ_i s(q_i)∇s(q_i) (x-component, as printed), N = {n}",
                 provenance="Lemma 5.3.1",
                 functions=specs,
-                domain=_domain(n),
+                domain=team_domain(n),
             )
         )
         out.append(
@@ -144,7 +144,7 @@ def claims() -> list[Claim]:
                 title=f"at v = 0, Σ_i u_i = −2 Σ_i s(q_i)∇s(q_i) (x-component), N = {n}",
                 provenance="Lemma 5.3.1 (corrected)",
                 functions=specs,
-                domain=_domain(n),
+                domain=team_domain(n),
                 literal=False,
                 erratum_of=f"5.3.1/sum-u/N={n}",
                 note="The pair terms cancel by ∇_i g_ij = −∇_j g_ij; the conclusion (5.7) holds.",
@@ -174,7 +174,7 @@ def claims() -> list[Claim]:
             "cancel",
             provenance="Prop. 5.3.2 (corrected E), pair structure",
             functions=specs,
-            domain=_domain(2),
+            domain=team_domain(2),
             literal=False,
             note="Ė is linear in the edge potentials: Ė = Σ_i (robot part) + Σ_edges (edge part); "
             "with the robot part −c‖v_i‖² (next claim) this gives Ė = −c vᵀv for every N "
@@ -195,7 +195,7 @@ def claims() -> list[Claim]:
             title="for any N: the terms of Ė of one robot sum to −c‖v_i‖²",
             provenance="Prop. 5.3.2, pair structure",
             functions=(SPEC_S,),
-            domain=_domain(2),
+            domain=team_domain(2),
             literal=False,
         )
     )
@@ -242,7 +242,7 @@ def claims() -> list[Claim]:
             title="(5.6): at v = 0 the closed loop's v̇_i is −∇f(q_i) − Σ_j ∇_i g_ij",
             provenance="Eq. (5.6)",
             functions=specs,
-            domain=_domain(3),
+            domain=team_domain(3),
         )
     )
     out.append(
@@ -254,7 +254,7 @@ def claims() -> list[Claim]:
             title="(5.10): u_i = 0 at rest ⟺ ∇_i f = −Σ_j ∇_i g_ij",
             provenance="Eq. (5.10)",
             functions=specs,
-            domain=_domain(3),
+            domain=team_domain(3),
         )
     )
     out.append(
@@ -266,7 +266,7 @@ def claims() -> list[Claim]:
             "∇_3 f = −∇_3 g_32",
             provenance="Eq. (5.11), proof of Prop. 5.3.6",
             functions=specs,
-            domain=_domain(3),
+            domain=team_domain(3),
         )
     )
     out.extend(_hessian_claims())

@@ -34,7 +34,7 @@ from shapeverify.engine import Claim, Identity
 from shapeverify.engine.computed import Computed
 from shapeverify.navigation import ShapeModel
 
-from .ch5_analysis import _domain, team
+from .ch5_analysis import team, team_domain
 
 #: the counterexample's data: robots at (±A, 0), g = 1/ρ^K of Eq. (5.4)
 A, K = Fraction(2), 4
@@ -141,7 +141,7 @@ def claims() -> list[Claim]:
                 f"have Σ_i ∇_i φ_S = 0 (x-component; y by symmetry), N = {n}",
                 provenance="Lemma 5.3.1 (corrected reading)",
                 functions=specs,
-                domain=_domain(n),
+                domain=team_domain(n),
                 literal=False,
                 erratum_of="5.3.1/statement/as-printed",
                 note="Composition: u_i = 0 for all i ⇒ Σ_i ∇_i φ_S = −Σ_i u_i = 0 (the identity "
@@ -160,7 +160,7 @@ def claims() -> list[Claim]:
                 f"so equilibria have ∇φ_S = 0 (robot 1, x; the others alike), N = {n}",
                 provenance="Lemma 5.3.1, Prop. 5.3.4",
                 functions=specs0,
-                domain=_domain(n),
+                domain=team_domain(n),
             )
         )
     return out + convergence_statements() + topology_statements() + equilibrium_statements()

@@ -45,7 +45,7 @@ from .user_law import describe
 from .vehicles import Carrier
 
 
-def _neighbours(P: np.ndarray, R: float, K: int) -> tuple[np.ndarray, np.ndarray]:
+def neighbour_indices(P: np.ndarray, R: float, K: int) -> tuple[np.ndarray, np.ndarray]:
     """Indices (N, K) of up to K nearest neighbours within R (−1 = none), and the mask."""
     n = len(P)
     if n < 2:
@@ -75,7 +75,7 @@ def _padded(P: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return Qx, Qy
 
 
-class _Team43:
+class Team43:
     def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
         c = sc.controller
         self.law = Law43(
@@ -119,7 +119,7 @@ class _Team43:
         return np.asarray(u).T
 
 
-class _TeamHybrid(_Team43):
+class _TeamHybrid(Team43):
     """The hybrid controller of Fig. 4.13: controller I (Eq. (4.3) with φ, ψ) until a robot
     first senses an immobile neighbour in close proximity of ∂S (first-order distance
     |γ|/‖∇γ‖ ≤ R, the influence range), then controller II (Eq. (4.3) with φ̂, ψ̂ of
@@ -276,11 +276,11 @@ def simulate(
         elif second:
             state["team"] = _Team53(sc, bb, K)
         elif law == "4.8":
-            state["team"] = _Team48(sc, bb, ws, K)
+            state["team"] = Team48(sc, bb, ws, K)
         elif law == "hybrid":
             state["team"] = _TeamHybrid(sc, bb, ws, K)
         else:
-            state["team"] = _Team43(sc, bb, ws, K)
+            state["team"] = Team43(sc, bb, ws, K)
 
     use_boundary(b)
     carrier = Carrier(sc, n)
@@ -341,7 +341,7 @@ def simulate(
         team = state["team"]
         if second or law == "user":
             return team.neighbours(P)
-        return _neighbours(P, team.R + 2 * float(radii.max()), K)
+        return neighbour_indices(P, team.R + 2 * float(radii.max()), K)
 
     def after_step(
         P: np.ndarray,
@@ -466,7 +466,7 @@ def simulate(
     )
 
 
-class _Team48(_Team43):
+class Team48(Team43):
     def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
         super().__init__(sc, b, ws, K)
         c = sc.controller
@@ -526,7 +526,7 @@ class _TeamUser:
         self._maps: dict[Any, Any] = {}
 
     def neighbours(self, P: np.ndarray) -> Any:
-        return _neighbours(P, self.R, self.K)
+        return neighbour_indices(P, self.R, self.K)
 
     def _eval(self, P: np.ndarray, V: np.ndarray, nb: Any) -> np.ndarray:
         idx, mask = nb
@@ -564,7 +564,7 @@ class _Team53:
         self._maps: dict[Any, Any] = {}
 
     def neighbours(self, P: np.ndarray) -> Any:
-        return _neighbours(P, self.R, self.K)
+        return neighbour_indices(P, self.R, self.K)
 
     def cvodes_step(
         self, P: np.ndarray, V: np.ndarray, nb: Any, h: float

@@ -22,6 +22,7 @@ A search that finds nothing never refutes: the verdict is then UNKNOWN.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any, ClassVar
@@ -32,6 +33,7 @@ import sympy as sp
 from ..errors import ClaimError
 from .certified import RegionSign
 from .claims import Claim
+from .registry import Chain, Kind, register
 from .verdict import Counterexample, Derivation, Result, Step, Verdict, digest
 
 #: work budget of the refutation search: starts of Newton's method, iterations each
@@ -205,12 +207,12 @@ def recheck_refutation(claim: CriticalSet, cex: Counterexample) -> tuple[bool, s
     return krawczyk(claim, (centre[0], centre[1]), Fraction(cex.extra["radius"]))
 
 
-def verify_critical(claim: CriticalSet, budget: float, seed: int) -> Result:
-    """The three routes of the module docstring, in order."""
+def verify_critical(claim: CriticalSet, budget: float, seed: int, chain: Chain) -> Result:
+    """The three routes of the module docstring, in order (``chain``: the engine's verify
+    and re-checker, for the region sign claim ‖V‖² > 0)."""
     import time
 
     from .decide import decide
-    from .runner import verify
     from .verdict import Attempt
 
     t0 = time.perf_counter()
@@ -224,7 +226,7 @@ def verify_critical(claim: CriticalSet, budget: float, seed: int) -> Result:
     V = cofactor(claim)
     if V is not None:
         sub = claim.region_sign(V[0] ** 2 + V[1] ** 2, f"{claim.id}/cofactor-nonzero")
-        r = verify(sub, budget, seed)
+        r = chain.verify(sub, budget, seed)
         attempts.append(Attempt("factor", f"‖V‖² > 0: {r.verdict.value}", r.seconds, r.evidence))
         if r.verdict is Verdict.PROVED and r.derivation is not None:
             d = Derivation(
@@ -237,7 +239,7 @@ def verify_critical(claim: CriticalSet, budget: float, seed: int) -> Result:
                 [f"V ≠ 0 evidence: {r.evidence}", *r.derivation.facts[:3]],
                 replay={"sub": sub, "sub_derivation": r.derivation},
             )
-            ok, msg = recheck_critical(claim, d)
+            ok, msg = recheck_critical(claim, d, chain.recheck_derivation)
             if ok:
                 return done(Verdict.PROVED, d.conclusion, derivation=d, recheck=msg)
             attempts.append(Attempt("factor", "re-check failed", 0.0, msg))
@@ -255,7 +257,7 @@ def verify_critical(claim: CriticalSet, budget: float, seed: int) -> Result:
             "not independently re-checked",
             [f"z3 nlsat, rlimit {dec.rlimit_used:,} used"],
         )
-        ok, msg = recheck_critical(claim, d)
+        ok, msg = recheck_critical(claim, d, chain.recheck_derivation)
         if ok:
             return done(Verdict.PROVED, d.conclusion, derivation=d, recheck=msg)
     cex = refute(claim, seed)
@@ -275,11 +277,11 @@ def verify_critical(claim: CriticalSet, budget: float, seed: int) -> Result:
     return done(Verdict.UNKNOWN, f"not decided ({tried})")
 
 
-def recheck_critical(claim: CriticalSet, d: Derivation) -> tuple[bool, str]:
+def recheck_critical(
+    claim: CriticalSet, d: Derivation, recheck_derivation: Callable[..., tuple[bool, str]]
+) -> tuple[bool, str]:
     """Re-check a critical-set derivation: the cofactor re-derived and its identity exact,
-    the sub-claim's derivation re-checked by its own checker."""
-    from .recheck import recheck_derivation
-
+    the sub-claim's derivation re-checked by the general checker (passed in)."""
     if d.strategy == "decision-procedure":
         from .decide import decide
 
@@ -294,3 +296,13 @@ def recheck_critical(claim: CriticalSet, d: Derivation) -> tuple[bool, str]:
         return False, "the sub-claim is not ‖V‖² > 0"
     ok, msg = recheck_derivation(sub, d.replay["sub_derivation"])
     return ok, f"cofactor re-derived (∇e − curve·V = 0 exactly); ‖V‖² > 0: {msg}"
+
+
+register(
+    Kind(
+        CriticalSet,
+        verify_critical,
+        recheck_derivation=recheck_critical,
+        recheck_counterexample=recheck_refutation,
+    )
+)

@@ -77,13 +77,13 @@ def integrate(claim: Trajectory, rtol: float) -> tuple[np.ndarray, np.ndarray, l
     from scipy.integrate import solve_ivp
 
     from ..scenario import scenario_from_dict
-    from ..simulate import _neighbours, _Team43, _Team48
+    from ..simulate import Team43, Team48, neighbour_indices
 
     sc = scenario_from_dict(claim.scenario, f"<claim {claim.id}>")
     if sc.controller.law not in ("4.3", "4.8"):
         raise ValueError("validated simulation covers the first-order laws 4.3 and 4.8")
     b, ws = sc.build_boundary(), sc.build_workspace()
-    team = (_Team48 if sc.controller.law == "4.8" else _Team43)(sc, b, ws, 8)
+    team = (Team48 if sc.controller.law == "4.8" else Team43)(sc, b, ws, 8)
     P0 = sc.initial_positions().astype(float)
     n = len(P0)
     failed = np.zeros(n, dtype=bool)
@@ -97,10 +97,10 @@ def integrate(claim: Trajectory, rtol: float) -> tuple[np.ndarray, np.ndarray, l
 
     def rhs(_t: float, z: np.ndarray) -> np.ndarray:
         P = z.reshape(n, 2)
-        idx, mask = _neighbours(P, reach, team.K)  # recomputed at every evaluation
+        idx, mask = neighbour_indices(P, reach, team.K)  # recomputed at every evaluation
         u = (
             team.rates(P, idx, mask, failed)
-            if isinstance(team, _Team48)
+            if isinstance(team, Team48)
             else team.rates(P, idx, mask)
         )
         u = np.array(u, dtype=float)

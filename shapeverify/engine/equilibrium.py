@@ -32,6 +32,7 @@ import sympy as sp
 
 from ..errors import ClaimError
 from .claims import Claim
+from .registry import Kind, register
 from .verdict import Attempt, Counterexample, Result, Verdict
 
 
@@ -118,7 +119,9 @@ def certify(
     )
 
 
-def verify_equilibrium(claim: StableEquilibriaOn, budget: float, seed: int) -> Result:
+def verify_equilibrium(
+    claim: StableEquilibriaOn, budget: float, seed: int, chain: Any = None
+) -> Result:
     """Newton from each guess, then :func:`certify`: REFUTED with the box, else UNKNOWN."""
     from .krawczyk import certify_zero, newton
 
@@ -176,3 +179,6 @@ def recheck_equilibrium(claim: StableEquilibriaOn, cex: Any) -> tuple[bool, str]
     centre = tuple(Fraction(cex.point[s.name]) for s in claim.variables)
     ok, why = certify(claim, centre, Fraction(cex.extra["radius"]))
     return ok, ("re-certified from the recorded box: " + why) if ok else why
+
+
+register(Kind(StableEquilibriaOn, verify_equilibrium, recheck_counterexample=recheck_equilibrium))

@@ -22,8 +22,9 @@ from ..expr_parser import parse_expression
 from .arb_eval import ball_str, certain_sign, enclose
 from .claims import PSD, Claim, Identity, Limit, Sign, ZeroSet
 from .domain import rationalize
+from .registry import kind_of
 from .rewrite import apply
-from .search import _exact_zero, at_point, instantiate, sign_violates
+from .search import at_point, exact_zero, instantiate, sign_violates
 from .strategies import (
     compute_limit,
     limits_differ,
@@ -127,10 +128,9 @@ def _second_check(exprs: list[sp.Expr]) -> tuple[bool, str]:
 
 def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool, str]:
     """Re-check a PROVED verdict's derivation; (ok, message)."""
-    from .critical import CriticalSet, recheck_critical
-
-    if isinstance(claim, CriticalSet):
-        return recheck_critical(claim, d)
+    kind = kind_of(claim)
+    if kind is not None and kind.recheck_derivation is not None:
+        return kind.recheck_derivation(claim, d, recheck_derivation)
     if d.strategy == "rewrite":
         assert isinstance(claim, Identity)
         ops = d.replay["ops"]
@@ -287,14 +287,9 @@ def recheck_counterexample(claim: Claim, cex: Counterexample) -> tuple[bool, str
 
     if isinstance(claim, Trajectory):
         return revalidate(claim, cex.extra)
-    from .critical import CriticalSet, recheck_refutation
-
-    if isinstance(claim, CriticalSet):
-        return recheck_refutation(claim, cex)
-    from .equilibrium import StableEquilibriaOn, recheck_equilibrium
-
-    if isinstance(claim, StableEquilibriaOn):
-        return recheck_equilibrium(claim, cex)
+    kind = kind_of(claim)
+    if kind is not None and kind.recheck_counterexample is not None:
+        return kind.recheck_counterexample(claim, cex)
     from .computed import Computed
 
     if isinstance(claim, Computed):
@@ -335,7 +330,7 @@ def recheck_counterexample(claim: Claim, cex: Counterexample) -> tuple[bool, str
         return s == -1, f"vᵀMv enclosed at 100 digits: {ball_str(q, 40)}"
     assert isinstance(claim, Identity | Sign)
     val = at_point(instantiate(claim, claim.expr, members), pt)
-    if isinstance(claim, Sign) and claim.rel in (">0", "<0") and _exact_zero(val):
+    if isinstance(claim, Sign) and claim.rel in (">0", "<0") and exact_zero(val):
         return True, "value is exactly 0 (rational arithmetic): violates the strict sign"
     s = certain_sign(val, 100)
     if isinstance(claim, Identity):

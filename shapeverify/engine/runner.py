@@ -37,12 +37,11 @@ from .claims import PSD, Claim, Identity, Limit, Sign, ZeroSet
 from .composed import Composed, compose
 from .computed import Computed
 from .computed import run as run_computation
-from .critical import CriticalSet, verify_critical
 from .decide import decide
 from .dynamic import Trajectory, validate
-from .equilibrium import StableEquilibriaOn, verify_equilibrium
 from .packing import Packing
 from .recheck import recheck_counterexample, recheck_derivation
+from .registry import Chain, kind_of
 from .search import describe, search_psd, search_scalar
 from .strategies import (
     limits_differ,
@@ -119,10 +118,8 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
         return _verify_computed(claim, budget, attempts, done)
     if isinstance(claim, RegionSign):
         return _verify_region(claim, budget, attempts, done, seed)
-    if isinstance(claim, CriticalSet):
-        return verify_critical(claim, budget, seed)
-    if isinstance(claim, StableEquilibriaOn):
-        return verify_equilibrium(claim, budget, seed)
+    if (kind := kind_of(claim)) is not None:
+        return kind.verify(claim, budget, seed, Chain(verify, recheck_derivation))
     if isinstance(claim, Packing):
         return _verify_packing(claim, budget, attempts, done)
 

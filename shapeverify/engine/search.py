@@ -54,7 +54,7 @@ def _violation_value(kind: str, rel: str, v: np.ndarray) -> np.ndarray:
     return {">=0": -v, ">0": -v, "<=0": v, "<0": v}[rel]
 
 
-def _exact_zero(value: sp.Expr) -> bool:
+def exact_zero(value: sp.Expr) -> bool:
     """True if ``value`` uses rational arithmetic only and is exactly 0."""
     if value.free_symbols or value.atoms(sp.Function):
         return False
@@ -64,7 +64,7 @@ def _exact_zero(value: sp.Expr) -> bool:
 
 
 def _exact_confirms(kind: str, rel: str, value: sp.Expr) -> bool:
-    if rel in (">0", "<0") and _exact_zero(value):
+    if rel in (">0", "<0") and exact_zero(value):
         return True  # an exact 0 violates a strict sign
     s = certain_sign(value)
     if kind == "identity":
