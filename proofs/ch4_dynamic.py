@@ -22,6 +22,10 @@ DATA = Path(__file__).resolve().parent / "data"
 
 
 def claims() -> list[Claim]:
+    return validated_claims() + statistical_claims()
+
+
+def validated_claims() -> list[Claim]:
     cex = json.loads((DATA / "cex_fig4_10_no_contact_seed12.json").read_text(encoding="utf-8"))
     t_final = float(cex["scenario"]["simulation"]["t_final"])
     return [
@@ -43,4 +47,48 @@ def claims() -> list[Claim]:
             "the proposition for Eq. (4.8); the vorticity term pushes a live robot into a "
             "neighbour that the priority modulation slows too late.",
         )
+    ]
+
+
+#: the Fig. 4.10 campaign (1000 seeded instances of Eq. (4.8)), vendored from
+#: reports/falsify/falsify_fig4_10.json (commit 8cc169a, `shapeverify falsify fig4_10
+#: --instances 1000`), pinned by its digest
+CAMPAIGN = DATA / "campaign_fig4_10.json"
+CAMPAIGN_SHA256 = "ae648294f70d19ba3a48b9a3cbef2679a952723c781700a1efd85f95db039762"
+
+
+def statistical_claims() -> list[Claim]:
+    """Prop. 4.3.5's asymptotic conclusions with the campaign's figures (UNKNOWN)."""
+    from shapeverify.engine.statistical import Statistical
+
+    common = {
+        "data": CAMPAIGN,
+        "sha256": CAMPAIGN_SHA256,
+        "where": {"failed": 1},
+        "provenance": "Prop. 4.3.5 (M = 1); the Fig. 4.10 falsification campaign, "
+        "proofs/data/campaign_fig4_10.json",
+        "thesis_statement": "Prop. 4.3.5 (statistical evidence)",
+    }
+    return [
+        Statistical(
+            id="4.3.5/statistical/converges/fig4_10-M=1",
+            title="Prop. 4.3.5: under Eq. (4.8) with one immobile robot (M = 1) the team "
+            "converges asymptotically to ∂S — the campaign's runs with M = 1",
+            property="converges",
+            statement="Prop. 4.3.5: convergence to ∂S under Eq. (4.8), M = 1",
+            note="'converges' is checked at the horizon (every robot within 1 of ∂S); the "
+            "campaign's starts are random in an annulus outside S, as the proposition "
+            "assumes (s(q_i⁰) > s0). The campaign's shrunk observation (seed 0) is a "
+            "single robot 1.02 from ∂S at t = 300: a run unconverged at the horizon is no "
+            "evidence of a limit off ∂S.",
+            **common,
+        ),
+        Statistical(
+            id="4.3.5/statistical/no-deadlock/fig4_10-M=1",
+            title="Prop. 4.3.5: no robot comes to rest off ∂S (no deadlock) — the campaign's "
+            "runs with M = 1",
+            property="no_deadlock",
+            statement="Prop. 4.3.5: no deadlock under Eq. (4.8), M = 1",
+            **common,
+        ),
     ]

@@ -85,15 +85,17 @@ def test_errata_of_the_seed(results: list) -> None:
     ]
     for cid in proved:
         assert v[cid] is Verdict.PROVED, cid
-    # UNKNOWN only for statements whose composing argument has a recorded gap, and every
-    # step of those is PROVED
+    # UNKNOWN only for statements whose composing argument has a recorded gap (every step
+    # of those is PROVED), and for asymptotic statements with a campaign's figures
     from shapeverify.engine.composed import Composed
+    from shapeverify.engine.statistical import Statistical
 
     unknown = [r for r in results if r.verdict is Verdict.UNKNOWN]
-    assert all(isinstance(r.claim, Composed) and r.claim.gaps for r in unknown), [
-        r.claim.id for r in unknown
-    ]
-    assert {r.claim.id for r in unknown} == {
+    composed = [r for r in unknown if isinstance(r.claim, Composed)]
+    statistical = [r for r in unknown if isinstance(r.claim, Statistical)]
+    assert len(composed) + len(statistical) == len(unknown), [r.claim.id for r in unknown]
+    assert all(r.claim.gaps for r in composed)
+    assert {r.claim.id for r in composed} == {
         "4.3.4/statement/star5",
         "4.3.5/statement/fig4_10",
         "5.3.2/statement/N=3",
@@ -102,7 +104,12 @@ def test_errata_of_the_seed(results: list) -> None:
         "5.3.6/statement/tree",
     }
     # a refuted step is named; otherwise every step is PROVED and the gaps are named
-    assert all("steps PROVED" in r.summary or "REFUTED" in r.summary for r in unknown)
+    assert all("steps PROVED" in r.summary or "REFUTED" in r.summary for r in composed)
+    assert {r.claim.id for r in statistical} == {
+        "4.3.5/statistical/converges/fig4_10-M=1",
+        "4.3.5/statistical/no-deadlock/fig4_10-M=1",
+    }
+    assert all("Wilson 95 %" in r.summary and "statistical" in r.evidence for r in statistical)
 
 
 def test_committed_counterexamples_replay_from_json() -> None:

@@ -122,3 +122,34 @@ def test_prop_5_3_5_refuted_by_a_certified_stable_equilibrium() -> None:
 
     other = replace(claim, guesses=((0.0, 2.0, 0.0, -2.0),))
     assert verify(other).verdict is not Verdict.PROVED
+
+
+def test_statistical_evidence_is_recounted_and_tamper_evident(tmp_path) -> None:
+    """#20 *statistical*: the figures come from the campaign's rows (not its summary), the
+    verdict stays UNKNOWN, and a changed campaign file contributes nothing."""
+    import json
+    from dataclasses import replace
+
+    from proofs.ch4_dynamic import statistical_claims
+    from shapeverify.engine import Verdict, verify
+    from shapeverify.engine.statistical import figures, wilson
+
+    conv = statistical_claims()[0]
+    f = figures(conv)
+    rows = json.loads(conv.data.read_text())["rows"]
+    m1 = [r for r in rows if r["failed"] == 1]
+    ok = [r for r in m1 if all(v["property"] != "converges" for v in r["violations"])]
+    assert (f["runs"], f["held"]) == (len(m1), len(ok)) == (243, 23)
+    r = verify(conv)
+    assert r.verdict is Verdict.UNKNOWN and "23 of 243" in r.summary
+    lo, hi = wilson(23, 243)
+    assert lo < 23 / 243 < hi and abs(lo - 0.064) < 0.002 and abs(hi - 0.138) < 0.002
+    # tampering: one run's violation removed; the digest no longer matches
+    d = json.loads(conv.data.read_text())
+    d["rows"][0]["violations"] = []
+    bad = tmp_path / "campaign.json"
+    bad.write_text(json.dumps(d))
+    r2 = verify(replace(conv, data=bad))
+    assert r2.verdict is Verdict.UNKNOWN
+    assert "does not match its recorded SHA-256" in r2.summary
+    assert r2.evidence == "none (UNKNOWN)"

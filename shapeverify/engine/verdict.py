@@ -153,7 +153,12 @@ class Result:
     def evidence(self) -> str:
         """The kind of evidence behind the verdict, as the report names it."""
         if self.verdict is Verdict.UNKNOWN:
-            return "none (UNKNOWN)"
+            kind = getattr(self.claim, "evidence_kind", None)
+            return (
+                f"{kind}; UNKNOWN"
+                if kind and "no statistical" not in self.summary
+                else ("none (UNKNOWN)")
+            )
         if self.derivation is not None:
             return {
                 "certified-bnb": "certified (interval branch-and-bound, re-checked)",
