@@ -89,11 +89,18 @@ def test_errata_of_the_seed(results: list) -> None:
     # of those is PROVED), and for asymptotic statements with a campaign's figures
     from shapeverify.engine.composed import Composed
     from shapeverify.engine.statistical import Statistical
+    from shapeverify.links.claims import MissionProperty
 
     unknown = [r for r in results if r.verdict is Verdict.UNKNOWN]
     composed = [r for r in unknown if isinstance(r.claim, Composed)]
     statistical = [r for r in unknown if isinstance(r.claim, Statistical)]
-    assert len(composed) + len(statistical) == len(unknown), [r.claim.id for r in unknown]
+    missions = [r for r in unknown if isinstance(r.claim, MissionProperty)]
+    assert len(composed) + len(statistical) + len(missions) == len(unknown), [
+        r.claim.id for r in unknown
+    ]
+    # Algorithm 4's properties: UNKNOWN only when every seeded run held
+    assert all("held in all" in r.summary for r in missions)
+    assert len(missions) == 9
     assert all(r.claim.gaps for r in composed)
     assert {r.claim.id for r in composed} == {
         "4.3.4/statement/star5",

@@ -153,3 +153,28 @@ def test_statistical_evidence_is_recounted_and_tamper_evident(tmp_path) -> None:
     assert r2.verdict is Verdict.UNKNOWN
     assert "does not match its recorded SHA-256" in r2.summary
     assert r2.evidence == "none (UNKNOWN)"
+
+
+def test_algorithm_4_property_refuted_by_a_seeded_run_that_replays() -> None:
+    """#20 Chapter 3: a mission property violated in one seeded run is REFUTED; the re-check
+    runs that seed again; a wrong seed or a different violation fails it."""
+    from dataclasses import replace
+
+    from proofs.ch3_links import claims
+    from shapeverify.engine import Verdict, verify
+    from shapeverify.engine.recheck import recheck_counterexample
+
+    by_id = {c.id: c for c in claims()}
+    c = by_id["3.2/algorithm-4/perimeter_rate_fig3_16/below_min_bounded"]
+    r = verify(c)
+    assert r.verdict is Verdict.REFUTED
+    cx = r.counterexample
+    assert cx.point == {"seed": "6"} and cx.extra["violation"]["robot"] == "r3"
+    assert recheck_counterexample(c, cx)[0]
+    assert not recheck_counterexample(c, replace(cx, point={"seed": "0"}))[0]
+    assert not recheck_counterexample(
+        c, replace(cx, extra={**cx.extra, "violation": {**cx.extra["violation"], "to": 1.0}})
+    )[0]
+    # fewer runs (seeds 0–5) see no violation: UNKNOWN with the share, never PROVED
+    r2 = verify(replace(c, runs=6))
+    assert r2.verdict is Verdict.UNKNOWN and "6 of 6" in r2.summary
