@@ -31,7 +31,7 @@ Format
     [[claim]]                      # V-dot along a seed controller for N robots
     id = "vdot"
     kind = "derivative"
-    controller = "4.3"             # 4.3 (needs [boundary]) | 5.3
+    controller = "4.3"             # 4.3 | 4.8 (need [boundary]) | 5.3 | user
     robots = 2
     V = "phi"                      # per robot, summed over the team (Eq. (4.9))
     relation = "=="                # == (with claimed) | <=0
@@ -71,7 +71,12 @@ Names
 Everywhere: ``x, y`` and ``r, theta`` (polar about the boundary's centre).  With a
 ``[boundary]``: ``gamma, phi, psi, f, beta0``.  In ``claimed`` of a 4.3 derivative:
 ``phi_x, phi_y`` (∇φ at the robot), ``fN`` = f(N_i), ``gT`` = g(T_i) (arbitrary
-functions with values in (0, 1)).  For 5.3 the per-robot V may also use ``vx, vy``
+functions with values in (0, 1)).  ``controller = "hybrid"`` is Fig. 4.13's controller II
+(Eq. (4.3) with φ̂, ψ̂ about a failed robot at free ``x_f, y_f`` in W; ``hat`` = {a, b, c,
+d, kappa}); there ``phi_x, phi_y`` are ∇φ̂ and ``phi_hat``, ``psi_hat`` are named.  For
+4.8 (``immobile`` robots at free positions ``a_k, b_k`` in W, ``beta`` = corrected |
+literal, robot ``radius``) also ``vort_x, vort_y``: Σ_k h(H_ik)·∇×β_k, with h an
+arbitrary function.  For 5.3 the per-robot V may also use ``vx, vy``
 and ``f``; ``pair`` (an expression in ``rho``, the distance) adds Σ_edges pair(‖q_ij‖)
 to V; ``interaction`` = none | 5.4 | 5.5 with ``k``, ``Delta`` and damping ``c``.
 """
@@ -202,7 +207,17 @@ class ClaimSpec(_Strict):
     rhs: str | None = None
     relation: str | None = None
     region: Region | None = None
-    controller: Literal["4.3", "5.3", "user"] | None = None
+    controller: Literal["4.3", "4.8", "hybrid", "5.3", "user"] | None = None
+    #: controller = "hybrid": its controller II (Eq. (4.3) with φ̂, ψ̂ of Eqs. (4.11)–(4.12))
+    #: about a failed robot at free (x_f, y_f) in W; a, b, c, d, κ of Eq. (4.11)–(4.12)
+    hat: dict[Literal["a", "b", "c", "d", "kappa"], StrictFloat | StrictInt] = Field(
+        default_factory=lambda: {"a": 50, "b": 0.8, "c": 21, "d": 12, "kappa": 1}
+    )
+    #: controller = "4.8": immobile robots (fixed at free positions a_k, b_k), β0 of β_k at
+    #: the immobile robot ("corrected") or at q_i as printed ("literal"), robot radius
+    immobile: StrictInt = Field(default=1, ge=0, le=3)
+    beta: Literal["corrected", "literal"] = "corrected"
+    radius: StrictFloat | StrictInt = 1
     #: controller = "user": the scenario whose [controller.user] law the claim is about
     #: (a path relative to the claim file's folder, inside it)
     scenario: str | None = None
@@ -638,7 +653,7 @@ def _derivative(spec: ClaimSpec, model: ShapeModel | None, title: str, prov: str
     if rel not in ("==", "<=0"):
         raise ClaimError(f"field 'relation': derivative claims take == or <=0, got {rel!r}")
     if spec.controller is None:
-        raise ClaimError("field 'controller': give 4.3 or 5.3")
+        raise ClaimError("field 'controller': give 4.3, 4.8, 5.3 or user")
     V = sp.Integer(0)
     states: list[sp.Symbol] = []
     rates: list[sp.Expr] = []
@@ -647,21 +662,37 @@ def _derivative(spec: ClaimSpec, model: ShapeModel | None, title: str, prov: str
     iv: dict[sp.Symbol, tuple[float, float]] = {}
     cons: list[sp.Expr] = []
     rad = float(model.workspace.R0) * 0.95 if model else 10.0
-    if spec.controller == "4.3":
+    if spec.controller in ("4.3", "4.8", "hybrid"):
         if model is None:
-            raise ClaimError("controller 4.3 needs a [boundary] and [workspace] table")
+            raise ClaimError(
+                f"controller {spec.controller} needs a [boundary] and [workspace] table"
+            )
         f, g = sp.Function("f"), sp.Function("g")
         functions += [FunctionSpec(f, 1, "unit"), FunctionSpec(g, 1, "unit")]
+        vort = (
+            _vorticity_48(spec, model, functions, iv, cons, rad)
+            if spec.controller == "4.8"
+            else None
+        )
+        field_model: Any = model
+        if spec.controller == "hybrid":
+            field_model = _hat_model(spec, model, iv, cons, rad)
         for i in range(1, n + 1):
             xi, yi = sp.symbols(f"x_{i} y_{i}", real=True)
             Ni, Ti = sp.symbols(f"N_{i} T_{i}", real=True)
             sub = {bd.X: xi, bd.Y: yi}
-            phi = model.phi.subs(sub, simultaneous=True)
-            psi = model.psi.subs(sub, simultaneous=True)
+            phi = field_model.phi.subs(sub, simultaneous=True)
+            psi = field_model.psi.subs(sub, simultaneous=True)
             gphi, cpsi = grad(phi, (xi, yi)), curl_z(psi, (xi, yi))
             u = -gphi * f(Ni) - cpsi * g(Ti)
             names = {k: v.subs(sub, simultaneous=True) for k, v in _names(model).items()}
             names.update({"phi_x": gphi[0], "phi_y": gphi[1], "fN": f(Ni), "gT": g(Ti)})
+            if field_model is not model:
+                names.update({"phi_hat": phi, "psi_hat": psi})
+            if vort is not None:
+                w = vort(i, xi, yi)
+                u = u + w
+                names.update({"vort_x": w[0], "vort_y": w[1]})
             V += _parse(spec.V, names, "V")
             if rel == "==":
                 claimed += _parse(spec.claimed, names, "claimed")
@@ -714,6 +745,67 @@ def _derivative(spec: ClaimSpec, model: ShapeModel | None, title: str, prov: str
             rates += u_all[i]
     dom = Domain(iv, constraints=tuple(cons), description=f"{n} robots")
     return _vdot(spec.id, V, states, rates, claimed, rel, title, prov, dom, tuple(functions))
+
+
+def _hat_model(
+    spec: ClaimSpec,
+    model: ShapeModel,
+    iv: dict[sp.Symbol, tuple[float, float]],
+    cons: list[sp.Expr],
+    rad: float,
+) -> Any:
+    """Controller II of Fig. 4.13 (:class:`shapeverify.controllers.HatModel`): φ̂, ψ̂ about a
+    failed robot at free (x_f, y_f) in W with the claim's robot radius."""
+    from .controllers import RF, XF, YF, HatModel
+
+    h = {"a": 50, "b": 0.8, "c": 21, "d": 12, "kappa": 1, **spec.hat}
+    hm = HatModel(model.boundary, model.workspace, float(h["a"]), float(h["b"]),
+                  float(h["c"]), float(h["d"]), float(h["kappa"]))  # fmt: skip
+    iv[XF], iv[YF] = (-rad, rad), (-rad, rad)
+    cons.append(sp.Float(rad) ** 2 - XF**2 - YF**2)
+
+    class _Fixed:  # the failed robot's radius fixed to the claim's
+        phi = hm.phi.subs(RF, _exact(spec.radius))
+        psi = hm.psi.subs(RF, _exact(spec.radius))
+
+    return _Fixed
+
+
+def _vorticity_48(
+    spec: ClaimSpec,
+    model: ShapeModel,
+    functions: list[FunctionSpec],
+    iv: dict[sp.Symbol, tuple[float, float]],
+    cons: list[sp.Expr],
+    rad: float,
+) -> Any:
+    """Eq. (4.8)'s vorticity around the immobile robots, from the model's β_k
+    (:func:`shapeverify.controllers.beta_obstacle`): for robot i the sum over k of
+    h(H_ik)·∇_i×β_k, with h an arbitrary function (the seed's σ₋σ₋ − fσ₊σ₊ has either
+    sign) of a free argument H_ik; the immobile robots sit at free positions (a_k, b_k)."""
+    from .controllers import RI, RJ, XI, XJ, YI, YJ, beta_obstacle
+
+    h = sp.Function("h")
+    functions.append(FunctionSpec(h, 1, "arbitrary"))
+    r = _exact(spec.radius)
+    R0 = sp.Symbol("R_0", positive=True)
+    beta = beta_obstacle(spec.beta == "literal").subs(
+        {R0: _exact(float(model.workspace.R0)), RI: r, RJ: r}, simultaneous=True
+    )
+    fixed = [sp.symbols(f"a_{k} b_{k}", real=True) for k in range(1, spec.immobile + 1)]
+    for a, b in fixed:  # in the workspace, like the live robots
+        iv[a], iv[b] = (-rad, rad), (-rad, rad)
+        cons.append(sp.Float(rad) ** 2 - a**2 - b**2)
+
+    def vort(i: int, xi: sp.Symbol, yi: sp.Symbol) -> sp.Matrix:
+        w = sp.zeros(2, 1)
+        for k, (a, b) in enumerate(fixed, start=1):
+            bk = beta.subs({XI: xi, YI: yi, XJ: a, YJ: b}, simultaneous=True)
+            Hik = sp.Symbol(f"H_{i}{k}", real=True)
+            w += h(Hik) * sp.Matrix([sp.diff(bk, yi), -sp.diff(bk, xi)])
+        return w
+
+    return vort
 
 
 def _vdot(

@@ -160,3 +160,73 @@ def test_superellipse_phi_has_saddles_near_the_centre(tmp_path: Path) -> None:
     # on an axis |x| ≈ 1.2268, on a diagonal x = y ≈ 1.228 (3x⁴ − 1600x² + 2401 = 0 and
     # 6t⁴ − 1600t² + 2401 = 0)
     assert 1.22 < max(x, y) < 1.235
+
+
+def test_derivative_along_eq_4_8_with_an_immobile_robot(tmp_path: Path) -> None:
+    # V̇ along Eq. (4.8) (the vorticity around an immobile robot from the model's β_k):
+    # the exact form is PROVED, "V̇ ≤ 0" is REFUTED with both robots inside W
+    p = _file(
+        tmp_path,
+        """
+[boundary]
+type = "circle"
+radius = 5
+[workspace]
+R0 = 20
+
+[[claim]]
+id = "exact"
+kind = "derivative"
+controller = "4.8"
+robots = 1
+immobile = 1
+V = "phi"
+relation = "=="
+claimed = "-(phi_x**2 + phi_y**2)*fN + phi_x*vort_x + phi_y*vort_y"
+
+[[claim]]
+id = "nonincreasing"
+kind = "derivative"
+controller = "4.8"
+robots = 1
+immobile = 1
+V = "phi"
+relation = "<=0"
+""",
+    )
+    claims, _ = load_claim_file(p)
+    res = {r.claim.id: r for r in verify_all(claims, seed=0)}
+    assert res["exact"].verdict is Verdict.PROVED
+    bad = res["nonincreasing"]
+    assert bad.verdict is Verdict.REFUTED
+    pt = {k: float(sp.Rational(v)) for k, v in bad.counterexample.point.items()}
+    assert pt["a_1"] ** 2 + pt["b_1"] ** 2 < 19**2 and pt["x_1"] ** 2 + pt["y_1"] ** 2 < 19**2
+    assert recheck_counterexample(bad.claim, bad.counterexample)[0]
+
+
+def test_derivative_along_the_hybrid_controller_ii(tmp_path: Path) -> None:
+    # Fig. 4.13's controller II (Eq. (4.3) with φ̂, ψ̂ about a failed robot at a free
+    # position): the original φ is not a Lyapunov function for it — REFUTED, replayed
+    p = _file(
+        tmp_path,
+        """
+[boundary]
+type = "circle"
+radius = 5
+[workspace]
+R0 = 20
+
+[[claim]]
+id = "phi-along-II"
+kind = "derivative"
+controller = "hybrid"
+robots = 1
+V = "phi"
+relation = "<=0"
+""",
+    )
+    claims, _ = load_claim_file(p)
+    (r,) = verify_all(claims, seed=0)
+    assert r.verdict is Verdict.REFUTED
+    assert {"x_f", "y_f", "x_1", "y_1"} <= set(r.counterexample.point)
+    assert recheck_counterexample(r.claim, r.counterexample)[0]
