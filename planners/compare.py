@@ -256,14 +256,19 @@ def _html(d: dict[str, Any], out_dir: Path) -> str:
             )
     disc = "".join(f"<li>{html.escape(x)}</li>" for x in d["discussion"])
     return f"""<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
 <title>{html.escape(d["title"])}</title><style>
 body{{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}}
 table{{border-collapse:collapse;width:100%;font-size:.9em}}td,th{{border:1px solid #ccd;
 padding:.25em .5em}}th{{background:#f1f3f7}}figure{{display:inline-block;width:48%;margin:.5%}}
 img{{max-width:100%}}</style></head><body><h1>{html.escape(d["title"])}</h1>
 <p>Time limit per method {d["time_limit_s"]} s; total {d["elapsed_s"]} s.</p>
+<nav aria-label="Contents"><b>Contents</b><ul><li><a href="#results">Results</a></li>
+<li><a href="#discussion">Discussion</a></li><li><a href="#plans">Plans</a></li></ul></nav>
+<h2 id="results">Results</h2>
 <table><tr><th>instance</th><th>k</th><th>pairs</th><th>configs</th><th>method</th>
 <th>status</th><th>cost</th><th>bound</th><th>gap to optimum</th><th>s</th></tr>
-{"".join(rows)}</table><h2>Discussion</h2><ul>{disc}</ul><h2>Plans</h2>{"".join(figs)}
+{"".join(rows)}</table><h2 id="discussion">Discussion</h2><ul>{disc}</ul>
+<h2 id="plans">Plans</h2>{"".join(figs)}
 </body></html>
 """

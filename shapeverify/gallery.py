@@ -156,5 +156,5 @@ def _html(d: dict[str, Any], out_dir: Path) -> str:
         "max-width:1100px;margin:2em auto;padding:0 1em}img{max-width:100%}"
         ".held{color:#17692d}.violated{color:#a11}.not{color:#777}</style></head><body>"
         f"<h1>{e(d['title'])}</h1><p>{e(d['generated_by'])}, horizon × {d['t_scale']:g}</p>"
-        f"<nav><ul>{''.join(toc)}</ul></nav>{''.join(parts)}</body></html>\n"
+        f'<nav aria-label="Contents"><ul>{"".join(toc)}</ul></nav>{"".join(parts)}</body></html>\n'
     )
