@@ -28,6 +28,7 @@ Shell completion: ``shapeverify --install-completion`` (bash, zsh, fish, PowerSh
 
 from __future__ import annotations
 
+import logging
 import sys
 import time
 from collections.abc import Callable
@@ -64,13 +65,42 @@ def _version(value: bool) -> None:
         raise typer.Exit()
 
 
+_LOG_HANDLER: logging.Handler | None = None
+
+
+def configure_logging(verbose: int, quiet: bool) -> None:
+    """Diagnostics on stderr through :mod:`logging` (loggers ``shapeverify.*`` and
+    ``planners.*``): warnings by default, ``-v`` info, ``-vv`` debug, ``-q`` errors only
+    (and no progress bars); results stay on stdout."""
+    global _LOG_HANDLER
+    level = logging.ERROR if quiet else (logging.DEBUG if verbose > 1 else
+                                         logging.INFO if verbose else logging.WARNING)  # fmt: skip
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+    for name in ("shapeverify", "planners"):
+        lg = logging.getLogger(name)
+        if _LOG_HANDLER is not None:
+            lg.removeHandler(_LOG_HANDLER)
+        lg.addHandler(handler)
+        lg.setLevel(level)
+    _LOG_HANDLER = handler
+    console.quiet = quiet
+
+
 @app.callback()
 def _root(
     version: bool = typer.Option(
         False, "--version", callback=_version, is_eager=True, help="print the version and exit"
     ),
+    verbose: int = typer.Option(
+        0, "-v", "--verbose", count=True, help="more diagnostics on stderr (-vv: debug)"
+    ),
+    quiet: bool = typer.Option(
+        False, "-q", "--quiet", help="errors only on stderr, no progress bars"
+    ),
 ) -> None:
     """Verify, simulate and ship decentralized multi-robot controllers."""
+    configure_logging(verbose, quiet)
 
 
 def _interrupted(rows_file: Path, total: int, what: str) -> NoReturn:
@@ -89,7 +119,8 @@ def _interrupted(rows_file: Path, total: int, what: str) -> NoReturn:
 
 def _fail(exc: Exception) -> NoReturn:
     """One line (or the error's own lines) on stderr, no traceback; exit code 2.  The
-    message is printed literally (a '[boundary]' in it is not Rich markup)."""
+    message is printed literally (a '[boundary]' in it is not Rich markup), also under -q."""
+    console.quiet = False
     console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False)
     raise typer.Exit(code=2)
 
@@ -499,7 +530,11 @@ def prove(
     nj = jobs if jobs > 0 else default_jobs()
     t0 = time.perf_counter()
     results = verify_all(
-        claims, budget=budget if budget is not None else guard, seed=seed, progress=True, jobs=nj
+        claims,
+        budget=budget if budget is not None else guard,
+        seed=seed,
+        progress=not console.quiet,
+        jobs=nj,
     )
     paths = write_reports(
         results,
@@ -548,7 +583,7 @@ def check(
         claims,
         budget=g,
         seed=seed,
-        progress=not as_json,
+        progress=not (as_json or console.quiet),
         jobs=jobs if jobs > 0 else default_jobs(),
     )
     if as_json:
@@ -979,6 +1014,7 @@ def main() -> None:
     try:
         app()
     except ShapeverifyError as exc:  # a refused input anywhere: one clear line, exit 2
+        console.quiet = False  # even under -q
         console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False)
         sys.exit(2)
 

@@ -64,3 +64,26 @@ def test_shell_completion_completes_commands():
     show = subprocess.run([exe, "--show-completion", "bash"], capture_output=True, text=True,
                           timeout=120)  # fmt: skip
     assert "_shapeverify_completion" in show.stdout
+
+
+def test_verbose_and_quiet(tmp_path: Path) -> None:
+    """#23: -v logs the engine's diagnostics on stderr, -q leaves only the results (and the
+    error line of bad input); stdout is the same either way."""
+    import subprocess
+    import sys
+
+    def run(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [sys.executable, "-m", "shapeverify", *args],
+            capture_output=True, text=True, cwd=tmp_path, timeout=600, check=False,
+        )  # fmt: skip
+
+    v = run("-vv", "prove", "--only", "2.2/path-loss-far", "-o", "a", "-j", "1")
+    q = run("-q", "prove", "--only", "2.2/path-loss-far", "-o", "b", "-j", "1")
+    assert v.returncode == q.returncode == 0, v.stderr + q.stderr
+    assert "INFO shapeverify.engine.runner: verifying 2 claim(s)" in v.stderr
+    assert "DEBUG shapeverify.engine.runner: REFUTED 2.2/path-loss-far" in v.stderr
+    assert "verifying" not in q.stderr and "INFO" not in q.stderr
+    assert v.stdout.replace("a/", "b/") == q.stdout
+    bad = run("-q", "check", "missing.toml")
+    assert bad.returncode == 2 and "error:" in bad.stderr

@@ -20,6 +20,7 @@ claim of the ledger comes near it.
 
 from __future__ import annotations
 
+import logging
 import time
 import zlib
 from collections.abc import Callable, Sequence
@@ -78,6 +79,8 @@ def _safe(fn: Callable[..., tuple[bool, str]], *args: Any) -> tuple[bool, str]:
     except Exception as exc:
         return False, f"re-check raised {type(exc).__name__}: {exc}"
 
+
+log = logging.getLogger(__name__)
 
 #: the default wall-clock guard per strategy, in seconds (not a budget: see above)
 GUARD_SECONDS = 600.0
@@ -600,16 +603,19 @@ def verify_all(
         raise ValueError(f"jobs must be ≥ 1, got {jobs}")
     tasks = [(c, budget, claim_seed(seed, c)) for c in claims]
     results: list[Result | None] = [None] * len(tasks)
+    log.info("verifying %d claim(s) with %d job(s), seed %d", len(tasks), jobs, seed)
     bar = None
     if progress:
+        from rich.console import Console
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-        bar = Progress(
+        bar = Progress(  # on stderr: stdout carries results only
             TextColumn("[bold]{task.description}"),
             BarColumn(),
             TextColumn("{task.completed}/{task.total}"),
             TimeElapsedColumn(),
             transient=False,
+            console=Console(stderr=True),
         )
         bar.start()
         task = bar.add_task(f"verifying ({jobs} job(s))", total=len(tasks))
@@ -645,7 +651,10 @@ def verify_all(
         if bar is not None:
             bar.update(task, description="verified")
             bar.stop()
-    return compose([r for r in results if r is not None])
+    out = compose([r for r in results if r is not None])
+    for r in out:
+        log.debug("%s %s (%.3f s): %s", r.verdict.value, r.claim.id, r.seconds, r.summary[:120])
+    return out
 
 
 __all__ = ["sp", "verify", "verify_all"]
