@@ -410,6 +410,15 @@ class CampaignProgress:
     def note(self, text: str) -> None:
         self.prog.console.print(text, highlight=False)
 
+    def stage(self, label: str, done: int, total: int) -> None:
+        """A second bar for a later stage (e.g. shrinking), created on first use."""
+        key = f"_stage_{label}"
+        tid = getattr(self, key, None)
+        if tid is None:
+            tid = self.prog.add_task(label, total=total, completed=done, rate="")
+            setattr(self, key, tid)
+        self.prog.update(tid, completed=done, total=total)
+
 
 __all__ = [
     "CampaignError",

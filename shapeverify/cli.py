@@ -415,6 +415,9 @@ def falsify_cmd(
     failed_max: int = typer.Option(None, help="most failed robots"),
     t_final: float = typer.Option(None, help="horizon of every instance"),
     shrink: bool = typer.Option(True, help="shrink counterexamples"),
+    shrink_budget: int = typer.Option(
+        60, "--shrink-budget", help="runs per property the shrinking may use (a work budget)"
+    ),
     strict: bool = typer.Option(
         False, "--strict", help="exit 1 when a safety counterexample is found"
     ),
@@ -431,6 +434,8 @@ def falsify_cmd(
     try:
         if instances < 1:
             raise ShapeverifyError(f"--instances must be ≥ 1, got {instances}")
+        if shrink_budget < 1:
+            raise ShapeverifyError(f"--shrink-budget must be ≥ 1, got {shrink_budget}")
         if (n_min is None) != (n_max is None) or (n_min is not None and not 2 <= n_min <= n_max):
             raise ShapeverifyError("give both --n-min and --n-max with 2 ≤ n-min ≤ n-max")
         if (failed_min is None) != (failed_max is None) or (
@@ -453,6 +458,8 @@ def falsify_cmd(
             rep = campaign(
                 base, instances, seed, ranges, runner, shrink,
                 progress=prog.update, rows_file=rows_file, resume=resume,
+                shrink_budget=shrink_budget,
+                shrink_progress=lambda p, r, b: prog.stage(f"shrink {p}", r, b),
             )  # fmt: skip
     except ShapeverifyError as exc:
         _fail(exc)
@@ -467,6 +474,9 @@ def falsify_cmd(
         f"seeds {rep['seeds'][0]}..{rep['seeds'][1]}, {rep['seconds']:.0f} s on "
         f"{rep['runner']}" + (f" ({rep['resumed']} resumed from {rows_file})" if resume else "")
     )
+    if rep.get("shrink_interrupted"):
+        typer.echo("shrinking interrupted (Ctrl-C): each counterexample is kept as far as it "
+                   "was shrunk; the rest are unshrunk", err=True)  # fmt: skip
     for p, n in rep["violations"].items():
         typer.echo(f"  {p:24s} violated in {n}/{rep['ran']}")
     for c in rep["counterexamples"]:

@@ -294,51 +294,84 @@ def _without(d: dict[str, Any], drop: set[int]) -> dict[str, Any]:
     return e
 
 
+def _shrink_task(args: tuple[int, dict[str, Any], str]) -> dict[str, Any]:
+    """One shrinking candidate (a campaign task): does it still violate the property?"""
+    k, c, prop = args
+    try:
+        _, viol = run(c)
+    except ScenarioError:
+        return {"k": k, "violation": None}
+    return {"k": k, "violation": next((v for v in viol if v["property"] == prop), None)}
+
+
 def shrink(
-    d: dict[str, Any], prop: str, budget: int = 60
+    d: dict[str, Any],
+    prop: str,
+    budget: int = 60,
+    runner: Runner | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any], int]:
-    """A smaller instance (fewer robots, shorter horizon) that still violates ``prop``."""
+    """A smaller instance (fewer robots, shorter horizon) that still violates ``prop``.
+
+    Delta debugging over the robots that are not part of the violation, at most
+    ``budget`` runs (a work budget: the result does not depend on the machine).  The
+    candidates of a round are evaluated together on ``runner`` (the campaign's
+    scheduler); the first failing candidate *in order* is taken, so the result and the run
+    count are those of the serial search whatever the runner.  ``progress(runs, budget)``
+    after each round.  Ctrl-C stops the search and returns the smallest instance so far
+    (the caller marks it)."""
+    runner = runner or SerialRunner()
     cur = explicit(d)
     runs = 0
 
-    def fails(c: dict[str, Any]) -> dict[str, Any] | None:
+    def first_failing(cands: list[dict[str, Any]]) -> tuple[int, dict[str, Any] | None]:
+        """(index of the first candidate that violates prop, its violation) or (-1, None).
+        A round's candidates (up to the budget left) run as one batch on the runner; the
+        runs are counted as the serial search would count them."""
         nonlocal runs
-        runs += 1
-        try:
-            _, viol = run(c)
-        except ScenarioError:
-            return None
-        return next((v for v in viol if v["property"] == prop), None)
+        batch = cands[: max(0, budget - runs)]
+        if not batch:
+            return -1, None
+        rows, _ = run_tasks(
+            _shrink_task, [(k, (k, c, prop)) for k, c in enumerate(batch)], runner, key="k"
+        )
+        for k in range(len(batch)):
+            v = rows[k]["violation"]
+            if v is not None:
+                runs += k + 1
+                if progress is not None:
+                    progress(runs, budget)
+                return k, v
+        runs += len(batch)
+        if progress is not None:
+            progress(runs, budget)
+        return -1, None
 
-    v = fails(cur)
+    _, v = first_failing([cur])
     if v is None:
         raise ScenarioError(f"the instance does not violate {prop} when made explicit")
-    if prop in ("no_contact", "separating_when_close", "proximity_kept"):
-        dt = float(cur.get("simulation", {}).get("dt", 0.1))
-        c2 = copy.deepcopy(cur)
-        c2.setdefault("simulation", {})["t_final"] = float(v["t"]) + 2 * dt
-        v2 = fails(c2)
-        if v2 is not None:
-            cur, v = c2, v2
-    chunk = max(1, len(cur["robots"]["positions"]) // 2)
-    while chunk >= 1 and runs < budget:
-        n = len(cur["robots"]["positions"])
-        keep = set(v["robots"])
-        cands = [i for i in range(n) if i not in keep]
-        progressed = False
-        for start in range(0, len(cands), chunk):
-            if runs >= budget:
-                break
-            drop = set(cands[start : start + chunk])
-            if not drop:
-                continue
-            c2 = _without(cur, drop)
-            v2 = fails(c2)
+    try:
+        if prop in ("no_contact", "separating_when_close", "proximity_kept"):
+            dt = float(cur.get("simulation", {}).get("dt", 0.1))
+            c2 = copy.deepcopy(cur)
+            c2.setdefault("simulation", {})["t_final"] = float(v["t"]) + 2 * dt
+            k, v2 = first_failing([c2])
             if v2 is not None:
-                cur, v, progressed = c2, v2, True
-                break
-        if not progressed:
-            chunk //= 2
+                cur, v = c2, v2
+        chunk = max(1, len(cur["robots"]["positions"]) // 2)
+        while chunk >= 1 and runs < budget:
+            n = len(cur["robots"]["positions"])
+            keep = set(v["robots"])
+            cands = [i for i in range(n) if i not in keep]
+            drops = [set(cands[a : a + chunk]) for a in range(0, len(cands), chunk)]
+            smaller = [_without(cur, dr) for dr in drops if dr]
+            k, v2 = first_failing(smaller)
+            if v2 is not None:
+                cur, v = smaller[k], v2
+            else:
+                chunk //= 2
+    except KeyboardInterrupt:
+        cur = dict(cur, _shrink_interrupted=True)
     return cur, v, runs
 
 
@@ -370,9 +403,15 @@ def campaign(
     progress: Callable[[int, int], None] | None = None,
     rows_file: Path | None = None,
     resume: bool = False,
+    shrink_budget: int = 60,
+    shrink_progress: Callable[[str, int, int], None] | None = None,
 ) -> dict[str, Any]:
     """Run ``instances`` seeded instances; counts per property and shrunk counterexamples.
-    ``progress(done, total)`` is called as instances finish.
+    ``progress(done, total)`` is called as instances finish; the shrinking runs on the
+    same ``runner``, at most ``shrink_budget`` runs per property, and reports
+    ``shrink_progress(property, runs, budget)``.  A Ctrl-C while shrinking keeps the
+    smallest instance so far (marked ``shrink_interrupted``) and skips the remaining
+    shrinks.
 
     ``rows_file``: every instance's result is appended to this JSON-lines file as soon as it
     arrives; with ``resume`` the seeds already there are not run again (a campaign killed
@@ -397,6 +436,7 @@ def campaign(
         for p in PROPERTIES
     }
     cex = []
+    interrupted = False
     for p in PROPERTIES:
         first = next((r for r in ran if any(v["property"] == p for v in r["violations"])), None)
         if first is None:
@@ -408,9 +448,13 @@ def campaign(
             "seed": first["seed"],
             "instance": explicit(d),
         }
-        if do_shrink:
-            small, v, nruns = shrink(d, p)
+        if do_shrink and not interrupted:
+            prog = (lambda r, b, p=p: shrink_progress(p, r, b)) if shrink_progress else None
+            small, v, nruns = shrink(d, p, shrink_budget, runner, prog)
+            interrupted = bool(small.pop("_shrink_interrupted", False))
             entry.update({"shrunk": small, "violation": v, "shrink_runs": nruns})
+            if interrupted:
+                entry["shrink_interrupted"] = True
         else:
             entry["violation"] = next(v for v in first["violations"] if v["property"] == p)
         res, _ = run(entry.get("shrunk", entry["instance"]))
@@ -431,6 +475,8 @@ def campaign(
         "seconds": round(time.perf_counter() - t0, 2),
         "runner": (runner or SerialRunner()).describe(),
         "resumed": already,
+        "shrink_budget": shrink_budget,
+        "shrink_interrupted": interrupted,
         "instance_seconds_median": float(np.median([r["seconds"] for r in rows])) if rows else 0.0,
         "rows": rows,
     }

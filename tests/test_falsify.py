@@ -166,3 +166,15 @@ def test_resume_skips_finished_instances(tmp_path):
     assert [{k: r[k] for k in keys} for r in more["rows"]] == [
         {k: r[k] for k in keys} for r in fresh["rows"]
     ]
+
+
+def test_shrinking_on_a_pool_matches_the_serial_search_and_reports_progress(contact_case):
+    """#21: the shrinking runs on the campaign's scheduler (a round's candidates together),
+    takes the first failing candidate in order — the same instance and run count as the
+    serial search — stays within its work budget and reports progress."""
+    seen: list[tuple[int, int]] = []
+    a = shrink(contact_case, "no_contact", budget=5, progress=lambda r, b: seen.append((r, b)))
+    b = shrink(contact_case, "no_contact", budget=5, runner=ProcessPoolRunner(2))
+    assert a[0] == b[0] and a[1] == b[1] and a[2] == b[2] <= 5
+    assert seen and seen[-1][1] == 5 and all(r <= 5 for r, _ in seen)
+    assert [r for r, _ in seen] == sorted(r for r, _ in seen)
