@@ -85,6 +85,7 @@ from __future__ import annotations
 
 import re
 import tomllib
+from fractions import Fraction
 from itertools import combinations
 from pathlib import Path
 from typing import Any, Literal
@@ -321,7 +322,49 @@ def region_parts(
     for cx, cy, r in reg.minus_disk:
         cons.append((X - _q(cx)) ** 2 + (Y - _q(cy)) ** 2 - _q(r) ** 2)
         words.append(f"minus the disk ({cx}, {cy}, {r})")
+    if reg.inside or reg.outside or reg.within or reg.minus_disk or reg.polygon is not None:
+        _check_nonempty(box, cons, ", ".join(words))
     return box, cons, ", ".join(words)
+
+
+def _check_nonempty(
+    box: tuple[tuple[sp.Expr, sp.Expr], tuple[sp.Expr, sp.Expr]],
+    cons: list[sp.Expr],
+    words: str,
+) -> None:
+    """A region with no point is an error, not a vacuous PROVED: look for a point strictly
+    inside on a 65 × 65 grid of the bounding box (then at its midpoints), confirmed
+    exactly (Arb enclosures of every constraint > 0 at that rational point)."""
+    import numpy as np
+
+    from .engine.arb_compile import compile_arb
+    from .engine.krawczyk import arb_q
+
+    (x0, x1), (y0, y1) = box
+    fs = [sp.lambdify((bd.X, bd.Y), g, "numpy") for g in cons]
+    exact = [compile_arb(g, [bd.X, bd.Y]) for g in cons]
+    for n in (64, 256):
+        xs = [x0 + (x1 - x0) * sp.Rational(i, n) for i in range(n + 1)]
+        ys = [y0 + (y1 - y0) * sp.Rational(j, n) for j in range(n + 1)]
+        X, Y = np.meshgrid(np.array(xs, dtype=float), np.array(ys, dtype=float))
+        ok = np.ones_like(X, dtype=bool)
+        with np.errstate(all="ignore"):
+            for f in fs:
+                ok &= np.asarray(f(X, Y), dtype=float) > 0
+        for j, i in zip(*np.nonzero(ok), strict=True):
+            pt = [arb_q(_frac(xs[i])), arb_q(_frac(ys[j]))]
+            if all(e(pt) > 0 for e in exact):
+                return
+    raise ClaimError(
+        f"region ({words}) has no point: none of a 257 × 257 grid of its bounding box "
+        "satisfies every condition — check inside/outside/within/minus_disk (a region "
+        "thinner than the grid needs a tighter bounding shape)"
+    )
+
+
+def _frac(v: sp.Expr) -> Fraction:
+    r = sp.Rational(v)
+    return Fraction(int(r.p), int(r.q))
 
 
 def _region_domain(

@@ -189,3 +189,18 @@ def test_gradient_claims_need_their_fields(tmp_path):
     f.write_text(GRADIENT_CLAIMS.format(extra=bad))
     with pytest.raises(ClaimError, match="needs a region"):
         load_claims(f)
+
+
+def test_an_empty_region_is_an_error_not_a_vacuous_proof(tmp_path: Path) -> None:
+    p = tmp_path / "c.toml"
+    p.write_text(
+        'format = 1\n[boundary]\ntype = "circle"\nradius = 5\n[workspace]\nR0 = 20\n'
+        '[[claim]]\nid = "vacuous"\nkind = "sign"\nexpr = "x"\nrelation = ">0"\n'
+        'region = { disk = [0, 0, 1], outside = "S" }\n'
+    )
+    with pytest.raises(ClaimError, match="has no point"):
+        load_claim_file(p)
+    # the same bounding disk inside S is a region, and the claim is decided on it
+    p.write_text(p.read_text().replace('outside = "S"', 'inside = "S"'))
+    claims, _ = load_claim_file(p)
+    assert verify_all(claims)[0].verdict is Verdict.REFUTED
