@@ -27,7 +27,7 @@ import sympy as sp
 from shapeverify import boundaries as bd
 from shapeverify.navigation import ShapeModel
 from shapeverify.scenario import scenario_from_dict
-from shapeverify.simulate import Team43, neighbour_indices
+from shapeverify.teams import Team43, neighbour_indices
 
 
 def _scenario(n: int, R0: float):

@@ -266,7 +266,7 @@ class Team:
         self.kn, self.ka = _slots(sc, K)
         self.n, self.K = n, self.kn + self.ka
         r = float(sc.robots.radius)
-        if c.law == "5.3":  # as simulate._Team53
+        if c.law == "5.3":  # as teams.Team53
             self.range = float(sc.robots.sensing_range or float(c.delta) * 2)
         else:
             R = float(sc.robots.influence_range if sc.robots.influence_range is not None else 4 * r)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -22,8 +23,13 @@ def test_wheel_installs_and_runs(tmp_path: Path) -> None:
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH",)}
     dist, site, work = tmp_path / "dist", tmp_path / "site", tmp_path / "work"
     work.mkdir()
-    # built as a user builds it: pip's isolated build environment (setuptools, wheel)
-    r = _run([sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q", "-w",
+    # built as a user builds it (pip's isolated build environment), from a copy of the tree:
+    # an in-tree build would write build/ into this checkout
+    src = tmp_path / "src"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
+        ".git", "build", "dist", "*.egg-info", "__pycache__", "reports", "runs", "_build",
+        ".pytest_cache", ".ruff_cache", ".hypothesis"))  # fmt: skip
+    r = _run([sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", "-q", "-w",
               str(dist)], tmp_path, env)  # fmt: skip
     assert r.returncode == 0, r.stderr[-3000:]
     (wheel,) = dist.glob("shapeverify-*.whl")

@@ -1,0 +1,161 @@
+"""Pictures of a simulation run: the trajectory figure (returned as a Figure) and the GIF."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .scenario import Scenario
+from .team import (
+    SimResult,
+    graph_slots,
+)
+
+
+def plot_run(res: SimResult, sc: Scenario, out: Path) -> Path:
+    """Draw :func:`run_figure` and save it to ``out`` (PNG); returns ``out``."""
+    import matplotlib.pyplot as plt
+
+    fig = run_figure(res, sc)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return out
+
+
+def run_figure(res: SimResult, sc: Scenario) -> Any:
+    """Trajectory plot drawn like the seed's figures, plus time series of the metrics:
+    start ×, final disks, heading triangles; returns the matplotlib Figure (saving is the
+    caller's choice)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle, Polygon
+
+    b = sc.build_boundary()
+    r = float(sc.robots.radius)
+    veh = res.settings.get("vehicle", {})
+    unicycle = (veh["offset"], veh["body_radius"]) if veh.get("model") == "unicycle" else None
+    fig = plt.figure(figsize=(13, 6.2))
+    ax = fig.add_subplot(1, 2, 1)
+    for c in b.curves(800):
+        ax.plot(np.r_[c[:, 0], c[0, 0]], np.r_[c[:, 1], c[0, 1]], "k--", lw=1.2)
+    for e in sc.schedule:  # later boundaries (Fig. 4.11), dotted
+        for c in e.boundary.build().curves(800):
+            ax.plot(np.r_[c[:, 0], c[0, 0]], np.r_[c[:, 1], c[0, 1]], "k:", lw=1.0)
+    tr = res.traj
+    c = sc.controller
+    if c.law == "5.3" and c.interaction in ("5.5", "sum") and tr.shape[1] > 1:
+        A = graph_slots(sc, tr.shape[1], 2)  # the desired graph G^d at the final positions
+        for i in range(tr.shape[1]):
+            for j in A[i]:
+                if j > i:
+                    seg = tr[-1, [i, j]]
+                    ax.plot(seg[:, 0], seg[:, 1], "-", lw=1.4, color="tab:orange", alpha=0.9)
+    for i in range(tr.shape[1]):
+        ax.plot(tr[:, i, 0], tr[:, i, 1], "-", lw=0.8, color="tab:blue", alpha=0.7)
+        ax.plot(tr[0, i, 0], tr[0, i, 1], "x", color="k", ms=4)
+        p = tr[-1, i]
+        ax.add_patch(Circle(p, r, fill=False, color="tab:red", lw=0.8))
+        if res.headings is not None:  # the vehicle's own heading, and earlier headings
+            th = res.headings[:, i]
+            d = np.array([math.cos(th[-1]), math.sin(th[-1])])
+            for k in np.linspace(0, len(tr) - 1, 7).astype(int)[:-1]:
+                ax.annotate(
+                    "",
+                    xy=tr[k, i] + 0.8 * r * np.array([math.cos(th[k]), math.sin(th[k])]),
+                    xytext=tr[k, i],
+                    arrowprops={"arrowstyle": "-|>", "color": "tab:green", "lw": 0.8},
+                )
+            if unicycle is not None:  # the body about the axle, inside the disk about p
+                ax.add_patch(
+                    Circle(p - unicycle[0] * d, unicycle[1], fill=False, color="0.4", lw=0.6)
+                )
+        else:
+            d = tr[-1, i] - tr[-2, i] if len(tr) > 1 else np.array([1.0, 0.0])
+        nd = np.linalg.norm(d)
+        if nd > 1e-12:
+            d = d / nd
+            nrm = np.array([-d[1], d[0]])
+            tri = [
+                p + 0.9 * r * d,
+                p - 0.5 * r * d + 0.5 * r * nrm,
+                p - 0.5 * r * d - 0.5 * r * nrm,
+            ]
+            ax.add_patch(Polygon(tri, closed=True, color="tab:red"))
+    ax.set_aspect("equal")
+    model = f", {veh['model']} vehicles" if veh.get("model", "point") != "point" else ""
+    label = {"user": "user law", "hybrid": "hybrid (Fig. 4.13)"}.get(res.law, f"Eq. ({res.law})")
+    fig_txt = f" ({sc.meta.figure})" if sc.meta.figure else ""
+    ax.set_title(f"{sc.meta.name}{fig_txt}: {label}{model}", fontsize=10)
+    for k, (key, label) in enumerate(
+        (
+            ("V", "V (Eq. 4.9)" if res.law == "4.3" else "V"),
+            ("min_gap", "min d_ij"),
+            ("max_dist_to_boundary", "max distance to ∂S"),
+        )
+    ):
+        a2 = fig.add_subplot(3, 2, 2 * (k + 1))
+        if res.law == "5.3" and key == "V":
+            key, label = "E", "E (Eq. 5.8, each edge once)"
+        a2.plot(res.t, res.metrics[key], lw=1.2)
+        a2.set_ylabel(label, fontsize=8)
+        a2.grid(alpha=0.3)
+        if k == 2:
+            a2.set_xlabel("t", fontsize=8)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    fig.tight_layout()
+    del plt
+    return fig
+
+
+def animate_run(res: SimResult, sc: Scenario, out: Path, frames: int = 120, fps: int = 15) -> Path:
+    """An animated GIF of the run: boundary, robot disks and short trails."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.patches import Circle
+
+    b = sc.build_boundary()
+    r = float(sc.robots.radius)
+    tr = res.traj
+    idx = np.unique(np.linspace(0, len(tr) - 1, min(frames, len(tr))).astype(int))
+    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    for c in b.curves(600):
+        ax.plot(np.r_[c[:, 0], c[0, 0]], np.r_[c[:, 1], c[0, 1]], "k--", lw=1)
+    lo, hi = tr.reshape(-1, 2).min(axis=0) - 2 * r, tr.reshape(-1, 2).max(axis=0) + 2 * r
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    disks = [Circle(tuple(tr[0, i]), r, fill=False, color="tab:red") for i in range(tr.shape[1])]
+    for dsk in disks:
+        ax.add_patch(dsk)
+    trails = [
+        ax.plot([], [], "-", lw=0.8, color="tab:blue", alpha=0.6)[0] for _ in range(tr.shape[1])
+    ]
+    title = ax.set_title("")
+
+    def draw(k: int):
+        f = idx[k]
+        for i, (dsk, ln) in enumerate(zip(disks, trails, strict=True)):
+            dsk.center = tuple(tr[f, i])
+            a = max(0, f - 30)
+            ln.set_data(tr[a : f + 1, i, 0], tr[a : f + 1, i, 1])
+        title.set_text(f"{sc.meta.name}: t = {res.t[f]:.4g}")
+        return [*disks, *trails, title]
+
+    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    anim.save(out, writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    return out
+
+
+__all__ = ["animate_run", "plot_run", "run_figure"]

@@ -1,0 +1,338 @@
+"""The team evaluators of the CasADi backend: per law, the model's CasADi function of one
+robot mapped over the team (``Function.map``), the neighbour search (cKDTree, K nearest
+within the range) and the per-step mode updates of the hybrid controller (Fig. 4.13).
+:mod:`shapeverify.simulate` integrates them; :mod:`shapeverify.engine.dynamic` re-uses
+them for its independent re-integration.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .boundaries import Boundary, Workspace
+from .controllers import Law43, Law53
+from .scenario import Scenario
+from .team import (
+    graph_slots,
+)
+
+
+def neighbour_indices(P: np.ndarray, R: float, K: int) -> tuple[np.ndarray, np.ndarray]:
+    """Indices (N, K) of up to K nearest neighbours within R (−1 = none), and the mask."""
+    n = len(P)
+    if n < 2:
+        return np.full((n, K), -1), np.zeros((n, K))
+    tree = cKDTree(P)
+    k = min(K + 1, n)
+    dist, idx = tree.query(P, k=k, distance_upper_bound=R)
+    dist, idx = dist[:, 1:], idx[:, 1:]  # drop self
+    ok = np.isfinite(dist)
+    idx = np.where(ok, idx, -1)
+    if idx.shape[1] < K:
+        pad = K - idx.shape[1]
+        idx = np.hstack([idx, np.full((n, pad), -1)])
+        ok = np.hstack([ok, np.zeros((n, pad), dtype=bool)])
+    return idx, ok.astype(float)
+
+
+#: Empty neighbour slots are placed this far from their robot: every pair term is then
+#: finite (and multiplied by a zero mask), so no 0·∞ = NaN can arise.
+FAR = 1.0e6
+
+
+def _padded(P: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    safe = np.where(idx >= 0, idx, 0)
+    Qx = np.where(idx >= 0, P[safe, 0], P[:, 0:1] + FAR)
+    Qy = np.where(idx >= 0, P[safe, 1], P[:, 1:2] + FAR)
+    return Qx, Qy
+
+
+class Team43:
+    def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
+        c = sc.controller
+        self.law = Law43(
+            b, ws, K=K, p1=c.p1, sigma=c.sigma, clockwise=c.clockwise, theta_order=c.theta_order
+        )
+        self.f = self.law.team_function()
+        self.pt = self.law.phi_theta_function()
+        self.K = K
+        self.radii = np.full(sc.robots.count, float(sc.robots.radius))
+        R = (
+            sc.robots.influence_range
+            if sc.robots.influence_range is not None
+            else 4 * float(sc.robots.radius)
+        )
+        self.R = float(R)
+        gain = float(sc.simulation.get("gain", 1.0))
+        self.p = np.array([float(c.t1), float(c.t2), gain])
+        self._maps: dict[Any, Any] = {}
+
+    def rates(self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        n = len(P)
+        if n not in self._maps:
+            self._maps[n] = (self.f.map(n, "thread", 2), self.pt.map(n, "thread", 2))
+        F, PT = self._maps[n]
+        safe = np.where(idx >= 0, idx, 0)
+        Qx, Qy = _padded(P, idx)
+        rj = self.radii[safe]
+        ph, th = PT(P.T)  # φ_j, θ_j once per robot, shared by its neighbours
+        ph, th = np.asarray(ph).ravel(), np.asarray(th).ravel()
+        u = F(
+            P.T,
+            Qx.T,
+            Qy.T,
+            ph[safe].T,
+            th[safe].T,
+            mask.T,
+            rj.T,
+            self.radii[None, :],
+            np.repeat(self.p[:, None], n, axis=1),
+        )
+        return np.asarray(u).T
+
+
+class TeamHybrid(Team43):
+    """The hybrid controller of Fig. 4.13: controller I (Eq. (4.3) with φ, ψ) until a robot
+    first senses an immobile neighbour in close proximity of ∂S (first-order distance
+    |γ|/‖∇γ‖ ≤ R, the influence range), then controller II (Eq. (4.3) with φ̂, ψ̂ of
+    Eqs. (4.11)–(4.12) about that robot) for good: the switch happens once."""
+
+    def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
+        super().__init__(sc, b, ws, K)
+        from .controllers import HatModel, LawHat
+
+        c = sc.controller
+        self.boundary = b
+        hm = HatModel(
+            b, ws, float(c.a), float(c.b), float(c.c_hat), float(c.d), float(c.kappa),
+            form=c.phi_hat_form, orientation=c.psi_hat_orientation,
+        )  # fmt: skip
+        self.fhat = LawHat(hm, K=K, p1=c.p1, sigma=c.sigma, theta_order=c.theta_order).function()
+        n = sc.robots.count
+        self.switched = np.zeros(n, dtype=bool)
+        self.failed_at = np.zeros((n, 3))
+
+    def update_modes(
+        self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray, live: np.ndarray, t: float
+    ) -> list[dict[str, Any]]:
+        from .controllers import near_boundary
+
+        events = []
+        for i in np.nonzero(live & ~self.switched)[0]:
+            for j in idx[i][(idx[i] >= 0) & (mask[i] > 0)]:
+                if live[j] or np.hypot(*(P[j] - P[i])) - self.radii[i] - self.radii[j] > self.R:
+                    continue
+                near, dist = near_boundary(self.boundary, (float(P[j, 0]), float(P[j, 1])), self.R)
+                if near:
+                    self.switched[i] = True
+                    self.failed_at[i] = [P[j, 0], P[j, 1], self.radii[j]]
+                    events.append(
+                        {
+                            "kind": "switch",
+                            "t": t,
+                            "robots": [int(i), int(j)],
+                            "message": f"robot {i} senses failed robot {j} "
+                            f"({dist:.3g} from ∂S) at t = {t:.4g} and switches to φ̂",
+                        }
+                    )
+                    break
+        return events
+
+    def rates(self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        U = super().rates(P, idx, mask)
+        sw = np.nonzero(self.switched)[0]
+        if len(sw):
+            Qx, Qy = _padded(P, idx)
+            safe = np.where(idx >= 0, idx, 0)
+            F = self.fhat.map(len(sw), "serial")
+            uh = F(
+                P[sw].T,
+                Qx[sw].T,
+                Qy[sw].T,
+                mask[sw].T,
+                self.radii[safe[sw]].T,
+                self.radii[sw][None, :],
+                self.failed_at[sw].T,
+                np.repeat(self.p[:, None], len(sw), axis=1),
+            )[0]
+            U[sw] = np.asarray(uh).T
+        return U
+
+
+class Team48(Team43):
+    def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
+        super().__init__(sc, b, ws, K)
+        c = sc.controller
+        from .controllers import Law48
+
+        self.law48 = Law48(
+            b, ws, K=K, p1=c.p1, sigma=c.sigma, theta_order=c.theta_order, beta=c.beta, nbar=c.nbar
+        )
+        self.f48 = self.law48.team_function()
+        self.p48 = np.array([float(c.t1), float(c.t2), self.p[2], float(c.p2)])
+
+    def rates(
+        self,
+        P: np.ndarray,
+        idx: np.ndarray,
+        mask: np.ndarray,  # type: ignore[override]
+        immobile: np.ndarray | None = None,
+    ) -> np.ndarray:
+        n = len(P)
+        key = ("48", n)
+        if key not in self._maps:
+            self._maps[key] = (self.f48.map(n, "thread", 2), self.pt.map(n, "thread", 2))
+        F, PT = self._maps[key]
+        safe = np.where(idx >= 0, idx, 0)
+        Qx, Qy = _padded(P, idx)
+        ph, th = PT(P.T)
+        ph, th = np.asarray(ph).ravel(), np.asarray(th).ravel()
+        imm = (immobile if immobile is not None else np.zeros(n, dtype=bool))[safe] & (idx >= 0)
+        u = F(
+            P.T,
+            Qx.T,
+            Qy.T,
+            ph[safe].T,
+            th[safe].T,
+            mask.T,
+            imm.astype(float).T,
+            self.radii[safe].T,
+            self.radii[None, :],
+            np.repeat(self.p48[:, None], n, axis=1),
+        )
+        return np.asarray(u).T
+
+
+class TeamUser:
+    """A user law (:mod:`shapeverify.user_law`): the neighbours within the influence range
+    (first order) or sensing range (second order), centre to centre, at most K."""
+
+    def __init__(self, sc: Scenario, b: Boundary, K: int) -> None:
+        self.law = sc.user_law(b)
+        self.f = self.law.function(K)
+        self.K = K
+        r = float(sc.robots.radius)
+        rng = sc.robots.influence_range if self.law.order == 1 else sc.robots.sensing_range
+        self.R = float(rng if rng is not None else 4 * r)
+        self.radii = np.full(sc.robots.count, r)
+        self.p = np.array(self.law.parameter_vector())
+        self._maps: dict[Any, Any] = {}
+
+    def neighbours(self, P: np.ndarray) -> Any:
+        return neighbour_indices(P, self.R, self.K)
+
+    def _eval(self, P: np.ndarray, V: np.ndarray, nb: Any) -> np.ndarray:
+        idx, mask = nb
+        n = len(P)
+        if n not in self._maps:
+            self._maps[n] = self.f.map(n, "serial")
+        Qx, Qy = _padded(P, idx)
+        rj = self.radii[np.where(idx >= 0, idx, 0)]
+        u = self._maps[n](
+            P.T, V.T, Qx.T, Qy.T, mask.T, rj.T, self.radii[None, :],
+            np.repeat(self.p[:, None], n, axis=1),
+        )  # fmt: skip
+        return np.asarray(u).T
+
+    def rates(self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        return self._eval(P, np.zeros_like(P), (idx, mask))
+
+    def accel(self, P: np.ndarray, V: np.ndarray, nb: Any) -> np.ndarray:
+        return self._eval(P, V, nb)
+
+
+class Team53:
+    def __init__(self, sc: Scenario, b: Boundary, K: int) -> None:
+        c = sc.controller
+        rep = c.interaction in ("5.4", "sum")
+        att = c.interaction in ("5.5", "sum")
+        self.law = Law53(b, KR=K, KA=2, k1=c.k1, k2=c.k2, repulsive=rep, attractive=att)
+        self.f = self.law.function()
+        self.K = K
+        self.R = float(sc.robots.sensing_range or float(c.delta) * 2)
+        self.p = np.array([float(c.c), float(c.Delta)])
+        n = sc.robots.count
+        self.A = graph_slots(sc, n, 2) if att else np.full((n, 2), -1)
+        self.amask = (self.A >= 0).astype(float)
+        self._maps: dict[Any, Any] = {}
+
+    def neighbours(self, P: np.ndarray) -> Any:
+        return neighbour_indices(P, self.R, self.K)
+
+    def cvodes_step(
+        self, P: np.ndarray, V: np.ndarray, nb: Any, h: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One macro step of length h with CVODES (adaptive BDF, rtol = atol = 1e-9) on the
+        whole team, the neighbour sets of the step's start held over it: neighbour
+        coordinates are a selection matrix times the state, so the ODE is smooth in x."""
+        import casadi as ca
+
+        idx, mask = nb
+        n, K, KA = len(P), self.K, self.A.shape[1]
+        key = ("cvodes", n, h)
+        if key not in self._maps:
+            F = self.f.map(n, "serial")
+            x = ca.MX.sym("x", 4 * n)
+            sizes = [n * K * n, n * K, n * K, n * K, n * KA * n, n * KA, n * KA, n * KA, 2]
+            pv = ca.MX.sym("p", sum(sizes))
+            parts, o = [], 0
+            for sz in sizes:
+                parts.append(pv[o : o + sz])
+                o += sz
+            Sr, ox, oy, rm, Sa, ax, ay, am, pp = parts
+            Px, Py, Vx, Vy = x[0:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n :]
+            Srm, Sam = ca.reshape(Sr, n * K, n), ca.reshape(Sa, n * KA, n)
+            Rx = ca.reshape(ca.mtimes(Srm, Px) + ox, K, n)
+            Ry = ca.reshape(ca.mtimes(Srm, Py) + oy, K, n)
+            Ax = ca.reshape(ca.mtimes(Sam, Px) + ax, KA, n)
+            Ay = ca.reshape(ca.mtimes(Sam, Py) + ay, KA, n)
+            U = F(ca.vertcat(Px.T, Py.T), ca.vertcat(Vx.T, Vy.T), Rx, Ry, ca.reshape(rm, K, n),
+                  Ax, Ay, ca.reshape(am, KA, n), ca.repmat(pp, 1, n))  # fmt: skip
+            ode = ca.vertcat(Vx, Vy, U[0, :].T, U[1, :].T)
+            self._maps[key] = ca.integrator(
+                "team53", "cvodes", {"x": x, "p": pv, "ode": ode}, 0.0, h,
+                {"abstol": 1e-9, "reltol": 1e-9, "linear_multistep_method": "adams",
+                 "nonlinear_solver_iteration": "functional"},
+            )  # fmt: skip
+
+        def select(ix: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            S = np.zeros((n * k, n))
+            off = np.full((2, n * k), FAR)
+            rows = np.arange(n * k)
+            flat = ix.reshape(-1)
+            ok = flat >= 0
+            S[rows[ok], flat[ok]] = 1.0
+            off[:, ok] = 0.0
+            return S.reshape(-1, order="F"), off[0], off[1]
+
+        sr_, ox_, oy_ = select(idx, K)
+        sa_, ax_, ay_ = select(self.A, KA)
+        pval = np.concatenate(
+            [sr_, ox_, oy_, mask.reshape(-1), sa_, ax_, ay_, self.amask.reshape(-1), self.p]
+        )
+        x0 = np.concatenate([P[:, 0], P[:, 1], V[:, 0], V[:, 1]])
+        xf = np.asarray(self._maps[key](x0=x0, p=pval)["xf"]).ravel()
+        return np.c_[xf[:n], xf[n : 2 * n]], np.c_[xf[2 * n : 3 * n], xf[3 * n :]]
+
+    def accel(self, P: np.ndarray, V: np.ndarray, nb: Any) -> np.ndarray:
+        idx, mask = nb
+        n = len(P)
+        if n not in self._maps:
+            self._maps[n] = self.f.map(n, "serial")
+        Rx, Ry = _padded(P, idx)
+        Ax, Ay = _padded(P, self.A)
+        u = self._maps[n](
+            P.T,
+            V.T,
+            Rx.T,
+            Ry.T,
+            mask.T,
+            Ax.T,
+            Ay.T,
+            self.amask.T,
+            np.repeat(self.p[:, None], n, axis=1),
+        )
+        return np.asarray(u).T
