@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any
 
 from . import exact, heuristics
 from .errors import PlannerError
@@ -150,7 +151,19 @@ def solve_exact(
 
 
 def plot_plan(g: ExplorationGraph, plan: Plan, out: Path) -> Path:
-    """The plan on the roadmap: roads, radiomap pairs (dashed) and each robot's route."""
+    """Save :func:`plan_figure` to ``out``."""
+    import matplotlib.pyplot as plt
+
+    fig = plan_figure(g, plan)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return out
+
+
+def plan_figure(g: ExplorationGraph, plan: Plan, ax: Any = None) -> Any:
+    """The plan on the roadmap: roads, radiomap pairs (dashed) and each robot's route;
+    drawn on ``ax`` if given (else a new Figure), returns the matplotlib Figure."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -164,7 +177,10 @@ def plot_plan(g: ExplorationGraph, plan: Plan, out: Path) -> Path:
     pos = dict(inst.nodes)
     if all(p == (0.0, 0.0) for p in pos.values()):
         pos = nx.spring_layout(G, seed=1)
-    fig, ax = plt.subplots(figsize=(7, 7))
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 7))
+    else:
+        fig = ax.figure
     nx.draw_networkx_edges(G, pos, ax=ax, edge_color="0.75", width=3)
     R = nx.Graph()
     R.add_edges_from(tuple(p) for p in g.pairs)
@@ -195,7 +211,4 @@ def plot_plan(g: ExplorationGraph, plan: Plan, out: Path) -> Path:
     ax.legend(fontsize=8, loc="best")
     ax.set_aspect("equal")
     fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    return fig

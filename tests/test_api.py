@@ -35,3 +35,36 @@ def test_the_example_tour_runs(tmp_path: Path) -> None:
     )
     assert run.returncode == 0, run.stderr[-2000:]
     assert "PROVED" in run.stdout and (tmp_path / "api_tour.png").stat().st_size > 1000
+
+
+def test_plotting_functions_return_figures_and_take_axes() -> None:
+    """#23: the plan and mission pictures are Figures (saving is the caller's choice) and
+    draw into a given Axes; their axes are labelled."""
+    from pathlib import Path
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from planners.exploration import build
+    from planners.instance import load as load_instance
+    from planners.solve import plan_figure, solve_exact
+    from shapeverify.links.mission import load_mission, run_mission
+    from shapeverify.links.plots import map_figure, timeseries_figure
+
+    root = Path(__file__).resolve().parents[1]
+    g = build(load_instance(root / "examples" / "warehouse.json"))
+    plan = solve_exact(g)
+    fig = plan_figure(g, plan)
+    assert isinstance(fig, plt.Figure)
+    fig2, (a, b) = plt.subplots(1, 2)
+    assert plan_figure(g, plan, ax=b) is fig2 and b.lines and not a.lines
+    res = run_mission(load_mission(root / "shapeverify" / "missions" / "perimeter_fig3_13.toml"), 0)
+    fig3, ax = plt.subplots()
+    assert map_figure(res, ax=ax) is fig3
+    assert ax.get_xlabel() == "x [m]" and ax.get_ylabel() == "y [m]"
+    ts = timeseries_figure(res)
+    assert all(x.get_ylabel() for x in ts.axes) and ts.axes[-1].get_xlabel() == "t [s]"
+    for f in (fig, fig2, fig3, ts):
+        plt.close(f)

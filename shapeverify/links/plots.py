@@ -27,8 +27,16 @@ def _tx_per_interval(
 
 
 def plot_timeseries(res: MissionResult, out: Path) -> Path:
+    """Save :func:`timeseries_figure` to ``out``."""
+    fig = timeseries_figure(res)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def timeseries_figure(res: MissionResult) -> plt.Figure:
     """Figs. 3.11/3.13/3.15/3.16: link quality with thresholds, commanded and actual speed,
-    distance to goal, over time (one column per focus robot)."""
+    distance to goal, over time (one column per focus robot); returns the Figure."""
     m = res.mission
     focus = m.mission.focus or [m.robots[0].name]
     robots = {r.name: r for r in m.robots}
@@ -63,15 +71,25 @@ def plot_timeseries(res: MissionResult, out: Path) -> Path:
         ax[-1].set_xlabel("t [s]")
     fig.suptitle(f"{m.mission.name} ({m.mission.figure or ''}), seed {res.seed}", fontsize=10)
     fig.tight_layout()
+    return fig
+
+
+def plot_map(res: MissionResult, out: Path) -> Path:
+    """Save :func:`map_figure` to ``out``."""
+    fig = map_figure(res)
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
 
 
-def plot_map(res: MissionResult, out: Path) -> Path:
-    """Fig. 3.10(c)-style map: the Base, routes, trajectories, goals (×), final positions (○)."""
+def map_figure(res: MissionResult, ax: plt.Axes | None = None) -> plt.Figure:
+    """Fig. 3.10(c)-style map: the Base, routes, trajectories, goals (×), final positions (○);
+    drawn on ``ax`` if given (else a new Figure), returns the Figure."""
     m = res.mission
-    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    else:
+        fig = ax.figure
     bx, by = m.base.position
     ax.plot(bx, by, "ks", ms=8, label="Base")
     for i, r in enumerate(m.robots):
@@ -99,7 +117,7 @@ def plot_map(res: MissionResult, out: Path) -> Path:
     ax.set_aspect("equal")
     ax.legend(fontsize=7, loc="best")
     ax.set_title(f"{m.mission.name}: goals ×, final positions ○, monitored links --", fontsize=9)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
     fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return fig
