@@ -221,7 +221,7 @@ class _InstanceSpec(_Strict):
     meta: dict[str, Any] = Field(default_factory=dict)
 
 
-def _safe_stem(source: str) -> str:
+def safe_stem(source: str) -> str:
     stem = "".join(
         ch if ch.isascii() and (ch.isalnum() or ch in "_-") else "_" for ch in Path(source).stem
     )[:64]
@@ -251,7 +251,7 @@ def from_dict(data: Any, source: str = "<instance>") -> Instance:
             raise PlannerError(f"{source}: nodes[{k}] repeats the node id {n.id!r}")
         nodes[n.id] = (float(n.x), float(n.y))
     return Instance(
-        name=spec.name if spec.name is not None else _safe_stem(source),
+        name=spec.name if spec.name is not None else safe_stem(source),
         robots=spec.robots,
         start=tuple(spec.start),
         nodes=nodes,
@@ -339,7 +339,7 @@ def from_graphml(path: Path, robots: int = 3, start: list[NodeId] | None = None)
     st = start or [s.strip() for s in str(g.graph.get("start", "")).split(",") if s.strip()]
     if not st:
         st = list(nodes)[:k]
-    name = g.graph.get("name") or _safe_stem(src)
+    name = g.graph.get("name") or safe_stem(src)
     return Instance(
         name=str(name),
         robots=k,

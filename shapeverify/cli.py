@@ -2,7 +2,7 @@
 
 Commands
 --------
-``shapeverify shape show SCENARIO_OR_NAME -o out.png``
+``shapeverify shape show SCENARIO_OR_NAME -o FOLDER``
     Draw ∂S, ∂W, φ and the fields of Fig. 4.2.
 ``shapeverify scenario check FILE`` / ``shapeverify scenario list``
     Validate a scenario file (the seed's laws or a user law); list the shipped ones.
@@ -128,7 +128,9 @@ def _fail(exc: Exception) -> NoReturn:
 @shape_app.command("show")
 def shape_show(
     scenario: str = typer.Argument("seed_star", help="scenario file or shipped name"),
-    out: Path = typer.Option(Path("shape.png"), "-o", "--out", help="output image"),
+    out_dir: Path = typer.Option(
+        Path("."), "-o", "--out-dir", help="folder for the image (<scenario name>.png)"
+    ),
     quantity: str = typer.Option("auto", help="phi | f | auto (f for Eq. (5.3) scenarios)"),
 ) -> None:
     """Draw the boundary, the workspace, φ (Eq. 4.2) and the fields of Fig. 4.2."""
@@ -137,6 +139,8 @@ def shape_show(
 
     try:
         sc = load_scenario(resolve_scenario(scenario))
+        ensure_out_dir(out_dir)
+        out = out_path(out_dir, f"{sc.meta.name}.png")
         if quantity not in ("auto", "phi", "f"):
             raise ShapeverifyError(f"--quantity must be phi, f or auto, got {quantity!r}")
         q = quantity if quantity != "auto" else ("f" if sc.controller.law == "5.3" else "phi")
@@ -659,7 +663,7 @@ def _evidence_line(r: Any, guard: float) -> str:
 @app.command("codegen")
 def codegen_cmd(
     scenario: str = typer.Argument(..., help="scenario file or shipped name"),
-    out: Path = typer.Option(..., "-o", "--out", help="output directory"),
+    out: Path = typer.Option(..., "-o", "--out-dir", "--out", help="output folder"),
     precision: str = typer.Option("", help="float | double (default: float for cortex-m4f)"),
     max_neighbors: int = typer.Option(8, "--max-neighbors", help="neighbour buffer size K"),
     with_step: str = typer.Option("", "--with-step", help="euler | rk4: also emit one step"),
@@ -781,8 +785,12 @@ def plan_solve(
         help="MILP back-end: bc (SCIP branch-and-cut, lazy cuts, PySCIPOpt) | "
         "highs | scip (cvxpy, cuts added in rounds)",
     ),
-    out: Path = typer.Option(None, "-o", "--out", help="write the plan as JSON here"),
-    plot: Path = typer.Option(None, help="draw the plan on the roadmap (PNG)"),
+    out_dir: Path = typer.Option(
+        None, "-o", "--out-dir", help="folder: write the plan as plan_<instance>.json there"
+    ),
+    plot: bool = typer.Option(
+        False, "--plot", help="also draw the plan on the roadmap: plan_<instance>.png in -o (or .)"
+    ),
     as_json: bool = typer.Option(
         False, "--json", help="print the plan (with its instance) as JSON on stdout"
     ),
@@ -797,10 +805,14 @@ def plan_solve(
     from planners.solve import plot_plan, solve
 
     if instance.lower().endswith((".tsp", ".gtsp")):
-        _solve_tsplib(instance, time_limit, as_json, out)
+        _solve_tsplib(instance, time_limit, as_json, out_dir)
         return
     try:
         inst = _load_instance(instance)
+        out = None
+        if out_dir is not None:
+            ensure_out_dir(out_dir)
+            out = out_path(out_dir, f"plan_{inst.name}.json")
         g = build(inst)
         p = solve(g, method, time_limit=time_limit, solver=solver, max_states=max_states)
     except PlannerError as exc:
@@ -830,11 +842,13 @@ def plan_solve(
             _json.dumps({"instance": inst.to_json(), "plan": data}, indent=1, default=str) + "\n",
         )
         typer.echo(f"wrote {out}")
-    if plot is not None:
-        typer.echo(f"wrote {plot_plan(g, p, plot)}")
+    if plot:
+        folder = out_dir if out_dir is not None else Path(".")
+        ensure_out_dir(folder)
+        typer.echo(f"wrote {plot_plan(g, p, out_path(folder, f'plan_{inst.name}.png'))}")
 
 
-def _solve_tsplib(path: str, time_limit: float, as_json: bool, out: Path | None) -> None:
+def _solve_tsplib(path: str, time_limit: float, as_json: bool, out_dir: Path | None) -> None:
     """``plan solve FILE.tsp|.gtsp``: the exact (generalised) TSP by branch-and-cut."""
     import json as _json
 
@@ -858,7 +872,11 @@ def _solve_tsplib(path: str, time_limit: float, as_json: bool, out: Path | None)
         "tour": {"status": r.status, "cost": r.cost, "lower_bound": r.lower_bound,
                  "order_1_based": [int(i) + 1 for i in r.order]},
     }  # fmt: skip
-    if out is not None:
+    if out_dir is not None:
+        from planners.instance import safe_stem
+
+        ensure_out_dir(out_dir)
+        out = out_path(out_dir, f"plan_{safe_stem(path)}.json")
         atomic_write_text(out, _json.dumps(data, indent=1, default=str) + "\n")
     if as_json:
         typer.echo(_json.dumps(data, default=str))

@@ -13,9 +13,10 @@ runner = CliRunner()
 
 
 def test_shape_show_draws_the_seed_star(tmp_path: Path) -> None:
-    out = tmp_path / "star.png"
-    res = runner.invoke(app, ["shape", "show", "seed_star", "-o", str(out)])
+    # -o is a folder, as everywhere; the image is named after the scenario
+    res = runner.invoke(app, ["shape", "show", "seed_star", "-o", str(tmp_path / "figs")])
     assert res.exit_code == 0, res.output
+    (out,) = (tmp_path / "figs").glob("*.png")
     img = Image.open(out)
     assert img.size[0] > 800 and img.size[1] > 800
     # not blank: many distinct colours

@@ -467,14 +467,15 @@ def test_json_round_trip_and_cli(tmp_path: Path) -> None:
             "solve",
             str(f),
             "-o",
-            str(tmp_path / "p.json"),
+            str(tmp_path / "out"),
             "--plot",
-            str(tmp_path / "p.png"),
         ],
     )
     assert res.exit_code == 0, res.output
-    assert "proven optimal" in res.output and (tmp_path / "p.png").exists()
-    plan = json.loads((tmp_path / "p.json").read_text())["plan"]
+    (png,) = (tmp_path / "out").glob("plan_*.png")
+    (pj,) = (tmp_path / "out").glob("plan_*.json")
+    assert "proven optimal" in res.output and png.stem == pj.stem
+    plan = json.loads(pj.read_text())["plan"]
     assert plan["status"] == "optimal" and plan["cost"] == 4
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({**BAD, "radiomap": [[1, 9]]}))
@@ -514,9 +515,11 @@ def test_cli_plan_json_tsplib_check_and_method_messages(tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     d = _json.loads(res.output)
     assert d["tour"]["status"] == "optimal" and d["tour"]["cost"] == 3323
-    plan = tmp_path / "plan.json"
-    res = r.invoke(app, ["plan", "solve", "mout_L12", "--method", "greedy", "-o", str(plan)])
+    res = r.invoke(app, ["plan", "solve", "mout_L12", "--method", "greedy", "--plot", "-o",
+                         str(tmp_path / "plans")])  # fmt: skip
     assert res.exit_code == 0, res.output
+    (plan,) = (tmp_path / "plans").glob("plan_*.json")
+    assert len(list((tmp_path / "plans").glob("plan_*.png"))) == 1
     res = r.invoke(app, ["plan", "check", str(plan)])
     assert res.exit_code == 0 and res.output.startswith("OK"), res.output
     res = r.invoke(app, ["plan", "solve", str(plan), "--method", "greedy", "--json"])

@@ -52,7 +52,7 @@ def test_wheel_installs_and_runs(tmp_path: Path) -> None:
     assert "23 of 243" in data["claims"][0]["summary"]
     assert (work / "rep" / "verification.html").read_text().startswith("<!DOCTYPE html>")
     r = _run([sys.executable, "-m", "shapeverify", "plan", "solve",
-              str(ROOT / "examples" / "warehouse.json"), "-o", "plan.json"], work, env)  # fmt: skip
+              str(ROOT / "examples" / "warehouse.json"), "-o", "plans"], work, env)  # fmt: skip
     assert r.returncode == 0, r.stderr[-3000:]
-    plan = json.loads((work / "plan.json").read_text())["plan"]
+    plan = json.loads((work / "plans" / "plan_warehouse.json").read_text())["plan"]
     assert plan["cost"] == 62 and plan["status"] == "optimal"
