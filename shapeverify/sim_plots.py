@@ -26,6 +26,71 @@ def plot_run(res: SimResult, sc: Scenario, out: Path) -> Path:
     return out
 
 
+_EVENT_COLOUR = {"contact": "crimson", "switch": "darkviolet"}
+
+
+def _mark_events(ax: Any, res: SimResult, sc: Scenario, r: float) -> None:
+    """Failed robots (grey disks), contacts (a red star between the two robots, labelled with
+    its time) and hybrid switches (a violet diamond where the robot switched), then a legend
+    for every marker and line of the trajectory panel."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Circle
+
+    tr = res.traj
+    failed = {int(f.index) for f in sc.failed}
+    for i in sorted(failed):
+        if i < tr.shape[1]:
+            ax.add_patch(Circle(tr[-1, i], r, color="0.55", alpha=0.8, zorder=3))
+    kinds = set()
+    for e in res.events:
+        kind = e.get("kind")
+        if kind not in _EVENT_COLOUR or not e.get("robots"):
+            continue
+        k = int(np.argmin(np.abs(res.t - float(e["t"]))))
+        pts = tr[k, [int(j) for j in e["robots"][:2]]]
+        at = pts.mean(axis=0) if kind == "contact" else pts[0]
+        ax.plot(*at, "*" if kind == "contact" else "D", color=_EVENT_COLOUR[kind],
+                ms=13 if kind == "contact" else 7, zorder=5, mec="k", mew=0.5)  # fmt: skip
+        if kind == "contact":
+            ax.annotate(
+                f"contact t = {float(e['t']):.4g}",
+                at,
+                xytext=(10, -14),
+                textcoords="offset points",
+                fontsize=8,
+                color="crimson",
+                bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "crimson", "alpha": 0.85},
+                zorder=6,
+            )
+        kinds.add(kind)
+    handles = [
+        Line2D([], [], ls="--", color="k", label="∂S"),
+        Line2D([], [], color="tab:blue", lw=0.8, label="trajectory"),
+        Line2D([], [], ls="", marker="x", color="k", label="start"),
+        Line2D(
+            [],
+            [],
+            ls="",
+            marker="o",
+            mfc="none",
+            mec="tab:red",
+            ms=9,
+            label="final position (disk of radius r), ▲ heading",
+        ),
+    ]
+    if sc.schedule:
+        handles.append(Line2D([], [], ls=":", color="k", label="later boundary"))
+    if failed:
+        handles.append(Line2D([], [], ls="", marker="o", color="0.55", ms=9, label="failed robot"))
+    if "contact" in kinds:
+        handles.append(Line2D([], [], ls="", marker="*", color="crimson", ms=12, label="contact"))
+    if "switch" in kinds:
+        handles.append(
+            Line2D([], [], ls="", marker="D", color="darkviolet", label="switch to φ̂ (Fig. 4.13)")
+        )
+    ax.legend(handles=handles, fontsize=7, loc="upper right", framealpha=0.85)
+
+
 def run_figure(res: SimResult, sc: Scenario) -> Any:
     """Trajectory plot drawn like the seed's figures, plus time series of the metrics:
     start ×, final disks, heading triangles; returns the matplotlib Figure (saving is the
@@ -87,6 +152,7 @@ def run_figure(res: SimResult, sc: Scenario) -> Any:
                 p - 0.5 * r * d - 0.5 * r * nrm,
             ]
             ax.add_patch(Polygon(tri, closed=True, color="tab:red"))
+    _mark_events(ax, res, sc, r)
     ax.set_aspect("equal")
     model = f", {veh['model']} vehicles" if veh.get("model", "point") != "point" else ""
     label = {"user": "user law", "hybrid": "hybrid (Fig. 4.13)"}.get(res.law, f"Eq. ({res.law})")
@@ -105,8 +171,11 @@ def run_figure(res: SimResult, sc: Scenario) -> Any:
         a2.plot(res.t, res.metrics[key], lw=1.2)
         a2.set_ylabel(label, fontsize=8)
         a2.grid(alpha=0.3)
+        for e in res.events:  # contacts and switches on the time axis too
+            if e.get("kind") in ("contact", "switch"):
+                a2.axvline(float(e["t"]), color=_EVENT_COLOUR[e["kind"]], lw=0.8, ls=":")
         if k == 2:
-            a2.set_xlabel("t", fontsize=8)
+            a2.set_xlabel("t (time units of the scenario)", fontsize=8)
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     fig.tight_layout()

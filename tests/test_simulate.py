@@ -346,3 +346,26 @@ def test_energy_is_eq_5_8_with_the_pair_potentials_and_decreases(backend) -> Non
     assert E[0] > bare + 1e-6  # the 39 edge potentials 1/(Δ − ρ)^4 at ρ = 5.0
     efn = energy_function(sc, len(P0))
     assert efn is not None and efn(P0, np.zeros_like(P0), g) == pytest.approx(E[0], rel=1e-9)
+
+
+def test_run_figure_marks_failed_robots_contacts_and_has_a_legend() -> None:
+    """#23: the trajectory panel has a legend for every marker and line, failed robots drawn
+    as grey disks and a contact marked where and when it happened (Fig. 4.10 as printed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from shapeverify.scenario import load_scenario, resolve_scenario
+    from shapeverify.sim_plots import run_figure
+
+    sc = load_scenario(resolve_scenario("fig4_10"))
+    res = simulate(sc, t_final=150, backend="c")
+    assert any(e["kind"] == "contact" for e in res.events)
+    fig = run_figure(res, sc)
+    ax = fig.axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert {"∂S", "trajectory", "start", "failed robot", "contact"} <= set(labels)
+    assert any(t.get_text().startswith("contact t = ") for t in ax.texts)
+    assert fig.axes[-1].get_xlabel().startswith("t")
+    plt.close(fig)
