@@ -37,6 +37,9 @@ Format
     relation = "=="                # == (with claimed) | <=0
     claimed = "-(phi_x**2 + phi_y**2)*fN"
 
+    # every region claim may set max_boxes (the branch-and-bound's boxes) and rlimit (z3's
+    # work units on algebraic claims): the work budgets the CLI names when they run out
+
     [[claim]]                      # gradient claims on a region (each an exact sign claim)
     id = "gamma-grows-outwards"
     kind = "monotone"              # monotone (along = x|y|r|theta, direction) |
@@ -233,6 +236,8 @@ class ClaimSpec(_Strict):
     points: list[tuple[StrictFloat | str, StrictFloat | str]] | None = Field(None, max_length=1000)
     #: work budget of the certified branch-and-bound (boxes); raise it for hard regions
     max_boxes: StrictInt = Field(200_000, ge=1, le=5_000_000)
+    #: work budget of the decision procedure (z3 rlimit units) on algebraic claims
+    rlimit: StrictInt = Field(1_000_000, ge=1_000, le=100_000_000)
 
 
 class ClaimFile(_Strict):
@@ -678,6 +683,7 @@ def _region_sign(
         constraints=tuple(cons),
         domain=dom,
         max_boxes=spec.max_boxes,
+        rlimit=spec.rlimit,
         exact_first=True,
         assumptions=(f"region: {words}",),
     )

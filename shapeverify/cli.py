@@ -653,6 +653,10 @@ def _evidence_line(r: Any, guard: float) -> str:
     hint = (
         f" — the wall-clock guard ({guard:g} s) stopped a strategy: raise it with --guard"
         if any(a.outcome == "timeout" for a in r.attempts)
+        else " — raise max_boxes (and rlimit) in the claim for a finer subdivision and a "
+        "longer z3 search"
+        if any(a.strategy == "certified-bnb" for a in r.attempts)
+        and any("resource limit" in (a.detail or "") for a in r.attempts)
         else " — raise max_boxes in the claim for a finer subdivision"
         if any(a.strategy == "certified-bnb" for a in r.attempts)
         else ""

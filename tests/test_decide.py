@@ -78,3 +78,22 @@ def test_budget_counts_work_not_time() -> None:
     assert a.rlimit_used == b.rlimit_used > 0
     # too small a resource budget: UNKNOWN, never a verdict
     assert decide(_claim(MOTZKIN), rlimit=50).status == "unknown"
+
+
+def test_claim_file_rlimit_is_the_knob_the_cli_names(tmp_path) -> None:
+    from typer.testing import CliRunner
+
+    from shapeverify.cli import app
+
+    body = (
+        'format = 1\n[[claim]]\nid = "motzkin"\nkind = "sign"\n'
+        'expr = "x**4*y**2 + x**2*y**4 - 3*x**2*y**2 + 1"\nrelation = ">=0"\n'
+        "region = { box = [-2, 2, -2, 2] }\nmax_boxes = 2000\n"
+    )
+    p = tmp_path / "c.toml"
+    p.write_text(body + "rlimit = 1000\n")
+    r = CliRunner().invoke(app, ["check", str(p)])
+    assert "UNKNOWN" in r.output and "rlimit" in r.output, r.output
+    p.write_text(body)
+    r = CliRunner().invoke(app, ["check", str(p)])
+    assert "PROVED" in r.output and "decision-procedure" in r.output, r.output

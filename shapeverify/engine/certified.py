@@ -82,6 +82,8 @@ class RegionSign(Sign):
     box: tuple[tuple[object, object], ...] = ()
     constraints: tuple[sp.Expr, ...] = ()
     max_boxes: int = 200_000
+    #: the decision procedure's work budget (z3 rlimit units) for this claim
+    rlimit: int = 1_000_000
     min_width: float = 1e-6
     #: unused (budgets count boxes); kept so older claim definitions still load
     budget: float | None = None

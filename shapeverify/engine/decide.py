@@ -237,9 +237,12 @@ def _rational(z3: Any, val: Any) -> Fraction:
     raise ValueError(f"z3 returned a non-numeric value {val}")
 
 
-def decide(claim: Any, rlimit: int = RLIMIT, nonzero: tuple[sp.Expr, ...] = ()) -> Decision:
+def decide(claim: Any, rlimit: int | None = None, nonzero: tuple[sp.Expr, ...] = ()) -> Decision:
     """Decide a region sign claim with z3 (see the module docstring for the rules); with
-    ``nonzero``, the claim restricted to where those expressions are ≠ 0."""
+    ``nonzero``, the claim restricted to where those expressions are ≠ 0.  ``rlimit``
+    defaults to the claim's own (``claim.rlimit``) or :data:`RLIMIT`."""
+    if rlimit is None:
+        rlimit = int(getattr(claim, "rlimit", RLIMIT))
     try:
         q = translate(claim, nonzero)
     except NotAlgebraic as exc:
