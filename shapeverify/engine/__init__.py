@@ -8,7 +8,7 @@
 'PROVED'
 """
 
-from . import critical, equilibrium, statistical  # noqa: F401  (they register their claim kinds)
+from . import computed, critical, dynamic, equilibrium, packing, statistical  # noqa: F401  (they register their claim kinds)
 from .claims import PSD, Claim, Identity, Limit, Sign, ZeroSet, along_flow, time_derivative
 from .domain import Domain, FunctionSpec
 from .runner import verify, verify_all

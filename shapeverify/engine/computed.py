@@ -24,7 +24,10 @@ from typing import Any, ClassVar
 
 import sympy as sp
 
+from .budget import run_with_budget
 from .claims import Claim
+from .registry import Chain, Kind, Run, guard_note, register, safe
+from .verdict import Attempt, Counterexample, Derivation, Result, Step, Verdict
 
 
 @dataclass
@@ -65,3 +68,62 @@ def recheck_proof(claim: Computed, recorded_digest: str) -> tuple[bool, str]:
     if again["digest"] != recorded_digest:
         return False, "the recomputation gives different evidence (digest differs)"
     return True, f"recomputed: the same evidence (digest {recorded_digest})"
+
+
+def verify_computed(claim: Computed, budget: float, seed: int, chain: Chain) -> Result:
+    """Exact computation (:mod:`.computed`): PROVED with replayable evidence, REFUTED with
+    an independently re-checked witness, UNKNOWN when the computation cannot decide."""
+    rec = Run(claim)
+    attempts, done = rec.attempts, rec.done
+    out = run_with_budget(run, (claim,), budget)
+    if not out.ok:
+        attempts.append(Attempt("computation", "error", out.seconds, guard_note(out)))
+        return done(Verdict.UNKNOWN, f"the computation did not finish ({out.error[:80]})")
+    res = out.value
+    ev = res.get("evidence", {})
+    detail = "; ".join(f"{k} = {v}" for k, v in ev.items())[:300]
+    attempts.append(Attempt("computation", "computed", out.seconds, detail))
+    if res.get("holds") is True:
+        d = Derivation(
+            "computation",
+            [Step("exact computation", detail, res["digest"])],
+            res.get("conclusion", claim.statement),
+            [f"{k}: {v}" for k, v in ev.items()],
+            replay={"digest": res["digest"], "evidence": ev},
+        )
+        ok, msg = safe(chain.recheck_derivation, claim, d)
+        if ok:
+            return done(Verdict.PROVED, d.conclusion, derivation=d, recheck=msg)
+        return done(Verdict.UNKNOWN, f"the recomputation disagrees: {msg}")
+    if res.get("holds") is False and res.get("witness") is not None:
+        cex = Counterexample(
+            point={},
+            functions={},
+            value=str(res.get("value", "")),
+            precision_digits=0,
+            explanation=res.get("conclusion", "the computation refutes the statement"),
+            extra={"evidence": "exact computation", "witness": res["witness"], **ev},
+        )
+        ok, msg = safe(_recheck_cex(chain), claim, cex)
+        if ok:
+            return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
+        attempts.append(Attempt("computation", "witness rejected", 0.0, msg))
+    return done(Verdict.UNKNOWN, f"not decided by the computation ({detail})")
+
+
+def _recheck_cex(chain: Chain) -> Any:
+    assert chain.recheck_counterexample is not None
+    return chain.recheck_counterexample
+
+
+def _recheck_derivation(claim: Computed, d: Derivation, _general: Any) -> tuple[bool, str]:
+    return recheck_proof(claim, d.replay["digest"])
+
+
+def _recheck_witness(claim: Computed, cex: Counterexample) -> tuple[bool, str]:
+    if claim.check_witness is None or "witness" not in cex.extra:
+        return False, "no witness checker"
+    return claim.check_witness(cex.extra["witness"])
+
+
+register(Kind(Computed, verify_computed, _recheck_derivation, _recheck_witness))

@@ -30,7 +30,10 @@ from typing import Any, ClassVar
 import numpy as np
 import sympy as sp
 
+from .budget import run_with_budget
 from .claims import Claim
+from .registry import Chain, Kind, Run, guard_note, register, safe
+from .verdict import Attempt, Counterexample, Result, Verdict
 
 #: tolerances of the two independent re-integrations (relative; absolute = rel · 1e-2)
 TOLERANCES = (1e-8, 1e-10)
@@ -180,3 +183,57 @@ def revalidate(claim: Trajectory, recorded: dict[str, Any]) -> tuple[bool, str]:
         f"{ev['worst_gap']:.6g} at t = {ev['t_worst']:.4g}, error estimate "
         f"{ev['error_estimate']:.2g} (the violation is {ratio:.3g}× it)"
     )
+
+
+def verify_trajectory(claim: Trajectory, budget: float, seed: int, chain: Chain) -> Result:
+    """Validated simulation (:mod:`.dynamic`): REFUTED only by an independently
+    re-integrated violation beyond the integration-error estimate; never PROVED."""
+    rec = Run(claim)
+    attempts, done = rec.attempts, rec.done
+    out = run_with_budget(validate, (claim,), budget)
+    if not out.ok:
+        attempts.append(Attempt("validated-simulation", "error", out.seconds, guard_note(out)))
+        return done(Verdict.UNKNOWN, f"re-integration did not finish ({out.error[:80]})")
+    ev = out.value
+    detail = (
+        f"worst gap {ev['worst_gap']:.6g} at t = {ev['t_worst']:.4g} (robots "
+        f"{ev['pair_worst']}), integration-error estimate {ev['error_estimate']:.2g}"
+    )
+    attempts.append(Attempt("validated-simulation", "computed", out.seconds, detail))
+    if ev["refuted"]:
+        t_hit = ev["t_first_contact"] if ev["t_first_contact"] is not None else ev["t_worst"]
+        cex = Counterexample(
+            point={"t": f"{t_hit:.6g}"},
+            functions={},
+            value=f"{ev['worst_gap']:.6g}",
+            precision_digits=0,
+            explanation=(
+                f"validated simulation: robots {ev['pair_worst']} overlap, d_ij = "
+                f"{ev['worst_gap']:.4g} at t = {ev['t_worst']:.4g} (first d_ij ≤ 0 at t ≈ "
+                f"{t_hit:.4g}); the violation is "
+                f"{abs(ev['worst_gap']) / max(ev['error_estimate'], 1e-300):.3g}× the "
+                "integration-error estimate of two independent DOP853 re-integrations"
+            ),
+            extra={"evidence": "validated simulation", "replay": claim.scenario, **ev},
+        )
+        ok, msg = safe(_recheck_cex(chain), claim, cex)
+        if ok:
+            return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
+        attempts.append(Attempt("validated-simulation", "re-check failed", 0.0, msg))
+    return done(
+        Verdict.UNKNOWN,
+        f"no validated violation on [0, {claim.t_final:g}] ({detail}); a finite run cannot "
+        "prove the property",
+    )
+
+
+def _recheck_cex(chain: Chain) -> Any:
+    assert chain.recheck_counterexample is not None
+    return chain.recheck_counterexample
+
+
+def _recheck_replay(claim: Trajectory, cex: Counterexample) -> tuple[bool, str]:
+    return revalidate(claim, cex.extra)
+
+
+register(Kind(Trajectory, verify_trajectory, recheck_counterexample=_recheck_replay))

@@ -33,7 +33,10 @@ import numpy as np
 import sympy as sp
 
 from ..errors import ClaimError
+from .budget import run_with_budget
 from .claims import Claim
+from .registry import Chain, Kind, Run, register, safe
+from .verdict import Attempt, Counterexample, Derivation, Result, Step, Verdict
 
 DPS = 30
 
@@ -220,3 +223,65 @@ def recheck_length(claim: Packing, recorded: str) -> tuple[bool, str]:
         f"length re-enclosed as {L.str(12, radius=True)} (recorded {recorded}): at most "
         f"{upper} circles of radius {claim.radius} fit, fewer than {claim.count}"
     )
+
+
+def verify_packing(claim: Packing, budget: float, seed: int, chain: Chain) -> Result:
+    """The footnote's circle packing, certified; or the rigorous length bound."""
+    rec = Run(claim)
+    attempts, done = rec.attempts, rec.done
+    out = run_with_budget(decide, (claim,), budget)
+    if not out.ok:
+        attempts.append(Attempt("packing", "timeout" if out.timed_out else "error", out.seconds))
+        return done(Verdict.UNKNOWN, f"packing did not finish ({out.error[:80]})")
+    ev = out.value
+    n, ub = ev["procedure_count"], ev["upper_bound"]
+    detail = (
+        f"the footnote's procedure places N_max = {n} circles (certified: {ev['certified']}); "
+        f"length L ∈ {ev['length']}, so at most ⌊L/2d⌋ = {ub} fit"
+    )
+    attempts.append(Attempt("packing", "computed", out.seconds, detail))
+    if ev["certified"] and n >= claim.count:
+        d = Derivation(
+            "packing",
+            [Step("circle packing", detail, f"{n:016d}")],
+            f"{n} ≥ {claim.count} circles of radius {claim.radius} fit (N_max = {n} ≤ {ub})",
+            [detail, ev["check"]],
+            replay={"angles": ev["angles"], "length": ev["length"], "upper_bound": ub},
+        )
+        ok, msg = safe(chain.recheck_derivation, claim, d)
+        if ok:
+            return done(Verdict.PROVED, d.conclusion, derivation=d, recheck=msg)
+        return done(Verdict.UNKNOWN, f"packing certificate rejected: {msg}")
+    if ev["exceeds_bound"]:
+        cex = Counterexample(
+            point={},
+            functions={},
+            value=ev["length"],
+            precision_digits=DPS,
+            explanation=f"the length of ∂S is {ev['length']}: at most {ub} disjoint circles "
+            f"of radius {claim.radius} can be centred on it, fewer than {claim.count}",
+            extra={"length": ev["length"], "upper_bound": ub, "procedure_count": n},
+        )
+        ok, msg = safe(_recheck_cex(chain), claim, cex)
+        if ok:
+            return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
+    return done(Verdict.UNKNOWN, f"not decided: {detail}")
+
+
+def _recheck_cex(chain: Chain) -> Any:
+    assert chain.recheck_counterexample is not None
+    return chain.recheck_counterexample
+
+
+def _recheck_certificate(claim: Packing, d: Derivation, _general: Any) -> tuple[bool, str]:
+    angles = d.replay["angles"]
+    if len(angles) < claim.count:
+        return False, f"the certificate has {len(angles)} centres, fewer than {claim.count}"
+    return check_packing(claim, angles)
+
+
+def _recheck_bound(claim: Packing, cex: Counterexample) -> tuple[bool, str]:
+    return recheck_length(claim, cex.value)
+
+
+register(Kind(Packing, verify_packing, _recheck_certificate, _recheck_bound))

@@ -193,11 +193,6 @@ def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool
             "sign proof re-derived identically; the expression is defined at "
             f"{defined} sampled exact point(s), none contradicts it"
         )
-    if d.strategy == "computation":
-        from .computed import Computed, recheck_proof
-
-        assert isinstance(claim, Computed)
-        return recheck_proof(claim, d.replay["digest"])
     if d.strategy == "psd-certificate":
         assert isinstance(claim, PSD)
         d2 = prove_psd_certificate(claim)
@@ -209,14 +204,6 @@ def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool
 
         assert isinstance(claim, RegionSign)
         return check_certificate(claim, d.replay["certificate"])
-    if d.strategy == "packing":
-        from .packing import Packing, check_packing
-
-        assert isinstance(claim, Packing)
-        angles = d.replay["angles"]
-        if len(angles) < claim.count:
-            return False, f"the certificate has {len(angles)} centres, fewer than {claim.count}"
-        return check_packing(claim, angles)
     if d.strategy == "psd-minors":
         assert isinstance(claim, PSD)
         return (prove_psd_minors(claim) is not None), "principal minors recomputed and re-signed"
@@ -282,23 +269,10 @@ def recheck_counterexample(claim: Claim, cex: Counterexample) -> tuple[bool, str
             f"recomputed limit {L}; differs from the claimed {claim.value}"
         )
     from .certified import RegionSign, compile_arb
-    from .dynamic import Trajectory, revalidate
-    from .packing import Packing, recheck_length
 
-    if isinstance(claim, Trajectory):
-        return revalidate(claim, cex.extra)
     kind = kind_of(claim)
     if kind is not None and kind.recheck_counterexample is not None:
         return kind.recheck_counterexample(claim, cex)
-    from .computed import Computed
-
-    if isinstance(claim, Computed):
-        if claim.check_witness is None or "witness" not in cex.extra:
-            return False, "no witness checker"
-        return claim.check_witness(cex.extra["witness"])
-
-    if isinstance(claim, Packing):
-        return recheck_length(claim, cex.value)
     if isinstance(claim, RegionSign):
         syms = list(claim.variables)
         vals = [parse_expression(cex.point[s.name], {}) for s in syms]

@@ -17,15 +17,49 @@ from dataclasses import dataclass
 from typing import Any
 
 from .claims import Claim
+from .verdict import Attempt, Result, Verdict
 
 
 @dataclass(frozen=True)
 class Chain:
     """What a kind's strategy may call back into: the chain's verify (for sub-claims) and
-    the general derivation re-checker (for their derivations)."""
+    the general re-checkers (for derivations and counterexamples)."""
 
     verify: Callable[..., Any]
     recheck_derivation: Callable[..., tuple[bool, str]]
+    recheck_counterexample: Callable[..., tuple[bool, str]] | None = None
+
+
+def safe(fn: Callable[..., tuple[bool, str]], *args: Any) -> tuple[bool, str]:
+    """Run a re-check; an exception in it fails the re-check (never the report)."""
+    try:
+        return fn(*args)
+    except Exception as exc:
+        return False, f"re-check raised {type(exc).__name__}: {exc}"
+
+
+def guard_note(out: Any) -> str:
+    """What a strategy stopped by the wall-clock guard (or an error) leaves in the record."""
+    return (
+        f"wall-clock guard ({out.error}); raise it with --guard SECONDS"
+        if out.timed_out
+        else out.error[:300]
+    )
+
+
+class Run:
+    """One verification's record: its attempts and the Result it ends with."""
+
+    def __init__(self, claim: Claim) -> None:
+        import time
+
+        self.claim, self.attempts, self._clock = claim, [], time.perf_counter
+        self.t0 = self._clock()
+        self.attempts: list[Attempt]
+
+    def done(self, verdict: Verdict, summary: str, **kw: Any) -> Result:
+        return Result(self.claim, verdict, summary, attempts=self.attempts,
+                      seconds=self._clock() - self.t0, **kw)  # fmt: skip
 
 
 @dataclass(frozen=True)

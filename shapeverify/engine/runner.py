@@ -30,19 +30,15 @@ from typing import Any
 
 import sympy as sp
 
-from . import packing
 from .arb_eval import ball_str
 from .budget import run_with_budget
 from .certified import RegionSign, branch_and_bound, refute_from_undecided
 from .claims import PSD, Claim, Identity, Limit, Sign, ZeroSet
 from .composed import Composed, compose
-from .computed import Computed
-from .computed import run as run_computation
 from .decide import decide
-from .dynamic import Trajectory, validate
-from .packing import Packing
+from .dynamic import Trajectory
 from .recheck import recheck_counterexample, recheck_derivation
-from .registry import Chain, kind_of
+from .registry import Chain, guard_note, kind_of, safe
 from .search import describe, search_psd, search_scalar
 from .strategies import (
     limits_differ,
@@ -72,12 +68,7 @@ def _exact_chain(claim: Claim) -> list[tuple[str, Callable[[Any], Any]]]:
     return []
 
 
-def _safe(fn: Callable[..., tuple[bool, str]], *args: Any) -> tuple[bool, str]:
-    """Run a re-check; an exception in it fails the re-check (never the report)."""
-    try:
-        return fn(*args)
-    except Exception as exc:
-        return False, f"re-check raised {type(exc).__name__}: {exc}"
+_safe = safe
 
 
 log = logging.getLogger(__name__)
@@ -86,12 +77,7 @@ log = logging.getLogger(__name__)
 GUARD_SECONDS = 600.0
 
 
-def _guard_note(out: Any) -> str:
-    return (
-        f"wall-clock guard ({out.error}); raise it with --guard SECONDS"
-        if out.timed_out
-        else out.error[:300]
-    )
+_guard_note = guard_note
 
 
 def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
@@ -115,16 +101,12 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
             "a composed claim is decided from its steps' verdicts (run it with its steps "
             "through verify_all)",
         )
-    if isinstance(claim, Trajectory):
-        return _verify_trajectory(claim, budget, attempts, done)
-    if isinstance(claim, Computed):
-        return _verify_computed(claim, budget, attempts, done)
     if isinstance(claim, RegionSign):
         return _verify_region(claim, budget, attempts, done, seed)
     if (kind := kind_of(claim)) is not None:
-        return kind.verify(claim, budget, seed, Chain(verify, recheck_derivation))
-    if isinstance(claim, Packing):
-        return _verify_packing(claim, budget, attempts, done)
+        return kind.verify(
+            claim, budget, seed, Chain(verify, recheck_derivation, recheck_counterexample)
+        )
 
     if isinstance(claim, Limit):
         out = run_with_budget(prove_limit, (claim,), budget)
@@ -413,132 +395,6 @@ def _verify_region_bnb(
         if ok:
             return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
     attempts.append(Attempt("certified-bnb", "undecided boxes remain", out.seconds, detail))
-    return done(Verdict.UNKNOWN, f"not decided: {detail}")
-
-
-def _verify_computed(
-    claim: Computed, budget: float, attempts: list[Attempt], done: Callable[..., Result]
-) -> Result:
-    """Exact computation (:mod:`.computed`): PROVED with replayable evidence, REFUTED with
-    an independently re-checked witness, UNKNOWN when the computation cannot decide."""
-    out = run_with_budget(run_computation, (claim,), budget)
-    if not out.ok:
-        attempts.append(Attempt("computation", "error", out.seconds, _guard_note(out)))
-        return done(Verdict.UNKNOWN, f"the computation did not finish ({out.error[:80]})")
-    res = out.value
-    ev = res.get("evidence", {})
-    detail = "; ".join(f"{k} = {v}" for k, v in ev.items())[:300]
-    attempts.append(Attempt("computation", "computed", out.seconds, detail))
-    if res.get("holds") is True:
-        d = Derivation(
-            "computation",
-            [Step("exact computation", detail, res["digest"])],
-            res.get("conclusion", claim.statement),
-            [f"{k}: {v}" for k, v in ev.items()],
-            replay={"digest": res["digest"], "evidence": ev},
-        )
-        ok, msg = _safe(recheck_derivation, claim, d)
-        if ok:
-            return done(Verdict.PROVED, d.conclusion, derivation=d, recheck=msg)
-        return done(Verdict.UNKNOWN, f"the recomputation disagrees: {msg}")
-    if res.get("holds") is False and res.get("witness") is not None:
-        cex = Counterexample(
-            point={},
-            functions={},
-            value=str(res.get("value", "")),
-            precision_digits=0,
-            explanation=res.get("conclusion", "the computation refutes the statement"),
-            extra={"evidence": "exact computation", "witness": res["witness"], **ev},
-        )
-        ok, msg = _safe(recheck_counterexample, claim, cex)
-        if ok:
-            return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
-        attempts.append(Attempt("computation", "witness rejected", 0.0, msg))
-    return done(Verdict.UNKNOWN, f"not decided by the computation ({detail})")
-
-
-def _verify_trajectory(
-    claim: Trajectory, budget: float, attempts: list[Attempt], done: Callable[..., Result]
-) -> Result:
-    """Validated simulation (:mod:`.dynamic`): REFUTED only by an independently
-    re-integrated violation beyond the integration-error estimate; never PROVED."""
-    out = run_with_budget(validate, (claim,), budget)
-    if not out.ok:
-        attempts.append(Attempt("validated-simulation", "error", out.seconds, _guard_note(out)))
-        return done(Verdict.UNKNOWN, f"re-integration did not finish ({out.error[:80]})")
-    ev = out.value
-    detail = (
-        f"worst gap {ev['worst_gap']:.6g} at t = {ev['t_worst']:.4g} (robots "
-        f"{ev['pair_worst']}), integration-error estimate {ev['error_estimate']:.2g}"
-    )
-    attempts.append(Attempt("validated-simulation", "computed", out.seconds, detail))
-    if ev["refuted"]:
-        t_hit = ev["t_first_contact"] if ev["t_first_contact"] is not None else ev["t_worst"]
-        cex = Counterexample(
-            point={"t": f"{t_hit:.6g}"},
-            functions={},
-            value=f"{ev['worst_gap']:.6g}",
-            precision_digits=0,
-            explanation=(
-                f"validated simulation: robots {ev['pair_worst']} overlap, d_ij = "
-                f"{ev['worst_gap']:.4g} at t = {ev['t_worst']:.4g} (first d_ij ≤ 0 at t ≈ "
-                f"{t_hit:.4g}); the violation is "
-                f"{abs(ev['worst_gap']) / max(ev['error_estimate'], 1e-300):.3g}× the "
-                "integration-error estimate of two independent DOP853 re-integrations"
-            ),
-            extra={"evidence": "validated simulation", "replay": claim.scenario, **ev},
-        )
-        ok, msg = _safe(recheck_counterexample, claim, cex)
-        if ok:
-            return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
-        attempts.append(Attempt("validated-simulation", "re-check failed", 0.0, msg))
-    return done(
-        Verdict.UNKNOWN,
-        f"no validated violation on [0, {claim.t_final:g}] ({detail}); a finite run cannot "
-        "prove the property",
-    )
-
-
-def _verify_packing(
-    claim: Packing, budget: float, attempts: list[Attempt], done: Callable[..., Result]
-) -> Result:
-    """The footnote's circle packing, certified; or the rigorous length bound."""
-    out = run_with_budget(packing.decide, (claim,), budget)
-    if not out.ok:
-        attempts.append(Attempt("packing", "timeout" if out.timed_out else "error", out.seconds))
-        return done(Verdict.UNKNOWN, f"packing did not finish ({out.error[:80]})")
-    ev = out.value
-    n, ub = ev["procedure_count"], ev["upper_bound"]
-    detail = (
-        f"the footnote's procedure places N_max = {n} circles (certified: {ev['certified']}); "
-        f"length L ∈ {ev['length']}, so at most ⌊L/2d⌋ = {ub} fit"
-    )
-    attempts.append(Attempt("packing", "computed", out.seconds, detail))
-    if ev["certified"] and n >= claim.count:
-        d = Derivation(
-            "packing",
-            [Step("circle packing", detail, f"{n:016d}")],
-            f"{n} ≥ {claim.count} circles of radius {claim.radius} fit (N_max = {n} ≤ {ub})",
-            [detail, ev["check"]],
-            replay={"angles": ev["angles"], "length": ev["length"], "upper_bound": ub},
-        )
-        ok, msg = _safe(recheck_derivation, claim, d)
-        if ok:
-            return done(Verdict.PROVED, d.conclusion, derivation=d, recheck=msg)
-        return done(Verdict.UNKNOWN, f"packing certificate rejected: {msg}")
-    if ev["exceeds_bound"]:
-        cex = Counterexample(
-            point={},
-            functions={},
-            value=ev["length"],
-            precision_digits=packing.DPS,
-            explanation=f"the length of ∂S is {ev['length']}: at most {ub} disjoint circles "
-            f"of radius {claim.radius} can be centred on it, fewer than {claim.count}",
-            extra={"length": ev["length"], "upper_bound": ub, "procedure_count": n},
-        )
-        ok, msg = _safe(recheck_counterexample, claim, cex)
-        if ok:
-            return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
     return done(Verdict.UNKNOWN, f"not decided: {detail}")
 
 
