@@ -530,20 +530,7 @@ def _critical_claim(
     for what, v in (("expr", e), ("on", c)):
         if not v.free_symbols <= {bd.X, bd.Y}:
             raise ClaimError(f"field '{what}': a critical_points claim is about x and y only")
-    box, cons, words = region_parts(spec.region, model, ws_radius)
-    return CriticalSet(
-        id=spec.id,
-        title=title,
-        provenance=prov,
-        expr=e,
-        curve=c,
-        variables=(bd.X, bd.Y),
-        box=box,
-        constraints=tuple(cons),
-        domain=dom,
-        max_boxes=spec.max_boxes,
-        assumptions=(f"region: {words}",),
-    )
+    return CriticalSet(**_on_region(spec, model, ws_radius, title, prov, dom), expr=e, curve=c)
 
 
 _PARAM = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,30}$")
@@ -671,22 +658,31 @@ def _region_sign(
     counterexample search."""
     from .engine.certified import RegionSign
 
+    common = _on_region(spec, model, ws_radius, title, prov, dom)
+    return RegionSign(**common, expr=e, rel=rel, rlimit=spec.rlimit, exact_first=True)
+
+
+def _on_region(
+    spec: ClaimSpec,
+    model: ShapeModel | None,
+    ws_radius: float | None,
+    title: str,
+    prov: str,
+    dom: Domain,
+) -> dict[str, Any]:
+    """The fields every claim about f(x, y) on the claim's region shares."""
     box, cons, words = region_parts(spec.region, model, ws_radius)
-    return RegionSign(
-        id=spec.id,
-        title=title,
-        provenance=prov,
-        expr=e,
-        rel=rel,
-        variables=(bd.X, bd.Y),
-        box=box,
-        constraints=tuple(cons),
-        domain=dom,
-        max_boxes=spec.max_boxes,
-        rlimit=spec.rlimit,
-        exact_first=True,
-        assumptions=(f"region: {words}",),
-    )
+    return {
+        "id": spec.id,
+        "title": title,
+        "provenance": prov,
+        "variables": (bd.X, bd.Y),
+        "box": box,
+        "constraints": tuple(cons),
+        "domain": dom,
+        "max_boxes": spec.max_boxes,
+        "assumptions": (f"region: {words}",),
+    }
 
 
 def _exact(v: float | str) -> sp.Expr:
