@@ -2,11 +2,14 @@
 
 :func:`shape_figure` draws, for one boundary in one workspace,
 
-(a) the boundary ∂S, the workspace ∂W and φ of Eq. (4.2) as a filled contour
-    map (or f = s² of Sec. 5.2.2 for second-order scenarios, as in Fig. 5.1);
+(a) the boundary ∂S, the workspace ∂W and φ of Eq. (4.2) as a filled contour map;
 (b) the field −∇φ (Fig. 4.2(a));
 (c) the field −∇×ψ (Fig. 4.2(b));
 (d) the field of Eq. (4.3) with f(N_i) = g(T_i) = 1 (Fig. 4.2(c)).
+
+For second-order scenarios (``quantity="f"``, Fig. 5.1) the figure is built from the shape
+function f = s² of Sec. 5.2.2 alone: (a) log10(1 + f) and (b) −∇f, the shape force of
+Eq. (5.3).  Arrows show the direction; their colour (with its colour bar) the magnitude.
 """
 
 from __future__ import annotations
@@ -61,7 +64,11 @@ def shape_figure(
             label = "φ (Eq. 4.2)"
     val = np.where(inside, val, np.nan)
 
-    fig, axes = plt.subplots(2, 2, figsize=(11, 10.5))
+    second = quantity == "f"
+    fig, axes = (
+        plt.subplots(1, 2, figsize=(11, 5.4)) if second else plt.subplots(2, 2, figsize=(11, 10.5))
+    )
+    axes = np.atleast_2d(axes)
     curves = boundary.curves(720)
     th = np.linspace(0, 2 * np.pi, 400)
 
@@ -76,6 +83,8 @@ def shape_figure(
             )
         ax.plot(R0 * np.cos(th), R0 * np.sin(th), color="0.4", lw=1.0, ls="--", label="∂W")
         ax.set_aspect("equal")
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
         ax.set_xlim(-1.03 * R0, 1.03 * R0)
         ax.set_ylim(-1.03 * R0, 1.03 * R0)
         ax.set_title(sub, fontsize=10)
@@ -88,21 +97,31 @@ def shape_figure(
     ax.legend(loc="lower right", fontsize=8)
 
     xa, ya, ina = _grid(ws, n_arrows)
-    gphi = model.numeric(model.grad_phi())
-    cpsi = model.numeric(model.curl_psi())
-    with np.errstate(all="ignore"):
-        gp = np.asarray(gphi(xa, ya), dtype=float).reshape(2, *xa.shape)
-        cp = np.asarray(cpsi(xa, ya), dtype=float).reshape(2, *xa.shape)
-    fields = [
-        (-gp[0], -gp[1], "(b) −∇φ (Fig. 4.2a)"),
-        (-cp[0], -cp[1], "(c) −∇×ψ (Fig. 4.2b)"),
-        (-gp[0] - cp[0], -gp[1] - cp[1], "(d) Eq. (4.3), f = g = 1 (Fig. 4.2c)"),
-    ]
-    for ax, (u, v, sub) in zip([axes[0, 1], axes[1, 0], axes[1, 1]], fields, strict=True):
+    if second:
+        from .navigation import grad
+
+        gf = model.numeric(grad(model.shape_function))
+        with np.errstate(all="ignore"):
+            g = np.asarray(gf(xa, ya), dtype=float).reshape(2, *xa.shape)
+        fields = [(-g[0], -g[1], "(b) −∇f, the shape force of Eq. (5.3) (Fig. 5.1)")]
+        panels = [axes[0, 1]]
+    else:
+        gphi = model.numeric(model.grad_phi())
+        cpsi = model.numeric(model.curl_psi())
+        with np.errstate(all="ignore"):
+            gp = np.asarray(gphi(xa, ya), dtype=float).reshape(2, *xa.shape)
+            cp = np.asarray(cpsi(xa, ya), dtype=float).reshape(2, *xa.shape)
+        fields = [
+            (-gp[0], -gp[1], "(b) −∇φ (Fig. 4.2a)"),
+            (-cp[0], -cp[1], "(c) −∇×ψ (Fig. 4.2b)"),
+            (-gp[0] - cp[0], -gp[1] - cp[1], "(d) Eq. (4.3), f = g = 1 (Fig. 4.2c)"),
+        ]
+        panels = [axes[0, 1], axes[1, 0], axes[1, 1]]
+    for ax, (u, v, sub) in zip(panels, fields, strict=True):
         mag = np.hypot(u, v)
         uu, vv = _unit(u, v)
         ok = ina & np.isfinite(uu) & np.isfinite(vv)
-        ax.quiver(
+        q = ax.quiver(
             xa[ok],
             ya[ok],
             uu[ok],
@@ -112,6 +131,10 @@ def shape_figure(
             scale=n_arrows * 1.15,
             width=0.0032,
         )
+        lm = np.log10(mag[ok] + 1e-12)
+        if lm.size:  # the colour scale over the bulk (the field vanishes on ∂S: log → −12)
+            q.set_clim(float(np.percentile(lm, 2)), float(np.percentile(lm, 98)))
+        fig.colorbar(q, ax=ax, shrink=0.8, label="log10 of the magnitude")
         frame(ax, sub)
     fig.suptitle(title or f"{boundary.name} boundary", fontsize=12)
     fig.tight_layout()

@@ -88,3 +88,27 @@ def test_verbose_and_quiet(tmp_path: Path) -> None:
     assert v.stdout.replace("a/", "b/") == q.stdout
     bad = run("-q", "check", "missing.toml")
     assert bad.returncode == 2 and "error:" in bad.stderr
+
+
+def test_shape_figures_are_labelled_and_ch5_is_built_from_f(tmp_path: Path) -> None:
+    """#23: every panel has x/y labels and every arrow field a colour bar; the Ch. 5 figure
+    shows f = s² and −∇f only (not Eq. (4.2)'s φ)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from shapeverify.plotting import shape_figure
+    from shapeverify.scenario import load_scenario, resolve_scenario
+
+    for name, panels in (("seed_star", 4), ("fig5_1", 2)):
+        sc = load_scenario(resolve_scenario(name))
+        q = "f" if name == "fig5_1" else "phi"
+        fig = shape_figure(sc.build_boundary(), sc.build_workspace(), quantity=q, n_grid=61)
+        plots = [a for a in fig.axes if a.get_title()]
+        assert len(plots) == panels
+        assert all(a.get_xlabel() == "x" and a.get_ylabel() == "y" for a in plots)
+        assert len(fig.axes) == 2 * panels  # one colour bar per panel
+        titles = " ".join(a.get_title() for a in plots)
+        assert ("φ" not in titles) if name == "fig5_1" else ("−∇×ψ" in titles)
+        plt.close(fig)
