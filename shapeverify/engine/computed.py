@@ -104,16 +104,11 @@ def verify_computed(claim: Computed, budget: float, seed: int, chain: Chain) -> 
             explanation=res.get("conclusion", "the computation refutes the statement"),
             extra={"evidence": "exact computation", "witness": res["witness"], **ev},
         )
-        ok, msg = safe(_recheck_cex(chain), claim, cex)
+        ok, msg = safe(chain.recheck_counterexample, claim, cex)
         if ok:
             return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
         attempts.append(Attempt("computation", "witness rejected", 0.0, msg))
     return done(Verdict.UNKNOWN, f"not decided by the computation ({detail})")
-
-
-def _recheck_cex(chain: Chain) -> Any:
-    assert chain.recheck_counterexample is not None
-    return chain.recheck_counterexample
 
 
 def _recheck_derivation(claim: Computed, d: Derivation, _general: Any) -> tuple[bool, str]:

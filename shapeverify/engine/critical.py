@@ -25,7 +25,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 import sympy as sp
@@ -33,7 +33,7 @@ import sympy as sp
 from ..errors import ClaimError
 from .certified import RegionSign
 from .claims import Claim
-from .registry import Chain, Kind, register
+from .registry import Chain, Kind, Run, register
 from .verdict import Counterexample, Derivation, Result, Step, Verdict, digest
 
 #: work budget of the refutation search: starts of Newton's method, iterations each
@@ -210,18 +210,11 @@ def recheck_refutation(claim: CriticalSet, cex: Counterexample) -> tuple[bool, s
 def verify_critical(claim: CriticalSet, budget: float, seed: int, chain: Chain) -> Result:
     """The three routes of the module docstring, in order (``chain``: the engine's verify
     and re-checker, for the region sign claim ‖V‖² > 0)."""
-    import time
-
     from .decide import decide
     from .verdict import Attempt
 
-    t0 = time.perf_counter()
-    attempts: list[Attempt] = []
-
-    def done(verdict: Verdict, summary: str, **kw: Any) -> Result:
-        return Result(
-            claim, verdict, summary, attempts=attempts, seconds=time.perf_counter() - t0, **kw
-        )
+    rec = Run(claim)
+    attempts, done = rec.attempts, rec.done
 
     V = cofactor(claim)
     if V is not None:

@@ -216,7 +216,7 @@ def verify_trajectory(claim: Trajectory, budget: float, seed: int, chain: Chain)
             ),
             extra={"evidence": "validated simulation", "replay": claim.scenario, **ev},
         )
-        ok, msg = safe(_recheck_cex(chain), claim, cex)
+        ok, msg = safe(chain.recheck_counterexample, claim, cex)
         if ok:
             return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
         attempts.append(Attempt("validated-simulation", "re-check failed", 0.0, msg))
@@ -225,11 +225,6 @@ def verify_trajectory(claim: Trajectory, budget: float, seed: int, chain: Chain)
         f"no validated violation on [0, {claim.t_final:g}] ({detail}); a finite run cannot "
         "prove the property",
     )
-
-
-def _recheck_cex(chain: Chain) -> Any:
-    assert chain.recheck_counterexample is not None
-    return chain.recheck_counterexample
 
 
 def _recheck_replay(claim: Trajectory, cex: Counterexample) -> tuple[bool, str]:

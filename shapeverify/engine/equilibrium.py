@@ -22,7 +22,6 @@ The box is the counterexample; the re-check repeats all three tests from the rec
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any, ClassVar
@@ -32,7 +31,7 @@ import sympy as sp
 
 from ..errors import ClaimError
 from .claims import Claim
-from .registry import Kind, register
+from .registry import Kind, Run, register
 from .verdict import Attempt, Counterexample, Result, Verdict
 
 
@@ -125,8 +124,8 @@ def verify_equilibrium(
     """Newton from each guess, then :func:`certify`: REFUTED with the box, else UNKNOWN."""
     from .krawczyk import certify_zero, newton
 
-    t0 = time.perf_counter()
-    attempts: list[Attempt] = []
+    rec = Run(claim)
+    attempts = rec.attempts
     syms = list(claim.variables)
     for k, g in enumerate(claim.guesses):
         p = newton(claim.gradient(), syms, g)
@@ -156,22 +155,11 @@ def verify_equilibrium(
         )
         ok2, msg = recheck_equilibrium(claim, cex)
         if ok2:
-            return Result(
-                claim,
-                Verdict.REFUTED,
-                cex.explanation,
-                counterexample=cex,
-                recheck=msg,
-                attempts=attempts,
-                seconds=time.perf_counter() - t0,
-            )
-    return Result(
-        claim,
+            return rec.done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
+    return rec.done(
         Verdict.UNKNOWN,
         "no certified stable equilibrium off the set from the given guesses (a statement "
         "about all stable equilibria is not proved by a search)",
-        attempts=attempts,
-        seconds=time.perf_counter() - t0,
     )
 
 

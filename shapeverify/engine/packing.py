@@ -262,15 +262,10 @@ def verify_packing(claim: Packing, budget: float, seed: int, chain: Chain) -> Re
             f"of radius {claim.radius} can be centred on it, fewer than {claim.count}",
             extra={"length": ev["length"], "upper_bound": ub, "procedure_count": n},
         )
-        ok, msg = safe(_recheck_cex(chain), claim, cex)
+        ok, msg = safe(chain.recheck_counterexample, claim, cex)
         if ok:
             return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
     return done(Verdict.UNKNOWN, f"not decided: {detail}")
-
-
-def _recheck_cex(chain: Chain) -> Any:
-    assert chain.recheck_counterexample is not None
-    return chain.recheck_counterexample
 
 
 def _recheck_certificate(claim: Packing, d: Derivation, _general: Any) -> tuple[bool, str]:

@@ -12,6 +12,7 @@ themselves when their module is imported; the engine's package imports every shi
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -27,7 +28,7 @@ class Chain:
 
     verify: Callable[..., Any]
     recheck_derivation: Callable[..., tuple[bool, str]]
-    recheck_counterexample: Callable[..., tuple[bool, str]] | None = None
+    recheck_counterexample: Callable[..., tuple[bool, str]]
 
 
 def safe(fn: Callable[..., tuple[bool, str]], *args: Any) -> tuple[bool, str]:
@@ -51,15 +52,13 @@ class Run:
     """One verification's record: its attempts and the Result it ends with."""
 
     def __init__(self, claim: Claim) -> None:
-        import time
-
-        self.claim, self.attempts, self._clock = claim, [], time.perf_counter
-        self.t0 = self._clock()
-        self.attempts: list[Attempt]
+        self.claim = claim
+        self.attempts: list[Attempt] = []
+        self.t0 = time.perf_counter()
 
     def done(self, verdict: Verdict, summary: str, **kw: Any) -> Result:
         return Result(self.claim, verdict, summary, attempts=self.attempts,
-                      seconds=self._clock() - self.t0, **kw)  # fmt: skip
+                      seconds=time.perf_counter() - self.t0, **kw)  # fmt: skip
 
 
 @dataclass(frozen=True)

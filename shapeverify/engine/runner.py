@@ -68,16 +68,10 @@ def _exact_chain(claim: Claim) -> list[tuple[str, Callable[[Any], Any]]]:
     return []
 
 
-_safe = safe
-
-
 log = logging.getLogger(__name__)
 
 #: the default wall-clock guard per strategy, in seconds (not a budget: see above)
 GUARD_SECONDS = 600.0
-
-
-_guard_note = guard_note
 
 
 def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
@@ -114,7 +108,7 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
             deriv, L = out.value
             attempts.append(Attempt("limit", "computed", out.seconds, f"limit = {L}"))
             if deriv is not None:
-                ok, msg = _safe(recheck_derivation, claim, deriv)
+                ok, msg = safe(recheck_derivation, claim, deriv)
                 if ok:
                     return done(Verdict.PROVED, f"the limit is {L}", derivation=deriv, recheck=msg)
                 attempts.append(Attempt("recheck", "failed", 0.0, msg))
@@ -130,7 +124,7 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
                         f"it is {L.subs(pt)}, not {claim.value}"
                     ),
                 )
-                ok, msg = _safe(recheck_counterexample, claim, cex)
+                ok, msg = safe(recheck_counterexample, claim, cex)
                 if ok:
                     return done(
                         Verdict.REFUTED,
@@ -146,7 +140,7 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
                     precision_digits=60,
                     explanation=f"the limit is {L}, not {claim.value}",
                 )
-                ok, msg = _safe(recheck_counterexample, claim, cex)
+                ok, msg = safe(recheck_counterexample, claim, cex)
                 if ok:
                     return done(
                         Verdict.REFUTED,
@@ -157,7 +151,7 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
         else:
             attempts.append(
                 Attempt(
-                    "limit", "timeout" if out.timed_out else "error", out.seconds, _guard_note(out)
+                    "limit", "timeout" if out.timed_out else "error", out.seconds, guard_note(out)
                 )
             )
         return done(Verdict.UNKNOWN, "limit could not be decided")
@@ -168,7 +162,7 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
         out = run_with_budget(search_scalar, (claim, seed, 40, 1, 1), budget)
         if out.ok and out.value[0] is not None:
             cex, stats = out.value
-            ok, msg = _safe(recheck_counterexample, claim, cex)
+            ok, msg = safe(recheck_counterexample, claim, cex)
             if ok:
                 attempts.append(
                     Attempt("quick-search", "counterexample", out.seconds, describe(stats))
@@ -179,7 +173,7 @@ def verify(claim: Claim, budget: float | None = None, seed: int = 0) -> Result:
                 "quick-search",
                 "no counterexample" if out.ok else ("timeout" if out.timed_out else "error"),
                 out.seconds,
-                describe(out.value[1]) if out.ok else _guard_note(out),
+                describe(out.value[1]) if out.ok else guard_note(out),
             )
         )
 
@@ -206,7 +200,7 @@ def _try_proof(
     with the attempt recorded."""
     out = run_with_budget(fn, (claim,), budget)
     if out.ok and isinstance(out.value, Derivation):
-        ok, msg = _safe(recheck_derivation, claim, out.value)
+        ok, msg = safe(recheck_derivation, claim, out.value)
         if ok:
             attempts.append(Attempt(name, "proved", out.seconds))
             return done(Verdict.PROVED, out.value.conclusion, derivation=out.value, recheck=msg)
@@ -215,7 +209,7 @@ def _try_proof(
         attempts.append(Attempt(name, "did not apply / no proof found", out.seconds))
     else:
         attempts.append(
-            Attempt(name, "timeout" if out.timed_out else "error", out.seconds, _guard_note(out))
+            Attempt(name, "timeout" if out.timed_out else "error", out.seconds, guard_note(out))
         )
     return None
 
@@ -233,13 +227,13 @@ def _try_search(
     out = run_with_budget(searcher, (claim, seed), budget)
     if not out.ok:
         outcome = "timeout" if out.timed_out else "error"
-        attempts.append(Attempt("search", outcome, out.seconds, _guard_note(out)))
+        attempts.append(Attempt("search", outcome, out.seconds, guard_note(out)))
         return None
     cex, stats = out.value
     if cex is None:
         attempts.append(Attempt("search", "no counterexample", out.seconds, describe(stats)))
         return None
-    ok, msg = _safe(recheck_counterexample, claim, cex)
+    ok, msg = safe(recheck_counterexample, claim, cex)
     if ok:
         attempts.append(Attempt("search", "counterexample", out.seconds, describe(stats)))
         return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
@@ -271,7 +265,7 @@ def _verify_region(
         res = _verify_region_bnb(quick, budget, attempts, done)
         if res.verdict is Verdict.PROVED:
             return res
-        ok, msg = _safe(recheck_derivation, claim, decided)
+        ok, msg = safe(recheck_derivation, claim, decided)
         if ok:
             return done(Verdict.PROVED, decided.conclusion, derivation=decided, recheck=msg)
         attempts.append(Attempt("decision-procedure", "re-run disagrees", 0.0, msg))
@@ -284,6 +278,23 @@ def _verify_region(
     return done(
         Verdict.UNKNOWN,
         f"not decided ({tried}); raise the claim's max_boxes for a finer subdivision",
+    )
+
+
+def _region_point(
+    claim: RegionSign, pt: dict[str, str], why: str = "", extra: dict[str, Any] | None = None
+) -> Counterexample:
+    """The counterexample of a point strictly inside the region (from
+    :func:`refute_from_undecided`, with its enclosed value under ``_value``)."""
+    value = pt.pop("_value")
+    return Counterexample(
+        point=pt,
+        functions={},
+        value=value,
+        precision_digits=30,
+        explanation=f"at this exact point inside the region the value is {value}, which "
+        f"violates {claim.rel}{why}",
+        extra=extra or {},
     )
 
 
@@ -301,7 +312,7 @@ def _try_decision(
     out = run_with_budget(decide, (claim,), budget)
     if not out.ok:
         outcome = "timeout" if out.timed_out else "error"
-        attempts.append(Attempt("decision-procedure", outcome, out.seconds, _guard_note(out)))
+        attempts.append(Attempt("decision-procedure", outcome, out.seconds, guard_note(out)))
         return None
     dec = out.value
     work = f"z3 nlsat, rlimit {dec.rlimit_used:,} used"
@@ -309,18 +320,13 @@ def _try_decision(
         q = tuple((Fraction(dec.point[s.name]),) * 2 for s in claim.variables)
         pt = refute_from_undecided(claim, [q])
         if pt is not None:
-            value = pt.pop("_value")
-            cex = Counterexample(
-                point=pt,
-                functions={},
-                value=value,
-                precision_digits=30,
-                explanation=f"at this exact point inside the region the value is {value}, "
-                f"which violates {claim.rel} (a model of z3's nonlinear arithmetic, replayed "
-                "exactly)",
-                extra={"evidence": "exact counterexample from a decision procedure's model"},
+            cex = _region_point(
+                claim,
+                pt,
+                " (a model of z3's nonlinear arithmetic, replayed exactly)",
+                {"evidence": "exact counterexample from a decision procedure's model"},
             )
-            ok, msg = _safe(recheck_counterexample, claim, cex)
+            ok, msg = safe(recheck_counterexample, claim, cex)
             if ok:
                 attempts.append(Attempt("decision-procedure", "counterexample", out.seconds, work))
                 return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
@@ -352,7 +358,7 @@ def _verify_region_bnb(
                 "certified-bnb",
                 "timeout" if out.timed_out else "error",
                 out.seconds,
-                _guard_note(out),
+                guard_note(out),
             )
         )
         return done(Verdict.UNKNOWN, f"branch-and-bound did not finish ({out.error[:80]})")
@@ -370,7 +376,7 @@ def _verify_region_bnb(
             [detail, f"{cert.seconds:.3f} s"],
             replay={"certificate": cert.to_json()},
         )
-        ok, msg = _safe(recheck_derivation, claim, d)
+        ok, msg = safe(recheck_derivation, claim, d)
         attempts.append(
             Attempt(
                 "certified-bnb", "proved" if ok else "certificate rejected", out.seconds, detail
@@ -381,16 +387,8 @@ def _verify_region_bnb(
         return done(Verdict.UNKNOWN, f"certificate rejected by the checker: {msg}")
     pt = refute_from_undecided(claim, cert.undecided)
     if pt is not None:
-        value = pt.pop("_value")
-        cex = Counterexample(
-            point=pt,
-            functions={},
-            value=value,
-            precision_digits=30,
-            explanation=f"at this exact point inside the region the value is "
-            f"{value}, which violates {claim.rel}",
-        )
-        ok, msg = _safe(recheck_counterexample, claim, cex)
+        cex = _region_point(claim, pt)
+        ok, msg = safe(recheck_counterexample, claim, cex)
         attempts.append(Attempt("certified-bnb", "counterexample", out.seconds, detail))
         if ok:
             return done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)

@@ -22,7 +22,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
@@ -31,7 +30,7 @@ import sympy as sp
 
 from ..errors import ClaimError
 from .claims import Claim
-from .registry import Kind, register
+from .registry import Kind, Run, register
 from .verdict import Result, Verdict
 
 
@@ -102,12 +101,11 @@ def figures(claim: Statistical) -> dict[str, Any]:
 
 
 def verify_statistical(claim: Statistical, budget: float, seed: int, chain: Any = None) -> Result:
-    t0 = time.perf_counter()
+    rec = Run(claim)
     try:
         f = figures(claim)
     except ClaimError as exc:
-        return Result(claim, Verdict.UNKNOWN, f"no statistical evidence: {exc}",
-                      seconds=time.perf_counter() - t0)  # fmt: skip
+        return rec.done(Verdict.UNKNOWN, f"no statistical evidence: {exc}")
     where = ", ".join(f"{k} = {v}" for k, v in claim.where.items()) or "all runs"
     lo, hi = f["wilson95"]
     horizon = (f["ranges"] or {}).get("t_final")
@@ -118,7 +116,7 @@ def verify_statistical(claim: Statistical, budget: float, seed: int, chain: Any 
         f"{f['runs']} runs ({100 * f['share']:.1f} %, Wilson 95 % [{100 * lo:.1f}, "
         f"{100 * hi:.1f}] %); no certified counterexample"
     )
-    return Result(claim, Verdict.UNKNOWN, summary, seconds=time.perf_counter() - t0)
+    return rec.done(Verdict.UNKNOWN, summary)
 
 
 register(Kind(Statistical, verify_statistical))

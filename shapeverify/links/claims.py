@@ -14,7 +14,6 @@ for a shipped mission.  Its strategy runs the mission's seeded Monte-Carlo repet
 from __future__ import annotations
 
 import hashlib
-import time
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -23,7 +22,7 @@ from typing import Any, ClassVar
 import sympy as sp
 
 from ..engine.claims import Claim
-from ..engine.registry import Kind, register
+from ..engine.registry import Kind, Run, register
 from ..engine.statistical import wilson
 from ..engine.verdict import Counterexample, Result, Verdict
 from ..errors import ClaimError
@@ -81,11 +80,10 @@ def verify_mission_property(
     from .checks import CHECKS, applicable
     from .mission import load_mission
 
-    t0 = time.perf_counter()
+    rec = Run(claim)
     m = load_mission(claim.mission)
     if claim.property not in applicable(m):
-        return Result(claim, Verdict.UNKNOWN, f"{claim.property} does not apply to this mission",
-                      seconds=time.perf_counter() - t0)  # fmt: skip
+        return rec.done(Verdict.UNKNOWN, f"{claim.property} does not apply to this mission")
     seeds = range(claim.seed0, claim.seed0 + claim.runs)
     bad = None
     held = 0
@@ -116,16 +114,13 @@ def verify_mission_property(
         )
         ok, msg = recheck_mission_property(claim, cex)
         if ok:
-            return Result(claim, Verdict.REFUTED, cex.explanation, counterexample=cex,
-                          recheck=msg, seconds=time.perf_counter() - t0)  # fmt: skip
+            return rec.done(Verdict.REFUTED, cex.explanation, counterexample=cex, recheck=msg)
     lo, hi = wilson(held, claim.runs)
-    return Result(
-        claim,
+    return rec.done(
         Verdict.UNKNOWN,
         f"held in all {held} of {claim.runs} seeded runs (seeds {claim.seed0}–"
         f"{claim.seed0 + claim.runs - 1}; Wilson 95 % [{100 * lo:.0f}, {100 * hi:.0f}] %): "
         "evidence, not a proof",
-        seconds=time.perf_counter() - t0,
     )
 
 
