@@ -231,30 +231,78 @@ def from_expression(
     return b
 
 
-def union(parts: Sequence[Boundary], scale: float = 10.0) -> Boundary:
-    """Union of disjoint convex regions (Sec. 5.4, Fig. 5.4).
+#: Smoothing of a part's gauge at its centre in :func:`part_length` (relative to the
+#: part's size): √(s + ε²) instead of √s keeps the length form analytic there.
+GAUGE_EPS = sp.Rational(1, 10)
 
-    The shape function is formed as the *saturated product*
-    γ = Π_k γ_k / √(L² + γ_k²) (L = ``scale``, a length comparable to the gaps between
-    the regions) of the parts' γ's: it is smooth, zero exactly on the
-    union of the boundaries, negative inside exactly one region and positive
-    outside all of them -- provided the regions are disjoint (inside two at once
-    the product would be positive).  Each factor lies in (−1, 1), so, unlike the
-    plain product Π γ_k, the gradients stay bounded far from the curves (the plain
-    product reaches 10¹² on Fig. 5.4's workspace and makes Eq. (5.3) explode).
+
+def part_length(part: Boundary) -> sp.Expr:
+    """A length-like signed function of one convex part: zero exactly on its ∂S,
+    negative inside, growing linearly with the distance far from it.
+
+    * circle (s = r, s0 = R): γ = r − R itself;
+    * ellipse (s homogeneous of degree 2 about its centre, s0 = 1):
+      ℓ(√(s + ε²) − √(1 + ε²)), ℓ = √(ab);
+    * superellipse (degree p = its exponent): ℓ((s + εᵖ)^(1/p) − (1 + εᵖ)^(1/p)).
+
+    s ↦ (s + εᵖ)^(1/p) is increasing, so the zero set is exactly {s = 1} and the sign
+    is γ's; ε = :data:`GAUGE_EPS` keeps the root smooth at the centre, where s = 0.
+    Near the curve the value is about the signed distance (exactly so on the axes for
+    ε → 0), far away it is about ‖q − c‖ instead of growing like ‖q − c‖ᵖ — which is
+    what lets :func:`union` pull robots in from between the regions.
+    """
+    if part.name == "circle":
+        return part.gamma
+    if part.name in ("ellipse", "superellipse"):
+        p = sp.Integer(2) if part.name == "ellipse" else _exact(float(part.params["r"]))
+        a, b = (_exact(float(part.params[k])) for k in ("a", "b"))
+        ell = sp.sqrt(a * b)
+        e = GAUGE_EPS**p
+        return ell * ((part.s + e) ** (1 / p) - (part.s0 + e) ** (1 / p))
+    raise ModelError(
+        f"a union part must be a circle, an ellipse or a superellipse, got '{part.name}'"
+    )
+
+
+def union(parts: Sequence[Boundary], scale: float = 10.0, form: str = "harmonic") -> Boundary:
+    """Union of disjoint convex regions (Sec. 5.4, Fig. 5.4; the seed gives no formula).
+
+    ``form = "harmonic"`` (the default): with ℓ_k = :func:`part_length` of part k,
+
+        γ = Π_k ℓ_k / √(Σ_j Π_{k≠j} ℓ_k²),   so   f = γ² = 1 / Σ_k ℓ_k⁻²,
+
+    the harmonic soft minimum of the parts' shape functions ℓ_k².  It is zero exactly on
+    the union of the boundaries, negative inside exactly one region and positive outside
+    all of them (for disjoint regions the denominator never vanishes: two ℓ's are never
+    zero at once).  Near part k, f = ℓ_k²(1 + O(ℓ_k²)) behaves like that part alone, and
+    far from all parts it grows like the nearest part's ℓ², so −∇f keeps pulling: the
+    saturated product below is flat there (Fig. 5.4(a) did not converge by t = 400).
+
+    ``form = "saturated"``: the earlier γ = Π_k γ_k / √(L² + γ_k²) (L = ``scale``) —
+    smooth and bounded, but its force decays like ‖q‖⁻³ away from quadratic γ_k's.
+
     The centre reported is the first part's centre.
     """
     if len(parts) < 2:
         raise ModelError("a union needs at least two parts")
-    prod = sp.Integer(1)
-    for p in parts:
-        prod = prod * p.gamma / sp.sqrt(_exact(scale) ** 2 + p.gamma**2)
+    if form == "saturated":
+        prod = sp.Integer(1)
+        for p in parts:
+            prod = prod * p.gamma / sp.sqrt(_exact(scale) ** 2 + p.gamma**2)
+    elif form == "harmonic":
+        ells = [part_length(p) for p in parts]
+        den = sp.Add(
+            *[sp.Mul(*[ell**2 for k, ell in enumerate(ells) if k != j]) for j in range(len(ells))]
+        )
+        prod = sp.Mul(*ells) / sp.sqrt(den)
+    else:
+        raise ModelError(f"union form must be 'harmonic' or 'saturated', got {form!r}")
     return Boundary(
         "union",
         prod,
         sp.Integer(0),
         parts[0].center,
-        {"parts": [p.name for p in parts]},
+        {"parts": [p.name for p in parts], "form": form},
         tuple(parts),
     )
 

@@ -312,6 +312,9 @@ class Law48:
 
     ``beta`` selects β0 at q_i (``"literal"``) or at the immobile robot (``"corrected"``);
     ``nbar`` selects N̄_i with d_ij as printed (``"literal"``) or d_ik (``"corrected"``).
+    ``vorticity``: ``"printed"`` h of Eq. (4.8), or ``"active"``: h scaled as a whole by
+    f(N_i) over the mobile neighbours, as the text after Eq. (4.8) says (Fig. 4.10's
+    contact under the printed h is the ledger's counterexample to Prop. 4.3.1).
     Team form: ``(q, Qx, Qy, phij, thj, mask, imm, rj, ri, p) -> u`` with
     ``p = [t1, t2, gain, p2]``; ``imm`` flags immobile neighbours (zero velocity).
     """
@@ -324,6 +327,7 @@ class Law48:
     theta_order: str = "literal"
     beta: str = "corrected"
     nbar: str = "corrected"
+    vorticity: str = "printed"
 
     def team_function(self) -> ca.Function:
         key = (
@@ -337,6 +341,7 @@ class Law48:
             self.theta_order,
             self.beta,
             self.nbar,
+            self.vorticity,
         )
         if key not in _CACHE:
             _CACHE[key] = _law48(self)
@@ -367,6 +372,12 @@ def _law48(L: Law48) -> ca.Function:
 
     fN, gT = s_minus(part["N"]), s_minus(part["T"])
     u = p[2] * (-part["gphi"] * fN - part["cpsi"] * gT)
+    active = L.vorticity == "active"
+    if active:  # f of N_i over the mobile neighbours only (the text after Eq. (4.8))
+        n_act: ca.SX = ca.SX(0)
+        for k in range(L.K):
+            n_act = n_act + S.mask[k] * (1 - S.imm[k]) * ca.if_else(S.phij[k] < phi_i, terms[k], 0)
+        f_act = s_minus(n_act)
     for j in range(L.K):  # vorticity around each immobile neighbour j
         Nbar: ca.SX = ca.SX(0)
         for k in range(L.K):
@@ -376,7 +387,10 @@ def _law48(L: Law48) -> ca.Function:
             Nbar = Nbar + S.mask[k] * ca.if_else(S.phij[k] > phi_i, tk, 0)
         phi_ij = phi_i - S.phij[j]
         th_ij = th_i - S.thj[j]
-        h = s_minus(Nbar) * s_minus(phi_ij) - fN * s_plus(th_ij) * s_plus(phi_ij)
+        if active:
+            h = f_act * (s_minus(Nbar) * s_minus(phi_ij) - s_plus(th_ij) * s_plus(phi_ij))
+        else:
+            h = s_minus(Nbar) * s_minus(phi_ij) - fN * s_plus(th_ij) * s_plus(phi_ij)
         mp = {
             XI: q[0],
             YI: q[1],
@@ -422,6 +436,15 @@ class HatModel:
     kappa: float = 1.0
     form: str = "corrected"
     orientation: str = "corrected"
+
+    @staticmethod
+    def of_scenario(sc: Any, b: Boundary, ws: Workspace) -> HatModel:
+        """The φ̂, ψ̂ model of a hybrid scenario's ``[controller]`` (a, b, c_hat, d, κ)."""
+        c = sc.controller
+        return HatModel(
+            b, ws, float(c.a), float(c.b), float(c.c_hat), float(c.d), float(c.kappa),
+            form=c.phi_hat_form, orientation=c.psi_hat_orientation,
+        )  # fmt: skip
 
     @property
     def gamma(self) -> sp.Expr:

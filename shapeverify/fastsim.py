@@ -357,8 +357,8 @@ def simulate_c(
     fail_time = np.full(n, np.inf)
     for f in sc.failed:
         fail_time[f.index] = float(f.at_time)
-    from scipy.spatial import cKDTree
-
+    from .boundary_distance import BoundaryDistance
+    from .controllers import RF, XF, YF, HatModel
     from .navigation import ShapeModel
 
     xs, ys = sp.Symbol("x", real=True), sp.Symbol("y", real=True)
@@ -369,8 +369,10 @@ def simulate_c(
         cur["team"] = Team(s2, n, K, threads)
         cur["phi"] = sp.lambdify((xs, ys), ShapeModel(bb, ws).phi, "numpy")
         cur["gamma"] = sp.lambdify((xs, ys), bb.gamma, "numpy")
-        cur["curve"] = np.vstack(bb.curves(1500))
-        cur["ctree"] = cKDTree(cur["curve"])
+        hm = HatModel.of_scenario(s2, bb, ws) if s2.controller.law == "hybrid" else None
+        cur["bdist"] = BoundaryDistance(
+            bb, ws, hm.gamma if hm is not None else None, (XF, YF, RF) if hm else None
+        )
 
     use(sc)
     radii = np.full(n, float(sc.robots.radius))
@@ -398,11 +400,13 @@ def simulate_c(
         )
         met["E"].append(energy(P, vel, g) if energy is not None else float("nan"))
         met["min_gap"].append(min_gap(P, radii)[0])
-        d, k = cur["ctree"].query(P[live])
+        sw = None
+        if cur["bdist"]._hat_np is not None:
+            tm = cur["team"]
+            j = np.maximum(tm.switch_j, 0)
+            sw = np.where((tm.mode != 0)[:, None], np.column_stack([P[j], radii[j]]), np.nan)[live]
+        d, tang = cur["bdist"].nearest(P[live], sw)
         met["max_dist_to_boundary"].append(float(np.max(d)) if len(d) else 0.0)
-        curve = cur["curve"]
-        tang = curve[(k + 1) % len(curve)] - curve[(k - 1) % len(curve)]
-        tang /= np.linalg.norm(tang, axis=1)[:, None] + 1e-15
         vl = vel[live]
         met["mean_tangential_speed"].append(
             float(np.mean(np.sum(vl * tang, axis=1))) if len(vl) else 0.0

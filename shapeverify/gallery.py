@@ -69,6 +69,7 @@ def gallery(out_dir: Path, names: list[str] | None = None, t_scale: float = 1.0)
                 "scenario": sc.meta.name,
                 "figure": sc.meta.figure,
                 "caption": sc.meta.description,
+                "seed_caption": sc.meta.caption,
                 "t_final": T,
                 "checks": evaluate(
                     list(sc.check), res, shortened=t_scale < 1, run_other=run_shipped
@@ -122,7 +123,9 @@ def _markdown(d: dict[str, Any]) -> str:
             f"![{r['scenario']}]({r['image']})",
             "",
         ]
-        lines.append(f"{r['caption'] or ''}")
+        if r.get("seed_caption"):
+            lines += [f"> *The seed's caption:* {r['seed_caption']}", ""]
+        lines.append(f"Ours: {r['caption'] or ''}")
         for c in r["checks"]:
             lines.append(f"- **{c['verdict']}** {c['kind']}: {c['caption'] or ''} ({c['value']})")
         for k in r["known"]:
@@ -146,7 +149,12 @@ def _html(d: dict[str, Any], out_dir: Path) -> str:
         known = "".join(f"<li>known: {e(k)}</li>" for k in r["known"])
         parts.append(
             f'<section id="{anchor}"><h2>{e(r["figure"] or "")} — <code>{anchor}</code></h2>'
-            f'<p>{e(r["caption"] or "")}</p><img alt="{anchor}" '
+            + (
+                f"<blockquote><i>The seed's caption:</i> {e(r['seed_caption'])}</blockquote>"
+                if r.get("seed_caption")
+                else ""
+            )
+            + f'<p>Ours: {e(r["caption"] or "")}</p><img alt="{anchor}" '
             f'src="data:image/png;base64,{png}"><ul>{checks}{known}</ul></section>'
         )
     return (

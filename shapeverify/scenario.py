@@ -190,9 +190,12 @@ ConvexPart = Annotated[CircleSpec | EllipseSpec | SuperellipseSpec, Field(discri
 class UnionSpec(_Strict):
     type: Literal["union"]
     parts: list[ConvexPart]
+    #: "harmonic": f = 1/Σ ℓ_k⁻² over the parts' length forms (default);
+    #: "saturated": the saturated product of the parts' γ (see boundaries.union)
+    form: Literal["harmonic", "saturated"] = "harmonic"
 
     def build(self) -> bd.Boundary:
-        return bd.union([p.build() for p in self.parts])
+        return bd.union([p.build() for p in self.parts], form=self.form)
 
 
 BoundarySpec = Annotated[
@@ -299,6 +302,11 @@ class ControllerSpec(_Strict):
     # Eq. (4.8): β0 at q_i as printed, or at the immobile robot; N̄_i with d_ij or d_ik
     beta: Literal["literal", "corrected"] = "corrected"
     nbar: Literal["literal", "corrected"] = "corrected"
+    #: the vorticity term's modulation: "printed" h(q_i, q_j) = σ₋(N̄_i)σ₋(φ_ij) −
+    #: f(N_i)σ₊(θ_ij)σ₊(φ_ij) as in Eq. (4.8); "active" scales all of h by f of N_i over the
+    #: *active* (mobile) neighbours only, as the text after Eq. (4.8) describes ("the third
+    #: term is modulated by ... f(N_i), ... only takes into account active neighbors")
+    vorticity: Literal["printed", "active"] = "printed"
     # Eq. (5.3)
     c: Number = 1.0
     interaction: Literal["none", "5.4", "5.5", "sum"] = "none"
@@ -501,6 +509,8 @@ def horizon(
 class MetaSpec(_Strict):
     name: str
     figure: str | None = None
+    #: the seed's caption of that figure, quoted (shown in the figure gallery)
+    caption: str | None = None
     description: str | None = None
     assumed: list[str] = Field(default_factory=list)
     #: known findings about this scenario (ledger claims, replayable counterexamples),

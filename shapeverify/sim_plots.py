@@ -80,6 +80,8 @@ def _mark_events(ax: Any, res: SimResult, sc: Scenario, r: float) -> None:
     ]
     if sc.schedule:
         handles.append(Line2D([], [], ls=":", color="k", label="later boundary"))
+    if "switch" in {e.get("kind") for e in res.events}:
+        handles.append(Line2D([], [], ls=":", color="darkviolet", label="∂Ŝ, Eq. (4.11)"))
     if failed:
         handles.append(Line2D([], [], ls="", marker="o", color="0.55", ms=9, label="failed robot"))
     if "contact" in kinds:
@@ -89,6 +91,21 @@ def _mark_events(ax: Any, res: SimResult, sc: Scenario, r: float) -> None:
             Line2D([], [], ls="", marker="D", color="darkviolet", label="switch to φ̂ (Fig. 4.13)")
         )
     ax.legend(handles=handles, fontsize=7, loc="upper right", framealpha=0.85)
+
+
+def _hat_curves(res: SimResult, sc: Scenario, b: Any) -> list[np.ndarray]:
+    """∂Ŝ = {γ̂ = 0} (Eq. (4.11)) about every failed robot some robot switched for."""
+    if sc.controller.law != "hybrid":
+        return []
+    from .boundary_distance import BoundaryDistance
+    from .controllers import RF, XF, YF, HatModel
+
+    ws = sc.workspace.build()
+    hm = HatModel.of_scenario(sc, b, ws)
+    bdist = BoundaryDistance(b, ws, hm.gamma, (XF, YF, RF))
+    js = sorted({int(e["robots"][1]) for e in res.events if e.get("kind") == "switch"})
+    r = float(sc.robots.radius)
+    return [bdist.hat_curve((*res.traj[-1, j], r)) for j in js if j < res.traj.shape[1]]
 
 
 def run_figure(res: SimResult, sc: Scenario) -> Any:
@@ -114,6 +131,10 @@ def run_figure(res: SimResult, sc: Scenario) -> Any:
             ax.plot(np.r_[c[:, 0], c[0, 0]], np.r_[c[:, 1], c[0, 1]], "k:", lw=1.0)
     tr = res.traj
     c = sc.controller
+    hats = _hat_curves(res, sc, b)
+    for hc in hats:  # ∂Ŝ of Eq. (4.11) about each failed robot a robot switched for
+        ax.plot(np.r_[hc[:, 0], hc[0, 0]], np.r_[hc[:, 1], hc[0, 1]], ":", color="darkviolet",
+                lw=1.1)  # fmt: skip
     if c.law == "5.3" and c.interaction in ("5.5", "sum") and tr.shape[1] > 1:
         A = graph_slots(sc, tr.shape[1], 2)  # the desired graph G^d at the final positions
         for i in range(tr.shape[1]):
@@ -156,13 +177,20 @@ def run_figure(res: SimResult, sc: Scenario) -> Any:
     ax.set_aspect("equal")
     model = f", {veh['model']} vehicles" if veh.get("model", "point") != "point" else ""
     label = {"user": "user law", "hybrid": "hybrid (Fig. 4.13)"}.get(res.law, f"Eq. ({res.law})")
+    if res.settings.get("vorticity") == "active":
+        label += ", vorticity × f(N) over active neighbours"
     fig_txt = f" ({sc.meta.figure})" if sc.meta.figure else ""
     ax.set_title(f"{sc.meta.name}{fig_txt}: {label}{model}", fontsize=10)
     for k, (key, label) in enumerate(
         (
             ("V", "V (Eq. 4.9)" if res.law == "4.3" else "V"),
             ("min_gap", "min d_ij"),
-            ("max_dist_to_boundary", "max distance to ∂S"),
+            (
+                "max_dist_to_boundary",
+                "max distance to ∂S\n(∂Ŝ once switched)"
+                if res.law == "hybrid"
+                else "max distance to ∂S",
+            ),
         )
     ):
         a2 = fig.add_subplot(3, 2, 2 * (k + 1))

@@ -25,9 +25,10 @@ import time
 from typing import Any
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .boundaries import Boundary, Workspace
+from .boundary_distance import BoundaryDistance
+from .controllers import RF, XF, YF
 from .errors import ModelError, ScenarioError
 from .navigation import ShapeModel
 from .scenario import Scenario, horizon
@@ -167,6 +168,7 @@ def run_settings(
         "user_law": describe(c.user) if c.user is not None else None,
         "beta": c.beta if law == "4.8" else None,
         "nbar": c.nbar if law == "4.8" else None,
+        "vorticity": c.vorticity if law == "4.8" else None,
         "failed": [int(f.index) for f in sc.failed],
     }
 
@@ -183,17 +185,20 @@ def record_metrics(
 ) -> None:
     """Append one sample of the run's metrics: V = Σ φ over the live robots, E of Eq. (5.8)
     (second order), the least gap, the largest distance to ∂S and the mean speed along ∂S
-    (``vel``: the velocities, or the commanded rates of a first-order law)."""
+    (``vel``: the velocities, or the commanded rates of a first-order law).  A robot that
+    has switched to φ̂ (Fig. 4.13) is measured against ∂Ŝ, the boundary it steers to
+    (:mod:`shapeverify.boundary_distance`)."""
     with np.errstate(all="ignore"):
         met["V"].append(float(np.sum(state["phi_np"](P[ok, 0], P[ok, 1]))))
         g = np.asarray(state["gamma_np"](P[:, 0], P[:, 1]), dtype=float)
     met["E"].append(energy(P, V, g) if energy is not None else float("nan"))
     met["min_gap"].append(min_gap(P, radii)[0])
-    curve = state["curve"]
-    d, k = state["ctree"].query(P[ok])
+    team = state["team"]
+    sw = None
+    if isinstance(getattr(team, "switched", None), np.ndarray):
+        sw = np.where(team.switched[:, None], team.failed_at, np.nan)[ok]
+    d, tang = state["bdist"].nearest(P[ok], sw)
     met["max_dist_to_boundary"].append(float(np.max(d)) if len(d) else 0.0)
-    tang = curve[(k + 1) % len(curve)] - curve[(k - 1) % len(curve)]
-    tang /= np.linalg.norm(tang, axis=1)[:, None] + 1e-15
     v = vel[ok]
     met["mean_tangential_speed"].append(float(np.mean(np.sum(v * tang, axis=1))) if len(v) else 0.0)
 
@@ -264,9 +269,11 @@ def simulate(
         model = ShapeModel(bb, ws)
         state["gamma_np"] = sp.lambdify((xs, ys), bb.gamma, "numpy")
         state["phi_np"] = sp.lambdify((xs, ys), model.phi, "numpy")
-        state["curve"] = np.vstack(bb.curves(1500))
-        state["ctree"] = cKDTree(state["curve"])
         state["team"] = make_team(sc, bb, ws, K)
+        hm = getattr(state["team"], "hat_model", None)
+        state["bdist"] = BoundaryDistance(
+            bb, ws, hm.gamma if hm is not None else None, (XF, YF, RF) if hm else None
+        )
 
     use_boundary(b)
     carrier = Carrier(sc, n)

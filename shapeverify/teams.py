@@ -106,10 +106,8 @@ class TeamHybrid(Team43):
 
         c = sc.controller
         self.boundary = b
-        hm = HatModel(
-            b, ws, float(c.a), float(c.b), float(c.c_hat), float(c.d), float(c.kappa),
-            form=c.phi_hat_form, orientation=c.psi_hat_orientation,
-        )  # fmt: skip
+        hm = HatModel.of_scenario(sc, b, ws)
+        self.hat_model = hm
         self.fhat = LawHat(hm, K=K, p1=c.p1, sigma=c.sigma, theta_order=c.theta_order).function()
         n = sc.robots.count
         self.switched = np.zeros(n, dtype=bool)
@@ -169,7 +167,15 @@ class Team48(Team43):
         from .controllers import Law48
 
         self.law48 = Law48(
-            b, ws, K=K, p1=c.p1, sigma=c.sigma, theta_order=c.theta_order, beta=c.beta, nbar=c.nbar
+            b,
+            ws,
+            K=K,
+            p1=c.p1,
+            sigma=c.sigma,
+            theta_order=c.theta_order,
+            beta=c.beta,
+            nbar=c.nbar,
+            vorticity=c.vorticity,
         )
         self.f48 = self.law48.team_function()
         self.p48 = np.array([float(c.t1), float(c.t2), self.p[2], float(c.p2)])

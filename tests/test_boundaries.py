@@ -93,3 +93,40 @@ def test_phi_hat_forms() -> None:
     pt = {X: 30, Y: 40}  # on ∂W
     assert sp.N(cor.subs(pt), 30) == pytest.approx(1.0, abs=1e-25)
     assert abs(float(sp.N(lit.subs(pt), 30)) - 1.0) > 0.1  # the printed form is not 1 on ∂W
+
+
+def test_harmonic_union_is_the_soft_minimum_of_the_parts_length_forms() -> None:
+    """f = γ² = 1/Σ ℓ_k⁻² exactly; zero on each part's ∂S, sign of the part inside; near a
+    part ℓ_k is about the signed distance; far away the pull −∇f does not fade the way
+    the saturated product's does (the reason Fig. 5.4(a) did not converge)."""
+    parts = [bd.circle((-9, 0), 4), bd.ellipse((6, 6), 6, 3), bd.superellipse((5, -8), 4, 4, 2.5)]
+    u = bd.union(parts)
+    ells = [bd.part_length(p) for p in parts]
+    q = {X: sp.Rational(31, 7), Y: sp.Rational(-17, 3)}
+    f_exact = 1 / sum(1 / e**2 for e in ells)
+    assert sp.N((u.gamma**2 - f_exact).subs(q), 50) == pytest.approx(0, abs=1e-45)
+    g = u.gamma_numeric()
+    for p, ell in zip(parts, ells, strict=True):
+        pts = p.sample_boundary(48)
+        assert np.max(np.abs(g(pts[:, 0], pts[:, 1]))) < 1e-9
+        lam = sp.lambdify((X, Y), ell, "numpy")
+        # ℓ is negative at the centre, and about the distance just outside the curve
+        cx, cy = (float(c) for c in p.center)
+        assert lam(cx + 1e-3, cy) < 0
+        n = pts[0] - np.array([cx, cy])
+        n /= np.linalg.norm(n)
+        out = pts[0] + 0.05 * n
+        assert 0.02 < lam(*out) < 0.1
+    assert u.inside(-9, 1) and u.inside(6, 6) and u.inside(5, -8) and not u.inside(0, 0)
+    # the pull at 20 from the nearest region: harmonic against saturated
+    sat = bd.union(parts, form="saturated")
+    far = (0.0, 30.0)
+
+    def pull(b: bd.Boundary) -> float:
+        f = b.gamma**2
+        grad = [sp.lambdify((X, Y), sp.diff(f, v), "numpy")(*far) for v in (X, Y)]
+        return float(np.hypot(*grad))
+
+    assert pull(u) > 100 * pull(sat)
+    with pytest.raises(ModelError, match="union form"):
+        bd.union(parts, form="min")

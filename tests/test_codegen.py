@@ -92,13 +92,16 @@ def test_kernels_43_equal_the_simulation_law(name):
     assert n > 30
 
 
-def test_kernels_48_equal_the_simulation_law():
-    s = sc("fig4_10")
+@pytest.mark.parametrize("name", ["fig4_10", "fig4_10_corrected"])
+def test_kernels_48_equal_the_simulation_law(name):
+    """The C kernels' composition equals the simulation's CasADi law, for the printed
+    vorticity term and for the one modulated by f over the active neighbours."""
+    s = sc(name)
     b, ws, c = s.build_boundary(), s.build_workspace(), s.controller
     ks = kernels_for(s)
     ref = ks.reference(8)
     law = Law48(b, ws, K=8, p1=c.p1, sigma=c.sigma, theta_order=c.theta_order,
-                beta=c.beta, nbar=c.nbar).team_function()  # fmt: skip
+                beta=c.beta, nbar=c.nbar, vorticity=c.vorticity).team_function()  # fmt: skip
     pt = Law43(b, ws).phi_theta_function()
     p = [prm.default for prm in ks.params]
     r = float(s.robots.radius)
@@ -148,6 +151,7 @@ def fig49_float(tmp_path_factory):
     [
         ("fig4_9", "rk4"),
         ("fig4_10", "euler"),
+        ("fig4_10_corrected", "rk4"),
         ("fig4_14", "rk4"),
         ("fig5_3_iv", "rk4"),
         ("fig5_4a", None),

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -36,6 +37,7 @@ def test_gallery_on_a_reduced_horizon(tmp_path: Path) -> None:
     assert conv["verdict"] == "not evaluated"  # the horizon was shortened, not a failure
     page = (tmp_path / "figures.html").read_text()
     assert 'name="viewport"' in page and 'href="#fig4_8"' in page and "data:image/png" in page
+    assert "The seed's caption:" in page and "converging towards a star shaped boundary" in page
 
 
 def test_fig5_3_variants_start_alike_and_their_final_positions_are_compared():
@@ -81,3 +83,38 @@ def test_linked_robots_must_start_within_delta():
     d["robots"]["layout"] = {"kind": "random_annulus", "seed": 3, "r_min": 27, "r_max": 36}
     with pytest.raises(ScenarioError, match="linked in G\\^d"):
         simulate(scenario_from_dict(d), t_final=0.1)
+
+
+@pytest.mark.parametrize("name", ["fig5_4a", "fig5_4b"])
+def test_fig5_4_teams_reach_the_disjoint_boundaries(name: str, tmp_path: Path) -> None:
+    """Fig. 5.4: with the harmonic union shape function the team converges to the three
+    boundaries from the seeded start, with no contact (every check of the scenario holds);
+    the saturated product did not within t = 400."""
+    r = CliRunner().invoke(app, ["simulate", name, "-o", str(tmp_path), "--check", "--strict"])
+    assert r.exit_code == 0, r.output
+    for kind in ("no_contact", "near_boundary_at_end", "converged_by"):
+        assert f"check {kind}" in r.output
+    assert "VIOLATED" not in r.output
+
+
+def test_fig4_10_corrected_shows_the_caption_where_the_printed_law_collides(tmp_path: Path):
+    """Fig. 4.10: on the corrected variant's instance the printed vorticity term still
+    meets a contact between two mobile robots; modulated by f over the active neighbours
+    (the text after Eq. (4.8)) the team converges with no contact (both backends agree)."""
+    from shapeverify.scenario import load_scenario, resolve_scenario
+    from shapeverify.simulate import simulate
+
+    sc = load_scenario(resolve_scenario("fig4_10_corrected"))
+    assert sc.controller.vorticity == "active"
+    ok = simulate(sc, backend="c")
+    assert not [e for e in ok.events if e["kind"] == "contact"]
+    assert ok.converged_at is not None and ok.converged_at <= 1500
+    printed = sc.model_copy(
+        update={"controller": sc.controller.model_copy(update={"vorticity": "printed"})}
+    )
+    bad = simulate(printed, backend="c")
+    contacts = [e for e in bad.events if e["kind"] == "contact"]
+    assert contacts and all(i not in (0, 1, 2) for i in contacts[0]["robots"])
+    cas = simulate(sc, backend="casadi", t_final=300, record_every=ok.settings["record_every"])
+    n = len(cas.t)
+    assert np.allclose(cas.traj[-1], ok.traj[n - 1], atol=1e-6)

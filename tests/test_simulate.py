@@ -225,6 +225,30 @@ def test_hybrid_switches_once_near_the_failed_robot():
     assert all(e["robots"][1] == 0 for e in sw)
 
 
+def test_hybrid_team_converges_to_the_boundary_it_steers_to():
+    """Fig. 4.14: a switched robot is measured against ∂Ŝ = {γ̂ = 0} (Eq. (4.11)); the
+    sampled ∂Ŝ lies on γ̂'s zero set, and both backends report the same convergence time
+    (measured against ∂S alone the team never converged)."""
+    from shapeverify.boundary_distance import BoundaryDistance
+    from shapeverify.controllers import RF, XF, YF, HatModel
+
+    sc = load_scenario(resolve_scenario("fig4_14"))
+    b, ws = sc.build_boundary(), sc.workspace.build()
+    hm = HatModel.of_scenario(sc, b, ws)
+    bdist = BoundaryDistance(b, ws, hm.gamma, (XF, YF, RF))
+    curve = bdist.hat_curve((0.0, 23.5, 2.0))
+    g = sp.lambdify((bd.X, bd.Y, XF, YF, RF), hm.gamma, "numpy")
+    assert np.max(np.abs(g(curve[:, 0], curve[:, 1], 0.0, 23.5, 2.0))) < 1e-6
+    # ∂Ŝ bends outward round the failed robot and stays near ∂S elsewhere
+    r = np.hypot(curve[:, 0], curve[:, 1])
+    assert r.max() > 25.5 + 0.5 and r.min() < 20
+    c = simulate(sc, backend="c")
+    assert c.converged_at is not None and c.converged_at <= 600
+    assert any(e["kind"] == "switch" for e in c.events)
+    cas = simulate(sc, backend="casadi", record_every=c.settings.get("record_every", 1))
+    assert cas.converged_at == pytest.approx(c.converged_at)
+
+
 def test_printed_psi_hat_reverses_the_circulation():
     """As printed, γ̂ of Eq. (4.11) is positive inside Ŝ (γ is negative there), so −∇×ψ̂
     turns the other way: at (30, 0) controller II with the printed ψ̂ moves clockwise,

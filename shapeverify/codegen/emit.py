@@ -152,7 +152,9 @@ def kernels_for(sc: Scenario) -> KernelSet:
     if c.law == "4.3":
         return kernels_43(b, ws, clockwise=c.clockwise, **first)
     if c.law == "4.8":
-        return kernels_48(b, ws, beta=c.beta, nbar=c.nbar, p2=v["p2"], **first)
+        return kernels_48(
+            b, ws, beta=c.beta, nbar=c.nbar, vorticity=c.vorticity, p2=v["p2"], **first
+        )
     if c.law == "hybrid":
         return kernels_hybrid(
             b,
@@ -272,6 +274,7 @@ def generate(
         "two": prec.literal(2.0),
         "six": prec.literal(6.0),
         "nbar_literal": ks.options.get("nbar") == "literal",
+        "vort_active": ks.options.get("vorticity") == "active",
         "repulsive": bool(ks.options.get("repulsive")),
         "attractive": bool(ks.options.get("attractive")),
         "user_params": list(ks.options.get("user_params") or []),  # type: ignore[call-overload]

@@ -412,6 +412,7 @@ def kernels_48(
     theta_order: str = "literal",
     beta: str = "corrected",
     nbar: str = "corrected",
+    vorticity: str = "printed",
     t1: float = 2.0,
     t2: float = 2.0,
     gain: float = 1.0,
@@ -457,7 +458,10 @@ def kernels_48(
         return to_casadi(sigp, {W: w, T1: t1v, T2: t2v})
 
     phi_ij, th_ij = phii2 - phij, thi - thj
-    h = sm(Nbar) * sm(phi_ij) - fNv * sp_(th_ij) * sp_(phi_ij)
+    if vorticity == "active":  # fN is then f of N_i over the mobile neighbours only
+        h = fNv * (sm(Nbar) * sm(phi_ij) - sp_(th_ij) * sp_(phi_ij))
+    else:
+        h = sm(Nbar) * sm(phi_ij) - fNv * sp_(th_ij) * sp_(phi_ij)
     du = -gv * cb / ca.power(dj, p2v) * h
     ks["vort"] = _fn(
         "vort",
@@ -486,7 +490,14 @@ def kernels_48(
             Param("p2", p2, "exponent p2 of d_ij in the vorticity term (Eq. (4.8))"),
             Param("radius", radius, "the robot's own disk radius r_i"),
         ],
-        {"p1": p1, "sigma": sigma, "theta_order": theta_order, "beta": beta, "nbar": nbar},
+        {
+            "p1": p1,
+            "sigma": sigma,
+            "theta_order": theta_order,
+            "beta": beta,
+            "nbar": nbar,
+            "vorticity": vorticity,
+        },
     )
 
 
@@ -495,6 +506,7 @@ def _compose_48(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
     phi, th = k["phikey"](s[0], s[1])
     N: ca.SX = ca.SX(0)
     T: ca.SX = ca.SX(0)
+    NA: ca.SX = ca.SX(0)  # N_i over the mobile neighbours (vorticity = "active")
     phj, thj, term = [], [], []
     for j in range(K):
         a, b = k["phikey"](Nx[j], Ny[j])
@@ -504,7 +516,9 @@ def _compose_48(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
         term.append(t)
         N = N + ca.if_else(flags[j][0], dn, 0)
         T = T + ca.if_else(flags[j][0], dt, 0)
+        NA = NA + ca.if_else(ca.logic_and(flags[j][0], ca.logic_not(flags[j][1])), dn, 0)
     fN = k["sigma"](N, P["t1"], P["t2"])
+    fV = k["sigma"](NA, P["t1"], P["t2"]) if ks.options.get("vorticity") == "active" else fN
     gT = k["sigma"](T, P["t1"], P["t2"])
     gx, gy, cx, cy = k["field"](s[0], s[1])
     ux, uy = k["out"](gx, gy, cx, cy, fN, gT, P["gain"])
@@ -518,7 +532,7 @@ def _compose_48(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
                 Nbar = Nbar + ca.if_else(flags[i][0], d, 0)
         dux, duy = k["vort"](
             s[0], s[1], phi, th, P["radius"], Nx[j], Ny[j], phj[j], thj[j], Nr[j],
-            Nbar, fN, P["t1"], P["t2"], P["gain"], P["p2"],
+            Nbar, fV, P["t1"], P["t2"], P["gain"], P["p2"],
         )  # fmt: skip
         on = ca.logic_and(flags[j][0], flags[j][1])
         u = u + ca.vertcat(ca.if_else(on, dux, 0), ca.if_else(on, duy, 0))
