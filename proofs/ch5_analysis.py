@@ -270,6 +270,7 @@ def claims() -> list[Claim]:
         )
     )
     out.extend(_hessian_claims())
+    out.extend(_union_claims())
     out.append(_hessian_55_on_boundary())
     return out
 
@@ -404,4 +405,65 @@ def _hessian_claims() -> list[Claim]:
             "directions along y leaves φ_S at second order and lowers g_12.",
         )
     )
+    return out
+
+
+def _union_claims() -> list[Claim]:
+    """The seed's remark after Prop. 5.3.3 ("Lemma 5.3.1 and Propositions 5.3.2 and 5.3.3
+    can be extended to include boundaries defined by a collection of disjoint convex
+    regions"), for the union shape function the seed leaves out and the toolkit uses:
+    f = F(ℓ_1, ℓ_2, ℓ_3) = 1/Σ_k ℓ_k⁻² (``boundaries.harmonic_union_gamma`` squared, three
+    parts as in Fig. 5.4).  With ℓ_k the parts' length forms, H_f = Σ F_ab ∇ℓ_a∇ℓ_bᵀ +
+    Σ F_a H_ℓa; on ∂S_1 (ℓ_1 = 0, the other ℓ's nonzero because the regions are disjoint)
+    every first and second partial of F vanishes except F_11 = 2, so H_f = 2∇ℓ_1∇ℓ_1ᵀ —
+    the form Prop. 5.3.3's argument uses for a single boundary.  By symmetry the same holds
+    on ∂S_2 and ∂S_3."""
+    from shapeverify import boundaries as bd
+
+    L1, L2, L3 = sp.symbols("ell_1 ell_2 ell_3", real=True)
+    F = bd.harmonic_union_gamma([L1, L2, L3]) ** 2
+    F = sp.cancel(sp.together(F))
+    dom = Domain(
+        {L2: (sp.Rational(1, 10), 10), L3: (sp.Rational(1, 10), 10)},
+        description="on ∂S_1 (ℓ_1 = 0) with the other parts' ℓ_2, ℓ_3 nonzero (disjoint "
+        "regions; F depends on them only through their squares)",
+    )
+    on1 = {L1: 0}
+    common = {
+        "provenance": "Sec. 5.3, the remark after Prop. 5.3.3 (disjoint convex regions)",
+        "domain": dom,
+        "literal": False,
+        "assumptions": ("f = 1/Σ_k ℓ_k⁻² (the toolkit's union shape function; the seed "
+                        "gives none)",),
+    }  # fmt: skip
+    out: list[Claim] = [
+        Identity.equal(
+            "5.3.3/union/f-zero-on-boundary",
+            F.subs(on1),
+            sp.Integer(0),
+            title="union shape function f = 1/Σ ℓ_k⁻² vanishes on ∂S_1",
+            **common,  # type: ignore[arg-type]
+        )
+    ]
+    for a in (L1, L2, L3):
+        out.append(
+            Identity.equal(
+                f"5.3.3/union/grad/{a}",
+                sp.diff(F, a).subs(on1),
+                sp.Integer(0),
+                title=f"∂f/∂{a} = 0 on ∂S_1 (so ∇f = 0 there)",
+                **common,  # type: ignore[arg-type]
+            )
+        )
+    for a, b in ((L1, L1), (L1, L2), (L1, L3), (L2, L2), (L2, L3), (L3, L3)):
+        want = sp.Integer(2) if (a, b) == (L1, L1) else sp.Integer(0)
+        out.append(
+            Identity.equal(
+                f"5.3.3/union/hessian/{a}-{b}",
+                sp.diff(F, a, b).subs(on1),
+                want,
+                title=f"∂²f/∂{a}∂{b} = {want} on ∂S_1: H_f = 2∇ℓ_1∇ℓ_1ᵀ there",
+                **common,  # type: ignore[arg-type]
+            )
+        )
     return out

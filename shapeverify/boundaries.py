@@ -264,6 +264,16 @@ def part_length(part: Boundary) -> sp.Expr:
     )
 
 
+def harmonic_union_gamma(ells: Sequence[sp.Expr]) -> sp.Expr:
+    """γ = Π_k ℓ_k / √(Σ_j Π_{k≠j} ℓ_k²) of the harmonic union (γ² = 1/Σ_k ℓ_k⁻²), in any
+    expressions ℓ_k — the parts' length forms in :func:`union`, plain symbols in the
+    ledger's claims about it (``proofs/ch5_analysis.py``)."""
+    den = sp.Add(
+        *[sp.Mul(*[ell**2 for k, ell in enumerate(ells) if k != j]) for j in range(len(ells))]
+    )
+    return sp.Mul(*ells) / sp.sqrt(den)
+
+
 def union(parts: Sequence[Boundary], scale: float = 10.0, form: str = "harmonic") -> Boundary:
     """Union of disjoint convex regions (Sec. 5.4, Fig. 5.4; the seed gives no formula).
 
@@ -290,11 +300,7 @@ def union(parts: Sequence[Boundary], scale: float = 10.0, form: str = "harmonic"
         for p in parts:
             prod = prod * p.gamma / sp.sqrt(_exact(scale) ** 2 + p.gamma**2)
     elif form == "harmonic":
-        ells = [part_length(p) for p in parts]
-        den = sp.Add(
-            *[sp.Mul(*[ell**2 for k, ell in enumerate(ells) if k != j]) for j in range(len(ells))]
-        )
-        prod = sp.Mul(*ells) / sp.sqrt(den)
+        prod = harmonic_union_gamma([part_length(p) for p in parts])
     else:
         raise ModelError(f"union form must be 'harmonic' or 'saturated', got {form!r}")
     return Boundary(
