@@ -73,3 +73,40 @@ def covers_all(g: ExplorationGraph, seq: list[int]) -> bool:
     for c in seq:
         m |= g.cover[c]
     return m == g.full
+
+
+def plan_from_json(g: ExplorationGraph, data: dict[str, Any]) -> Plan:
+    """A plan written by ``plan solve -o`` / ``--json`` (its ``plan`` object, or the whole
+    file) read back on the exploration graph ``g``: each configuration is matched to a
+    configuration of G_k by its robots' nodes (in robot order; for interchangeable robots,
+    ``return_rule = "set"``, as a set).  The cost is recomputed from ``g``, never taken from
+    the file; a plan that does not start at the start configuration or does not measure
+    every pair is refused.  Re-check the file against the instance with
+    :func:`planners.check.check_plan` first for a full independent verification."""
+    from .errors import PlannerError
+
+    d = data.get("plan", data)
+    try:
+        confs = [tuple(c) for c in d["configurations"]]
+    except (KeyError, TypeError) as exc:
+        raise PlannerError(f"not a plan: no 'configurations' list ({exc})") from None
+    exact = {tuple(map(str, g.label(c))): c for c in range(len(g.configs))}
+    loose = {tuple(sorted(map(str, g.label(c)))): c for c in range(len(g.configs))}
+    seq = []
+    for i, conf in enumerate(confs):
+        key = tuple(map(str, conf))
+        c = exact.get(key)
+        if c is None and g.instance.return_rule != "own":
+            c = loose.get(tuple(sorted(key)))
+        if c is None:
+            raise PlannerError(
+                f"step {i}: configuration {list(conf)} is not a configuration of this instance "
+                f"(robots on distinct roadmap nodes, {g.instance.robots} robots)"
+            )
+        seq.append(c)
+    if not seq or seq[0] != g.start:
+        raise PlannerError("the plan does not start at the instance's start configuration")
+    if not covers_all(g, seq):
+        raise PlannerError("the plan does not measure every radiomap pair of the instance")
+    cost = plan_cost(g, seq)
+    return Plan("warm start", seq, cost, "feasible", None, 0.0, {"source": "plan file"})

@@ -60,8 +60,13 @@ def solve(
     time_limit: float = 60.0,
     solver: str = "bc",
     max_states: int | None = None,
+    warm: Plan | None = None,
 ) -> Plan:
     """Plan with one method; bad method names are refused with the list of choices.
+
+    ``warm`` (``exact``, ``dp``, ``milp``): a known plan (:func:`planners.plan.plan_from_json`)
+    that becomes the incumbent when it is cheaper than the portfolio's own, so the search
+    only has to prove it or beat it; the result is never worse than ``warm``.
 
     ``max_states`` is the A*'s work budget (``exact`` and ``dp``): stopping there gives
     the same plan and bound on every machine, unlike ``time_limit``, which is wall-clock."""
@@ -71,13 +76,19 @@ def solve(
     budget = {} if max_states is None else {"max_states": max_states}
     if max_states is not None and max_states < 1:
         raise PlannerError(f"max_states must be at least 1, got {max_states}")
+    if warm is not None and method not in ("exact", "dp", "milp"):
+        raise PlannerError(
+            f"a warm start goes with an exact method (exact, dp, milp), not {method!r}"
+        )
     if method == "dp":
-        return exact.solve_dp(g, time_limit, **budget)
+        return exact.solve_dp(g, time_limit, incumbent=warm, **budget)
     if method == "milp":
-        warm = heuristics.greedy(g)
-        return exact.solve_milp(g, time_limit, solver, warm=warm)
+        start = heuristics.greedy(g)
+        if warm is not None and warm.cost < start.cost:
+            start = warm
+        return exact.solve_milp(g, time_limit, solver, warm=start)
     if method == "exact":
-        return solve_exact(g, time_limit, solver, **budget)
+        return solve_exact(g, time_limit, solver, warm=warm, **budget)
     if method == "beam":
         return exact.beam_search(g, 200, time_limit=max(time_limit, 600.0))
     if method in ("greedy", "greedy-weighted"):
@@ -105,7 +116,11 @@ def best_heuristic(g: ExplorationGraph, beam_width: int | None = None) -> Plan:
 
 
 def solve_exact(
-    g: ExplorationGraph, time_limit: float = 60.0, solver: str = "bc", max_states: int = 5_000_000
+    g: ExplorationGraph,
+    time_limit: float = 60.0,
+    solver: str = "bc",
+    max_states: int = 5_000_000,
+    warm: Plan | None = None,
 ) -> Plan:
     """The exact portfolio (measured in ``benchmarks/bench_planners.py``).
 
@@ -126,6 +141,8 @@ def solve_exact(
     if g.cover[g.start] == g.full:
         return Plan("exact", [g.start], 0.0, "optimal", 0.0, 0.0, {"note": "nothing to move for"})
     inc = best_heuristic(g)
+    if warm is not None and warm.cost < inc.cost - 1e-9:
+        inc = warm
     dt = time.perf_counter() - t0
     stages: list[str] = [f"incumbent {inc.method} {inc.cost:.6g} ({dt:.2f} s)"]
     if len(g.pairs) <= 62:
@@ -152,18 +169,21 @@ def solve_exact(
 
 def plot_plan(g: ExplorationGraph, plan: Plan, out: Path) -> Path:
     """Save :func:`plan_figure` to ``out``."""
-    import matplotlib.pyplot as plt
+    from shapeverify.style import save
 
-    fig = plan_figure(g, plan)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    return save(plan_figure(g, plan), out)
 
 
 def plan_figure(g: ExplorationGraph, plan: Plan, ax: Any = None) -> Any:
     """The plan on the roadmap: roads, radiomap pairs (dashed) and each robot's route;
-    drawn on ``ax`` if given (else a new Figure), returns the matplotlib Figure."""
+    drawn on ``ax`` if given (else a new Figure), returns the matplotlib Figure (in the
+    project style, :mod:`shapeverify.style`)."""
+    from shapeverify.style import styled
+
+    return styled(_plan_figure)(g, plan, ax)
+
+
+def _plan_figure(g: ExplorationGraph, plan: Plan, ax: Any = None) -> Any:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -210,5 +230,8 @@ def plan_figure(g: ExplorationGraph, plan: Plan, ax: Any = None) -> Any:
     ax.set_title(f"{inst.name}: {plan.describe()}", fontsize=9)
     ax.legend(fontsize=8, loc="best")
     ax.set_aspect("equal")
+    ax.set_xlabel("x (roadmap coordinate unit)")
+    ax.set_ylabel("y (roadmap coordinate unit)")
+    ax.tick_params(left=True, bottom=True, labelleft=True, labelbottom=True)
     fig.tight_layout()
     return fig

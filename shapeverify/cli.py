@@ -144,9 +144,16 @@ def shape_show(
         if quantity not in ("auto", "phi", "f"):
             raise ShapeverifyError(f"--quantity must be phi, f or auto, got {quantity!r}")
         q = quantity if quantity != "auto" else ("f" if sc.controller.law == "5.3" else "phi")
-        title = f"{sc.meta.name}: {sc.meta.description or ''}"
+        title = sc.meta.name + (f" ({sc.meta.figure})" if sc.meta.figure else "")
+        if sc.meta.description:
+            title += f": {sc.meta.description}"
         path = save_shape_figure(
-            sc.build_boundary(), sc.build_workspace(), out, title=title, quantity=q
+            sc.build_boundary(),
+            sc.build_workspace(),
+            out,
+            title=title,
+            quantity=q,
+            unit=sc.meta.length_unit,
         )
     except ShapeverifyError as exc:
         _fail(exc)
@@ -523,6 +530,9 @@ def prove(
     budget: float = typer.Option(None, hidden=True, help="old name of --guard"),
     jobs: int = typer.Option(0, "-j", "--jobs", help="parallel claims (0: all cores)"),
     seed: int = typer.Option(20261212, help="seed of the counterexample search"),
+    as_json: bool = typer.Option(
+        False, "--json", help="print the results as JSON on stdout (and nothing else there)"
+    ),
 ) -> None:
     """Run the seed's claims ledger and write the verification report."""
     from proofs import ledger
@@ -547,7 +557,7 @@ def prove(
         claims,
         budget=budget if budget is not None else guard,
         seed=seed,
-        progress=not console.quiet,
+        progress=not (as_json or console.quiet),
         jobs=nj,
     )
     paths = write_reports(
@@ -561,12 +571,22 @@ def prove(
     counts = {
         v: sum(1 for r in results if r.verdict.value == v) for v in ("PROVED", "REFUTED", "UNKNOWN")
     }
+    if as_json:
+        import json
+
+        typer.echo(
+            json.dumps(
+                {"ledger": "seed", "seed": seed, "claims": [r.to_json() for r in results]},
+                indent=1,
+            )
+        )
     typer.echo(
         f"{len(results)} claims: {counts['PROVED']} PROVED, {counts['REFUTED']} REFUTED, "
-        f"{counts['UNKNOWN']} UNKNOWN"
+        f"{counts['UNKNOWN']} UNKNOWN",
+        err=as_json,
     )
     for p in paths:
-        typer.echo(f"wrote {p}")
+        typer.echo(f"wrote {p}", err=as_json)
 
 
 @app.command("check")
@@ -798,6 +818,12 @@ def plan_solve(
     as_json: bool = typer.Option(
         False, "--json", help="print the plan (with its instance) as JSON on stdout"
     ),
+    warm_start: Path = typer.Option(
+        None,
+        "--warm-start",
+        help="a plan file (plan solve -o / --json) to start from: re-checked against the "
+        "instance, then the incumbent of an exact method when it is cheaper",
+    ),
 ) -> None:
     """Plan an exploration: configurations, per-robot waypoints, cost, bound and status.
     A TSPLIB ``.tsp`` or GTSPLIB ``.gtsp`` file is solved exactly as a (generalised) TSP
@@ -818,7 +844,8 @@ def plan_solve(
             ensure_out_dir(out_dir)
             out = out_path(out_dir, f"plan_{inst.name}.json")
         g = build(inst)
-        p = solve(g, method, time_limit=time_limit, solver=solver, max_states=max_states)
+        warm = _warm_plan(warm_start, inst, g) if warm_start is not None else None
+        p = solve(g, method, time_limit=time_limit, solver=solver, max_states=max_states, warm=warm)
     except PlannerError as exc:
         _fail(exc)
     if as_json:
@@ -850,6 +877,32 @@ def plan_solve(
         folder = out_dir if out_dir is not None else Path(".")
         ensure_out_dir(folder)
         typer.echo(f"wrote {plot_plan(g, p, out_path(folder, f'plan_{inst.name}.png'))}")
+
+
+def _warm_plan(path: Path, inst: Any, g: Any) -> Any:
+    """A plan file read back for ``--warm-start``: parsed as JSON (size-bounded), re-checked
+    independently against the instance (``plan check``), then mapped onto G_k."""
+    import json as _json
+
+    from planners.check import check_plan
+    from planners.errors import PlannerError
+    from planners.plan import plan_from_json
+
+    try:
+        if path.stat().st_size > 50_000_000:
+            raise PlannerError(f"{path}: a plan file over 50 MB is refused")
+        data = _json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise PlannerError(f"--warm-start {path}: not a readable plan JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise PlannerError(f"--warm-start {path}: not a plan object")
+    try:
+        verdict = check_plan(data.get("plan", data), inst)
+        if not verdict["ok"]:
+            raise PlannerError(f"fails plan check on this instance: {verdict['problems'][0]}")
+        return plan_from_json(g, data)
+    except PlannerError as exc:
+        raise PlannerError(f"--warm-start {path}: {exc}") from None
 
 
 def _solve_tsplib(path: str, time_limit: float, as_json: bool, out_dir: Path | None) -> None:

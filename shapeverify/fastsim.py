@@ -79,6 +79,11 @@ def threads_for(requested: int | None = None) -> int:
 
 
 SUPPORTED = ("4.3", "4.8", "5.3", "hybrid")
+#: laws whose team integrator computes each robot's φ and θ key once per RK4 stage and
+#: gathers them for the neighbours (the controller's keyed entry, -D…_TEAM_KEYED)
+KEYED_LAWS = ("4.3", "4.8")
+#: the preprocessor definitions the team library is built with (TEAM_NAME = "team_law")
+TEAM_DEFINES = ("-DTEAM_LAW_TEAM_KEYED",)
 
 
 def cache_dir() -> Path:
@@ -174,6 +179,7 @@ def write_team_sources(sc: Scenario, K: int, out: Path) -> Any:
             order=g.kernelset.order,
             law=g.kernelset.law,
             has_radius=any(p.name == "radius" for p in g.kernelset.params),
+            keyed=g.kernelset.law in KEYED_LAWS,
         )
     )
     (out / "team.c").write_text(text)
@@ -196,7 +202,7 @@ def _compile(sc: Scenario, K: int, root: Path) -> tuple[Path, Any]:
         lib = _verified_library(entry)
         if lib is not None:
             return lib, g
-        cmd = ["gcc", *CFLAGS, f"{name}.c", "team.c", "-lm", "-o", "libteam.so"]
+        cmd = ["gcc", *CFLAGS, *TEAM_DEFINES, f"{name}.c", "team.c", "-lm", "-o", "libteam.so"]
         res = subprocess.run(cmd, cwd=work, capture_output=True, text=True)
         if res.returncode != 0:
             raise ShapeverifyError(f"compiling the c backend failed:\n{res.stderr[-3000:]}")

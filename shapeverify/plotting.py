@@ -24,6 +24,7 @@ import numpy as np
 
 from .boundaries import Boundary, Workspace
 from .navigation import ShapeModel
+from .style import length_label, save, styled
 
 
 def _grid(ws: Workspace, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -40,6 +41,7 @@ def _unit(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return u / n, v / n
 
 
+@styled
 def shape_figure(
     boundary: Boundary,
     ws: Workspace,
@@ -48,6 +50,7 @@ def shape_figure(
     quantity: str = "phi",
     n_grid: int = 241,
     n_arrows: int = 31,
+    unit: str | None = None,
 ) -> plt.Figure:
     """Build the four-panel figure (see module docstring) and return it."""
     model = ShapeModel(boundary, ws)
@@ -83,8 +86,8 @@ def shape_figure(
             )
         ax.plot(R0 * np.cos(th), R0 * np.sin(th), color="0.4", lw=1.0, ls="--", label="∂W")
         ax.set_aspect("equal")
-        ax.set_xlabel("x")
-        ax.set_ylabel("y")
+        ax.set_xlabel(length_label("x", unit))
+        ax.set_ylabel(length_label("y", unit))
         ax.set_xlim(-1.03 * R0, 1.03 * R0)
         ax.set_ylim(-1.03 * R0, 1.03 * R0)
         ax.set_title(sub, fontsize=10)
@@ -143,8 +146,4 @@ def shape_figure(
 
 def save_shape_figure(boundary: Boundary, ws: Workspace, out: Path, **kw: object) -> Path:
     """Draw :func:`shape_figure` and save it (format from the suffix)."""
-    fig = shape_figure(boundary, ws, **kw)  # type: ignore[arg-type]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save(shape_figure(boundary, ws, **kw), out)  # type: ignore[arg-type]

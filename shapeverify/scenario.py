@@ -511,6 +511,9 @@ class MetaSpec(_Strict):
     figure: str | None = None
     #: the seed's caption of that figure, quoted (shown in the figure gallery)
     caption: str | None = None
+    #: units of lengths and times, for axis labels ("m", "s"); unset: the seed gives none
+    length_unit: str | None = Field(default=None, pattern=r"^[A-Za-zµ]{1,6}$")
+    time_unit: str | None = Field(default=None, pattern=r"^[A-Za-zµ]{1,6}$")
     description: str | None = None
     assumed: list[str] = Field(default_factory=list)
     #: known findings about this scenario (ledger claims, replayable counterexamples),

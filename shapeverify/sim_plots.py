@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from .scenario import Scenario
+from .style import STYLE, length_label, save, styled, time_label
 from .team import (
     SimResult,
     graph_slots,
@@ -17,13 +18,7 @@ from .team import (
 
 def plot_run(res: SimResult, sc: Scenario, out: Path) -> Path:
     """Draw :func:`run_figure` and save it to ``out`` (PNG); returns ``out``."""
-    import matplotlib.pyplot as plt
-
-    fig = run_figure(res, sc)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    return save(run_figure(res, sc), out, dpi=100)
 
 
 _EVENT_COLOUR = {"contact": "crimson", "switch": "darkviolet"}
@@ -108,6 +103,7 @@ def _hat_curves(res: SimResult, sc: Scenario, b: Any) -> list[np.ndarray]:
     return [bdist.hat_curve((*res.traj[-1, j], r)) for j in js if j < res.traj.shape[1]]
 
 
+@styled
 def run_figure(res: SimResult, sc: Scenario) -> Any:
     """Trajectory plot drawn like the seed's figures, plus time series of the metrics:
     start ×, final disks, heading triangles; returns the matplotlib Figure (saving is the
@@ -181,6 +177,7 @@ def run_figure(res: SimResult, sc: Scenario) -> Any:
         label += ", vorticity × f(N) over active neighbours"
     fig_txt = f" ({sc.meta.figure})" if sc.meta.figure else ""
     ax.set_title(f"{sc.meta.name}{fig_txt}: {label}{model}", fontsize=10)
+    first = None
     for k, (key, label) in enumerate(
         (
             ("V", "V (Eq. 4.9)" if res.law == "4.3" else "V"),
@@ -193,7 +190,8 @@ def run_figure(res: SimResult, sc: Scenario) -> Any:
             ),
         )
     ):
-        a2 = fig.add_subplot(3, 2, 2 * (k + 1))
+        a2 = fig.add_subplot(3, 2, 2 * (k + 1), sharex=first)  # one time axis, labelled below
+        first = first or a2
         if res.law == "5.3" and key == "V":
             key, label = "E", "E (Eq. 5.8, each edge once)"
         a2.plot(res.t, res.metrics[key], lw=1.2)
@@ -203,54 +201,111 @@ def run_figure(res: SimResult, sc: Scenario) -> Any:
             if e.get("kind") in ("contact", "switch"):
                 a2.axvline(float(e["t"]), color=_EVENT_COLOUR[e["kind"]], lw=0.8, ls=":")
         if k == 2:
-            a2.set_xlabel("t (time units of the scenario)", fontsize=8)
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
+            a2.set_xlabel(time_label(sc.meta.time_unit), fontsize=8)
+    ax.set_xlabel(length_label("x", sc.meta.length_unit))
+    ax.set_ylabel(length_label("y", sc.meta.length_unit))
     fig.tight_layout()
     del plt
     return fig
 
 
 def animate_run(res: SimResult, sc: Scenario, out: Path, frames: int = 120, fps: int = 15) -> Path:
-    """An animated GIF of the run: boundary, robot disks and short trails."""
+    """An animated GIF of the run in the project style: boundary, robot disks and short
+    trails; failed robots turn grey from their failure time, a robot that has switched to
+    φ̂ (Fig. 4.13) turns violet, a contact is marked with a red star from its time on; a
+    legend names every marker and the axes carry units."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Circle
 
-    b = sc.build_boundary()
-    r = float(sc.robots.radius)
-    tr = res.traj
-    idx = np.unique(np.linspace(0, len(tr) - 1, min(frames, len(tr))).astype(int))
-    fig, ax = plt.subplots(figsize=(5.5, 5.5))
-    for c in b.curves(600):
-        ax.plot(np.r_[c[:, 0], c[0, 0]], np.r_[c[:, 1], c[0, 1]], "k--", lw=1)
-    lo, hi = tr.reshape(-1, 2).min(axis=0) - 2 * r, tr.reshape(-1, 2).max(axis=0) + 2 * r
-    ax.set_xlim(lo[0], hi[0])
-    ax.set_ylim(lo[1], hi[1])
-    ax.set_aspect("equal")
-    disks = [Circle(tuple(tr[0, i]), r, fill=False, color="tab:red") for i in range(tr.shape[1])]
-    for dsk in disks:
-        ax.add_patch(dsk)
-    trails = [
-        ax.plot([], [], "-", lw=0.8, color="tab:blue", alpha=0.6)[0] for _ in range(tr.shape[1])
-    ]
-    title = ax.set_title("")
+    with matplotlib.rc_context(STYLE):
+        b = sc.build_boundary()
+        r = float(sc.robots.radius)
+        tr = res.traj
+        n = tr.shape[1]
+        idx = np.unique(np.linspace(0, len(tr) - 1, min(frames, len(tr))).astype(int))
+        fail_t = np.full(n, np.inf)
+        for f in sc.failed:
+            if f.index < n:
+                fail_t[f.index] = float(f.at_time)
+        switch_t = np.full(n, np.inf)
+        contacts = []
+        for e in res.events:
+            if e.get("kind") == "switch" and e.get("robots"):
+                switch_t[int(e["robots"][0])] = min(switch_t[int(e["robots"][0])], float(e["t"]))
+            elif e.get("kind") == "contact" and e.get("robots"):
+                contacts.append(e)
+        fig, ax = plt.subplots(figsize=(6.2, 5.8))
+        for c in b.curves(600):
+            ax.plot(np.r_[c[:, 0], c[0, 0]], np.r_[c[:, 1], c[0, 1]], "k--", lw=1)
+        lo, hi = tr.reshape(-1, 2).min(axis=0) - 2 * r, tr.reshape(-1, 2).max(axis=0) + 2 * r
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_aspect("equal")
+        ax.set_xlabel(length_label("x", sc.meta.length_unit))
+        ax.set_ylabel(length_label("y", sc.meta.length_unit))
+        disks = [Circle(tuple(tr[0, i]), r, fill=False, color="tab:red") for i in range(n)]
+        for dsk in disks:
+            ax.add_patch(dsk)
+        trails = [ax.plot([], [], "-", lw=0.8, color="tab:blue", alpha=0.6)[0] for _ in range(n)]
+        stars = [
+            ax.plot([], [], "*", color="crimson", ms=13, mec="k", mew=0.5, zorder=5)[0]
+            for _ in contacts
+        ]
+        title = ax.set_title("")
+        handles = [
+            Line2D([], [], ls="--", color="k", label="∂S"),
+            Line2D([], [], color="tab:blue", lw=0.8, label="trail"),
+            Line2D([], [], ls="", marker="o", mfc="none", mec="tab:red", ms=9, label="robot"),
+        ]
+        if np.isfinite(fail_t).any():
+            handles.append(
+                Line2D([], [], ls="", marker="o", color="0.55", ms=9, label="failed robot")
+            )
+        if np.isfinite(switch_t).any():
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    ls="",
+                    marker="o",
+                    mfc="none",
+                    mec="darkviolet",
+                    ms=9,
+                    label="switched to φ̂ (Fig. 4.13)",
+                )
+            )
+        if contacts:
+            star = Line2D([], [], ls="", marker="*", color="crimson", ms=12, label="contact")
+            handles.append(star)
+        ax.legend(handles=handles, loc="upper right", fontsize=7)
+        tl = f" {sc.meta.time_unit}" if sc.meta.time_unit else ""
 
-    def draw(k: int):
-        f = idx[k]
-        for i, (dsk, ln) in enumerate(zip(disks, trails, strict=True)):
-            dsk.center = tuple(tr[f, i])
-            a = max(0, f - 30)
-            ln.set_data(tr[a : f + 1, i, 0], tr[a : f + 1, i, 1])
-        title.set_text(f"{sc.meta.name}: t = {res.t[f]:.4g}")
-        return [*disks, *trails, title]
+        def draw(k: int):
+            f = idx[k]
+            now = float(res.t[f])
+            for i, (dsk, ln) in enumerate(zip(disks, trails, strict=True)):
+                dsk.center = tuple(tr[f, i])
+                failed = now >= fail_t[i]
+                dsk.set_fill(bool(failed))
+                switched = now >= switch_t[i]
+                dsk.set_color("0.55" if failed else "darkviolet" if switched else "tab:red")
+                a = max(0, f - 30)
+                ln.set_data(tr[a : f + 1, i, 0], tr[a : f + 1, i, 1])
+            for st, e in zip(stars, contacts, strict=True):
+                if now >= float(e["t"]) - 1e-12:
+                    p = tr[f, [int(j) for j in e["robots"][:2]]].mean(axis=0)
+                    st.set_data([p[0]], [p[1]])
+            title.set_text(f"{sc.meta.name}: t = {now:.4g}{tl}")
+            return [*disks, *trails, *stars, title]
 
-    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    anim.save(out, writer=PillowWriter(fps=fps))
+        anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        anim.save(out, writer=PillowWriter(fps=fps))
     plt.close(fig)
     return out
 

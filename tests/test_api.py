@@ -22,7 +22,7 @@ def test_api_uses_the_cli_defaults_and_returns_a_figure() -> None:
     res = api.simulate(sc)
     assert res.settings["backend"] == "c" and res.settings["record_every"] == 10
     fig = api.plot(res, sc)
-    assert fig.axes and fig.axes[0].get_xlabel() == "x"
+    assert fig.axes and fig.axes[0].get_xlabel() == "x (length unit)"
 
 
 def test_the_example_tour_runs(tmp_path: Path) -> None:

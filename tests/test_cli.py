@@ -107,8 +107,22 @@ def test_shape_figures_are_labelled_and_ch5_is_built_from_f(tmp_path: Path) -> N
         fig = shape_figure(sc.build_boundary(), sc.build_workspace(), quantity=q, n_grid=61)
         plots = [a for a in fig.axes if a.get_title()]
         assert len(plots) == panels
-        assert all(a.get_xlabel() == "x" and a.get_ylabel() == "y" for a in plots)
+        labels = {(a.get_xlabel(), a.get_ylabel()) for a in plots}
+        assert labels == {("x (length unit)", "y (length unit)")}
         assert len(fig.axes) == 2 * panels  # one colour bar per panel
         titles = " ".join(a.get_title() for a in plots)
         assert ("φ" not in titles) if name == "fig5_1" else ("−∇×ψ" in titles)
         plt.close(fig)
+
+
+def test_prove_json_on_stdout(tmp_path: Path) -> None:
+    """#23: --json puts the machine-readable result on stdout and nothing else there."""
+    import json
+
+    r = CliRunner().invoke(
+        app, ["prove", "--only", "5.3.3/union/grad", "--json", "-o", str(tmp_path)]
+    )
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert [c["verdict"] for c in d["claims"]] == ["PROVED"] * 3
+    assert "wrote" not in r.stdout and (tmp_path / "verification.json").exists()

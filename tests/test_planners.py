@@ -559,3 +559,37 @@ def test_a_star_work_budget_gives_the_same_bound_everywhere() -> None:
     assert "state budget" in a.details["stop"] and "no plan found yet" in a.describe()
     with pytest.raises(PlannerError, match="max_states"):
         solve(g, "dp", max_states=0)
+
+
+def test_warm_start_reads_a_written_plan_back(tmp_path: Path) -> None:
+    """#22: a plan written by ``plan solve -o`` is read back by ``--warm-start``: re-checked
+    against the instance, mapped onto G_k with its cost recomputed, and the exact search
+    never returns worse; a plan of another instance or with a forged cost is refused."""
+    from typer.testing import CliRunner
+
+    from planners.plan import plan_from_json
+    from shapeverify.cli import app
+
+    r = CliRunner()
+    res = r.invoke(app, ["plan", "solve", "mout_L12", "--method", "greedy", "-o", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    path = tmp_path / "plan_mout_L12.json"
+    data = json.loads(path.read_text())
+    g = build(mout(12))
+    warm = plan_from_json(g, data)
+    assert warm.cost == pytest.approx(data["plan"]["cost"]) and covers_all(g, warm.sequence)
+    # one A* state: the portfolio cannot improve much, but never returns worse than warm
+    p = solve(g, "exact", max_states=1, warm=warm)
+    assert p.cost <= warm.cost + 1e-9
+    out = r.invoke(app, ["plan", "solve", "mout_L12", "--warm-start", str(path), "--json"])
+    assert out.exit_code == 0, out.output
+    assert json.loads(out.stdout)["plan"]["status"] == "optimal"
+    other = r.invoke(app, ["plan", "solve", "seed_small", "--warm-start", str(path)])
+    assert other.exit_code == 2 and "--warm-start" in other.output
+    data["plan"]["cost"] = 1.0
+    forged = tmp_path / "forged.json"
+    forged.write_text(json.dumps(data))
+    bad = r.invoke(app, ["plan", "solve", "mout_L12", "--warm-start", str(forged)])
+    assert bad.exit_code == 2 and "fails plan check" in " ".join(bad.output.split())
+    with pytest.raises(PlannerError, match="configuration"):
+        plan_from_json(g, {"configurations": [["no", "such", "nodes"]]})

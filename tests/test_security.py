@@ -96,7 +96,19 @@ def test_a_hostile_name_compiles_to_nothing_that_runs(tmp_path: Path, monkeypatc
     out.mkdir()
     fastsim.write_team_sources(_hostile_scenario(), 8, out)
     res = subprocess.run(
-        ["gcc", "-std=c99", "-fPIC", "-shared", "-I.", "team_law.c", "team.c", "-lm", "-o", "l.so"],
+        [
+            "gcc",
+            "-std=c99",
+            "-fPIC",
+            "-shared",
+            *fastsim.TEAM_DEFINES,
+            "-I.",
+            "team_law.c",
+            "team.c",
+            "-lm",
+            "-o",
+            "l.so",
+        ],
         cwd=out,
         capture_output=True,
         text=True,
@@ -221,7 +233,18 @@ int main(void) {
     (tmp_path / "main.c").write_text(main)
     flags = ["-std=c99", "-g", "-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover"]
     res = subprocess.run(
-        ["gcc", *flags, "-I.", "team_law.c", "team.c", "main.c", "-lm", "-o", "t"],
+        [
+            "gcc",
+            *flags,
+            *fastsim.TEAM_DEFINES,
+            "-I.",
+            "team_law.c",
+            "team.c",
+            "main.c",
+            "-lm",
+            "-o",
+            "t",
+        ],
         cwd=tmp_path,
         capture_output=True,
         text=True,

@@ -393,3 +393,21 @@ def test_run_figure_marks_failed_robots_contacts_and_has_a_legend() -> None:
     assert any(t.get_text().startswith("contact t = ") for t in ax.texts)
     assert fig.axes[-1].get_xlabel().startswith("t")
     plt.close(fig)
+
+
+def test_team_integrator_shares_each_robots_phi_and_key(tmp_path: Path) -> None:
+    """#21: for Eqs. (4.3)/(4.8) the C team integrator evaluates φ and the θ key once per
+    robot and RK4 stage (the controller's keyed entry, built only with TEAM_DEFINES: the
+    embedded controller is unchanged) and gathers them for the neighbours; the hybrid
+    controller's neighbours' φ̂ depends on the evaluating robot, so it keeps the per-slot
+    evaluation.  The c backend still agrees with CasADi (test above)."""
+    from shapeverify import fastsim
+
+    assert fastsim.TEAM_DEFINES == (f"-D{fastsim.TEAM_NAME.upper()}_TEAM_KEYED",)
+    for name, keyed in (("fig4_9", True), ("fig4_10", True), ("fig4_14", False)):
+        out = tmp_path / name
+        out.mkdir()
+        fastsim.write_team_sources(load_scenario(resolve_scenario(name)), 8, out)
+        team = (out / "team.c").read_text()
+        assert ("team_law_control_keyed(" in team) is keyed
+        assert ("#ifdef TEAM_LAW_TEAM_KEYED" in (out / "team_law.c").read_text()) is keyed

@@ -400,7 +400,22 @@ def bracket_min(
 
 
 def draw_certificate(cert: dict[str, Any], path: Path, title: str = "") -> Path:
-    """Picture of a 2-D subdivision: settled-by-sign, outside, undecided boxes."""
+    """Save :func:`certificate_figure` to ``path``."""
+    from ..style import save
+
+    return save(certificate_figure(cert, title), path, dpi=90)
+
+
+def certificate_figure(cert: dict[str, Any], title: str = "", ax: Any = None) -> Any:
+    """Picture of a 2-D subdivision: boxes settled by sign, outside the region, undecided
+    (colour key in the legend, the claim's variables on the axes); drawn on ``ax`` if
+    given, returns the matplotlib Figure."""
+    from ..style import styled
+
+    return styled(_certificate_figure)(cert, title, ax)
+
+
+def _certificate_figure(cert: dict[str, Any], title: str, ax: Any) -> Any:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -408,7 +423,10 @@ def draw_certificate(cert: dict[str, Any], path: Path, title: str = "") -> Path:
     from matplotlib.collections import PolyCollection
     from matplotlib.patches import Patch
 
-    fig, ax = plt.subplots(figsize=(6, 6))
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(6, 6))
+    else:
+        fig = ax.figure
     colours = {"sign": "#8fd19e", "outside": "#dddddd", "undecided": "#e06666"}
     polys: list[list[tuple[float, float]]] = []
     faces: list[str] = []
@@ -439,7 +457,4 @@ def draw_certificate(cert: dict[str, Any], path: Path, title: str = "") -> Path:
     ax.set_title(
         title or f"{cert['claim']}: {cert['leaves']} boxes, depth {cert['depth']}", fontsize=9
     )
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return fig

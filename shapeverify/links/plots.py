@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..style import save, styled
 from .mission import MissionResult
 
 
@@ -28,12 +29,10 @@ def _tx_per_interval(
 
 def plot_timeseries(res: MissionResult, out: Path) -> Path:
     """Save :func:`timeseries_figure` to ``out``."""
-    fig = timeseries_figure(res)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save(timeseries_figure(res), out)
 
 
+@styled
 def timeseries_figure(res: MissionResult) -> plt.Figure:
     """Figs. 3.11/3.13/3.15/3.16: link quality with thresholds, commanded and actual speed,
     distance to goal, over time (one column per focus robot); returns the Figure."""
@@ -76,12 +75,10 @@ def timeseries_figure(res: MissionResult) -> plt.Figure:
 
 def plot_map(res: MissionResult, out: Path) -> Path:
     """Save :func:`map_figure` to ``out``."""
-    fig = map_figure(res)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save(map_figure(res), out)
 
 
+@styled
 def map_figure(res: MissionResult, ax: plt.Axes | None = None) -> plt.Figure:
     """Fig. 3.10(c)-style map: the Base, routes, trajectories, goals (×), final positions (○);
     drawn on ``ax`` if given (else a new Figure), returns the Figure."""
