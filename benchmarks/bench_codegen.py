@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import re
 import statistics
 import subprocess
 import tempfile
@@ -99,6 +100,206 @@ def c_ns(g, M: int, repeats: int) -> float:
     )
     out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split()
     return statistics.median(float(v) for v in out)
+
+
+CASADI_C = r"""
+#define _POSIX_C_SOURCE 199309L
+#include "cas_law.h"
+#include <stdio.h>
+#include <time.h>
+#define M {M}
+#define K {K}
+static casadi_real S[M][4], QX[M][K], QY[M][K];
+int main(void)
+{{
+    static const casadi_real P[] = {{ {params} }};
+    casadi_real R[K], F[K], u[2];
+    const casadi_real *arg[{sz_arg}];
+    casadi_real *res[{sz_res}];
+    casadi_int iw[{sz_iw} + 1];
+    casadi_real w[{sz_w} + 1];
+    volatile casadi_real sink = 0;
+    int i, k, rep;
+    unsigned int seed = 12345u;
+    for (k = 0; k < K; ++k) {{ R[k] = 1; F[k] = 1; }}
+    for (i = 0; i < M; ++i) {{ /* the same states as the shapeverify harness */
+        seed = seed * 1103515245u + 12345u;
+        S[i][0] = (double)(seed % 4000u) / 100.0 - 20.0;
+        seed = seed * 1103515245u + 12345u;
+        S[i][1] = (double)(seed % 4000u) / 100.0 - 20.0 + 25;
+        S[i][2] = S[i][3] = 0;
+        for (k = 0; k < K; ++k) {{
+            double rk = 2.05 + (double)k * 0.25;
+            seed = seed * 1103515245u + 12345u;
+            QX[i][k] = S[i][0] + rk * ((double)(seed % 3u) - 1);
+            seed = seed * 1103515245u + 12345u;
+            QY[i][k] = S[i][1] + rk * ((double)(seed % 3u) - 1);
+        }}
+    }}
+    for (rep = 0; rep < {R}; ++rep) {{
+        struct timespec t0, t1;
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+        for (i = 0; i < M; ++i) {{
+            arg[0] = S[i]; arg[1] = QX[i]; arg[2] = QY[i]; arg[3] = R; arg[4] = F; arg[5] = P;
+            res[0] = u;
+            {fname}(arg, res, iw, w, 0);
+            sink = sink + u[0];
+        }}
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        printf("%.3f\n", ((double)(t1.tv_sec - t0.tv_sec) * 1e9
+                          + (double)(t1.tv_nsec - t0.tv_nsec)) / M);
+    }}
+    return 0;
+}}
+"""
+
+
+def casadi_codegen_ns(ks, K: int, M: int, repeats: int, work: Path) -> dict:  # type: ignore[no-untyped-def]
+    """The honest CasADi anchor: the same law (the kernels composed by
+    ``KernelSet.reference``, saturations included) through CasADi's own CodeGenerator,
+    compiled with the same compiler and flags as ours, timed on the same states."""
+    import casadi as ca
+
+    f = ks.reference(K)
+    work.mkdir(parents=True, exist_ok=True)
+    cg = ca.CodeGenerator("cas_law.c", {"with_header": True})
+    cg.add(f)
+    cg.generate(str(work) + "/")
+    params = ", ".join(repr(float(p.default)) for p in ks.params)
+    (work / "cas_main.c").write_text(
+        CASADI_C.format(M=M, K=K, R=repeats, params=params, fname=f.name(),
+                        sz_arg=f.sz_arg(), sz_res=f.sz_res(), sz_iw=f.sz_iw(), sz_w=f.sz_w())
+    )  # fmt: skip
+    subprocess.run(
+        ["gcc", "-std=c99", "-O2", "-I.", "cas_law.c", "cas_main.c", "-lm", "-o", "cas_bench"],
+        cwd=work,
+        check=True,
+        capture_output=True,
+    )
+    out = subprocess.run([str(work / "cas_bench")], capture_output=True, text=True, check=True)
+    ns = statistics.median(float(v) for v in out.stdout.split())
+    return {"casadi_codegen_ns": round(ns, 1), "casadi_codegen_instructions": f.n_instructions()}
+
+
+SYMPY_C = r"""
+#define _POSIX_C_SOURCE 199309L
+#include <math.h>
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+#include <stdio.h>
+#include <time.h>
+#define M {M}
+#define K {K}
+static double S[M][2], QX[M][K], QY[M][K];
+static void sym_law(const double *q, const double *qx, const double *qy, double *u)
+{{
+{body}
+}}
+int main(void)
+{{
+    volatile double sink = 0;
+    int i, k, rep;
+    unsigned int seed = 12345u;
+    for (i = 0; i < M; ++i) {{ /* the same states as the shapeverify harness */
+        seed = seed * 1103515245u + 12345u;
+        S[i][0] = (double)(seed % 4000u) / 100.0 - 20.0;
+        seed = seed * 1103515245u + 12345u;
+        S[i][1] = (double)(seed % 4000u) / 100.0 - 20.0 + 25;
+        for (k = 0; k < K; ++k) {{
+            double rk = 2.05 + (double)k * 0.25;
+            seed = seed * 1103515245u + 12345u;
+            QX[i][k] = S[i][0] + rk * ((double)(seed % 3u) - 1);
+            seed = seed * 1103515245u + 12345u;
+            QY[i][k] = S[i][1] + rk * ((double)(seed % 3u) - 1);
+        }}
+    }}
+    for (rep = 0; rep < {R}; ++rep) {{
+        struct timespec t0, t1;
+        double u[2];
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+        for (i = 0; i < M; ++i) {{
+            sym_law(S[i], QX[i], QY[i], u);
+            sink = sink + u[0];
+        }}
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        printf("%.3f\n", ((double)(t1.tv_sec - t0.tv_sec) * 1e9
+                          + (double)(t1.tv_nsec - t0.tv_nsec)) / M);
+    }}
+    return 0;
+}}
+"""
+
+
+def sympy_cse_ns(sc, ks, K: int, M: int, repeats: int, work: Path) -> dict:  # type: ignore[no-untyped-def]
+    """The other anchor of issue #21: the same Eq. (4.3) law written from the sympy model
+    as a competent SymPy user would print it — one expression per output over K
+    neighbours, ``sympy.cse`` and integer powers expanded to products, θ by atan2, the
+    priority sums as Piecewise — but without our saturations (projection into W, the
+    centre disk, d_ij ≥ 10⁻³), compiled and timed like ours on the same states."""
+    from sympy.codegen.rewriting import create_expand_pow_optimization, optimize
+
+    from shapeverify.controllers import RI, RJ, XI, XJ, YI, YJ, pair_term
+    from shapeverify.navigation import sigma_minus
+
+    c = sc.controller
+    prm = {p.name: float(p.default) for p in ks.params}
+    b, ws = sc.build_boundary(), sc.build_workspace()
+    m = ShapeModel(b, ws)
+    X, Y = sp.symbols("x y", real=True)
+    cx, cy = (float(v) for v in b.center)
+    qi = sp.symbols("q0 q1", real=True)
+    Q = [sp.symbols(f"qx{k} qy{k}", real=True) for k in range(K)]
+
+    def at(e, x, y):  # type: ignore[no-untyped-def]
+        return e.subs({X: x, Y: y}, simultaneous=True)
+
+    phi_i = at(m.phi, *qi)
+    th_i = sp.atan2(qi[1] - cy, qi[0] - cx)
+    N, T = sp.Integer(0), sp.Integer(0)
+    r = sp.Float(prm.get("radius", 1.0))
+    for qx, qy in Q:
+        term = pair_term(c.p1).subs({XI: qi[0], YI: qi[1], XJ: qx, YJ: qy, RI: r, RJ: 1})
+        N += sp.Piecewise((term, at(m.phi, qx, qy) < phi_i), (0, True))
+        # j ahead of i: (θ_j − θ_i) mod 2π ∈ (0, π), i.e. sin(θ_j − θ_i) > 0
+        T += sp.Piecewise((term, sp.sin(sp.atan2(qy - cy, qx - cx) - th_i) > 0), (0, True))
+    corr = c.sigma == "corrected"
+    fN = sigma_minus(N, prm["t1"], prm["t2"], corrected=corr)
+    gT = sigma_minus(T, prm["t1"], prm["t2"], corrected=corr)
+    g = [at(e, *qi) for e in m.grad_phi()]
+    cp_ = [at(e, *qi) for e in m.curl_psi()]
+    u = [-prm["gain"] * (g[k] * fN + cp_[k] * gT) for k in range(2)]
+    expand = create_expand_pow_optimization(6)
+    repl, red = sp.cse(u)
+
+    def expanded(e):  # type: ignore[no-untyped-def]
+        try:  # x**k → x*x*…*x (up to k = 6); comparisons are left as they are
+            return optimize(e, [expand])
+        except TypeError:
+            return e
+
+    repl = [(s, expanded(e)) for s, e in repl]
+    red = [expanded(e) for e in red]
+    names = {qi[0]: "q[0]", qi[1]: "q[1]"}
+    for k, (qx, qy) in enumerate(Q):
+        names[qx], names[qy] = f"qx[{k}]", f"qy[{k}]"
+    lines = [f"    const double {sym} = {sp.ccode(e)};" for sym, e in repl]
+    lines += [f"    u[{k}] = {sp.ccode(e)};" for k, e in enumerate(red)]
+    body = "\n".join(lines)
+    for nm, rep in names.items():
+        body = re.sub(rf"\b{nm}\b", rep, body)
+    divs, sqrts = body.count("/"), body.count("sqrt(")
+    work.mkdir(parents=True, exist_ok=True)
+    (work / "sym_main.c").write_text(SYMPY_C.format(M=M, K=K, R=repeats, body=body))
+    subprocess.run(
+        ["gcc", "-std=c99", "-O2", "sym_main.c", "-lm", "-o", "sym_bench"],
+        cwd=work,
+        check=True,
+        capture_output=True,
+    )
+    out = subprocess.run([str(work / "sym_bench")], capture_output=True, text=True, check=True)
+    ns = statistics.median(float(v) for v in out.stdout.split())
+    return {"sympy_cse_ns": round(ns, 1), "sympy_cse_divisions": divs, "sympy_cse_sqrts": sqrts}
 
 
 def batch(M: int, K: int, seed: int) -> tuple[np.ndarray, ...]:
@@ -181,6 +382,12 @@ def host(sc, M: int, repeats: int) -> dict:
             "numpy_vectorised_ns": round(statistics.median(t_np), 1),
             "numpy_vs_casadi_max_rel_diff": agree,
         }
+    )
+    res.update(casadi_codegen_ns(ks, K, M, repeats, work / "casadi_codegen"))
+    res.update(sympy_cse_ns(sc, ks, K, M, repeats, work / "sympy_cse"))
+    res["ratio_c_double_over_sympy_cse"] = round(res["c_double_ns"] / res["sympy_cse_ns"], 2)
+    res["ratio_c_double_over_casadi_codegen"] = round(
+        res["c_double_ns"] / res["casadi_codegen_ns"], 2
     )
     res["ratio_casadi_call_over_c_double"] = round(res["casadi_call_ns"] / res["c_double_ns"], 1)
     res["ratio_numpy_over_c_double"] = round(res["numpy_vectorised_ns"] / res["c_double_ns"], 1)

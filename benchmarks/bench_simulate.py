@@ -206,6 +206,27 @@ def rk4_c(team, P: np.ndarray, steps: int, h: float) -> float:
     return dt
 
 
+def cpu_and_wall(fn, *args) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    """(wall seconds as the runner reports them, CPU seconds of this process — all its
+    threads — over the same call)."""
+    c0 = time.process_time()
+    wall = fn(*args)
+    return wall, time.process_time() - c0
+
+
+def one_step_agreement(fast, pairs, krates, P: np.ndarray, h: float) -> float:  # type: ignore[no-untyped-def]
+    """Largest |difference| after one RK4 step between the c backend and an anchor."""
+    Pc = P.copy()
+    fast.run(Pc, np.zeros(len(P), dtype=bool), h, 1)
+    ij = pairs(P)
+    k1 = krates(P, ij)
+    k2 = krates(P + 0.5 * h * k1, ij)
+    k3 = krates(P + 0.5 * h * k2, ij)
+    k4 = krates(P + h * k3, ij)
+    Pk = P + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return float(np.max(np.abs(Pc - Pk)))
+
+
 def _versions() -> dict[str, str]:
     import importlib.metadata as md
 
@@ -234,9 +255,13 @@ def main() -> None:
         fast = Team(sc, n)
         csteps = max(2, int(400000 / n))
         rk4_c(fast, P, 1, 0.01)
-        cc = [rk4_c(fast, P, csteps, 0.01) for _ in range(a.repeats)]
+        ccpu = [cpu_and_wall(rk4_c, fast, P, csteps, 0.01) for _ in range(a.repeats)]
+        cc = [w for w, _ in ccpu]
         row["c_steps"] = csteps
         row["c_robot_steps_per_s"] = round(n * csteps / statistics.median(cc))
+        row["c_cpu_ns_per_robot_step"] = round(
+            1e9 * statistics.median(c for _, c in ccpu) / (n * csteps), 1
+        )
         if n <= 10000:
             team = Team43(sc, sc.build_boundary(), sc.build_workspace(), K=8)
             steps = max(2, int(20000 / n))
@@ -265,11 +290,48 @@ def main() -> None:
                 continue
             pairs, krates = make_kdtree(R0, 2.0, 0.5, sums)
             rk4_kdtree(pairs, krates, P, 1, 0.01)  # warm-up (numba compiles here)
-            kt = [rk4_kdtree(pairs, krates, P, ksteps, 0.01) for _ in range(a.repeats)]
+            kcpu = [
+                cpu_and_wall(rk4_kdtree, pairs, krates, P, ksteps, 0.01) for _ in range(a.repeats)
+            ]
+            kt = [w for w, _ in kcpu]
             k_rate = n * ksteps / statistics.median(kt)
             row[f"{label}_steps"] = ksteps
             row[f"{label}_robot_steps_per_s"] = round(k_rate)
+            row[f"{label}_cpu_ns_per_robot_step"] = round(
+                1e9 * statistics.median(c for _, c in kcpu) / (n * ksteps), 1
+            )
             row[f"speedup_c_over_{label}"] = round(row["c_robot_steps_per_s"] / k_rate, 1)
+            row[f"cpu_ratio_{label}_over_c"] = round(
+                row[f"{label}_cpu_ns_per_robot_step"] / row["c_cpu_ns_per_robot_step"], 2
+            )
+            # the same law where both see every neighbour: the timing lattice (spacing 1.5)
+            # gives some robots more than K = 8 neighbours in range, which the c backend caps
+            P2, R2 = positions(n, s=2.0)
+            pairs2, krates2 = make_kdtree(R2, 2.0, 0.5, sums)
+            diff = one_step_agreement(Team(_scenario(n, R2), n), pairs2, krates2, P2, 0.01)
+            row[f"{label}_one_step_max_diff"] = diff
+            if diff > 1e-9:
+                print(f"warning: {label} and the c backend differ by {diff:.3g} after one step")
+        # the roofline line: divisions, roots, libm calls and flops per robot-step of the
+        # generated kernels against this CPU's measured throughput (benchmarks/roofline.py)
+        import roofline
+        from scipy.spatial import cKDTree
+
+        from shapeverify.fastsim import CFLAGS
+
+        inrange = np.array([len(v) - 1 for v in cKDTree(P).query_ball_point(P, fast.range)])
+        used = float(np.mean(np.minimum(inrange, 8)))
+        counts = roofline.per_robot_step(sc, used)
+        ns = roofline.throughput(list(CFLAGS))
+        if ns:
+            rl = roofline.bound(counts, ns)
+            row["roofline"] = {
+                "neighbour_slots_used_mean": round(used, 2),
+                "ops_per_robot_step": counts,
+                "ns_per_op_this_cpu": ns,
+                **rl,
+                "c_cpu_over_bound": round(row["c_cpu_ns_per_robot_step"] / rl["lower_bound_ns"], 2),
+            }
         rows.append(row)
         print(rows[-1], flush=True)
     from shapeverify.scenario import load_scenario, resolve_scenario, shipped_scenarios

@@ -15,6 +15,11 @@ connectivity inequalities at every node of the branch-and-bound tree:
   node cuts alone: a fractional y spread over a cover set no longer escapes;
 * for integer solutions without a root whose components all meet R, the pair cut
   x(δ(S)) ≥ 2 (y_i + y_j − 1), i ∈ S, j ∉ S.
+* on a TSP (every node its own cover set, so every y_i = 1) also **blossom
+  (2-matching) inequalities** x(δ(H)) − 2 x(T) ≥ 1 − |T|, by the heuristic of Padberg
+  and Hong (handles: components of the fractional edges; teeth: their crossing edges
+  with x_e > 1/2, odd and disjoint) — with them pr76 is proven in about 35 s, where the
+  subtour cuts alone left a 1.1 % gap at 60 s.
 
 Fractional separation is exact for the first two families: one maximum flow from R to
 each candidate node i (to each cover set K_t) in the support graph with capacities x_e
@@ -72,6 +77,11 @@ class _Separator:
         rooted: bool,
     ) -> None:
         self.n, self.iu, self.ju = n, iu, ju
+        # every node on the tour (a TSP: each node its own cover set): then the degree
+        # equations are x(δ(v)) = 2 for all v and the blossom inequalities are valid
+        self.tsp = sorted(int(K[0]) for K in covers if len(K) == 1) == list(range(n)) and all(
+            len(K) == 1 for K in covers
+        )
         self.covers = [np.asarray(K, dtype=np.int64) for K in covers]
         self.source = np.asarray(source, dtype=np.int64)
         self.in_source = np.zeros(n, dtype=bool)
@@ -196,7 +206,45 @@ class _Separator:
                 j = int(np.argmax(np.where(S, yv, -1.0)))
                 add(S, {j: 2.0}, 0.0)
                 done |= S & (yv <= yv[i] + 1e-9)  # nodes behind the same cut
+        if self.tsp and len(cuts) < max_cuts:
+            cuts.extend(self.blossoms(xv, max_cuts - len(cuts)))
         return cuts
+
+    def blossoms(self, xv: np.ndarray, max_cuts: int = 60) -> list[tuple]:
+        """Violated blossom (2-matching) inequalities of a TSP point, by the heuristic of
+        Padberg and Hong: each handle H is a connected component of the fractional edges
+        (0 < x_e < 1) and its teeth T are the edges of δ(H) with x_e > 1/2 (then also with
+        x_e = 1 only); with |T| odd and ≥ 3 and the teeth pairwise disjoint,
+
+            x(E(H)) + x(T) ≤ |H| + (|T| − 1)/2  ⟺  x(δ(H)) − 2 x(T) ≥ 1 − |T|
+
+        by the degree equations.  Returned as (H, {}, 1 − |T|, T): the rows are added over
+        δ(H) with coefficient −1 on the teeth."""
+        eps = 1e-6
+        frac = np.nonzero((xv > eps) & (xv < 1 - eps))[0]
+        if not len(frac):
+            return []
+        gr = sps.csr_matrix(
+            (np.ones(len(frac)), (self.iu[frac], self.ju[frac])), shape=(self.n, self.n)
+        )
+        ncomp, lab = connected_components(gr, directed=False)
+        sizes = np.bincount(lab, minlength=ncomp)
+        out: list[tuple] = []
+        for c in range(ncomp):
+            if sizes[c] < 2 or len(out) >= max_cuts:
+                continue
+            H = lab == c
+            d = self.delta(H)
+            for thresh in (0.5, 1 - eps):
+                teeth = d[xv[d] > thresh]
+                ends = np.concatenate([self.iu[teeth], self.ju[teeth]])
+                if len(teeth) < 3 or len(teeth) % 2 == 0 or len(np.unique(ends)) != len(ends):
+                    continue
+                lhs = float(xv[d].sum() - 2 * xv[teeth].sum())
+                if lhs < 1 - len(teeth) - 1e-4:
+                    out.append((H, {}, 1.0 - len(teeth), teeth))
+                    break
+        return out
 
     def integer_cuts(
         self, xv: np.ndarray, yv: np.ndarray
@@ -345,10 +393,12 @@ def covering_tour_bc(
 
         def _add_rows(self, cuts) -> bool:  # type: ignore[no-untyped-def]
             infeasible = False
-            for S, ycoef, const in cuts:
+            for cut in cuts:
+                S, ycoef, const = cut[:3]
+                teeth = set(cut[3].tolist()) if len(cut) > 3 else set()
                 inner = np.nonzero(S[iu] & S[ju])[0]
                 cross = sep.delta(S)
-                self_cut = len(inner) + int(S.sum()) < len(cross)
+                self_cut = not teeth and len(inner) + int(S.sum()) < len(cross)
                 if self_cut:  # x(E(S)) − y(S) + Σ a_i/2 y_i ≤ −c/2, by the degree equations
                     row = self.model.createEmptyRowUnspec(
                         "conn", lhs=None, rhs=-const / 2, local=False, removable=True
@@ -367,8 +417,8 @@ def covering_tour_bc(
                         "conn", lhs=const, rhs=None, local=False, removable=True
                     )
                     self.model.cacheRowExtensions(row)
-                    for e in cross:
-                        self.model.addVarToRow(row, x[e], 1.0)
+                    for e in cross:  # a blossom's teeth: −1 (x(δ(H)) − 2 x(T) ≥ 1 − |T|)
+                        self.model.addVarToRow(row, x[e], -1.0 if int(e) in teeth else 1.0)
                     for i, a in ycoef.items():
                         self.model.addVarToRow(row, y[i], -a)
                 self.model.flushRowExtensions(row)

@@ -739,11 +739,17 @@ def codegen_cmd(
             console.print(
                 f"{label}: {'[green]ok[/]' if r['ok'] else '[red]MISMATCH[/]'} — "
                 f"{r['compared']}/{r['cases']} cases compared, worst error {r['worst']:.3g} "
+                f"(tolerance {r['tolerance']:g})"
                 + (
-                    f"(bound max({r['tolerance']:g}, 10 × sensitivity)); "
-                    f"{len(r['ill_conditioned'])} ill-conditioned, not compared"
+                    f"; {r['sensitive']} where the law amplifies rounding, within 10 × their "
+                    f"sensitivity (worst {r['worst_sensitive']:.3g})"
+                    if r.get("sensitive")
+                    else ""
+                )
+                + (
+                    f"; {len(r['ill_conditioned'])} ill-conditioned, not compared"
                     if prec == "float"
-                    else f"(tolerance {r['tolerance']:g})"
+                    else ""
                 )
             )
             for f in r["failures"][:5]:

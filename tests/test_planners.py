@@ -593,3 +593,31 @@ def test_warm_start_reads_a_written_plan_back(tmp_path: Path) -> None:
     assert bad.exit_code == 2 and "fails plan check" in " ".join(bad.output.split())
     with pytest.raises(PlannerError, match="configuration"):
         plan_from_json(g, {"configurations": [["no", "such", "nodes"]]})
+
+
+def test_blossom_separation_cuts_the_classic_fractional_2_matching() -> None:
+    """#22: two triangles at x = 1/2 joined by a perfect matching at x = 1 satisfy every
+    degree equation and every subtour cut, but not the blossom inequality with handle
+    {0, 1, 2} and the three matching edges as teeth (x(δ(H)) − 2x(T) = −3 < 1 − 3); the
+    separator finds it, only on a TSP (every node its own cover set)."""
+    from planners.branch_cut import _Separator
+
+    n = 6
+    iu, ju = np.triu_indices(n, 1)
+    x = np.zeros(len(iu))
+    val = {(0, 1): 0.5, (0, 2): 0.5, (1, 2): 0.5, (3, 4): 0.5, (3, 5): 0.5, (4, 5): 0.5,
+           (0, 3): 1.0, (1, 4): 1.0, (2, 5): 1.0}  # fmt: skip
+    for (a, b), v in val.items():
+        x[np.nonzero((iu == a) & (ju == b))[0][0]] = v
+    deg = np.bincount(np.r_[iu, ju], weights=np.r_[x, x], minlength=n)
+    assert np.allclose(deg, 2)
+    sep = _Separator(n, iu, ju, [[i] for i in range(n)], [0], rooted=True)
+    assert sep.tsp
+    cuts = sep.blossoms(x)
+    assert cuts, "the violated blossom is found"
+    H, _, const, teeth = cuts[0]
+    assert const == -2.0 and len(teeth) == 3
+    d = sep.delta(H)
+    assert x[d].sum() - 2 * x[teeth].sum() < const
+    # not a TSP (a cover set with two nodes): no blossoms, they would not be valid
+    assert not _Separator(n, iu, ju, [[0, 1], *[[i] for i in range(2, n)]], [0], True).tsp

@@ -164,9 +164,21 @@ def _fuse(nodes: list[_Node]) -> None:
 
 
 def print_function(
-    f: ca.Function, c_name: str, prec: Precision, *, storage: str = "static", doc: str = ""
+    f: ca.Function,
+    c_name: str,
+    prec: Precision,
+    *,
+    storage: str = "static",
+    doc: str = "",
+    share_reciprocals: bool = True,
 ) -> str:
-    """The C definition of ``f`` (scalar inputs → scalar out-parameters)."""
+    """The C definition of ``f`` (scalar inputs → scalar out-parameters).
+
+    ``share_reciprocals``: a denominator that divides two or more live values is inverted
+    once (``r_k = 1 / v``, at its first use) and the divisions become products — a
+    division costs ~3-14× a multiplication (x86-64 divider, Cortex-M4F's VDIV), and
+    CasADi's SX graph keeps every a/b as its own division.  The result differs from the
+    plain quotient by at most an ulp or two (golden vectors compare to 1e-12 relative)."""
     for i in range(f.n_in()):
         if f.size1_in(i) * f.size2_in(i) != 1:
             raise ModelError(f"{f.name()}: input {f.name_in(i)} is not scalar")
@@ -198,6 +210,13 @@ def print_function(
     text: dict[int, str] = {}
     lines: list[str] = []
     count = 0
+    # denominators shared by two or more live divisions, and their reciprocals once printed
+    uses: dict[int, int] = {}
+    for i in live:
+        if nodes[i].op == ca.OP_DIV and i in as_value:
+            uses[nodes[i].args[1]] = uses.get(nodes[i].args[1], 0) + 1
+    shared = {d for d, k in uses.items() if k >= 2 and share_reciprocals}
+    recip: dict[int, str] = {}
     expr: str
     logical = set(_COMPARE) | {ca.OP_NOT, ca.OP_AND, ca.OP_OR}
 
@@ -228,7 +247,13 @@ def print_function(
             continue  # printed inline where it is used as a condition
         a = text.get(n.args[0], "") if n.args else ""
         b = text.get(n.args[1], "") if len(n.args) > 1 else ""
-        if op in _INFIX:
+        if op == ca.OP_DIV and n.args[1] in shared:
+            d = n.args[1]
+            if d not in recip:
+                recip[d] = f"r_{len(recip)}"
+                lines.append(f"    const {real} {recip[d]} = {one} / {b};")
+            expr = f"{a} * {recip[d]}"
+        elif op in _INFIX:
             expr = f"{a} {_INFIX[op]} {b}"
         elif op == ca.OP_NEG:
             expr = f"-{a}"

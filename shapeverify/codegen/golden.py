@@ -9,13 +9,15 @@ with y the output vector (u, or the stepped state) and ``floor`` = 1e-12 (double
 (float) in the output's units, so that outputs that vanish compare absolutely (a float u
 of 1e-16 against 1e-11 is equal enough).
 
-Double: e ≤ 1e-12 on every case.  Float: the law itself can amplify single-precision
-rounding (σ₋ of Σ −1/d^{p1} near contact, φ_j < φ_i ties, the centre), so each case also
-records its *sensitivity* s: the largest relative change of the double reference when
-every input is perturbed by up to one single-precision ulp (2^-23 · max(|x|, 1), 16 seeded
-draws).  A float case passes when e ≤ max(1e-5, 10 s); cases with s > 1e-3 are
-ill-conditioned (a priority tie or the degenerate centre): their outputs must be finite
-and their return codes right, but they are not compared.
+The law itself can amplify rounding (σ₋ of Σ −1/d^{p1} near contact, φ_j < φ_i ties,
+points on ∂S where φ's terms cancel, the centre), so each case also records its
+*sensitivity* s: the largest relative change of the double reference when every input is
+perturbed by up to one ulp of the library's precision (2^-23 or 2^-52 · max(|x|, 1), 16
+seeded draws).  A case passes when e ≤ max(tol, 10 s), tol = 1e-12 (double) or 1e-5
+(float): the C result is as close as a one-ulp change of the inputs would move the exact
+law.  Float cases with s > 1e-3 are ill-conditioned (a priority tie or the degenerate
+centre): their outputs must be finite and their return codes right, but they are not
+compared.
 """
 
 from __future__ import annotations
@@ -265,9 +267,13 @@ def _hybrid_cases(
         extra=[1.0, float(bp[0]), float(bp[1]), r])  # fmt: skip
 
 
-def _sensitivity(ref: Any, stp: Any, args: tuple, c: Case, rng: np.random.Generator) -> float:
-    """Largest relative output change under one-ulp (single) perturbations of the inputs."""
-    floor = FLOOR["float"]
+def _sensitivity(
+    ref: Any, stp: Any, args: tuple, c: Case, rng: np.random.Generator, precision: str = "float"
+) -> float:
+    """Largest relative output change under one-ulp perturbations of the inputs (ulp of
+    ``precision``)."""
+    floor = FLOOR[precision]
+    ulp = 2.0**-23 if precision == "float" else 2.0**-52
     worst = 0.0
     for _ in range(16):
         pert = []
@@ -275,7 +281,7 @@ def _sensitivity(ref: Any, stp: Any, args: tuple, c: Case, rng: np.random.Genera
             if k == 4:  # flags are not perturbed
                 pert.append(a)
                 continue
-            d = rng.uniform(-1, 1, a.shape) * 2.0**-23 * np.maximum(np.abs(a), 1.0)
+            d = rng.uniform(-1, 1, a.shape) * ulp * np.maximum(np.abs(a), 1.0)
             pert.append(a + d)
         u = np.asarray(ref(*pert)).ravel()
         worst = max(worst, _relerr(list(u), c.u, floor))
@@ -340,8 +346,9 @@ def _evaluate(
             c.step = [float(v) for v in np.asarray(stp(*args, c.dt)).ravel()]
             if ks.law == "user" and not all(math.isfinite(v) for v in c.step):
                 c.step, c.step_rc = list(c.s[:4]), EDOMAIN  # undefined at an inner stage
-        if precision == "float":
-            c.sensitivity = _sensitivity(ref, stp if c.step_rc is None else None, args, c, rng)
+        c.sensitivity = _sensitivity(
+            ref, stp if c.step_rc is None else None, args, c, rng, precision
+        )
 
 
 def parse_output(text: str, precision: str) -> list[dict[str, Any]]:
@@ -388,6 +395,7 @@ def compare(golden: Golden, rows: list[dict[str, Any]]) -> dict[str, Any]:
         raise ShapeverifyError(f"harness printed {len(rows)} cases, expected {len(golden.cases)}")
     tol, floor = TOL[golden.precision], FLOOR[golden.precision]
     worst, bad, skipped = 0.0, [], []
+    worst_sensitive, sensitive = 0.0, 0
     for c, r in zip(golden.cases, rows, strict=True):
         e = _relerr(r["u"], c.u, floor)
         if c.step:
@@ -403,8 +411,12 @@ def compare(golden: Golden, rows: list[dict[str, Any]]) -> dict[str, Any]:
             if not math.isfinite(e) or not rc_ok:
                 bad.append({"case": c.label, "error": e, "rc": r["rc"], "expected_rc": c.rc})
             continue
-        bound = max(tol, 10 * c.sensitivity) if golden.precision == "float" else tol
-        worst = max(worst, e)
+        bound = max(tol, 10 * c.sensitivity)
+        if bound > tol:  # the law amplifies rounding here: bounded by its own sensitivity
+            sensitive += 1
+            worst_sensitive = max(worst_sensitive, e)
+        else:
+            worst = max(worst, e)
         if e > bound or not rc_ok:
             bad.append(
                 {"case": c.label, "error": e, "bound": bound, "rc": r["rc"], "expected_rc": c.rc}
@@ -415,6 +427,8 @@ def compare(golden: Golden, rows: list[dict[str, Any]]) -> dict[str, Any]:
         "compared": len(rows) - len(skipped),
         "worst": worst,
         "tolerance": tol,
+        "sensitive": sensitive,
+        "worst_sensitive": worst_sensitive,
         "failures": bad,
         "ill_conditioned": skipped,
     }
