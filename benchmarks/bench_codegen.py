@@ -446,7 +446,9 @@ def main() -> None:
             "no_double_calls": not r8["double_calls"],
             "flash_sublinear_in_K": flash_k[64] <= flash_k[8] * 1.1,
         }
-        fp["anchors_flash"] = {"casadi_raw": 5788, "symforce": 2304, "sympy": 2392}
+        # not measured by this script: the flash of other generators as an earlier session
+        # measured them by hand, kept for reference under a name that says so
+        fp["anchors_flash_not_remeasured"] = {"casadi_raw": 5788, "symforce": 2304, "sympy": 2392}
         out["cortex_m4f"] = fp
     else:
         out["cortex_m4f"] = {"skipped": f"arm-none-eabi-gcc missing: {tc.INSTALL_HINT}"}
