@@ -30,6 +30,9 @@ inside S.  A primal heuristic rounds the LP's y, repairs the cover and orders th
 chosen nodes by nearest neighbour + 2-opt.  SCIP's status decides the verdict: only
 ``optimal`` is reported as optimal; at the time limit the best tour and SCIP's dual
 bound are returned.
+
+Size: the SCIP constraint handler and primal heuristic are closures over one model's
+variables, and the separator (subtour, cover and blossom cuts) is their only client.
 """
 
 from __future__ import annotations

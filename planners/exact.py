@@ -27,6 +27,9 @@ relaxation, so its objective is a proven lower bound; every integer solution is
 patched into a feasible tour (nearest neighbour + 2-opt on its chosen nodes), an
 upper bound.  Optimality is claimed only when the solver reports ``optimal`` for a
 round whose solution is a single tour.
+
+Size: the covering-tour MILP (cvxpy rounds), the A* and the beam search over (covered pairs,
+configuration) share the pair and triple bounds and the state encoding.
 """
 
 from __future__ import annotations

@@ -12,6 +12,10 @@
   (Euler's relation for the homogeneous s).
 * Assumption 2 (|ρ_min| > R) of Sec. 4.2.1 for each star scenario:
   R |r² + 2r′² − r r″| < (r² + r′²)^{3/2} for all θ, with ρ_min bracketed rigorously.
+
+Size: the region claims of Secs. 4.2 and 5.2 each come with the polar or factorised form
+that makes them certifiable; the forms share the star's model terms and are kept next to the
+claims that use them.
 """
 
 from __future__ import annotations

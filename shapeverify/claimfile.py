@@ -82,6 +82,10 @@ literal, robot ``radius``) also ``vort_x, vort_y``: Σ_k h(H_ik)·∇×β_k, wit
 arbitrary function.  For 5.3 the per-robot V may also use ``vx, vy``
 and ``f``; ``pair`` (an expression in ``rho``, the distance) adds Σ_edges pair(‖q_ij‖)
 to V; ``interaction`` = none | 5.4 | 5.5 with ``k``, ``Delta`` and damping ``c``.
+
+Size: the claim-file format is one schema (pydantic models for every claim kind and region)
+plus the builders that turn each validated table into an engine claim; splitting schema from
+builders would put each kind's rules in two places.
 """
 
 from __future__ import annotations

@@ -24,6 +24,11 @@ Commands
     Radio-map exploration (Sec. 3.1): exact plans, independent plan checks, comparisons.
 
 Shell completion: ``shapeverify --install-completion`` (bash, zsh, fish, PowerShell).
+
+Size: one typer application: every command's options and help text side by side, so that the
+options that mean one thing everywhere (-o, --seed, --time-limit, --json, --strict) stay
+visibly identical; the commands only parse, call the library and print. A split into one
+module per command group is planned (issue #19).
 """
 
 from __future__ import annotations

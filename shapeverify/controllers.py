@@ -14,6 +14,9 @@ Functions (one robot each; ``.map(N)`` evaluates the team):
 ``law_53(q, v, Rx, Ry, rmask, Ax, Ay, amask, p) -> u``
     Eq. (5.3): −∇f − c v − Σ ∇_i g_ij, with repulsive neighbours (Eq. (5.4)) in the R
     buffer and attractive graph neighbours (Eq. (5.5)) in the A buffer; ``p = [c, Delta]``.
+
+Size: the CasADi laws of Eqs. (4.3), (4.8), (5.3) and Fig. 4.13 share the priority part
+(φ_i, θ_i, N_i, T_i) and the cache of built functions.
 """
 
 from __future__ import annotations

@@ -24,6 +24,9 @@ while the same property still fails; it is stored with the SHA-256 of its trajec
 ``shapeverify replay FILE`` re-runs it and checks the hash bit for bit.  Instances run
 through :mod:`shapeverify.campaigns` (in-process, a local process pool or Dask), one task
 per seed, streamed to a results file that ``--resume`` continues.
+
+Size: a campaign, its shrinking and its replayable counterexample files share the instance
+encoding; the scheduler and progress live in shapeverify.campaigns.
 """
 
 from __future__ import annotations

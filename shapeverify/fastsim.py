@@ -10,6 +10,9 @@ the saturations of :mod:`shapeverify.codegen.kernels` (inactive in normal operat
 Eqs. (4.3) and (4.8) (immobile robots flagged to their neighbours) and the second-order
 Eq. (5.3) (graph neighbours out of sensing range get attraction-only slots), with boundary
 schedules (one compiled library per boundary).
+
+Size: the c backend's cache (keyed, verified, private), its build and its ctypes team
+wrapper are one lifecycle.
 """
 
 from __future__ import annotations

@@ -36,6 +36,10 @@ Example
     r_max = 40
     [controller]
     law = "4.3"
+
+Size: the scenario format is one pydantic schema (boundary, workspace, robots and layouts,
+controller, failures, schedule, checks) with its error formatting; the tables validate
+against each other (e.g. a layout against the robots, a check against the law).
 """
 
 from __future__ import annotations

@@ -116,3 +116,17 @@ def test_no_private_reach_ins() -> None:
                 if n.startswith("_") and not n.startswith("__") and mod != name:
                     bad.append(f"{name} imports {mod}.{n}")
     assert bad == []
+
+
+def test_every_long_module_states_why_at_its_top() -> None:
+    """#19: no module over ~500 lines without a reason stated at its top — a ``Size:``
+    paragraph in its docstring (say why it holds together, or that a split is planned)."""
+    missing = []
+    for name, path in _modules().items():
+        text = path.read_text(encoding="utf-8")
+        if text.count("\n") <= 500:
+            continue
+        doc = ast.get_docstring(ast.parse(text)) or ""
+        if "\nSize: " not in "\n" + doc:
+            missing.append(f"{name} ({text.count(chr(10))} lines)")
+    assert not missing, f"long modules without a 'Size:' reason: {missing}"

@@ -30,6 +30,10 @@ Rewrites on the way to C, all exact or documented saturations:
   centre itself, onto c + (R_MIN, 0)) before φ, ψ and f are evaluated; d_ij is
   replaced by max(d_ij, D_MIN) (contact and overlapped disks give the large but finite
   −1/D_MIN^{p1}); in Eq. (5.3) ‖q_i − q_j‖ is clamped into [R_MIN, Δ − D_MIN].
+
+Size: the scalar kernels of every law (Eqs. (4.3), (4.8), Fig. 4.13, (5.3), user laws) share
+the saturations, the chain-rule helpers and the composition checked against the simulation
+laws; one module keeps them from drifting apart.
 """
 
 from __future__ import annotations

@@ -16,6 +16,10 @@ Wall-clock time is only an outer *guard* per strategy (``budget``, default
 :data:`GUARD_SECONDS`): a strategy that hits it is recorded as "wall-clock guard" and
 the claim goes on (UNKNOWN if nothing else decides it).  With the default guard no
 claim of the ledger comes near it.
+
+Size: the chain of strategies (exact proof, decision procedure, certified search,
+counterexample search), its forked, budgeted execution and the parallel scheduler are one
+control flow.
 """
 
 from __future__ import annotations

@@ -12,6 +12,9 @@ designated neighbour (the Base or another robot): the signal strength of
 over ``signal_window`` seconds), and runs Algorithm 4
 (:class:`~shapeverify.links.algorithm4.LinkController`); rate-driven robots throttle first.
 Everything random comes from the run's seed: the shadowing field and the measurement noise.
+
+Size: the mission format and Algorithm 4's simulation share the robot, route and radio-link
+state; the plots and checks are in their own modules.
 """
 
 from __future__ import annotations
