@@ -1,0 +1,5 @@
+"""``python -m shapeverify.cli``: the ``shapeverify`` script."""
+
+from . import main
+
+main()

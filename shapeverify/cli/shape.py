@@ -1,0 +1,94 @@
+"""``shapeverify shape show`` and ``shapeverify scenario check|list``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from ..errors import ShapeverifyError
+from ..safety import ensure_out_dir, out_path
+from .common import (
+    console,
+    fail,
+    scenario_app,
+    shape_app,
+)
+
+
+@shape_app.command("show")
+def shape_show(
+    scenario: str = typer.Argument("seed_star", help="scenario file or shipped name"),
+    out_dir: Path = typer.Option(
+        Path("."), "-o", "--out-dir", help="folder for the image (<scenario name>.png)"
+    ),
+    quantity: str = typer.Option("auto", help="phi | f | auto (f for Eq. (5.3) scenarios)"),
+) -> None:
+    """Draw the boundary, the workspace, φ (Eq. 4.2) and the fields of Fig. 4.2."""
+    from ..plotting import save_shape_figure
+    from ..scenario import load_scenario, resolve_scenario
+
+    try:
+        sc = load_scenario(resolve_scenario(scenario))
+        ensure_out_dir(out_dir)
+        out = out_path(out_dir, f"{sc.meta.name}.png")
+        if quantity not in ("auto", "phi", "f"):
+            raise ShapeverifyError(f"--quantity must be phi, f or auto, got {quantity!r}")
+        q = quantity if quantity != "auto" else ("f" if sc.controller.law == "5.3" else "phi")
+        title = sc.meta.name + (f" ({sc.meta.figure})" if sc.meta.figure else "")
+        if sc.meta.description:
+            title += f": {sc.meta.description}"
+        path = save_shape_figure(
+            sc.build_boundary(),
+            sc.build_workspace(),
+            out,
+            title=title,
+            quantity=q,
+            unit=sc.meta.length_unit,
+        )
+    except ShapeverifyError as exc:
+        fail(exc)
+    console.print(f"wrote {path}")
+
+
+@scenario_app.command("check")
+def scenario_check(file: Path = typer.Argument(..., help="scenario TOML file")) -> None:
+    """Validate a scenario file and summarise it."""
+    from ..boundaries import check_inside_workspace
+    from ..scenario import load_scenario, resolve_scenario
+
+    try:
+        sc = load_scenario(resolve_scenario(str(file)))
+        b, ws = sc.build_boundary(), sc.build_workspace()
+        margin = check_inside_workspace(b, ws)
+        pos = sc.initial_positions()
+    except ShapeverifyError as exc:
+        fail(exc)
+    typer.echo(f"{file}: OK — {sc.meta.name} ({sc.meta.figure or 'no figure'})")
+    typer.echo(f"  boundary {b.name}: γ = {b.gamma}")
+    typer.echo(f"  workspace R0 = {ws.R0}; ∂S stays {margin:.3g} inside ∂W")
+    typer.echo(f"  robots: {sc.robots.count} × radius {sc.robots.radius}, first at {pos[0]}")
+    c = sc.controller
+    if c.user is not None:
+        typer.echo(f"  controller: user law of order {c.user.order}")
+        typer.echo(f"    field = {list(c.user.field)}")
+        typer.echo(f"    pair  = {list(c.user.pair)} (summed over sensed neighbours)")
+        if c.user.params:
+            typer.echo(f"    params: {', '.join(f'{k} = {v}' for k, v in c.user.params.items())}")
+    else:
+        law = f"Eq. ({c.law})" if c.law != "hybrid" else "hybrid (Fig. 4.13)"
+        typer.echo(f"  controller: {law}")
+    for a in sc.meta.assumed:
+        typer.echo(f"  assumed: {a}")
+    for k in sc.meta.known:
+        typer.echo(f"  known: {k}")
+
+
+@scenario_app.command("list")
+def scenario_list() -> None:
+    """List the shipped example scenarios."""
+    from ..scenario import load_scenario, resolve_scenario, shipped_scenarios
+
+    for name in shipped_scenarios():
+        sc = load_scenario(resolve_scenario(name))
+        typer.echo(f"{name:12s} {sc.meta.figure or '':14s} {sc.meta.description or ''}")
