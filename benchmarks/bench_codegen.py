@@ -102,6 +102,22 @@ def c_ns(g, M: int, repeats: int) -> float:
     return statistics.median(float(v) for v in out)
 
 
+#: the anchors' states, generated in C exactly as the shapeverify harness (BENCH_C) does:
+#: the same LCG, positions and neighbour rings (S's velocity columns stay static zeros)
+STATES_C = r"""    for (i = 0; i < M; ++i) { /* the same states as the shapeverify harness */
+        seed = seed * 1103515245u + 12345u;
+        S[i][0] = (double)(seed % 4000u) / 100.0 - 20.0;
+        seed = seed * 1103515245u + 12345u;
+        S[i][1] = (double)(seed % 4000u) / 100.0 - 20.0 + 25;
+        for (k = 0; k < K; ++k) {
+            double rk = 2.05 + (double)k * 0.25;
+            seed = seed * 1103515245u + 12345u;
+            QX[i][k] = S[i][0] + rk * ((double)(seed % 3u) - 1);
+            seed = seed * 1103515245u + 12345u;
+            QY[i][k] = S[i][1] + rk * ((double)(seed % 3u) - 1);
+        }
+    }"""
+
 CASADI_C = r"""
 #define _POSIX_C_SOURCE 199309L
 #include "cas_law.h"
@@ -122,20 +138,7 @@ int main(void)
     int i, k, rep;
     unsigned int seed = 12345u;
     for (k = 0; k < K; ++k) {{ R[k] = 1; F[k] = 1; }}
-    for (i = 0; i < M; ++i) {{ /* the same states as the shapeverify harness */
-        seed = seed * 1103515245u + 12345u;
-        S[i][0] = (double)(seed % 4000u) / 100.0 - 20.0;
-        seed = seed * 1103515245u + 12345u;
-        S[i][1] = (double)(seed % 4000u) / 100.0 - 20.0 + 25;
-        S[i][2] = S[i][3] = 0;
-        for (k = 0; k < K; ++k) {{
-            double rk = 2.05 + (double)k * 0.25;
-            seed = seed * 1103515245u + 12345u;
-            QX[i][k] = S[i][0] + rk * ((double)(seed % 3u) - 1);
-            seed = seed * 1103515245u + 12345u;
-            QY[i][k] = S[i][1] + rk * ((double)(seed % 3u) - 1);
-        }}
-    }}
+{states}
     for (rep = 0; rep < {R}; ++rep) {{
         struct timespec t0, t1;
         clock_gettime(CLOCK_MONOTONIC, &t0);
@@ -167,7 +170,7 @@ def casadi_codegen_ns(ks, K: int, M: int, repeats: int, work: Path) -> dict:  # 
     cg.generate(str(work) + "/")
     params = ", ".join(repr(float(p.default)) for p in ks.params)
     (work / "cas_main.c").write_text(
-        CASADI_C.format(M=M, K=K, R=repeats, params=params, fname=f.name(),
+        CASADI_C.format(M=M, K=K, R=repeats, params=params, fname=f.name(), states=STATES_C,
                         sz_arg=f.sz_arg(), sz_res=f.sz_res(), sz_iw=f.sz_iw(), sz_w=f.sz_w())
     )  # fmt: skip
     subprocess.run(
@@ -201,19 +204,7 @@ int main(void)
     volatile double sink = 0;
     int i, k, rep;
     unsigned int seed = 12345u;
-    for (i = 0; i < M; ++i) {{ /* the same states as the shapeverify harness */
-        seed = seed * 1103515245u + 12345u;
-        S[i][0] = (double)(seed % 4000u) / 100.0 - 20.0;
-        seed = seed * 1103515245u + 12345u;
-        S[i][1] = (double)(seed % 4000u) / 100.0 - 20.0 + 25;
-        for (k = 0; k < K; ++k) {{
-            double rk = 2.05 + (double)k * 0.25;
-            seed = seed * 1103515245u + 12345u;
-            QX[i][k] = S[i][0] + rk * ((double)(seed % 3u) - 1);
-            seed = seed * 1103515245u + 12345u;
-            QY[i][k] = S[i][1] + rk * ((double)(seed % 3u) - 1);
-        }}
-    }}
+{states}
     for (rep = 0; rep < {R}; ++rep) {{
         struct timespec t0, t1;
         double u[2];
@@ -290,7 +281,8 @@ def sympy_cse_ns(sc, ks, K: int, M: int, repeats: int, work: Path) -> dict:  # t
         body = re.sub(rf"\b{nm}\b", rep, body)
     divs, sqrts = body.count("/"), body.count("sqrt(")
     work.mkdir(parents=True, exist_ok=True)
-    (work / "sym_main.c").write_text(SYMPY_C.format(M=M, K=K, R=repeats, body=body))
+    text = SYMPY_C.format(M=M, K=K, R=repeats, body=body, states=STATES_C)
+    (work / "sym_main.c").write_text(text)
     subprocess.run(
         ["gcc", "-std=c99", "-O2", "sym_main.c", "-lm", "-o", "sym_bench"],
         cwd=work,

@@ -173,15 +173,20 @@ def numba_pair_sums():
     return sums
 
 
-def rk4_kdtree(pairs, rates, P: np.ndarray, steps: int, h: float) -> float:
+def kdtree_step(pairs, rates, P: np.ndarray, h: float) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """One RK4 step of the cKDTree anchor (neighbour pairs from the start of the step)."""
+    ij = pairs(P)
+    k1 = rates(P, ij)
+    k2 = rates(P + 0.5 * h * k1, ij)
+    k3 = rates(P + 0.5 * h * k2, ij)
+    k4 = rates(P + h * k3, ij)
+    return P + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def rk4_kdtree(pairs, rates, P: np.ndarray, steps: int, h: float) -> float:  # type: ignore[no-untyped-def]
     t0 = time.perf_counter()
     for _ in range(steps):
-        ij = pairs(P)
-        k1 = rates(P, ij)
-        k2 = rates(P + 0.5 * h * k1, ij)
-        k3 = rates(P + 0.5 * h * k2, ij)
-        k4 = rates(P + h * k3, ij)
-        P = P + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        P = kdtree_step(pairs, rates, P, h)
     return time.perf_counter() - t0
 
 
@@ -218,13 +223,7 @@ def one_step_agreement(fast, pairs, krates, P: np.ndarray, h: float) -> float:  
     """Largest |difference| after one RK4 step between the c backend and an anchor."""
     Pc = P.copy()
     fast.run(Pc, np.zeros(len(P), dtype=bool), h, 1)
-    ij = pairs(P)
-    k1 = krates(P, ij)
-    k2 = krates(P + 0.5 * h * k1, ij)
-    k3 = krates(P + 0.5 * h * k2, ij)
-    k4 = krates(P + h * k3, ij)
-    Pk = P + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return float(np.max(np.abs(Pc - Pk)))
+    return float(np.max(np.abs(Pc - kdtree_step(pairs, krates, P, h))))
 
 
 def _versions() -> dict[str, str]:
