@@ -245,8 +245,13 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "simulate.json")
     a = ap.parse_args()
     rows = []
-    from shapeverify.fastsim import Team
+    import roofline
+    from scipy.spatial import cKDTree
 
+    from shapeverify.fastsim import CFLAGS, Team
+
+    # this CPU's throughput per operation class, measured once for every size's roofline
+    ns = roofline.throughput(list(CFLAGS))
     for n in (int(s) for s in a.sizes.split(",")):
         P, R0 = positions(n)
         sc = _scenario(n, R0)
@@ -313,15 +318,9 @@ def main() -> None:
                 print(f"warning: {label} and the c backend differ by {diff:.3g} after one step")
         # the roofline line: divisions, roots, libm calls and flops per robot-step of the
         # generated kernels against this CPU's measured throughput (benchmarks/roofline.py)
-        import roofline
-        from scipy.spatial import cKDTree
-
-        from shapeverify.fastsim import CFLAGS
-
         inrange = np.array([len(v) - 1 for v in cKDTree(P).query_ball_point(P, fast.range)])
         used = float(np.mean(np.minimum(inrange, 8)))
         counts = roofline.per_robot_step(sc, used)
-        ns = roofline.throughput(list(CFLAGS))
         if ns:
             rl = roofline.bound(counts, ns)
             row["roofline"] = {

@@ -52,6 +52,22 @@ class BoundaryDistance:
         )
         self._hats: dict[tuple[float, float, float], tuple[np.ndarray, Any]] = {}
 
+    @staticmethod
+    def for_scenario(sc: Any, boundary: Boundary, ws: Workspace) -> BoundaryDistance:
+        """The distances of a scenario's run: with the hybrid controller (Fig. 4.13) also
+        to ∂Ŝ of the scenario's φ̂ (:meth:`shapeverify.controllers.HatModel.of_scenario`)."""
+        if sc.controller.law != "hybrid":
+            return BoundaryDistance(boundary, ws)
+        from .controllers import RF, XF, YF, HatModel
+
+        hm = HatModel.of_scenario(sc, boundary, ws)
+        return BoundaryDistance(boundary, ws, hm.gamma, (XF, YF, RF))
+
+    @property
+    def has_hat(self) -> bool:
+        """True when switched robots are measured against ∂Ŝ (a hybrid run)."""
+        return self._hat_np is not None
+
     def hat_curve(self, failed: tuple[float, float, float]) -> np.ndarray:
         """Sampled ∂Ŝ about a failed robot (x_f, y_f, r_f): on each ray the outermost
         point where γ̂ changes sign (γ̂ > 0 inside Ŝ), bisected to 1e-9 of R0."""
@@ -70,22 +86,22 @@ class BoundaryDistance:
         with np.errstate(all="ignore"):
             val = g(cx + rr[None, :] * dx, cy + rr[None, :] * dy, *key)
         inside = np.isfinite(val) & (val > 0)
-        pts = []
-        for k in range(N_RAYS):
-            idx = np.nonzero(inside[k])[0]
-            if not len(idx) or idx[-1] == N_RADII - 1:
-                continue
-            lo, hi = rr[idx[-1]], rr[idx[-1] + 1]
-            for _ in range(40):
-                mid = 0.5 * (lo + hi)
-                with np.errstate(all="ignore"):
-                    v = g(cx + mid * dx[k, 0], cy + mid * dy[k, 0], *key)
-                if np.isfinite(v) and v > 0:
-                    lo = mid
-                else:
-                    hi = mid
-            pts.append((cx + lo * dx[k, 0], cy + lo * dy[k, 0]))
-        curve = np.array(pts) if pts else self.curve
+        # the outermost inside sample of each ray, bisected (all rays at once) against the
+        # next sample outward; rays inside up to ∂W, or never inside, have no crossing
+        has = inside.any(axis=1)
+        last = N_RADII - 1 - np.argmax(inside[:, ::-1], axis=1)
+        ok = has & (last < N_RADII - 1)
+        lo, hi = rr[last[ok]], rr[last[ok] + 1]
+        ux, uy = dx[ok, 0], dy[ok, 0]
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            with np.errstate(all="ignore"):
+                v = g(cx + mid * ux, cy + mid * uy, *key)
+            good = np.isfinite(v) & (v > 0)
+            lo = np.where(good, mid, lo)
+            hi = np.where(good, hi, mid)
+        pts = np.column_stack([cx + lo * ux, cy + lo * uy])
+        curve = pts if len(pts) else self.curve
         self._hats[key] = (curve, cKDTree(curve))
         return self._hats[key]
 

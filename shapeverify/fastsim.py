@@ -85,8 +85,6 @@ SUPPORTED = ("4.3", "4.8", "5.3", "hybrid")
 #: laws whose team integrator computes each robot's φ and θ key once per RK4 stage and
 #: gathers them for the neighbours (the controller's keyed entry, -D…_TEAM_KEYED)
 KEYED_LAWS = ("4.3", "4.8")
-#: the preprocessor definitions the team library is built with (TEAM_NAME = "team_law")
-TEAM_DEFINES = ("-DTEAM_LAW_TEAM_KEYED",)
 
 
 def cache_dir() -> Path:
@@ -162,6 +160,9 @@ def _verified_library(entry: Path) -> Path | None:
 
 
 TEAM_NAME = "team_law"
+#: the preprocessor definitions the team library is built with (the controller's keyed
+#: entry for KEYED_LAWS)
+TEAM_DEFINES = (f"-D{TEAM_NAME.upper()}_TEAM_KEYED",)
 
 
 def write_team_sources(sc: Scenario, K: int, out: Path) -> Any:
@@ -367,7 +368,6 @@ def simulate_c(
     for f in sc.failed:
         fail_time[f.index] = float(f.at_time)
     from .boundary_distance import BoundaryDistance
-    from .controllers import RF, XF, YF, HatModel
     from .navigation import ShapeModel
 
     xs, ys = sp.Symbol("x", real=True), sp.Symbol("y", real=True)
@@ -378,10 +378,7 @@ def simulate_c(
         cur["team"] = Team(s2, n, K, threads)
         cur["phi"] = sp.lambdify((xs, ys), ShapeModel(bb, ws).phi, "numpy")
         cur["gamma"] = sp.lambdify((xs, ys), bb.gamma, "numpy")
-        hm = HatModel.of_scenario(s2, bb, ws) if s2.controller.law == "hybrid" else None
-        cur["bdist"] = BoundaryDistance(
-            bb, ws, hm.gamma if hm is not None else None, (XF, YF, RF) if hm else None
-        )
+        cur["bdist"] = BoundaryDistance.for_scenario(s2, bb, ws)
 
     use(sc)
     radii = np.full(n, float(sc.robots.radius))
@@ -410,7 +407,7 @@ def simulate_c(
         met["E"].append(energy(P, vel, g) if energy is not None else float("nan"))
         met["min_gap"].append(min_gap(P, radii)[0])
         sw = None
-        if cur["bdist"]._hat_np is not None:
+        if cur["bdist"].has_hat:
             tm = cur["team"]
             j = np.maximum(tm.switch_j, 0)
             sw = np.where((tm.mode != 0)[:, None], np.column_stack([P[j], radii[j]]), np.nan)[live]

@@ -23,6 +23,20 @@ def plot_run(res: SimResult, sc: Scenario, out: Path) -> Path:
 
 _EVENT_COLOUR = {"contact": "crimson", "switch": "darkviolet"}
 
+#: legend entries the trajectory figure and the GIF share (matplotlib.lines.Line2D kwargs)
+_LEGEND = {
+    "boundary": {"ls": "--", "color": "k", "label": "∂S"},
+    "failed": {"ls": "", "marker": "o", "color": "0.55", "ms": 9, "label": "failed robot"},
+    "contact": {"ls": "", "marker": "*", "color": "crimson", "ms": 12, "label": "contact"},
+}
+
+
+def _legend_entry(kind: str, **over: Any) -> Any:
+    """A legend handle of :data:`_LEGEND` (``over`` replaces some of its properties)."""
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], **{**_LEGEND[kind], **over})
+
 
 def _mark_events(ax: Any, res: SimResult, sc: Scenario, r: float) -> None:
     """Failed robots (grey disks), contacts (a red star between the two robots, labelled with
@@ -59,7 +73,7 @@ def _mark_events(ax: Any, res: SimResult, sc: Scenario, r: float) -> None:
             )
         kinds.add(kind)
     handles = [
-        Line2D([], [], ls="--", color="k", label="∂S"),
+        _legend_entry("boundary"),
         Line2D([], [], color="tab:blue", lw=0.8, label="trajectory"),
         Line2D([], [], ls="", marker="x", color="k", label="start"),
         Line2D(
@@ -78,9 +92,9 @@ def _mark_events(ax: Any, res: SimResult, sc: Scenario, r: float) -> None:
     if "switch" in {e.get("kind") for e in res.events}:
         handles.append(Line2D([], [], ls=":", color="darkviolet", label="∂Ŝ, Eq. (4.11)"))
     if failed:
-        handles.append(Line2D([], [], ls="", marker="o", color="0.55", ms=9, label="failed robot"))
+        handles.append(_legend_entry("failed"))
     if "contact" in kinds:
-        handles.append(Line2D([], [], ls="", marker="*", color="crimson", ms=12, label="contact"))
+        handles.append(_legend_entry("contact"))
     if "switch" in kinds:
         handles.append(
             Line2D([], [], ls="", marker="D", color="darkviolet", label="switch to φ̂ (Fig. 4.13)")
@@ -93,11 +107,8 @@ def _hat_curves(res: SimResult, sc: Scenario, b: Any) -> list[np.ndarray]:
     if sc.controller.law != "hybrid":
         return []
     from .boundary_distance import BoundaryDistance
-    from .controllers import RF, XF, YF, HatModel
 
-    ws = sc.workspace.build()
-    hm = HatModel.of_scenario(sc, b, ws)
-    bdist = BoundaryDistance(b, ws, hm.gamma, (XF, YF, RF))
+    bdist = BoundaryDistance.for_scenario(sc, b, sc.workspace.build())
     js = sorted({int(e["robots"][1]) for e in res.events if e.get("kind") == "switch"})
     r = float(sc.robots.radius)
     return [bdist.hat_curve((*res.traj[-1, j], r)) for j in js if j < res.traj.shape[1]]
@@ -258,14 +269,12 @@ def animate_run(res: SimResult, sc: Scenario, out: Path, frames: int = 120, fps:
         ]
         title = ax.set_title("")
         handles = [
-            Line2D([], [], ls="--", color="k", label="∂S"),
+            _legend_entry("boundary"),
             Line2D([], [], color="tab:blue", lw=0.8, label="trail"),
             Line2D([], [], ls="", marker="o", mfc="none", mec="tab:red", ms=9, label="robot"),
         ]
         if np.isfinite(fail_t).any():
-            handles.append(
-                Line2D([], [], ls="", marker="o", color="0.55", ms=9, label="failed robot")
-            )
+            handles.append(_legend_entry("failed"))
         if np.isfinite(switch_t).any():
             handles.append(
                 Line2D(
@@ -280,8 +289,7 @@ def animate_run(res: SimResult, sc: Scenario, out: Path, frames: int = 120, fps:
                 )
             )
         if contacts:
-            star = Line2D([], [], ls="", marker="*", color="crimson", ms=12, label="contact")
-            handles.append(star)
+            handles.append(_legend_entry("contact"))
         ax.legend(handles=handles, loc="upper right", fontsize=7)
         tl = f" {sc.meta.time_unit}" if sc.meta.time_unit else ""
 

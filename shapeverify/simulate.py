@@ -28,7 +28,6 @@ import numpy as np
 
 from .boundaries import Boundary, Workspace
 from .boundary_distance import BoundaryDistance
-from .controllers import RF, XF, YF
 from .errors import ModelError, ScenarioError
 from .navigation import ShapeModel
 from .scenario import Scenario, horizon
@@ -195,7 +194,7 @@ def record_metrics(
     met["min_gap"].append(min_gap(P, radii)[0])
     team = state["team"]
     sw = None
-    if isinstance(getattr(team, "switched", None), np.ndarray):
+    if isinstance(team, TeamHybrid):
         sw = np.where(team.switched[:, None], team.failed_at, np.nan)[ok]
     d, tang = state["bdist"].nearest(P[ok], sw)
     met["max_dist_to_boundary"].append(float(np.max(d)) if len(d) else 0.0)
@@ -270,10 +269,7 @@ def simulate(
         state["gamma_np"] = sp.lambdify((xs, ys), bb.gamma, "numpy")
         state["phi_np"] = sp.lambdify((xs, ys), model.phi, "numpy")
         state["team"] = make_team(sc, bb, ws, K)
-        hm = getattr(state["team"], "hat_model", None)
-        state["bdist"] = BoundaryDistance(
-            bb, ws, hm.gamma if hm is not None else None, (XF, YF, RF) if hm else None
-        )
+        state["bdist"] = BoundaryDistance.for_scenario(sc, bb, ws)
 
     use_boundary(b)
     carrier = Carrier(sc, n)

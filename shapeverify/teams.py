@@ -50,6 +50,19 @@ def _padded(P: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return Qx, Qy
 
 
+def _neighbour_keys(
+    P: np.ndarray, idx: np.ndarray, PT: Any
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What Eqs. (4.3) and (4.8) feed their team function: the clamped neighbour indices,
+    the padded neighbour positions, and each slot's φ_j, θ_j — evaluated once per robot by
+    the mapped ``PT`` and gathered for its neighbours."""
+    safe = np.where(idx >= 0, idx, 0)
+    Qx, Qy = _padded(P, idx)
+    ph, th = PT(P.T)
+    ph, th = np.asarray(ph).ravel(), np.asarray(th).ravel()
+    return safe, Qx, Qy, ph[safe], th[safe]
+
+
 class Team43:
     def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
         c = sc.controller
@@ -75,17 +88,14 @@ class Team43:
         if n not in self._maps:
             self._maps[n] = (self.f.map(n, "thread", 2), self.pt.map(n, "thread", 2))
         F, PT = self._maps[n]
-        safe = np.where(idx >= 0, idx, 0)
-        Qx, Qy = _padded(P, idx)
+        safe, Qx, Qy, phj, thj = _neighbour_keys(P, idx, PT)
         rj = self.radii[safe]
-        ph, th = PT(P.T)  # φ_j, θ_j once per robot, shared by its neighbours
-        ph, th = np.asarray(ph).ravel(), np.asarray(th).ravel()
         u = F(
             P.T,
             Qx.T,
             Qy.T,
-            ph[safe].T,
-            th[safe].T,
+            phj.T,
+            thj.T,
             mask.T,
             rj.T,
             self.radii[None, :],
@@ -107,7 +117,6 @@ class TeamHybrid(Team43):
         c = sc.controller
         self.boundary = b
         hm = HatModel.of_scenario(sc, b, ws)
-        self.hat_model = hm
         self.fhat = LawHat(hm, K=K, p1=c.p1, sigma=c.sigma, theta_order=c.theta_order).function()
         n = sc.robots.count
         self.switched = np.zeros(n, dtype=bool)
@@ -192,17 +201,14 @@ class Team48(Team43):
         if key not in self._maps:
             self._maps[key] = (self.f48.map(n, "thread", 2), self.pt.map(n, "thread", 2))
         F, PT = self._maps[key]
-        safe = np.where(idx >= 0, idx, 0)
-        Qx, Qy = _padded(P, idx)
-        ph, th = PT(P.T)
-        ph, th = np.asarray(ph).ravel(), np.asarray(th).ravel()
+        safe, Qx, Qy, phj, thj = _neighbour_keys(P, idx, PT)
         imm = (immobile if immobile is not None else np.zeros(n, dtype=bool))[safe] & (idx >= 0)
         u = F(
             P.T,
             Qx.T,
             Qy.T,
-            ph[safe].T,
-            th[safe].T,
+            phj.T,
+            thj.T,
             mask.T,
             imm.astype(float).T,
             self.radii[safe].T,
