@@ -560,6 +560,8 @@ def covering_tour_bc(
     model.optimize()
     status = model.getStatus()
     lb = float(model.getDualbound())
+    if model.isInfinity(abs(lb)):  # SCIP's ±1e20: no bound, not a number to report
+        lb = float("-inf")
     sols = model.getSols()
     order: list[int] | None = None
     cost = float("inf")

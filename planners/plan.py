@@ -10,7 +10,11 @@ from .exploration import ExplorationGraph, per_robot_travel, robot_waypoints
 
 #: Status words.  Only ``optimal`` claims optimality, and only when a solver proved it
 #: (or the exact dynamic program finished).
-STATUSES = ("optimal", "feasible", "time_limit", "heuristic", "failed")
+#: The stops of an exact search, each with a proven bound: ``time_limit`` (wall clock),
+#: ``node_limit`` (a work budget) and ``memory_limit`` (a memory cap), the last two
+#: deterministic.
+STOPS = ("time_limit", "node_limit", "memory_limit")
+STATUSES = ("optimal", "feasible", *STOPS, "heuristic", "failed")
 
 
 @dataclass

@@ -29,10 +29,33 @@ from pathlib import Path
 from typing import Any
 
 from . import exact, heuristics
+from .astar import DEFAULT_MEMORY_MB
+from .bounds import root_bound
 from .errors import PlannerError
 from .exploration import ExplorationGraph, build
 from .instance import Instance
-from .plan import Plan
+from .plan import STOPS, Plan
+from .tours import reduce_configs
+
+#: measured resident bytes per edge of the covering-tour MILP in SCIP (10.7 GB for the
+#: 3·10⁶ edges of urban n = 40, k = 3, 70 pairs); decides whether the model is built
+MILP_BYTES_PER_EDGE = 3600
+
+
+def one_pair_per_move(g: ExplorationGraph) -> bool:
+    """True when no configuration measures two pairs the start does not (k = 2, the
+    seed's TSP case): the covering tour is then a generalised TSP, where branch-and-cut
+    is strong and the A*'s pair bounds are weak, so the portfolio runs the MILP first."""
+    todo = g.full & ~g.cover[g.start]
+    return all((g.cover[c] & todo).bit_count() <= 1 for c in reduce_configs(g))
+
+
+def milp_memory_mb(g: ExplorationGraph) -> float:
+    """The covering-tour MILP's memory in MiB, estimated from its edge count (the
+    configurations left after dominance reduction; deterministic)."""
+    n = len(reduce_configs(g)) + 1  # the open path's dummy node
+    return n * (n - 1) / 2 * MILP_BYTES_PER_EDGE / 2**20
+
 
 #: the methods: name → what it is (``plan solve --method``, ``plan compare``)
 REGISTRY: dict[str, str] = {
@@ -61,6 +84,7 @@ def solve(
     solver: str = "bc",
     max_states: int | None = None,
     warm: Plan | None = None,
+    memory_mb: float | None = None,
 ) -> Plan:
     """Plan with one method; bad method names are refused with the list of choices.
 
@@ -69,11 +93,16 @@ def solve(
     only has to prove it or beat it; the result is never worse than ``warm``.
 
     ``max_states`` is the A*'s work budget (``exact`` and ``dp``): stopping there gives
-    the same plan and bound on every machine, unlike ``time_limit``, which is wall-clock."""
+    the same plan and bound on every machine, unlike ``time_limit``, which is wall-clock.
+    ``memory_mb`` caps the A*'s store (default :data:`planners.astar.DEFAULT_MEMORY_MB`):
+    past it the frontier is truncated with a recorded floor, so the bound stays proven
+    (:mod:`planners.astar`)."""
     g = inst if isinstance(inst, ExplorationGraph) else build(inst)
     if method not in METHODS:
         raise PlannerError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
-    budget = {} if max_states is None else {"max_states": max_states}
+    budget: dict[str, Any] = {} if max_states is None else {"max_states": max_states}
+    if memory_mb is not None:
+        budget["memory_mb"] = memory_mb
     if max_states is not None and max_states < 1:
         raise PlannerError(f"max_states must be at least 1, got {max_states}")
     if warm is not None and method not in ("exact", "dp", "milp"):
@@ -83,6 +112,13 @@ def solve(
     if method == "dp":
         return exact.solve_dp(g, time_limit, incumbent=warm, **budget)
     if method == "milp":
+        need, have = milp_memory_mb(g), memory_mb or DEFAULT_MEMORY_MB
+        if need > have:
+            raise PlannerError(
+                f"the MILP over {len(reduce_configs(g))} configurations would need about "
+                f"{need:,.0f} MiB, more than the {have:g} MiB allowed; raise --max-memory, "
+                "or use method 'exact' (best heuristic with a proven bound)"
+            )
         start = heuristics.greedy(g)
         if warm is not None and warm.cost < start.cost:
             start = warm
@@ -121,17 +157,23 @@ def solve_exact(
     solver: str = "bc",
     max_states: int = 5_000_000,
     warm: Plan | None = None,
+    memory_mb: float = DEFAULT_MEMORY_MB,
 ) -> Plan:
     """The exact portfolio (measured in ``benchmarks/bench_planners.py``).
 
     1. An incumbent: the best of the polished heuristics and a beam search
        (:func:`best_heuristic`).
-    2. With at most 62 pairs, the A* over (covered pairs, configuration) with the two-
+    2. With at most 62 pairs: when no configuration measures two pairs
+       (:func:`one_pair_per_move`, the k = 2 TSP case), the MILP first with half the time
+       left, which usually proves it; then the A* over (covered pairs, configuration) with the two-
        and three-pair bounds, pruned by the incumbent, for the rest of the budget: it
        proves optimality itself (a complete state is reached, or nothing beats the
        incumbent), or its least open f is the reported bound.
-    3. Otherwise, the covering-path MILP with ``solver`` (default: SCIP branch-and-cut)
-       warm-started with the incumbent.
+    3. Otherwise, the one-, two- and three-pair bound at the start
+       (:func:`planners.bounds.root_bound`, valid for any number of pairs), and the
+       covering-path MILP with ``solver`` (default: SCIP branch-and-cut) warm-started with
+       the incumbent when its model fits ``memory_mb`` (:func:`milp_memory_mb`); else the
+       incumbent with the root bound, status ``memory_limit``.
     """
     t0 = time.perf_counter()
 
@@ -146,13 +188,46 @@ def solve_exact(
     dt = time.perf_counter() - t0
     stages: list[str] = [f"incumbent {inc.method} {inc.cost:.6g} ({dt:.2f} s)"]
     if len(g.pairs) <= 62:
-        p = exact.solve_dp(g, left(), max_states=max_states, incumbent=inc)
+        milp_bound = None
+        if one_pair_per_move(g) and milp_memory_mb(g) <= memory_mb:
+            # the seed's TSP case (Algorithm 1): branch-and-cut is strong, the A* is not
+            m = exact.solve_milp(g, left() / 2, solver, warm=inc)
+            stages.append(f"MILP {m.method} ({m.seconds:.2f} s): {m.status}")
+            if m.status == "optimal":
+                m.method = f"exact({m.method})"
+                m.seconds = time.perf_counter() - t0
+                m.details["stages"] = stages
+                return m
+            milp_bound = m.lower_bound
+            if m.cost < inc.cost - 1e-9:
+                inc = m
+        p = exact.solve_dp(g, left(), max_states=max_states, incumbent=inc, memory_mb=memory_mb)
         stages.append(f"A* ({p.seconds:.2f} s, {p.details.get('expanded')} expanded): {p.status}")
-        bound = p.lower_bound
+        bounds = [b for b in (p.lower_bound, milp_bound) if b is not None]
+        bound = max(bounds) if bounds else None
     else:
-        p = exact.solve_milp(g, left(), solver, warm=inc)
-        stages.append(f"MILP {p.method} ({p.seconds:.2f} s): {p.status}")
-        bound = p.lower_bound
+        root, terms = root_bound(g)
+        stages.append(f"root bound {root:.6g} ({terms} bound at the start)")
+        need = milp_memory_mb(g)
+        if need > memory_mb:
+            p = Plan(
+                "exact",
+                list(inc.sequence),
+                inc.cost,
+                "memory_limit",
+                root,
+                time.perf_counter() - t0,
+                {
+                    "stop": f"memory: the MILP over {len(reduce_configs(g))} configurations "
+                    f"would need about {need:,.0f} MiB (> {memory_mb:g} MiB; --max-memory); "
+                    f"the bound is the {terms} bound at the start"
+                },
+            )
+            stages.append("MILP skipped (memory)")
+        else:
+            p = exact.solve_milp(g, left(), solver, warm=inc)
+            stages.append(f"MILP {p.method} ({p.seconds:.2f} s): {p.status}")
+        bound = max(root, p.lower_bound) if p.lower_bound is not None else root
     if p.status == "optimal":
         p.method = "exact(A*)" if p.method == "dp" else f"exact({p.method})"
         p.seconds = time.perf_counter() - t0
@@ -160,7 +235,7 @@ def solve_exact(
         return p
     q = p if p.cost < inc.cost - 1e-9 else Plan(p.method, list(inc.sequence), inc.cost, "", None)
     q.lower_bound = min(bound, q.cost) if bound is not None else None
-    q.status = "time_limit"
+    q.status = p.status if p.status in STOPS else "time_limit"
     q.method = "exact(best found)"
     q.seconds = time.perf_counter() - t0
     q.details = {**p.details, "stages": stages, "incumbent": inc.method}

@@ -554,7 +554,7 @@ def test_a_star_work_budget_gives_the_same_bound_everywhere() -> None:
     g = build(mout(16))
     a = solve(g, "dp", time_limit=1e6, max_states=2000)
     b = solve(g, "dp", time_limit=1e6, max_states=2000)
-    assert a.status == b.status == "time_limit"
+    assert a.status == b.status == "node_limit"
     assert a.lower_bound == b.lower_bound and a.details["states"] == b.details["states"]
     assert "state budget" in a.details["stop"] and "no plan found yet" in a.describe()
     with pytest.raises(PlannerError, match="max_states"):
@@ -621,3 +621,103 @@ def test_blossom_separation_cuts_the_classic_fractional_2_matching() -> None:
     assert x[d].sum() - 2 * x[teeth].sum() < const
     # not a TSP (a cover set with two nodes): no blossoms, they would not be valid
     assert not _Separator(n, iu, ju, [[0, 1], *[[i] for i in range(2, n)]], [0], True).tsp
+
+
+def test_a_star_memory_cap_truncates_the_frontier_and_keeps_the_bound_proven() -> None:
+    """#22: past its memory cap (counted in states, so deterministic) the A* forgets the
+    open states of largest f and records their least f as a floor.  Below the floor it
+    still proves the optimum (the same plan as without a cap); when the cap is too small
+    to reach it, the stop is named ``memory_limit`` and its bound is a true lower bound."""
+    from planners.astar import BYTES_PER_STATE, state_cap
+    from planners.instances import mout, random_instance
+    from planners.solve import solve
+
+    g = build(random_instance("urban", 16, 3, seed=2, return_to_start=True))
+    ref = exact.solve_dp(g, 1e6)
+    assert ref.status == "optimal" and "truncations" not in ref.details
+    tiny = 0.35  # MiB: about a thousand states
+    assert state_cap(tiny) == int(tiny * 2**20 / BYTES_PER_STATE)
+    cut = exact.solve_dp(g, 1e6, memory_mb=tiny)
+    assert cut.status == "optimal" and cut.details["truncations"] >= 1
+    assert cut.cost == pytest.approx(ref.cost, abs=1e-9) and covers_all(g, cut.sequence)
+    assert cut.details["states"] <= state_cap(tiny) + 200  # one expansion's children over
+
+    g16 = build(mout(16))
+    opt = exact.solve_dp(g16, 1e6).cost
+    stop = exact.solve_dp(g16, 1e6, memory_mb=tiny)
+    assert stop.status == "memory_limit" and "frontier was truncated" in stop.details["stop"]
+    assert stop.lower_bound is not None and 0 < stop.lower_bound <= opt + 1e-9
+    again = exact.solve_dp(g16, 1e6, memory_mb=tiny)
+    assert (again.status, again.lower_bound) == (stop.status, stop.lower_bound)
+    # the portfolio's incumbent survives a memory stop: a covering plan, never worse
+    p = solve(g16, "exact", memory_mb=tiny)
+    assert covers_all(g16, p.sequence) and p.cost >= opt - 1e-9
+    assert p.status in ("optimal", "memory_limit") and p.lower_bound <= opt + 1e-9
+    with pytest.raises(PlannerError, match="memory_mb"):
+        exact.solve_dp(g16, memory_mb=0)
+
+
+def test_cli_max_memory_names_the_stop() -> None:
+    """``plan solve --max-memory`` reaches the A*; a cap too small to prove says so."""
+    from typer.testing import CliRunner
+
+    from shapeverify.cli import app
+
+    r = CliRunner().invoke(
+        app, ["plan", "solve", "mout_L16", "--method", "dp", "--max-memory", "0.35", "--json"]
+    )
+    assert r.exit_code == 0, r.output
+    plan = json.loads(r.stdout)["plan"]
+    assert plan["status"] == "memory_limit" and plan["details"]["truncations"] >= 1
+
+
+def test_root_bound_matches_the_a_star_bound_and_holds_beyond_62_pairs() -> None:
+    """#22: the mask-free root bound equals the A*'s h at the start (one-, two- and
+    three-pair terms), so it is the same proven bound, and it exists for > 62 pairs."""
+    import numpy as np
+
+    from planners.bounds import PairBound, pair_bounds, root_bound
+    from planners.instances import mout, random_instance
+
+    for inst in (mout(12), random_instance("urban", 16, 3, seed=2, return_to_start=True)):
+        g = build(inst)
+        h = PairBound(g, pair_bounds(g)[1], True, True)(
+            np.array([g.start]), np.array([g.cover[g.start]], dtype=np.int64)
+        )[0]
+        rb, terms = root_bound(g)
+        assert rb == pytest.approx(float(h), rel=1e-12) and terms.endswith("three-pair")
+        assert rb <= exact.solve_dp(g, 1e6).cost + 1e-9
+
+
+def test_more_than_62_pairs_gets_a_proven_bound_or_an_optimum() -> None:
+    """#22: beyond the A*'s 62 pairs the portfolio reports the root bound (never SCIP's
+    -1e20), runs the MILP only when its model fits the memory cap, and names the stop;
+    k = 2 is the seed's TSP case, where the MILP goes first and proves the optimum."""
+    from planners.bounds import root_bound
+    from planners.instances import random_instance
+    from planners.solve import milp_memory_mb, one_pair_per_move, solve
+
+    g = build(random_instance("urban", 30, 2, pairs=63, seed=0))
+    assert len(g.pairs) == 63 and one_pair_per_move(g)
+    opt = solve(g, "exact", time_limit=60)
+    assert opt.status == "optimal" and opt.method == "exact(milp-bc)"
+    small = solve(g, "exact", time_limit=60, memory_mb=0.001)
+    assert small.status == "memory_limit" and "--max-memory" in small.details["stop"]
+    assert small.lower_bound == pytest.approx(root_bound(g)[0])
+    assert 0 < small.lower_bound <= opt.cost and covers_all(g, small.sequence)
+    assert milp_memory_mb(g) > 0.001
+    with pytest.raises(PlannerError, match="max-memory"):
+        solve(g, "milp", memory_mb=0.001)
+
+
+def test_k2_portfolio_is_never_worse_than_the_milp() -> None:
+    """#22: on a k = 2 instance the A* alone stalls (27 % gap after 60 s) where SCIP
+    branch-and-cut proves the optimum in a second; the portfolio runs it first."""
+    from planners.instances import random_instance
+    from planners.solve import solve
+
+    g = build(random_instance("urban", 20, 2, pairs=63, seed=0))
+    m = solve(g, "milp", time_limit=60)
+    p = solve(g, "exact", time_limit=60)
+    assert m.status == p.status == "optimal"
+    assert p.cost == pytest.approx(m.cost, abs=1e-9)

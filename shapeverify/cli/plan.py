@@ -47,6 +47,12 @@ def plan_solve(
         help="A* work budget in states (exact, dp): the same plan and bound on any machine; "
         "default 5,000,000",
     ),
+    max_memory: float = typer.Option(
+        None,
+        "--max-memory",
+        help="A* store in MiB (exact, dp), counted in states (the same on any machine): "
+        "past it the frontier is truncated and the bound stays proven; default 4096",
+    ),
     solver: str = typer.Option(
         "bc",
         help="MILP back-end: bc (SCIP branch-and-cut, lazy cuts, PySCIPOpt) | "
@@ -88,7 +94,15 @@ def plan_solve(
             out = out_path(out_dir, f"plan_{inst.name}.json")
         g = build(inst)
         warm = _warm_plan(warm_start, inst, g) if warm_start is not None else None
-        p = solve(g, method, time_limit=time_limit, solver=solver, max_states=max_states, warm=warm)
+        p = solve(
+            g,
+            method,
+            time_limit=time_limit,
+            solver=solver,
+            max_states=max_states,
+            warm=warm,
+            memory_mb=max_memory,
+        )
     except PlannerError as exc:
         fail(exc)
     if as_json:

@@ -1,0 +1,283 @@
+"""The exact A* over (covered pairs, configuration), with a bounded memory.
+
+A state is the set of L1 pairs measured so far (a bit mask) and the configuration of
+G_k the team stands in; a move goes to a configuration that measures a new pair and
+costs the assignment cost of the move.  h(c, mask) is :class:`planners.bounds.PairBound`
+(the largest of the one-, two- and three-pair bounds over the unmeasured pairs), which
+is admissible because costs are metric, so the first complete state taken from the
+queue is optimal.
+
+**Memory.**  A stored state costs about :data:`BYTES_PER_STATE` bytes (its cost and
+parent entries and its queue entry; re-measured by ``benchmarks/bench_planners.py``), so
+``memory_mb`` is turned into a number of stored states — a deterministic cap, the same
+on every machine.  When the store reaches it, the frontier is *truncated*: the open
+states of largest f are forgotten until half the cap is free, and the least f among them
+becomes the **floor** F.  Every plan through a forgotten state costs at least its f ≥ F,
+so from then on:
+
+* no state with f ≥ F is stored (it cannot lead to a plan cheaper than F);
+* a complete state taken from the queue costs less than F and at most every open f: it
+  is still proven optimal;
+* a complete plan found at or above F is kept as the incumbent (never lost) but not
+  proven; when the queue runs dry the result is the incumbent with bound min(F, its
+  cost), proven optimal only when its cost is at most F.
+
+Expanded (closed) states are never forgotten, because later states point to them.
+When they alone fill the cap, the search stops with status ``memory_limit``.
+
+**Stops** each name their cause, with the least f still open (and F) as a proven lower
+bound: ``node_limit`` (``max_states`` states generated; deterministic), ``memory_limit``
+(deterministic) and ``time_limit`` (wall clock: depends on the machine).  This is the
+frontier truncation of SMA* (Russell, "Efficient memory-bounded search methods", ECAI
+1992) with the backed-up values replaced by one floor, which is all a bound needs.
+"""
+
+from __future__ import annotations
+
+import heapq
+import time
+
+import numpy as np
+
+from .bounds import PairBound, pair_bounds
+from .errors import PlannerError
+from .exploration import ExplorationGraph
+from .plan import Plan, covers_all
+from .tours import reduce_configs
+
+#: measured resident bytes per stored state on CPython 3.11–3.13 (the cost and parent
+#: dict entries and the queue's tuple; 355 B measured on urban n = 24, 10⁶ states)
+BYTES_PER_STATE = 360
+#: the default memory for the A*'s store, in MiB (the issue's 4 GB envelope)
+DEFAULT_MEMORY_MB = 4096.0
+
+
+def state_cap(memory_mb: float) -> int:
+    """The number of stored states ``memory_mb`` MiB allows (at least 1,000)."""
+    if not memory_mb > 0:
+        raise PlannerError(f"memory_mb must be a positive number of MiB, got {memory_mb}")
+    return max(1000, int(memory_mb * 2**20 / BYTES_PER_STATE))
+
+
+def solve_dp(
+    g: ExplorationGraph,
+    time_limit: float = 60.0,
+    max_states: int = 5_000_000,
+    incumbent: Plan | None = None,
+    pair_bound: bool = True,
+    weight: float = 1.0,
+    triple: bool | None = None,
+    memory_mb: float = DEFAULT_MEMORY_MB,
+) -> Plan:
+    """Exact A* over (covered pairs, configuration) with an admissible bound.
+
+    Parameters
+    ----------
+    g : ExplorationGraph
+        The instance's configuration graph G_k (Sec. 3.1, Algorithms 1–3).
+    time_limit : float
+        Wall-clock guard in seconds (stop ``time_limit``; depends on the machine).
+    max_states : int
+        Work budget: states generated (stop ``node_limit``; deterministic).
+    incumbent : Plan, optional
+        A plan (a heuristic): prunes every state whose f exceeds its cost; if nothing
+        cheaper exists it is returned as proven optimal.
+    pair_bound, triple : bool
+        Use the two-pair bound (default) and the three-pair bound (by default when its
+        table has at most 3·10⁷ entries), :mod:`planners.bounds`.
+    weight : float
+        > 1 runs weighted A* (f = g + w·h): a plan within a factor w of the optimum,
+        reported as a heuristic, without a bound.
+    memory_mb : float
+        The store's memory in MiB, turned into a state cap by :data:`BYTES_PER_STATE`
+        (frontier truncation, see the module docstring; stop ``memory_limit``).
+
+    Returns
+    -------
+    Plan
+        ``optimal`` with its cost as bound, or the best plan known with a proven lower
+        bound and the stop's cause in ``details["stop"]``.
+    """
+    t0 = time.perf_counter()
+    C = g.cost_matrix()
+    P = len(g.pairs)
+    if P > 62:
+        raise PlannerError(
+            f"the A* keeps covered pairs in a 64-bit mask: {P} pairs is too many (at most 62);"
+            " use method 'milp'"
+        )
+    if max_states < 1:
+        raise PlannerError(f"max_states must be at least 1, got {max_states}")
+    cap = state_cap(memory_mb)
+    keep = np.array(reduce_configs(g), dtype=np.int64)
+    cov_keep = np.array(g.cover, dtype=np.int64)[keep]
+    back = g.instance.return_to_start
+    _, R2 = pair_bounds(g)
+    full = g.full
+    exact = weight == 1.0
+    inc_seq: list[int] | None = None
+    ub = np.inf
+    if incumbent is not None and covers_all(g, incumbent.sequence):
+        inc_seq, ub = list(incumbent.sequence), float(incumbent.cost)
+    inc_from = "incumbent"
+
+    def slack() -> float:
+        return 1e-9 * max(1.0, ub if np.isfinite(ub) else 1.0)
+
+    if triple is None:
+        triple = len(g.configs) * P * (P - 1) * (P - 2) // 6 <= 30_000_000
+    hvec = PairBound(g, R2, pair_bound, triple)
+
+    NC = len(g.configs)  # states are keyed by the integer mask·NC + configuration
+    DONE = 1 << P  # flag bit of a return-to-start plan's terminal state
+    start = (int(g.cover[g.start]), int(g.start))
+    skey = start[0] * NC + start[1]
+    best: dict[int, float] = {skey: 0.0}
+    parent: dict[int, int | None] = {skey: None}
+    closed: set[int] = set()
+    h0 = float(hvec(np.array([g.start]), np.array([start[0]], dtype=np.int64))[0])
+    heap: list[tuple[float, float, int, int]] = [(h0, 0.0, start[0], start[1])]
+    expanded = generated = pruned = truncations = forgotten = 0
+    floor = np.inf  # least f of a forgotten state: every plan through one costs ≥ floor
+
+    def path(key: int) -> list[int]:
+        seq: list[int] = []
+        node: int | None = key
+        while node is not None:
+            seq.append(node % NC)
+            node = parent[node]
+        return seq[::-1]
+
+    def details(**kw: object) -> dict[str, object]:
+        d: dict[str, object] = {
+            "expanded": expanded,
+            "generated": generated,
+            "states": len(best),
+            "state_cap": cap,
+            "pruned_by_incumbent": pruned,
+        }
+        if truncations:
+            d.update(truncations=truncations, forgotten=forgotten, floor=floor)
+        return {**d, **kw}
+
+    def result(status: str, bound: float | None, **kw: object) -> Plan:
+        seq, cost = (inc_seq, ub) if inc_seq is not None else ([int(g.start)], np.inf)
+        method = "dp" if exact else f"dp-w{weight:g}"
+        if not exact:
+            status = "heuristic" if status == "optimal" else status
+            bound = None
+        elif status != "optimal" and inc_seq is not None and inc_from == "A*":
+            kw.setdefault("note", "best complete plan the A* reached; not proven")
+        return Plan(
+            method, list(seq), float(cost), status, bound, time.perf_counter() - t0, details(**kw)
+        )
+
+    def truncate() -> bool:
+        """Forget the open states of largest f until half the cap is free; False when
+        the closed states alone fill it."""
+        nonlocal heap, floor, truncations, forgotten
+        target = cap // 2
+        heap.sort()
+        kept = len(heap)
+        while kept and len(best) > target:
+            f, cst, mask, c = heap[kept - 1]
+            if mask & DONE:  # a complete plan: kept (it is cheap to hold and decides)
+                break
+            kept -= 1
+            key = mask * NC + c
+            if best.get(key) == cst:  # the state's live entry, not a superseded one
+                floor = min(floor, f)
+                forgotten += 1
+                if key not in closed:
+                    del best[key]
+                    del parent[key]
+        heap = heap[:kept]
+        heapq.heapify(heap)
+        truncations += 1
+        return len(best) <= int(0.9 * cap)
+
+    while heap:
+        if generated >= max_states:
+            lb = min(heap[0][0], floor, ub)
+            return result(
+                "node_limit", lb, stop=f"state budget ({max_states} states; deterministic)"
+            )
+        if time.perf_counter() - t0 > time_limit:
+            lb = min(heap[0][0], floor, ub)
+            return result(
+                "time_limit",
+                lb,
+                stop=f"wall-clock limit ({time_limit:g} s; depends on the machine)",
+            )
+        if len(best) > cap and not truncate():
+            lb = min(heap[0][0] if heap else np.inf, floor, ub)
+            return result(
+                "memory_limit",
+                lb,
+                stop=f"memory ({memory_mb:g} MiB ≈ {cap} states; the expanded states fill it)",
+            )
+        if not heap:
+            break
+        _, cst, mask, c = heapq.heappop(heap)
+        if mask & DONE:  # terminal state of a return-to-start plan
+            if cst < ub - slack():
+                inc_seq, ub, inc_from = path((mask & ~DONE) * NC + c), cst, "A*"
+            return result("optimal", ub)
+        key = mask * NC + c
+        if cst > best.get(key, np.inf) + 1e-12:
+            continue
+        if mask == full:
+            if back:
+                total = cst + float(C[c, g.start])
+                if total < floor and total < ub + slack():
+                    heapq.heappush(heap, (total, total, mask | DONE, c))
+                elif total < ub - slack():  # complete, but not below the floor: keep it
+                    inc_seq, ub, inc_from = path(key), total, "A*"
+                continue
+            if cst < ub - slack():
+                inc_seq, ub, inc_from = path(key), cst, "A*"
+            if cst < floor:  # nothing open or forgotten is cheaper
+                return result("optimal", ub)
+            continue
+        expanded += 1
+        closed.add(key)
+        new = cov_keep | mask
+        sel = np.nonzero(new != mask)[0]
+        ds, nm = keep[sel], new[sel]
+        nc = cst + C[c, ds]
+        hs = hvec(ds, nm, mask)
+        lo = nc + hs  # admissible: every plan through the child costs at least this
+        fs = nc + weight * hs if not exact else lo
+        live = (lo <= ub + slack()) & (lo < floor)
+        pruned += int(len(fs) - live.sum())
+        for d, m_, cc, ff in zip(
+            ds[live].tolist(), nm[live].tolist(), nc[live].tolist(), fs[live].tolist(), strict=True
+        ):
+            k2 = m_ * NC + d
+            if cc < best.get(k2, np.inf) - 1e-12:
+                best[k2] = cc
+                parent[k2] = key
+                generated += 1
+                heapq.heappush(heap, (ff, cc, m_, d))
+    # the queue ran dry: every plan cheaper than the incumbent went through a pruned
+    # or forgotten state, so min(floor, ub) is a proven bound
+    if inc_seq is None:
+        if np.isfinite(floor):
+            return result(
+                "memory_limit",
+                floor,
+                stop=f"memory ({memory_mb:g} MiB ≈ {cap} states): the frontier was truncated",
+            )
+        raise PlannerError("the dynamic program found no plan (is some pair uncoverable?)")
+    if ub <= floor + slack():
+        note = (
+            "A* exhausted: no plan is cheaper than the incumbent"
+            if inc_from == "incumbent"
+            else "A* exhausted below the truncation floor"
+        )
+        return result("optimal", ub, note=note)
+    return result(
+        "memory_limit",
+        min(floor, ub),
+        stop=f"memory ({memory_mb:g} MiB ≈ {cap} states): the frontier was truncated",
+    )
