@@ -103,3 +103,15 @@ def test_the_default_chain_decides_as_before() -> None:
     on = Sign(id="t/s", title="t", provenance="test", expr=x**2 - 1, rel=">0",
               domain=Domain({x: (-2, 2)}))  # fmt: skip
     assert verify(on).verdict is Verdict.REFUTED
+
+
+def test_the_certificate_checker_shares_no_code_with_the_search() -> None:
+    """#19: the independent checker imports the claim, the interval helpers and the
+    compiler, never the branch-and-bound (or any search) that wrote the certificate."""
+    f = CHAIN_DIR.parent / "certificate_check.py"
+    mods = {
+        n.module
+        for n in ast.walk(ast.parse(f.read_text()))
+        if isinstance(n, ast.ImportFrom) and n.module
+    }
+    assert mods <= {"__future__", "fractions", "typing", "arb_compile", "region"}, mods

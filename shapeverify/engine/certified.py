@@ -8,9 +8,10 @@ operation rounds outward, so the ball contains every value the expression takes 
 the box).  A box is settled when some g_k < 0 on all of it (outside R) or when the
 enclosure of ``expr`` has the claimed sign.  The result is a **certificate**: the
 subdivision tree with, on each leaf, why it is settled and the enclosure that shows
-it.  :func:`check_certificate` is a small independent checker that does no search:
-it verifies that the tree tiles B (each split is an exact halving, with rational
-coordinates), re-encloses each leaf from scratch and compares it with the recorded
+it.  :func:`~shapeverify.engine.certificate_check.check_certificate` (its own module,
+sharing no code with this search) is a small independent checker: it verifies that the
+tree tiles B (each split is an exact halving, with rational coordinates), re-encloses
+each leaf from scratch and compares it with the recorded
 enclosure.  Undecided boxes give UNKNOWN with their total area; a point of an
 undecided box where ``expr`` has the wrong sign rigorously (and which lies in R
 rigorously) refutes the claim.
@@ -22,96 +23,27 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any
 
-import flint
 import sympy as sp
 
-from ..errors import ClaimError
-from .arb_compile import DPS, compile_arb
-from .claims import Sign
-
-Box = tuple[tuple[Fraction, Fraction], ...]
-
-
-# -- interval evaluation ------------------------------------------------------------------
-
-
-def _arb_q(q: Fraction) -> flint.arb:
-    return flint.arb(flint.fmpq(q.numerator, q.denominator))
-
-
-def _arb_interval(lo: Fraction, hi: Fraction) -> flint.arb:
-    return _arb_q(lo).union(_arb_q(hi))
-
-
-def _ok_sign(b: flint.arb, rel: str) -> bool:
-    if not b.is_finite():
-        return False
-    return {">0": b > 0, ">=0": b >= 0, "<0": b < 0, "<=0": b <= 0}[rel]
-
-
-def _bad_sign(b: flint.arb, rel: str) -> bool:
-    if not b.is_finite():
-        return False
-    return {
-        ">0": b <= 0 and b.upper() <= 0 and not (b > 0),
-        ">=0": b < 0,
-        "<0": b.lower() >= 0,
-        "<=0": b > 0,
-    }[rel]
-
-
-# -- the claim ----------------------------------------------------------------------------
-
-
-@dataclass
-class RegionSign(Sign):
-    """``expr rel 0`` on {x ∈ box : every constraint ≥ 0}, decided by interval B&B.
-
-    A :class:`~shapeverify.engine.claims.Sign` claim whose domain is a box with
-    inequality constraints, so that it can be certified (not only sampled).
-    """
-
-    rel: str = ">0"
-    variables: tuple[sp.Symbol, ...] = ()
-    box: tuple[tuple[object, object], ...] = ()
-    constraints: tuple[sp.Expr, ...] = ()
-    max_boxes: int = 200_000
-    #: the decision procedure's work budget (z3 rlimit units) for this claim
-    rlimit: int = 1_000_000
-    min_width: float = 1e-6
-    #: unused (budgets count boxes); kept so older claim definitions still load
-    budget: float | None = None
-    #: the full chain (user claims): exact sign proof first, then branch-and-bound, then
-    #: the counterexample search on the region; the ledger's region claims go straight to
-    #: the branch-and-bound (their certificates are the evidence the report shows)
-    exact_first: bool = False
-    kind: ClassVar[str] = "region-sign"
-
-    def check(self) -> None:
-        super().check()
-        if len(self.variables) != len(self.box):
-            raise ClaimError(f"claim {self.id}: one interval per variable is needed")
-
-    def free_symbols(self) -> list[sp.Symbol]:
-        """The region's variables as well as the expression's: a point of the region
-        names every coordinate, also one the expression does not depend on."""
-        syms = set(super().free_symbols()) | set(self.variables)
-        return sorted(syms, key=lambda s: s.name)
-
-    def exprs(self) -> list[sp.Expr]:
-        return [self.expr, *self.constraints]
-
-    def latex(self) -> str:
-        return super().latex() + r" \text{ on the region}"
-
-    def root_box(self) -> Box:
-        return tuple((Fraction(str(lo)), Fraction(str(hi))) for lo, hi in self.box)
+from .arb_compile import compile_arb
+from .certificate_check import check_certificate  # noqa: F401  (re-exported)
+from .region import (
+    Box,
+    RegionSign,
+    arb_interval,
+    arb_q,
+    bad_sign,
+    ball_text,
+    branches,
+    enclose_box,
+    ok_sign,
+)
 
 
 @dataclass
@@ -140,33 +72,10 @@ class Certificate:
         }
 
     def save(self, path: Path) -> Path:
+        from ..safety import atomic_write_text
+
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_json()) + "\n")
-        return path
-
-
-def _enclose_box(fn: Callable, box: Box) -> flint.arb:
-    return fn([_arb_interval(lo, hi) for lo, hi in box])
-
-
-def _ball_text(b: flint.arb) -> str:
-    old = flint.ctx.dps
-    flint.ctx.dps = DPS
-    try:
-        return b.str(12, radius=True)
-    finally:
-        flint.ctx.dps = old
-
-
-def _branches(claim: RegionSign, syms: list[sp.Symbol]) -> list[Callable]:
-    """A top-level Max (for > / ≥) or Min (for < / ≤) is a disjunction: a box is settled
-    when any one branch shows the sign (the others may be wide or undefined there)."""
-    e = claim.expr
-    if (isinstance(e, sp.Max) and claim.rel in (">0", ">=0")) or (
-        isinstance(e, sp.Min) and claim.rel in ("<0", "<=0")
-    ):
-        return [compile_arb(a, syms) for a in e.args]
-    return []
+        return atomic_write_text(path, json.dumps(self.to_json()) + "\n")
 
 
 def branch_and_bound(claim: RegionSign, time_limit: float | None = None) -> Certificate:
@@ -181,7 +90,7 @@ def branch_and_bound(claim: RegionSign, time_limit: float | None = None) -> Cert
     syms = list(claim.variables)
     f = compile_arb(claim.expr, syms)
     gs = [compile_arb(g, syms) for g in claim.constraints]
-    branches = _branches(claim, syms)
+    parts = branches(claim, syms)
     count = [0]
     maxdepth = [0]
     undecided: list[Box] = []
@@ -195,42 +104,42 @@ def branch_and_bound(claim: RegionSign, time_limit: float | None = None) -> Cert
             undecided.append(box)
             return {"box": _box_text(box), "leaf": "undecided", "enclosure": "not evaluated"}
         for k, g in enumerate(gs):
-            b = _enclose_box(g, box)
+            b = enclose_box(g, box)
             if b.is_finite() and b < 0:
                 return {
                     "box": _box_text(box),
                     "leaf": "outside",
                     "constraint": k,
-                    "enclosure": _ball_text(b),
+                    "enclosure": ball_text(b),
                 }
-        for k, fb in enumerate(branches):
-            bb = _enclose_box(fb, box)
-            if _ok_sign(bb, claim.rel):
+        for k, fb in enumerate(parts):
+            bb = enclose_box(fb, box)
+            if ok_sign(bb, claim.rel):
                 return {
                     "box": _box_text(box),
                     "leaf": "sign",
                     "branch": k,
-                    "enclosure": _ball_text(bb),
+                    "enclosure": ball_text(bb),
                 }
-        b = _enclose_box(f, box)
-        if _ok_sign(b, claim.rel):
-            return {"box": _box_text(box), "leaf": "sign", "enclosure": _ball_text(b)}
+        b = enclose_box(f, box)
+        if ok_sign(b, claim.rel):
+            return {"box": _box_text(box), "leaf": "sign", "enclosure": ball_text(b)}
         if depth % 4 == 3:  # now and then: does the centre certainly violate the claim?
-            c = [_arb_q((lo + hi) / 2) for lo, hi in box]
-            if all(g(c) > 0 for g in gs) and _bad_sign(f(c), claim.rel):
+            c = [arb_q((lo + hi) / 2) for lo, hi in box]
+            if all(g(c) > 0 for g in gs) and bad_sign(f(c), claim.rel):
                 violated.append(box)
                 undecided.append(box)
-                return {"box": _box_text(box), "leaf": "undecided", "enclosure": _ball_text(b)}
+                return {"box": _box_text(box), "leaf": "undecided", "enclosure": ball_text(b)}
         widest = max(range(len(box)), key=lambda i: box[i][1] - box[i][0])
         w = box[widest][1] - box[widest][0]
         if w < claim.min_width or count[0] > claim.max_boxes:
             # a leaf for good: one last look at its centre (the budget can run out in one
             # corner of a depth-first tree while a violation sits in a box never split)
-            c = [_arb_q((lo + hi) / 2) for lo, hi in box]
-            if all(g(c) > 0 for g in gs) and _bad_sign(f(c), claim.rel):
+            c = [arb_q((lo + hi) / 2) for lo, hi in box]
+            if all(g(c) > 0 for g in gs) and bad_sign(f(c), claim.rel):
                 violated.append(box)
             undecided.append(box)
-            return {"box": _box_text(box), "leaf": "undecided", "enclosure": _ball_text(b)}
+            return {"box": _box_text(box), "leaf": "undecided", "enclosure": ball_text(b)}
         mid = (box[widest][0] + box[widest][1]) / 2
         left = tuple((lo, mid) if i == widest else (lo, hi) for i, (lo, hi) in enumerate(box))
         right = tuple((mid, hi) if i == widest else (lo, hi) for i, (lo, hi) in enumerate(box))
@@ -274,70 +183,6 @@ def _volume(box: Box) -> Fraction:
     return v
 
 
-def check_certificate(claim: RegionSign, cert: dict[str, Any]) -> tuple[bool, str]:
-    """Independent check of a certificate (no search): tiling + fresh enclosures.
-
-    ``cert`` is the JSON form (as saved).  Returns (ok, message).
-    """
-    syms = list(claim.variables)
-    if cert.get("variables") != [s.name for s in syms] or cert.get("relation") != claim.rel:
-        return False, "certificate is for other variables or another relation"
-    f = compile_arb(claim.expr, syms)
-    gs = [compile_arb(g, syms) for g in claim.constraints]
-    branches = _branches(claim, syms)
-    root = claim.root_box()
-    stats = {"leaves": 0, "outside": 0, "sign": 0}
-
-    def parse(bt: list[list[str]]) -> Box:
-        return tuple((Fraction(a), Fraction(b)) for a, b in bt)
-
-    def visit(node: dict[str, Any], expect: Box) -> str | None:
-        box = parse(node["box"])
-        if box != expect:
-            return f"box {node['box']} is not the expected part of its parent"
-        if "children" in node:
-            i = int(node["split"])
-            mid = (expect[i][0] + expect[i][1]) / 2
-            if Fraction(node["at"]) != mid or len(node["children"]) != 2:
-                return f"split of {node['box']} is not an exact halving"
-            left = tuple((lo, mid) if k == i else (lo, hi) for k, (lo, hi) in enumerate(expect))
-            right = tuple((mid, hi) if k == i else (lo, hi) for k, (lo, hi) in enumerate(expect))
-            return visit(node["children"][0], left) or visit(node["children"][1], right)
-        stats["leaves"] += 1
-        kind = node.get("leaf")
-        if kind == "outside":
-            k = int(node["constraint"])
-            if not 0 <= k < len(gs):
-                return f"leaf {node['box']} names constraint {k}, which does not exist"
-            b = _enclose_box(gs[k], box)
-            if not (b.is_finite() and b < 0):
-                return f"leaf {node['box']}: constraint {k} is not negative on the box"
-        elif kind == "sign":
-            if "branch" in node:  # one branch of a top-level Max / Min
-                k = int(node["branch"])
-                if not 0 <= k < len(branches):
-                    return f"leaf {node['box']} names branch {k}, which does not exist"
-                b = _enclose_box(branches[k], box)
-            else:
-                b = _enclose_box(f, box)
-            if not _ok_sign(b, claim.rel):
-                return f"leaf {node['box']}: the enclosure does not show the sign"
-        else:
-            return f"leaf {node['box']} is {kind!r}: the certificate is incomplete"
-        if node.get("enclosure") != _ball_text(b):
-            return f"leaf {node['box']}: recorded enclosure differs from the recomputed one"
-        stats[kind] += 1
-        return None
-
-    err = visit(cert["tree"], root)
-    if err:
-        return False, err
-    return True, (
-        f"tree tiles the box exactly; {stats['leaves']} leaves re-enclosed "
-        f"({stats['sign']} by sign, {stats['outside']} outside the region)"
-    )
-
-
 def refute_from_undecided(claim: RegionSign, undecided: Sequence[Box]) -> dict[str, str] | None:
     """A rigorous counterexample at the centre of an undecided box, if there is one."""
     syms = list(claim.variables)
@@ -347,13 +192,13 @@ def refute_from_undecided(claim: RegionSign, undecided: Sequence[Box]) -> dict[s
     # the smallest boxes (where the subdivision stalled) and the largest (never split)
     for box in order[:200] + order[200:][-200:]:
         pt = [(lo + hi) / 2 for lo, hi in box]
-        v = [_arb_q(q) for q in pt]
+        v = [arb_q(q) for q in pt]
         if not all((g(v) > 0) for g in gs):
             continue
         b = f(v)
-        if _bad_sign(b, claim.rel):
+        if bad_sign(b, claim.rel):
             return {s.name: str(q) for s, q in zip(syms, pt, strict=True)} | {
-                "_value": _ball_text(b)
+                "_value": ball_text(b)
             }
     return None
 
@@ -381,8 +226,8 @@ def bracket_min(
             break
         encl = []
         for a, b in boxes:
-            e = f([_arb_interval(a, b)])
-            c = f([_arb_q((a + b) / 2)])
+            e = f([arb_interval(a, b)])
+            c = f([arb_q((a + b) / 2)])
             if c.is_finite():
                 upper = min(upper, float(c.upper()))
             encl.append(((a, b), float(e.lower()) if e.is_finite() else float("-inf")))

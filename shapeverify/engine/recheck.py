@@ -200,7 +200,8 @@ def recheck_derivation(claim: Claim, d: Derivation, seed: int = 7) -> tuple[bool
             return False, "certificate does not re-verify"
         return True, f"certificate re-verified: {len(claim.certificate or [])} rank-one terms"
     if d.strategy == "certified-bnb":
-        from .certified import RegionSign, check_certificate
+        from .certificate_check import check_certificate
+        from .region import RegionSign
 
         assert isinstance(claim, RegionSign)
         return check_certificate(claim, d.replay["certificate"])
@@ -268,7 +269,8 @@ def recheck_counterexample(claim: Claim, cex: Counterexample) -> tuple[bool, str
         return limits_differ(L, claim.value), (
             f"recomputed limit {L}; differs from the claimed {claim.value}"
         )
-    from .certified import RegionSign, compile_arb
+    from .arb_compile import compile_arb
+    from .region import RegionSign
 
     kind = kind_of(claim)
     if kind is not None and kind.recheck_counterexample is not None:
