@@ -35,10 +35,10 @@ import numpy as np
 import sympy as sp
 
 from shapeverify import __version__
-from shapeverify.boundaries import X, Y
 from shapeverify.codegen import toolchain as tc
 from shapeverify.codegen.emit import generate
-from shapeverify.navigation import ShapeModel
+from shapeverify.model.boundaries import X, Y
+from shapeverify.model.navigation import ShapeModel
 from shapeverify.scenario import load_scenario, resolve_scenario
 
 SEED = 20261212
@@ -230,8 +230,8 @@ def sympy_cse_ns(sc, ks, K: int, M: int, repeats: int, work: Path) -> dict:  # t
     centre disk, d_ij ≥ 10⁻³), compiled and timed like ours on the same states."""
     from sympy.codegen.rewriting import create_expand_pow_optimization, optimize
 
-    from shapeverify.controllers import RI, RJ, XI, XJ, YI, YJ, pair_term
-    from shapeverify.navigation import sigma_minus
+    from shapeverify.model.navigation import sigma_minus
+    from shapeverify.model.pair_terms import RI, RJ, XI, XJ, YI, YJ, pair_term
 
     c = sc.controller
     prm = {p.name: float(p.default) for p in ks.params}

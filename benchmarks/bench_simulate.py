@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from shapeverify import boundaries as bd
-from shapeverify.navigation import ShapeModel
+from shapeverify.model import boundaries as bd
+from shapeverify.model.navigation import ShapeModel
 from shapeverify.scenario import scenario_from_dict
 from shapeverify.teams import Team43, neighbour_indices
 

@@ -16,7 +16,7 @@ import sympy as sp
 
 from shapeverify.engine import Claim, Domain, Identity
 from shapeverify.engine.claims import along_flow, time_derivative
-from shapeverify.vehicles import (
+from shapeverify.model.vehicles import (
     ELL,
     OM,
     TH,

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-from shapeverify import boundaries as bd
 from shapeverify.engine import Claim, Domain, FunctionSpec, Identity
-from shapeverify.navigation import curl_z, grad, phi_hat, psi_hat
+from shapeverify.model import boundaries as bd
+from shapeverify.model.navigation import curl_z, grad, phi_hat, psi_hat
 
 from .common import R0
 

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-from shapeverify import boundaries as bd
 from shapeverify.engine import Claim, Domain, Identity, Limit, Sign, ZeroSet
-from shapeverify.navigation import curl_z, grad, phi_of, psi_of
+from shapeverify.model import boundaries as bd
+from shapeverify.model.navigation import curl_z, grad, phi_of, psi_of
 
 from .common import (
     BETA0,

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import sympy as sp
 
-from shapeverify import boundaries as bd
-from shapeverify.controllers import beta_of
 from shapeverify.engine import Claim, Domain, Identity
-from shapeverify.navigation import curl_z
+from shapeverify.model import boundaries as bd
+from shapeverify.model.navigation import curl_z
+from shapeverify.model.pair_terms import beta_of
 
 from .common import R0, robot
 

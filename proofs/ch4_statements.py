@@ -27,7 +27,7 @@ import sympy as sp
 
 from shapeverify.engine import Claim, Domain, Sign
 from shapeverify.engine.composed import Composed
-from shapeverify.navigation import sigma_minus
+from shapeverify.model.navigation import sigma_minus
 
 STARS = {"5": "fig4_8, fig4_14", "6": "fig4_9", "4": "fig4_10"}
 

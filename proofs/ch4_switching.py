@@ -13,7 +13,7 @@ from __future__ import annotations
 import sympy as sp
 
 from shapeverify.engine import Claim, Domain, Limit, Sign
-from shapeverify.navigation import sigma_minus, sigma_plus
+from shapeverify.model.navigation import sigma_minus, sigma_plus
 
 SEC3, SEC4 = "Sec. 4.2.3", "Sec. 4.2.4"
 

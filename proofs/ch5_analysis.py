@@ -377,7 +377,7 @@ def _hessian_claims() -> list[Claim]:
             )
         )
     # two robots on the seed's star with Eq. (5.4): the Hessian of P is not PSD
-    from shapeverify import boundaries as bd
+    from shapeverify.model import boundaries as bd
 
     star = bd.star()
     gam = star.gamma
@@ -418,7 +418,7 @@ def _union_claims() -> list[Claim]:
     every first and second partial of F vanishes except F_11 = 2, so H_f = 2∇ℓ_1∇ℓ_1ᵀ —
     the form Prop. 5.3.3's argument uses for a single boundary.  By symmetry the same holds
     on ∂S_2 and ∂S_3."""
-    from shapeverify import boundaries as bd
+    from shapeverify.model import boundaries as bd
 
     L1, L2, L3 = sp.symbols("ell_1 ell_2 ell_3", real=True)
     F = bd.harmonic_union_gamma([L1, L2, L3]) ** 2

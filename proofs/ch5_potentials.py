@@ -15,15 +15,15 @@ from __future__ import annotations
 
 import sympy as sp
 
-from shapeverify.controllers import DELTA, potential
 from shapeverify.engine import PSD, Claim, Domain, FunctionSpec, Identity, Sign
+from shapeverify.model.pair_terms import DELTA, potential
 
 from .common import robot
 
 SEC = "Sec. 5.2.2, Eqs. (5.4)–(5.5)"
 
 k1, k2 = 4, 4  # Fig. 5.3
-Delta = DELTA  # the controllers' Δ: g_ij below are the model's (controllers.potential)
+Delta = DELTA  # the controllers' Δ: g_ij below are the model's (model.pair_terms.potential)
 gfun = sp.Function("g")
 SPEC_g = FunctionSpec(gfun, 1, "arbitrary")
 

@@ -28,11 +28,11 @@ from typing import Any
 
 import sympy as sp
 
-from shapeverify import boundaries as bd
-from shapeverify.controllers import XI, XJ, YI, YJ, potential
 from shapeverify.engine import Claim, Identity
 from shapeverify.engine.computed import Computed
-from shapeverify.navigation import ShapeModel
+from shapeverify.model import boundaries as bd
+from shapeverify.model.navigation import ShapeModel
+from shapeverify.model.pair_terms import XI, XJ, YI, YJ, potential
 
 from .ch5_analysis import team, team_domain
 
@@ -44,8 +44,8 @@ RADIUS = A - Fraction(K, 2 * (2 * A) ** (K + 1))
 
 def _equilibrium() -> dict[str, Any]:
     """u_1, u_2 at v = 0 and ∇_1 φ_S for the witness, exactly, from the model's f = γ²
-    (:class:`shapeverify.navigation.ShapeModel`) and g of Eq. (5.4)
-    (:func:`shapeverify.controllers.potential`)."""
+    (:class:`shapeverify.model.navigation.ShapeModel`) and g of Eq. (5.4)
+    (:func:`shapeverify.model.pair_terms.potential`)."""
     R = sp.Rational(RADIUS.numerator, RADIUS.denominator)
     model = ShapeModel(bd.circle(radius=R), bd.Workspace.of(10))
     f = model.shape_function

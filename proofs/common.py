@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-from shapeverify import boundaries as bd
 from shapeverify.engine import Domain, FunctionSpec
-from shapeverify.navigation import ShapeModel, curl_z, grad, phi_of, psi_of
+from shapeverify.model import boundaries as bd
+from shapeverify.model.navigation import ShapeModel, curl_z, grad, phi_of, psi_of
 
 #: Unspecified smooth boundary function s(x, y).
 S = sp.Function("S", real=True)

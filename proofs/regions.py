@@ -24,11 +24,11 @@ from functools import cache
 
 import sympy as sp
 
-from shapeverify import boundaries as bd
 from shapeverify.engine import Claim, Domain, Identity
 from shapeverify.engine.certified import RegionSign, bracket_min
 from shapeverify.engine.packing import Packing
-from shapeverify.navigation import grad, phi_hat, phi_of
+from shapeverify.model import boundaries as bd
+from shapeverify.model.navigation import grad, phi_hat, phi_of
 
 from .common import R0, SPEC_S, S, s0
 
@@ -312,9 +312,9 @@ def hessian_near_boundary() -> list[Claim]:
       and the angle enters only through 2π-periodic functions, so atan2(y, x) is replaced
       by the parameter θ of the tube point ((20 + cos 5θ + σ)(cos θ, sin θ), γ = σ there).
     """
-    from shapeverify import boundaries as bd
-    from shapeverify.controllers import DELTA, potential
     from shapeverify.engine import PSD, Domain
+    from shapeverify.model import boundaries as bd
+    from shapeverify.model.pair_terms import DELTA, potential
 
     x1, y1, x2, y2 = sp.symbols("x_1 y_1 x_2 y_2", real=True)
     gam = bd.star().gamma
@@ -377,8 +377,8 @@ def _hat_setting() -> tuple[sp.Symbol, sp.Symbol, sp.Expr, sp.Expr, sp.Expr]:
     4.2.2/star-without-atan2); this form encloses much tighter in Arb than the Chebyshev
     form of ``codegen.kernels.algebraic`` — and γ̂ of Eq. (4.11) with a = 50, b = 0.8,
     c = 21, d = 12 and the failed robot of radius 2 at (0, 23.5)."""
-    from shapeverify import boundaries as bd
-    from shapeverify.navigation import gamma_hat_of
+    from shapeverify.model import boundaries as bd
+    from shapeverify.model.navigation import gamma_hat_of
 
     x, y = bd.X, bd.Y
     s = _star_without_atan2()
@@ -388,7 +388,7 @@ def _hat_setting() -> tuple[sp.Symbol, sp.Symbol, sp.Expr, sp.Expr, sp.Expr]:
 
 
 def _star_without_atan2() -> sp.Expr:
-    from shapeverify import boundaries as bd
+    from shapeverify.model import boundaries as bd
 
     x, y = bd.X, bd.Y
     r2 = x**2 + y**2
@@ -397,7 +397,7 @@ def _star_without_atan2() -> sp.Expr:
 
 def star_without_atan2() -> Identity:
     """The rewrite that the φ̂ claims rely on, checked against the model's star."""
-    from shapeverify import boundaries as bd
+    from shapeverify.model import boundaries as bd
 
     x, y = bd.X, bd.Y
     return Identity.equal(

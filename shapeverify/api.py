@@ -18,11 +18,11 @@ from typing import Any
 
 import numpy as np
 
-from . import boundaries as bd
-from .boundaries import Boundary, circle, ellipse, star, superellipse
 from .engine import Verdict, verify
 from .engine.claims import Identity
 from .expr_parser import parse_expression
+from .model import boundaries as bd
+from .model.boundaries import Boundary, circle, ellipse, star, superellipse
 from .scenario import Scenario, scenario_from_dict
 from .simulate import SimResult, run_figure
 from .simulate import simulate as _simulate
@@ -43,7 +43,7 @@ __all__ = [
 
 
 def _boundary_spec(b: Boundary) -> dict[str, Any]:
-    """The scenario table of a boundary built by :mod:`shapeverify.boundaries`."""
+    """The scenario table of a boundary built by :mod:`shapeverify.model.boundaries`."""
     kinds = {"star", "circle", "ellipse", "superellipse"}
     if b.name not in kinds:
         raise ValueError(f"api.scenario takes a {', '.join(sorted(kinds))} boundary")

@@ -16,7 +16,7 @@ import numpy as np
 import sympy as sp
 from scipy.spatial import cKDTree
 
-from .boundaries import Boundary, Workspace, X, Y
+from .model.boundaries import Boundary, Workspace, X, Y
 
 N_RAYS = 1440
 N_RADII = 1200

@@ -108,11 +108,11 @@ from pydantic import (
     model_validator,
 )
 
-from . import boundaries as bd
 from .engine import PSD, Claim, Domain, FunctionSpec, Identity, Sign, along_flow
 from .errors import ClaimError, ExpressionError, ScenarioError, ShapeverifyError
 from .expr_parser import parse_expression, parse_number
-from .navigation import ShapeModel, curl_z, grad
+from .model import boundaries as bd
+from .model.navigation import ShapeModel, curl_z, grad
 from .scenario import BoundarySpec, WorkspaceSpec
 
 
@@ -829,10 +829,10 @@ def _vorticity_48(
     rad: float,
 ) -> Any:
     """Eq. (4.8)'s vorticity around the immobile robots, from the model's β_k
-    (:func:`shapeverify.controllers.beta_obstacle`): for robot i the sum over k of
+    (:func:`shapeverify.model.pair_terms.beta_obstacle`): for robot i the sum over k of
     h(H_ik)·∇_i×β_k, with h an arbitrary function (the seed's σ₋σ₋ − fσ₊σ₊ has either
     sign) of a free argument H_ik; the immobile robots sit at free positions (a_k, b_k)."""
-    from .controllers import RI, RJ, XI, XJ, YI, YJ, beta_obstacle
+    from .model.pair_terms import RI, RJ, XI, XJ, YI, YJ, beta_obstacle
 
     h = sp.Function("h")
     functions.append(FunctionSpec(h, 1, "arbitrary"))

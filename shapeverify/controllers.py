@@ -1,6 +1,6 @@
 """Per-robot controllers as CasADi functions, produced from the sympy model.
 
-Every expression here comes from :mod:`shapeverify.navigation` (φ, ψ, σ₋ of Eq. (4.2) and
+Every expression here comes from :mod:`shapeverify.model.navigation` (φ, ψ, σ₋ of Eq. (4.2) and
 Sec. 4.2.3) or is written once in sympy in this module (the pair terms of Eqs. (4.4)–(4.5)
 and the potentials of Eqs. (5.4)–(5.5)) and then *translated* by
 :func:`shapeverify.casadi_bridge.to_casadi`.  The neighbour sums and the priority
@@ -28,37 +28,26 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from .boundaries import Boundary, Workspace, X, Y
 from .casadi_bridge import to_casadi
-from .navigation import ShapeModel, sigma_minus
-
-XI, YI, XJ, YJ = sp.symbols("x_i y_i x_j y_j", real=True)
-RI, RJ = sp.symbols("r_i r_j", positive=True)
-W, T1, T2 = (
-    sp.Symbol("w", real=True),
-    sp.Symbol("t_1", positive=True),
-    sp.Symbol("t_2", positive=True),
+from .model.boundaries import Boundary, Workspace, X, Y
+from .model.navigation import ShapeModel, sigma_minus
+from .model.pair_terms import (
+    DELTA,
+    RI,
+    RJ,
+    T1,
+    T2,
+    XI,
+    XJ,
+    YI,
+    YJ,
+    W,
+    beta_obstacle,
+    pair_term,
+    potential,
 )
-DELTA = sp.Symbol("Delta", positive=True)
+
 _CACHE: dict[tuple, ca.Function] = {}
-
-
-def distance() -> sp.Expr:
-    """d_ij = ‖q_i − q_j‖ − (r_i + r_j) (Sec. 4.2.3)."""
-    return sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2) - (RI + RJ)
-
-
-def pair_term(p1: int, d: sp.Expr | None = None) -> sp.Expr:
-    """−1/d_ij^{p1} (Eqs. (4.4)–(4.5)); ``d`` defaults to :func:`distance`."""
-    return -1 / (distance() if d is None else d) ** p1
-
-
-def potential(kind: str, k: int, r: sp.Expr | None = None) -> sp.Expr:
-    """g_ij of Eq. (5.4) (``"5.4"``: 1/r^k) or Eq. (5.5) (``"5.5"``: 1/(Δ − r)^k), with
-    r = ‖q_i − q_j‖ unless given."""
-    if r is None:
-        r = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2)
-    return 1 / r**k if kind == "5.4" else 1 / (DELTA - r) ** k
 
 
 @dataclass(frozen=True)
@@ -291,24 +280,6 @@ def _law53(
     )
 
 
-def beta0_obstacle(literal: bool) -> sp.Expr:
-    """β0 of Eq. (4.8)'s β_j: R0² − ‖q_i‖² as printed (``literal``) or R0² − ‖q_j‖²."""
-    R0s = sp.Symbol("R_0", positive=True)
-    return R0s**2 - (XI**2 + YI**2 if literal else XJ**2 + YJ**2)
-
-
-def beta_of(d: sp.Expr, b0: sp.Expr) -> sp.Expr:
-    """β_j = d_ij/√(d_ij² + β0) of Eq. (4.8) in terms of d_ij and β0."""
-    return d / sp.sqrt(d**2 + b0)
-
-
-def beta_obstacle(literal: bool) -> sp.Expr:
-    """β_j = d_ij/√(d_ij² + β0) of Eq. (4.8); β0 = R0² − ‖q_i‖² as printed (``literal``) or
-    R0² − ‖q_j‖² (β0 at the immobile robot, the corrected form of the ledger's
-    4.3.1/vorticity-perpendicular)."""
-    return beta_of(distance(), beta0_obstacle(literal))
-
-
 @dataclass(frozen=True)
 class Law48:
     """Eq. (4.8): Eq. (4.3) plus the vorticity term around immobile neighbours.
@@ -352,7 +323,7 @@ class Law48:
 
 
 def _law48(L: Law48) -> ca.Function:
-    from .navigation import sigma_plus
+    from .model.navigation import sigma_plus
 
     m = ShapeModel(L.boundary, L.workspace)
     S = _Syms(L.K)
@@ -422,7 +393,7 @@ XF, YF, RF = sp.symbols("x_f y_f r_f", real=True)
 @dataclass(frozen=True)
 class HatModel:
     """φ̂, ψ̂ of Eqs. (4.11)–(4.12) about a failed robot at (x_f, y_f) of radius r_f, with
-    the interface of :class:`~shapeverify.navigation.ShapeModel` used by the laws.
+    the interface of :class:`~shapeverify.model.navigation.ShapeModel` used by the laws.
 
     ``orientation``: ``"literal"`` uses ψ̂ = γ̂/√(γ̂² + β0) as printed; γ̂ is *positive*
     inside Ŝ (a/(s − b s0) grows as s → b s0), the opposite sign of γ, so −∇×ψ̂ turns
@@ -451,14 +422,14 @@ class HatModel:
 
     @property
     def gamma(self) -> sp.Expr:
-        from .navigation import gamma_hat
+        from .model.navigation import gamma_hat
 
         q = lambda v: sp.nsimplify(v)  # noqa: E731
         return gamma_hat(self.boundary, (XF, YF), RF, q(self.a), q(self.b), q(self.c), q(self.d))
 
     @property
     def phi(self) -> sp.Expr:
-        from .navigation import phi_hat
+        from .model.navigation import phi_hat
 
         return phi_hat(
             self.gamma,
@@ -469,18 +440,18 @@ class HatModel:
 
     @property
     def psi(self) -> sp.Expr:
-        from .navigation import psi_hat
+        from .model.navigation import psi_hat
 
         g = self.gamma if self.orientation == "literal" else -self.gamma
         return psi_hat(g, self.workspace.beta0)
 
     def grad_phi(self) -> sp.Matrix:
-        from .navigation import grad
+        from .model.navigation import grad
 
         return grad(self.phi)
 
     def curl_psi(self) -> sp.Matrix:
-        from .navigation import curl_z
+        from .model.navigation import curl_z
 
         return curl_z(self.psi)
 

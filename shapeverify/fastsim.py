@@ -368,7 +368,7 @@ def simulate_c(
     for f in sc.failed:
         fail_time[f.index] = float(f.at_time)
     from .boundary_distance import BoundaryDistance
-    from .navigation import ShapeModel
+    from .model.navigation import ShapeModel
 
     xs, ys = sp.Symbol("x", real=True), sp.Symbol("y", real=True)
     cur: dict[str, Any] = {}

@@ -102,7 +102,7 @@ def _figure_png(boundary: Any = None, workspace: Any = None, title: str | None =
     """φ and the fields of Fig. 4.2 for a boundary (default: the seed's star), base64 PNG."""
     import matplotlib.pyplot as plt
 
-    from .boundaries import Workspace, star
+    from .model.boundaries import Workspace, star
     from .plotting import shape_figure
 
     fig = shape_figure(

@@ -63,10 +63,10 @@ from pydantic import (
     model_validator,
 )
 
-from . import boundaries as bd
 from .errors import ExpressionError, ModelError, ScenarioError
 from .expr_parser import parse_exact, parse_number
 from .figure_checks import CheckSpec
+from .model import boundaries as bd
 from .safety import UnsafeInputError, check_name
 
 

@@ -26,10 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from .boundaries import Boundary, Workspace
 from .boundary_distance import BoundaryDistance
 from .errors import ModelError, ScenarioError
-from .navigation import ShapeModel
+from .model.boundaries import Boundary, Workspace
+from .model.navigation import ShapeModel
 from .scenario import Scenario, horizon
 from .sim_plots import animate_run, plot_run, run_figure  # noqa: F401  (re-exported)
 from .team import (

@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .boundaries import Boundary, Workspace
 from .errors import ScenarioError
+from .model.boundaries import Boundary, Workspace
 from .scenario import Scenario
 
 
@@ -83,14 +83,14 @@ def energy_function(sc: Scenario, n: int) -> Callable[..., float] | None:
     edge twice and Ė ≠ −c vᵀv): E = Σ_i f(q_i) + Σ_edges g_ij + ½ vᵀv, f = γ², the
     repulsive g of Eq. (5.4) over the pairs within the sensing range (centre to centre; the
     law itself uses at most K nearest) and the attractive g of Eq. (5.5) over the edges of
-    G^d.  The potentials are lambdified from :func:`shapeverify.controllers.potential`.
+    G^d.  The potentials are lambdified from :func:`shapeverify.model.pair_terms.potential`.
     ``None`` for the other laws (a user law has no E of its own)."""
     c = sc.controller
     if c.law != "5.3":
         return None
     import sympy as sp
 
-    from .controllers import DELTA, potential
+    from .model.pair_terms import DELTA, potential
 
     rho = sp.Symbol("rho", positive=True)
     g54 = sp.lambdify(rho, potential("5.4", c.k1, rho), "numpy")
@@ -195,7 +195,7 @@ def assumption_warnings(sc: Scenario) -> list[str]:
 
     if sc.controller.law == "5.3":
         return []
-    from .boundaries import X, Y
+    from .model.boundaries import X, Y
 
     b = sc.build_boundary()
     out = []

@@ -12,8 +12,8 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .boundaries import Boundary, Workspace
 from .controllers import Law43, Law53
+from .model.boundaries import Boundary, Workspace
 from .scenario import Scenario
 from .team import (
     graph_slots,

@@ -6,7 +6,7 @@ Eqs. (4.3) and (5.3)):
     u_i = sat( F(q_i[, v_i]) + Σ_{j ∈ N_i} P(q_i[, v_i], q_j) )
 
 with ``F`` the *field term* (what the robot computes from its own state and the shape
-functions of :mod:`shapeverify.navigation`), ``P`` the *pair term* of one sensed
+functions of :mod:`shapeverify.model.navigation`), ``P`` the *pair term* of one sensed
 neighbour, and ``sat`` the optional speed saturation u ← u · u_max / max(‖u‖, u_max).
 First order (``order = 1``, Eq. (4.1)): q̇_i = u_i.  Second order (``order = 2``,
 Eq. (5.1)): q̇_i = v_i, v̇_i = u_i.  N_i are the robots within the scenario's influence
@@ -46,11 +46,11 @@ from typing import Any
 import casadi as ca
 import sympy as sp
 
-from .boundaries import Boundary, Workspace, X, Y
 from .casadi_bridge import to_casadi
 from .errors import ExpressionError, ModelError
 from .expr_parser import CONSTANTS, FUNCTIONS, parse_expression
-from .navigation import ShapeModel, curl_z, grad
+from .model.boundaries import Boundary, Workspace, X, Y
+from .model.navigation import ShapeModel, curl_z, grad
 
 #: Names a field term may use (the robot's own state and the shape functions at q_i).
 FIELD_NAMES: dict[str, str] = {
@@ -89,7 +89,7 @@ _C_KEYWORDS = set(
 PARAM_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}")
 MAX_PARAMS = 32
 
-#: own velocity and radius symbols (X, Y of :mod:`shapeverify.boundaries` are the position)
+#: own velocity and radius symbols (X, Y of :mod:`shapeverify.model.boundaries` are the position)
 VX, VY = sp.symbols("v_x v_y", real=True)
 XI, YI, XJ, YJ = sp.symbols("x_i y_i x_j y_j", real=True)
 RI, RJ = sp.symbols("r_i r_j", positive=True)
@@ -155,7 +155,7 @@ class UserLaw:
     Parameters
     ----------
     boundary, workspace:
-        The shape S and the workspace W (:mod:`shapeverify.boundaries`).
+        The shape S and the workspace W (:mod:`shapeverify.model.boundaries`).
     field, pair:
         The two components of the field term F and the pair term P, as written.
     params:

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from shapeverify import boundaries as bd
 from shapeverify.errors import ModelError
-from shapeverify.navigation import ShapeModel, gamma_hat, phi_hat
+from shapeverify.model import boundaries as bd
+from shapeverify.model.navigation import ShapeModel, gamma_hat, phi_hat
 
 X, Y = bd.X, bd.Y
 

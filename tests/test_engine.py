@@ -9,7 +9,6 @@ import pytest
 import sympy as sp
 
 from proofs.common import SPEC_S, S, generic_phi_psi, grad_i, robot
-from shapeverify import boundaries as bd
 from shapeverify.engine import (
     PSD,
     Domain,
@@ -24,7 +23,8 @@ from shapeverify.engine import (
     verify_all,
 )
 from shapeverify.engine.recheck import recheck_counterexample, recheck_derivation
-from shapeverify.navigation import ShapeModel, curl_z, grad, phi_of, psi_of
+from shapeverify.model import boundaries as bd
+from shapeverify.model.navigation import ShapeModel, curl_z, grad, phi_of, psi_of
 
 x, y = sp.symbols("x y", real=True)
 xp = sp.Symbol("x", positive=True)

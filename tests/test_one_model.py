@@ -16,8 +16,8 @@ import pytest
 import sympy as sp
 
 from proofs import ledger
-from shapeverify import boundaries as bd
-from shapeverify.controllers import beta_of, potential
+from shapeverify.model import boundaries as bd
+from shapeverify.model.pair_terms import beta_of, potential
 
 PROOFS = Path(__file__).resolve().parents[1] / "proofs"
 
@@ -41,7 +41,7 @@ def test_proof_modules_do_not_retype_model_formulas(what: str) -> None:
             code = line.split("#", 1)[0]
             if pat.search(code) and not code.lstrip().startswith(('"', "'")):
                 hits.append(f"{f.name}:{n}: {line.strip()}")
-    assert not hits, f"{what} retyped (use shapeverify.boundaries / controllers): {hits}"
+    assert not hits, f"{what} retyped (use shapeverify.model.boundaries / controllers): {hits}"
 
 
 def _claims() -> dict:

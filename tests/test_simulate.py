@@ -9,11 +9,12 @@ import pytest
 import sympy as sp
 from typer.testing import CliRunner
 
-from shapeverify import boundaries as bd
 from shapeverify.cli import app
-from shapeverify.controllers import XI, XJ, YI, YJ, Law43, Law53, pair_term, potential
+from shapeverify.controllers import Law43, Law53
 from shapeverify.errors import ScenarioError
-from shapeverify.navigation import ShapeModel, sigma_minus
+from shapeverify.model import boundaries as bd
+from shapeverify.model.navigation import ShapeModel, sigma_minus
+from shapeverify.model.pair_terms import XI, XJ, YI, YJ, pair_term, potential
 from shapeverify.scenario import load_scenario, resolve_scenario, scenario_from_dict
 from shapeverify.simulate import min_gap, simulate
 

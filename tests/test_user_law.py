@@ -18,7 +18,7 @@ from shapeverify.codegen.emit import generate, kernels_for
 from shapeverify.controllers import Law53
 from shapeverify.engine import verify
 from shapeverify.errors import ClaimError, ScenarioError
-from shapeverify.navigation import ShapeModel
+from shapeverify.model.navigation import ShapeModel
 from shapeverify.scenario import load_scenario, scenario_from_dict
 from shapeverify.simulate import simulate
 

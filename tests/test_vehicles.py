@@ -16,9 +16,10 @@ from shapeverify.cli import app
 from shapeverify.engine import Verdict, verify
 from shapeverify.errors import ScenarioError
 from shapeverify.links.mission import load_mission, resolve_mission, run_mission
+from shapeverify.model.vehicles import offset_inverse, offset_matrix
 from shapeverify.scenario import load_scenario, resolve_scenario, scenario_from_dict
 from shapeverify.simulate import simulate
-from shapeverify.vehicles import Carrier, FixedSpeed, Unicycle, offset_inverse, offset_matrix
+from shapeverify.vehicles import Carrier, FixedSpeed, Unicycle
 
 RNG = np.random.default_rng(9)
 
@@ -41,7 +42,7 @@ def test_transform_and_inverse_round_trip() -> None:
     # the symbolic inverse is the matrix inverse
     import sympy as sp
 
-    from shapeverify.vehicles import ELL, TH
+    from shapeverify.model.vehicles import ELL, TH
 
     prod = (offset_matrix() * offset_inverse()).subs(
         {TH: sp.Rational(7, 5), ELL: sp.Rational(1, 3)}

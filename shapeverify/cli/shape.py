@@ -54,7 +54,7 @@ def shape_show(
 @scenario_app.command("check")
 def scenario_check(file: Path = typer.Argument(..., help="scenario TOML file")) -> None:
     """Validate a scenario file and summarise it."""
-    from ..boundaries import check_inside_workspace
+    from ..model.boundaries import check_inside_workspace
     from ..scenario import load_scenario, resolve_scenario
 
     try:

@@ -3,7 +3,7 @@
 The sums of Eqs. (4.4), (4.5), (4.8) and (5.3) run over neighbours; unrolling them K
 times (what :class:`shapeverify.controllers.Law43` does for simulation) makes code size
 grow with K.  Here each law is cut into a few scalar CasADi functions, each *translated*
-from the sympy model (:mod:`shapeverify.navigation`, :mod:`shapeverify.controllers`):
+from the sympy model (:mod:`shapeverify.model.navigation`, :mod:`shapeverify.controllers`):
 
 * ``self``: what depends on the robot alone (φ_i, its θ-key, ∇φ_i, ∇×ψ_i, or −∇f − c v),
 * ``nbr``: what a neighbour contributes on its own (φ_j and its θ-key),
@@ -46,9 +46,11 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from ..boundaries import Boundary, Workspace, X, Y
 from ..casadi_bridge import to_casadi
-from ..controllers import (
+from ..errors import ModelError
+from ..model.boundaries import Boundary, Workspace, X, Y
+from ..model.navigation import ShapeModel, grad, sigma_minus, sigma_plus
+from ..model.pair_terms import (
     DELTA,
     RI,
     RJ,
@@ -65,8 +67,6 @@ from ..controllers import (
     pair_term,
     potential,
 )
-from ..errors import ModelError
-from ..navigation import ShapeModel, grad, sigma_minus, sigma_plus
 from ..user_law import UserLaw
 
 #: contact saturation: d_ij is evaluated as max(d_ij, D_MIN) (workspace units)
@@ -277,7 +277,7 @@ def _shape_fields(m: ShapeModel, x: ca.SX, y: ca.SX) -> list[ca.SX]:
     than differentiating φ(x, y) as one expression): ∇φ = φ_γ ∇γ + φ_β ∇β0 with
     φ = φ(γ, β0) of Eq. (4.2), likewise ψ (Sec. 4.2.2); ∇×ψ = (∂ψ/∂y, −∂ψ/∂x)."""
     G, B = sp.symbols("G B", real=True)
-    from ..navigation import phi_of, psi_of
+    from ..model.navigation import phi_of, psi_of
 
     phi, psi = phi_of(G, B), psi_of(G, B)
     g, b = m.gamma, m.beta0
@@ -551,7 +551,7 @@ def _hat_fields(
 ) -> list[ca.SX]:
     """φ̂, ∇φ̂ and ∇×ψ̂ of Eqs. (4.11)–(4.12) by the chain rule through s, β_i and β0, with
     s − b s0 ≥ D_MIN and β_i = ‖q − q_f‖ − r_f ≥ D_MIN (saturation)."""
-    from ..navigation import gamma_hat_of, phi_hat, psi_hat
+    from ..model.navigation import gamma_hat_of, phi_hat, psi_hat
 
     Ss, Bs, Gs, B0s = sp.symbols("S B_i G B_0", real=True)
     a, b, c, d = (sp.nsimplify(hm[k]) for k in ("a", "b", "c", "d"))

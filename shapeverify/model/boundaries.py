@@ -22,8 +22,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from .errors import ModelError
-from .expr_parser import parse_expression
+from ..errors import ModelError
+from ..expr_parser import parse_expression
 
 #: The planar coordinates used by every boundary.
 X, Y = sp.symbols("x y", real=True)
