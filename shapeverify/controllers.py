@@ -43,6 +43,7 @@ from .model.pair_terms import (
     YJ,
     W,
     beta_obstacle,
+    distance,
     pair_term,
     potential,
 )
@@ -331,7 +332,7 @@ def _law48(L: Law48) -> ca.Function:
     part = _priority_part(m, S, L.p1, L.theta_order == "circular", shared=True)
     q, terms = S.q, part["terms"]
     phi_i, th_i = part["phi_i"], part["th_i"]
-    d_sym = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2) - (RI + RJ)
+    d_sym = distance()
     beta = beta_obstacle(L.beta == "literal")
     curl_beta = [sp.diff(beta, YI), -sp.diff(beta, XI)]
     sig = sigma_minus(W, T1, T2, corrected=(L.sigma == "corrected"))

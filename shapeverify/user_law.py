@@ -51,6 +51,7 @@ from .errors import ExpressionError, ModelError
 from .expr_parser import CONSTANTS, FUNCTIONS, parse_expression
 from .model.boundaries import Boundary, Workspace, X, Y
 from .model.navigation import ShapeModel, curl_z, grad
+from .model.pair_terms import RI, RJ, XI, XJ, YI, YJ, center_distance
 
 #: Names a field term may use (the robot's own state and the shape functions at q_i).
 FIELD_NAMES: dict[str, str] = {
@@ -91,8 +92,6 @@ MAX_PARAMS = 32
 
 #: own velocity and radius symbols (X, Y of :mod:`shapeverify.model.boundaries` are the position)
 VX, VY = sp.symbols("v_x v_y", real=True)
-XI, YI, XJ, YJ = sp.symbols("x_i y_i x_j y_j", real=True)
-RI, RJ = sp.symbols("r_i r_j", positive=True)
 
 
 def check_param_name(name: str) -> str:
@@ -239,7 +238,7 @@ class UserLaw:
             self.pair_text, [n for n, _ in self.params], self.order, pair=True, what="pair"
         )
         names = self._names(m, (XI, YI), RI)
-        rho = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2)
+        rho = center_distance()
         names.update(
             {
                 "x_j": XJ,

@@ -1,7 +1,8 @@
-"""One model (#19, first step): the proofs use the model's formulas, never retyped copies.
+"""One model (#19): the proofs and the library use the model's formulas, never retyped copies.
 
-* No proof module writes the seed's star curve, β0 = R0² − ‖q‖², β_j of Eq. (4.8) or
-  g_ij of Eqs. (5.4)–(5.5) itself (a source scan for the retyped forms found before).
+* No proof module and no library module outside ``shapeverify/model/`` writes the seed's
+  star curve, β0 = R0² − ‖q‖², β_j of Eq. (4.8), g_ij of Eqs. (5.4)–(5.5) or
+  ρ = ‖q_i − q_j‖ itself (a source scan for the retyped forms found before).
 * The region claims' curves and polar forms are structurally the model's expressions.
 * The model's polar star is the zero set of the model's γ.
 """
@@ -29,19 +30,24 @@ RETYPED = {
     "β0 of R0 = 50": r"2500\s*-\s*(x\s*\*\*|r2)",
     "β_j = d/√(d² + β0)": r"dij\s*/\s*sp\.sqrt\(",
     "g_ij of (5.4)/(5.5)": r"1\s*/\s*\(?(Delta\s*-\s*r|r)\)?\s*\*\*\s*k",
+    "ρ = ‖q_i − q_j‖ / d_ij": r"sp\.sqrt\(\(X[IJ]\s*-\s*X[IJ]\)\s*\*\*\s*2",
 }
+
+#: the library outside the model (the model's own modules write the formulas once)
+LIBRARY = Path(__file__).resolve().parents[1] / "shapeverify"
 
 
 @pytest.mark.parametrize("what", sorted(RETYPED))
 def test_proof_modules_do_not_retype_model_formulas(what: str) -> None:
     pat = re.compile(RETYPED[what])
     hits = []
-    for f in sorted(PROOFS.glob("*.py")):
+    lib = [f for f in LIBRARY.rglob("*.py") if "model" not in f.relative_to(LIBRARY).parts]
+    for f in sorted([*PROOFS.glob("*.py"), *lib]):
         for n, line in enumerate(f.read_text().splitlines(), 1):
             code = line.split("#", 1)[0]
             if pat.search(code) and not code.lstrip().startswith(('"', "'")):
                 hits.append(f"{f.name}:{n}: {line.strip()}")
-    assert not hits, f"{what} retyped (use shapeverify.model.boundaries / controllers): {hits}"
+    assert not hits, f"{what} retyped (use shapeverify.model): {hits}"
 
 
 def _claims() -> dict:

@@ -63,6 +63,7 @@ from ..model.pair_terms import (
     W,
     beta0_obstacle,
     beta_of,
+    center_distance,
     distance,
     pair_term,
     potential,
@@ -249,7 +250,7 @@ def _rel(xi: ca.SX, yi: ca.SX, xj: ca.SX, yj: ca.SX) -> tuple[ca.SX, ca.SX, ca.S
     """ρ = ‖q_i − q_j‖ and ∇_i ρ (from the model's distance, in relative coordinates so that
     nearby robots lose no precision; ∇_i ρ := (1, 0) at ρ = 0), plus the offsets."""
     dx, dy = xi - xj, yi - yj
-    rho_e = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2)
+    rho_e = center_distance()
     rel = {XI: dx, YI: dy, XJ: 0.0, YJ: 0.0}
     rho = to_casadi(rho_e, rel)
     gx = to_casadi(sp.diff(rho_e, XI), rel)

@@ -1,6 +1,6 @@
 """Pair terms and potentials of the seed, in sympy: the only place they are written.
 
-* d_ij = ‖q_i − q_j‖ − (r_i + r_j), the gap between two disks (Sec. 4.2.3);
+* ρ = ‖q_i − q_j‖ and d_ij = ρ − (r_i + r_j), the gap between two disks (Sec. 4.2.3);
 * the pair term −1/d_ij^{p1} of the priority sums N_i and T_i (Eqs. (4.4)–(4.5));
 * the potentials g_ij of Eq. (5.4) (repulsion 1/r^k) and Eq. (5.5) (proximity
   1/(Δ − r)^k), r = ‖q_i − q_j‖;
@@ -24,9 +24,14 @@ W, T1, T2 = (
 DELTA = sp.Symbol("Delta", positive=True)
 
 
+def center_distance() -> sp.Expr:
+    """ρ = ‖q_i − q_j‖, the distance between two robots' centres."""
+    return sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2)
+
+
 def distance() -> sp.Expr:
     """d_ij = ‖q_i − q_j‖ − (r_i + r_j) (Sec. 4.2.3)."""
-    return sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2) - (RI + RJ)
+    return center_distance() - (RI + RJ)
 
 
 def pair_term(p1: int, d: sp.Expr | None = None) -> sp.Expr:
@@ -38,7 +43,7 @@ def potential(kind: str, k: int, r: sp.Expr | None = None) -> sp.Expr:
     """g_ij of Eq. (5.4) (``"5.4"``: 1/r^k) or Eq. (5.5) (``"5.5"``: 1/(Δ − r)^k), with
     r = ‖q_i − q_j‖ unless given."""
     if r is None:
-        r = sp.sqrt((XI - XJ) ** 2 + (YI - YJ) ** 2)
+        r = center_distance()
     return 1 / r**k if kind == "5.4" else 1 / (DELTA - r) ** k
 
 
