@@ -635,14 +635,14 @@ def test_a_star_memory_cap_truncates_the_frontier_and_keeps_the_bound_proven() -
     g = build(random_instance("urban", 16, 3, seed=2, return_to_start=True))
     ref = exact.solve_dp(g, 1e6)
     assert ref.status == "optimal" and "truncations" not in ref.details
-    tiny = 0.35  # MiB: about a thousand states
+    tiny = 0.4  # MiB: about 1,100 states
     assert state_cap(tiny) == int(tiny * 2**20 / BYTES_PER_STATE)
     cut = exact.solve_dp(g, 1e6, memory_mb=tiny)
     assert cut.status == "optimal" and cut.details["truncations"] >= 1
     assert cut.cost == pytest.approx(ref.cost, abs=1e-9) and covers_all(g, cut.sequence)
     assert cut.details["states"] <= state_cap(tiny) + 200  # one expansion's children over
 
-    g16 = build(mout(16))
+    g16 = build(mout(20))
     opt = exact.solve_dp(g16, 1e6).cost
     stop = exact.solve_dp(g16, 1e6, memory_mb=tiny)
     assert stop.status == "memory_limit" and "frontier was truncated" in stop.details["stop"]
@@ -664,7 +664,7 @@ def test_cli_max_memory_names_the_stop() -> None:
     from shapeverify.cli import app
 
     r = CliRunner().invoke(
-        app, ["plan", "solve", "mout_L16", "--method", "dp", "--max-memory", "0.35", "--json"]
+        app, ["plan", "solve", "mout_L20", "--method", "dp", "--max-memory", "0.4", "--json"]
     )
     assert r.exit_code == 0, r.output
     plan = json.loads(r.stdout)["plan"]
@@ -721,3 +721,28 @@ def test_k2_portfolio_is_never_worse_than_the_milp() -> None:
     p = solve(g, "exact", time_limit=60)
     assert m.status == p.status == "optimal"
     assert p.cost == pytest.approx(m.cost, abs=1e-9)
+
+
+def test_dominance_keeps_the_optimum_and_cuts_the_search() -> None:
+    """#22: a state dominated at its configuration (a strict superset of its pairs already
+    reached for no more) is never expanded.  The optimum is the same with and without the
+    pruning on every instance, and the search is smaller."""
+    from planners.astar import ParetoFronts, solve_dp
+    from planners.instances import mout, random_instance
+
+    f = ParetoFronts()
+    f.add(3, 0b0111, 10.0)
+    assert f.dominated(3, 0b0011, 10.0) and f.dominated(3, 0b0001, 12.0)
+    assert not f.dominated(3, 0b0011, 9.0)  # cheaper: not dominated
+    assert not f.dominated(3, 0b0111, 11.0)  # the same pairs: the cost check's business
+    assert not f.dominated(3, 0b1000, 20.0) and not f.dominated(4, 0b0001, 20.0)
+    for inst in (mout(16), random_instance("urban", 16, 3, seed=2, return_to_start=True),
+                 random_instance("urban", 14, 3, seed=1)):  # fmt: skip
+        g = build(inst)
+        plain = solve_dp(g, 1e6, dominance=False)
+        pruned = solve_dp(g, 1e6)
+        assert plain.status == pruned.status == "optimal"
+        assert pruned.cost == pytest.approx(plain.cost, abs=1e-9)
+        assert covers_all(g, pruned.sequence)
+        assert pruned.details["expanded"] <= plain.details["expanded"]
+        assert pruned.details["generated"] <= plain.details["generated"]
