@@ -68,7 +68,7 @@ def bench_mout(limit: float, repeat: int = 3) -> list[dict]:
             p = solve(g, "exact", time_limit=limit)
             times.append(time.perf_counter() - t0)
         assert p is not None
-        base = exact.solve_dp(g, time_limit=limit, pair_bound=False)
+        base = exact.solve_dp(g, time_limit=limit, pair_bound=False, dominance=False)
         gr = solve(g, "greedy")
         med = statistics.median(times)
         rows.append(
@@ -82,7 +82,8 @@ def bench_mout(limit: float, repeat: int = 3) -> list[dict]:
                 "seconds_all": [round(t, 3) for t in times],
                 "method": p.method,
                 "stages": p.details.get("stages"),
-                "baseline": "A*, single-pair bound, no incumbent (session 1)",
+                "search": {k: p.details.get(k) for k in ("expanded", "generated", "dominated")},
+                "baseline": "A*, single-pair bound, no incumbent, no dominance (session 1)",
                 "baseline_status": base.status,
                 "baseline_bound": base.lower_bound,
                 "baseline_seconds": round(base.seconds, 3),
@@ -105,7 +106,7 @@ def bench_random(limit: float) -> list[dict]:
         t0 = time.perf_counter()
         p = solve(g, "exact", time_limit=limit)
         dt = time.perf_counter() - t0
-        base = exact.solve_dp(g, time_limit=limit, pair_bound=False)
+        base = exact.solve_dp(g, time_limit=limit, pair_bound=False, dominance=False)
         gr = solve(g, "greedy")
         rows.append(
             {
@@ -119,7 +120,8 @@ def bench_random(limit: float) -> list[dict]:
                 "gap": p.gap,
                 "seconds": round(dt, 3),
                 "stages": p.details.get("stages"),
-                "baseline": "A*, single-pair bound, no incumbent (session 1)",
+                "search": {k: p.details.get(k) for k in ("expanded", "generated", "dominated")},
+                "baseline": "A*, single-pair bound, no incumbent, no dominance (session 1)",
                 "baseline_status": base.status,
                 "baseline_bound": base.lower_bound,
                 "baseline_seconds": round(base.seconds, 3),

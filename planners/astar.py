@@ -56,6 +56,9 @@ from .tours import reduce_configs
 BYTES_PER_STATE = 380
 #: the default memory for the A*'s store, in MiB (the issue's 4 GB envelope)
 DEFAULT_MEMORY_MB = 4096.0
+#: the default work budget, in states generated: far enough that the time limit or the
+#: memory cap (with frontier truncation) decides first on this machine
+DEFAULT_MAX_STATES = 50_000_000
 
 
 class ParetoFronts:
@@ -109,7 +112,7 @@ def state_cap(memory_mb: float) -> int:
 def solve_dp(
     g: ExplorationGraph,
     time_limit: float = 60.0,
-    max_states: int = 5_000_000,
+    max_states: int = DEFAULT_MAX_STATES,
     incumbent: Plan | None = None,
     pair_bound: bool = True,
     weight: float = 1.0,

@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from . import exact, heuristics
-from .astar import DEFAULT_MEMORY_MB
+from .astar import DEFAULT_MAX_STATES, DEFAULT_MEMORY_MB
 from .bounds import root_bound
 from .errors import PlannerError
 from .exploration import ExplorationGraph, build
@@ -137,10 +137,12 @@ def solve(
 def best_heuristic(g: ExplorationGraph, beam_width: int | None = None) -> Plan:
     """The cheapest of the greedy rules, the two-phase method and (up to 62 pairs) a beam
     search over the A*'s states, each polished by local search.  The beam is 50 wide up
-    to 24 pairs (the A* usually finishes there; the incumbent only prunes) and 200 above.
+    to 20 pairs (the MOUT sizes, where the A* finishes in well under a second and the
+    incumbent only prunes) and 200 above, so the portfolio's plan is never worse than
+    the ``beam`` method's (at |L1| = 24 the 50-wide beam left it 1.7 % above).
     """
     if beam_width is None:
-        beam_width = 50 if len(g.pairs) <= 24 else 200
+        beam_width = 50 if len(g.pairs) <= 20 else 200
     plans = [heuristics.greedy(g), heuristics.greedy(g, weighted=True)]
     plans.append(heuristics.two_phase(g, "nn2opt"))
     if len(g.pairs) <= 62:
@@ -155,7 +157,7 @@ def solve_exact(
     g: ExplorationGraph,
     time_limit: float = 60.0,
     solver: str = "bc",
-    max_states: int = 5_000_000,
+    max_states: int = DEFAULT_MAX_STATES,
     warm: Plan | None = None,
     memory_mb: float = DEFAULT_MEMORY_MB,
 ) -> Plan:

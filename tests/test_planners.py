@@ -746,3 +746,17 @@ def test_dominance_keeps_the_optimum_and_cuts_the_search() -> None:
         assert covers_all(g, pruned.sequence)
         assert pruned.details["expanded"] <= plain.details["expanded"]
         assert pruned.details["generated"] <= plain.details["generated"]
+
+
+def test_the_portfolio_is_never_worse_than_the_shipped_beam() -> None:
+    """#22: on urban n = 24 (seed 1) the exact portfolio once returned 473.1 where the
+    ``beam`` method finds 465.0; its incumbent now includes the same 200-wide beam, so
+    even when the A* is stopped at once its plan is no worse."""
+    from planners.instances import random_instance
+    from planners.solve import solve
+
+    g = build(random_instance("urban", 24, 3, seed=1))
+    beam = solve(g, "beam")
+    p = solve(g, "exact", max_states=1000)
+    assert p.status == "node_limit" and covers_all(g, p.sequence)
+    assert p.cost <= beam.cost + 1e-9 and p.lower_bound <= p.cost

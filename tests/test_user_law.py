@@ -321,3 +321,19 @@ def test_example_claim_file_builds_its_claims_from_the_example_law():
     claims = load_claims(ROOT / "examples" / "user_law_claims.toml")
     assert [c.id for c in claims] == ["user-vdot-one-robot", "user-vdot-circulation-decreases"]
     assert all("user law of scenario user_law_star" in c.provenance for c in claims)
+
+
+def test_the_seeds_eq_5_3_written_as_data_reproduces_the_built_in_law() -> None:
+    """#19: the seed's laws are compositions of model terms too — Eq. (5.3) of Fig. 5.3
+    (ii), written in ``examples/seed_law_53.toml`` as a user law (field −∇γ² − c v, pair
+    k1 (q_i − q_j)/ρ^(k1+2) = −∇_i g_ij of Eq. (5.4)), gives the built-in law's
+    trajectories to 1e-12 from the same start."""
+    from shapeverify.scenario import resolve_scenario
+
+    user = load_scenario(ROOT / "examples" / "seed_law_53.toml")
+    seed = load_scenario(resolve_scenario("fig5_3_ii"))
+    assert user.controller.law == "user" and seed.controller.law == "5.3"
+    a = simulate(seed, t_final=4, backend="casadi")
+    b = simulate(user, t_final=4, backend="casadi")
+    assert a.traj.shape == b.traj.shape
+    assert float(np.abs(a.traj - b.traj).max()) <= 1e-12

@@ -45,7 +45,7 @@ def plan_solve(
         None,
         "--max-states",
         help="A* work budget in states (exact, dp): the same plan and bound on any machine; "
-        "default 5,000,000",
+        "default 50,000,000",
     ),
     max_memory: float = typer.Option(
         None,
