@@ -86,17 +86,36 @@ def solve(
     warm: Plan | None = None,
     memory_mb: float | None = None,
 ) -> Plan:
-    """Plan with one method; bad method names are refused with the list of choices.
+    """Plan an exploration with one method (Sec. 3.1, Algorithms 1–3).
 
-    ``warm`` (``exact``, ``dp``, ``milp``): a known plan (:func:`planners.plan.plan_from_json`)
-    that becomes the incumbent when it is cheaper than the portfolio's own, so the search
-    only has to prove it or beat it; the result is never worse than ``warm``.
+    Parameters
+    ----------
+    inst : Instance or ExplorationGraph
+        The instance (roadmap, radio pairs L1, k robots, start, return rule), or its
+        configuration graph G_k.
+    method : str
+        A name of :data:`REGISTRY`; an unknown name is refused with the list of choices.
+    time_limit : float
+        Wall-clock limit in seconds (stop ``time_limit``; depends on the machine).
+    solver : str
+        The MILP back-end: ``"bc"`` (SCIP branch-and-cut), ``"highs"`` or ``"scip"``.
+    max_states : int, optional
+        The A*'s work budget (``exact`` and ``dp``; stop ``node_limit``): the same plan
+        and bound on every machine.
+    warm : Plan, optional
+        A known plan (``exact``, ``dp``, ``milp``; :func:`planners.plan.plan_from_json`),
+        the incumbent when cheaper than the portfolio's own: the result is never worse.
+    memory_mb : float, optional
+        The A*'s store in MiB (default :data:`planners.astar.DEFAULT_MEMORY_MB`): past it
+        the frontier is truncated with a recorded floor, so the bound stays proven (stop
+        ``memory_limit``); it also decides whether the MILP model is built.
 
-    ``max_states`` is the A*'s work budget (``exact`` and ``dp``): stopping there gives
-    the same plan and bound on every machine, unlike ``time_limit``, which is wall-clock.
-    ``memory_mb`` caps the A*'s store (default :data:`planners.astar.DEFAULT_MEMORY_MB`):
-    past it the frontier is truncated with a recorded floor, so the bound stays proven
-    (:mod:`planners.astar`)."""
+    Returns
+    -------
+    Plan
+        ``optimal`` only when a solver or the A* proved it; otherwise the best plan found
+        with its proven lower bound and the stop's cause.
+    """
     g = inst if isinstance(inst, ExplorationGraph) else build(inst)
     if method not in METHODS:
         raise PlannerError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")

@@ -70,10 +70,34 @@ def scenario(
     r_max: float | None = None,
     **controller: Any,
 ) -> Scenario:
-    """A validated :class:`~shapeverify.scenario.Scenario` (the same checks as a file):
-    ``robots`` disks of ``radius`` placed at seeded random positions in the annulus
-    ``r_min ≤ ‖q‖ ≤ r_max`` (default: from 1.3× the boundary's size to 0.95 R0), law
-    ``"4.3" | "4.8" | "hybrid" | "5.3"`` with its ``controller`` keys."""
+    """A validated scenario, with the same checks as a scenario file.
+
+    Parameters
+    ----------
+    boundary : Boundary
+        ∂S from :func:`star` (Eq. (4.2)'s γ, Ch. 4), :func:`circle`, :func:`ellipse` or
+        :func:`superellipse`.
+    R0 : float
+        Radius of the workspace W; β0 = R0² − ‖q‖² (Eq. (4.2)).
+    robots, radius : int, float
+        Number of robots and their disk radius.
+    law : str
+        ``"4.3"`` (Eq. (4.3)), ``"4.8"`` (Eq. (4.8), failed robots), ``"hybrid"``
+        (Fig. 4.13) or ``"5.3"`` (Eq. (5.3), second order); its scenario keys go in
+        ``**controller``.
+    name, t_final, dt : str, float, float
+        The run's name, horizon and RK4 step.
+    seed : int
+        Seed of the random start positions in the annulus ``r_min ≤ ‖q‖ ≤ r_max``
+        (default: from 1.3× the boundary's size to 0.95 R0).
+    influence_range : float, optional
+        The sensing radius of the priority sums N_i, T_i (Eqs. (4.4)–(4.5)).
+
+    Returns
+    -------
+    Scenario
+        The validated scenario; :func:`simulate` runs it.
+    """
     pts = boundary.sample_boundary(200)
     rb = float(np.max(np.hypot(pts[:, 0], pts[:, 1])))
     data: dict[str, Any] = {
@@ -102,19 +126,62 @@ def scenario(
 
 
 def simulate(sc: Scenario, **kw: Any) -> SimResult:
-    """:func:`shapeverify.simulate.simulate` with the command line's defaults."""
+    """Integrate a scenario's team (:func:`shapeverify.simulate.simulate`).
+
+    Parameters
+    ----------
+    sc : Scenario
+        From :func:`scenario` or :func:`shapeverify.scenario.load_scenario`.
+    **kw
+        ``t_final``, ``backend`` (``"auto"``, ``"c"``, ``"casadi"``), ``record_every``,
+        ``threads``, ``progress``; the defaults are the command line's.
+
+    Returns
+    -------
+    SimResult
+        Trajectories, metrics, contacts and events.
+    """
     kw.setdefault("backend", "auto")
     kw.setdefault("record_every", 10)
     return _simulate(sc, **kw)
 
 
 def plot(res: SimResult, sc: Scenario) -> Any:
-    """The run's figure (a matplotlib Figure; save it with ``fig.savefig``)."""
+    """The run's figure: trajectories on ∂S and ∂W with the metrics over time.
+
+    Parameters
+    ----------
+    res : SimResult
+        A run of :func:`simulate`.
+    sc : Scenario
+        The scenario it ran.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        In the project style (:mod:`shapeverify.style`); save it with ``fig.savefig``.
+    """
     return run_figure(res, sc)
 
 
 def verify_identity(name: str, lhs: str, rhs: str, seed: int = 1) -> Any:
-    """Verify ``lhs == rhs`` in x, y (safe expressions) with the full engine."""
+    """Verify the identity ``lhs == rhs`` in x and y with the full engine.
+
+    Parameters
+    ----------
+    name : str
+        The claim's id in the result.
+    lhs, rhs : str
+        Expressions in ``x`` and ``y``, read by the safe parser
+        (:func:`shapeverify.expr_parser.parse_expression`; never ``eval``).
+    seed : int
+        Seed of the counterexample search.
+
+    Returns
+    -------
+    shapeverify.engine.Result
+        PROVED with a re-checked derivation, REFUTED with a replayable point, or UNKNOWN.
+    """
     names = {"x": bd.X, "y": bd.Y}
     c = Identity.equal(
         name,
@@ -127,7 +194,23 @@ def verify_identity(name: str, lhs: str, rhs: str, seed: int = 1) -> Any:
 
 
 def plan(instance: Any, method: str = "exact", time_limit: float = 60.0) -> Any:
-    """Plan an exploration (:func:`planners.solve.solve`) for an Instance or a JSON path."""
+    """Plan a radio-map exploration (Sec. 3.1, Algorithms 1–3).
+
+    Parameters
+    ----------
+    instance : Instance or str
+        A :class:`planners.instance.Instance` or the path of an instance JSON file.
+    method : str
+        A name of :data:`planners.solve.REGISTRY` (``"exact"`` by default).
+    time_limit : float
+        Wall-clock limit in seconds (a stopped search says ``time_limit`` and keeps its
+        proven bound).
+
+    Returns
+    -------
+    planners.plan.Plan
+        The configurations, cost, status and lower bound (:func:`planners.solve.solve`).
+    """
     from planners.instance import load
     from planners.solve import solve
 
