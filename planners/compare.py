@@ -41,6 +41,40 @@ def methods_for(inst: Instance, quick: bool = False) -> list[str]:
     )
 
 
+#: the cross-check's time limit per instance, in seconds (its stop is reported, and a bound
+#: it proves is still checked against the optimum)
+CROSS_CHECK_S = 10.0
+
+
+def cross_check(g: Any, ex: Any, time_limit: float) -> tuple[Any, dict[str, Any]]:
+    """An independent exact method on the same instance: the covering-path MILP (SCIP
+    branch-and-cut) when the portfolio's A* decided, the A* alone when the MILP did.
+
+    Returns the plan and the verdict of the comparison: ``agree`` when both prove the
+    same optimum, ``consistent`` when the second stops with a bound ≤ the first's optimum
+    and a plan ≥ it, ``DISAGREE`` (loud, with both numbers) otherwise.
+    """
+    from .errors import PlannerError
+
+    other = "dp" if "milp" in ex.method else "milp"
+    try:
+        q = solve(g, other, time_limit=min(time_limit, CROSS_CHECK_S))
+    except PlannerError as exc:
+        return None, {"method": other, "verdict": "not run", "why": str(exc)}
+    tol = 1e-6 * max(1.0, abs(ex.cost))
+    out: dict[str, Any] = {"method": q.method, "status": q.status, "cost": q.cost,
+                           "lower_bound": q.lower_bound}  # fmt: skip
+    if ex.status != "optimal":
+        out["verdict"] = "no optimum to check"
+    elif q.status == "optimal":
+        out["verdict"] = "agree" if abs(q.cost - ex.cost) <= tol else "DISAGREE"
+    elif q.cost < ex.cost - tol or (q.lower_bound is not None and q.lower_bound > ex.cost + tol):
+        out["verdict"] = "DISAGREE"
+    else:
+        out["verdict"] = "consistent"
+    return q, out
+
+
 def compare(
     instances: list[Instance],
     out_dir: Path,
@@ -66,6 +100,11 @@ def compare(
                 rows.append({"instance": inst.name, "method": m, "error": str(exc)})
         ex = plans.get("exact")
         opt = ex.cost if ex is not None and ex.status == "optimal" else None
+        check = None
+        if ex is not None and not quick:
+            q, check = cross_check(g, ex, time_limit)
+            if q is not None:
+                plans[f"{q.method} (cross-check)"] = q
         fig = plot_plan(g, ex, out_path(fig_dir, f"{inst.name}.png")) if ex is not None else None
         for m, p in plans.items():
             row = {
@@ -84,6 +123,8 @@ def compare(
                 "plan": p.to_json(g),
                 "figure": str(fig.relative_to(out_dir)) if fig and m == "exact" else None,
             }
+            if m == "exact" and check is not None:
+                row["cross_check"] = check
             rows.append(row)
         seed_plan = inst.meta.get("seed_plan")
         seq = sequence_of(g, [tuple(c) for c in seed_plan]) if seed_plan else None
@@ -162,6 +203,20 @@ def discussion(rows: list[dict[str, Any]]) -> list[str]:
             f"Beam search over the A*'s states (ranked by cost so far plus the admissible "
             f"bound) is within {100 * worst['gap_to_optimum']:.1f} % of the optimum on all "
             f"{len(beam)} instance(s) with a proven optimum; it seeds the exact method."
+        )
+    checks = [(r["instance"], r["cross_check"]) for r in rows if r.get("cross_check")]
+    if checks:
+        bad = [(i, c) for i, c in checks if c["verdict"] == "DISAGREE"]
+        agree = sum(c["verdict"] == "agree" for _, c in checks)
+        lines.append(
+            f"Independent cross-check (the MILP where the A* decided, the A* where the MILP "
+            f"did, at most {CROSS_CHECK_S:g} s): {agree} of {len(checks)} instance(s) proven "
+            f"again with the same optimum, "
+            f"{sum(c['verdict'] == 'consistent' for _, c in checks)} consistent (a bound at "
+            "or below the optimum and no cheaper plan)."
+            if not bad
+            else f"DISAGREEMENT between two exact methods on {len(bad)} instance(s) — a bug: "
+            + "; ".join(f"{i}: {c}" for i, c in bad)
         )
     beat = [r for r in rows if r.get("beats_proven_optimum")]
     lines.append(

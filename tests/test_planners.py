@@ -760,3 +760,24 @@ def test_the_portfolio_is_never_worse_than_the_shipped_beam() -> None:
     p = solve(g, "exact", max_states=1000)
     assert p.status == "node_limit" and covers_all(g, p.sequence)
     assert p.cost <= beam.cost + 1e-9 and p.lower_bound <= p.cost
+
+
+def test_plan_compare_cross_checks_the_optimum_with_a_second_exact_method(tmp_path: Path) -> None:
+    """#22: ``plan compare`` proves each optimum again with the other exact method (the
+    MILP where the A* decided, the A* where the MILP did) and says ``agree``; a forged
+    optimum below the truth is a loud DISAGREE, not a silent pass."""
+    import dataclasses
+
+    from planners.compare import compare, cross_check
+    from planners.instances import seed_small
+    from planners.solve import solve
+
+    data = compare([seed_small(2), seed_small(3)], tmp_path, time_limit=10)
+    checks = [r["cross_check"] for r in data["rows"] if r.get("cross_check")]
+    assert [c["verdict"] for c in checks] == ["agree", "agree"]
+    assert {c["method"] for c in checks} == {"dp", "milp-bc"}
+    assert any("proven again with the same optimum" in x for x in data["discussion"])
+    g = build(seed_small(3))
+    ex = solve(g, "exact")
+    forged = dataclasses.replace(ex, cost=ex.cost - 1.0, lower_bound=ex.cost - 1.0)
+    assert cross_check(g, forged, 10)[1]["verdict"] == "DISAGREE"
