@@ -2,10 +2,11 @@
 
 Methods
 -------
-``exact``            the exact portfolio (:func:`solve_exact`): polished heuristics for an
-                     incumbent, then the A* with the two-pair bound (weighted A* to
-                     improve the incumbent when the first exact run does not finish);
-                     the MILP when there are more than 62 pairs.
+``exact``            the exact portfolio (:func:`solve_exact`): polished heuristics and a
+                     beam search for an incumbent; the MILP first when no configuration
+                     measures two pairs (k = 2); then the A* with the pair and triple
+                     bounds, dominance pruning and a bounded memory; beyond 62 pairs the
+                     root bound and the MILP when its model fits the memory cap.
 ``dp``               the A* dynamic program alone.
 ``milp``             the covering-path MILP: ``solver="bc"`` SCIP branch-and-cut with lazy
                      connectivity cuts (PySCIPOpt), or cvxpy rounds with ``"highs"`` /
