@@ -112,7 +112,7 @@ def compare(
                 "k": inst.robots,
                 "pairs": len(g.pairs),
                 "configurations": len(g.configs),
-                "method": p.method,
+                "method": m if m.endswith("(cross-check)") else p.method,
                 "status": p.status,
                 "cost": p.cost,
                 "lower_bound": p.lower_bound,
