@@ -27,7 +27,9 @@ so from then on:
   proven; when the queue runs dry the result is the incumbent with bound min(F, its
   cost), proven optimal only when its cost is at most F.
 
-Expanded (closed) states are never forgotten, because later states point to them.
+Expanded (closed) states are never forgotten, because later states point to them.  The
+dominance fronts are rebuilt from the stored states after each truncation, so they stay
+within the cap as well.
 When they alone fill the cap, the search stops with status ``memory_limit``.
 
 **Stops** each name their cause, with the least f still open (and F) as a proven lower
@@ -100,6 +102,22 @@ class ParetoFronts:
 
     def size(self) -> int:
         return sum(self.used.values())
+
+    def rebuild(self, best: dict[int, float], nc: int) -> None:
+        """Keep only the stored states (after a truncation), so the fronts' memory stays
+        within the cap too; dropping entries only prunes less, which is always sound."""
+        keys = np.fromiter(best.keys(), dtype=np.int64, count=len(best))
+        costs = np.fromiter(best.values(), dtype=float, count=len(best))
+        cs, masks = keys % nc, keys // nc
+        order = np.argsort(cs, kind="stable")
+        cs, masks, costs = cs[order], masks[order], costs[order]
+        cuts = np.flatnonzero(np.diff(cs)) + 1
+        self.masks, self.costs, self.used = {}, {}, {}
+        for a, b in zip(np.r_[0, cuts], np.r_[cuts, len(cs)], strict=True):
+            if b > a:
+                c = int(cs[a])
+                self.masks[c], self.costs[c] = masks[a:b].copy(), costs[a:b].copy()
+                self.used[c] = int(b - a)
 
 
 def state_cap(memory_mb: float) -> int:
@@ -210,6 +228,7 @@ def solve_dp(
             "state_cap": cap,
             "pruned_by_incumbent": pruned,
             "dominated": dominated,
+            "front_entries": fronts.size(),
         }
         if truncations:
             d.update(truncations=truncations, forgotten=forgotten, floor=floor)
@@ -248,6 +267,8 @@ def solve_dp(
                     del parent[key]
         heap = heap[:kept]
         heapq.heapify(heap)
+        if dominance:
+            fronts.rebuild(best, NC)
         truncations += 1
         return len(best) <= int(0.9 * cap)
 

@@ -641,6 +641,8 @@ def test_a_star_memory_cap_truncates_the_frontier_and_keeps_the_bound_proven() -
     assert cut.status == "optimal" and cut.details["truncations"] >= 1
     assert cut.cost == pytest.approx(ref.cost, abs=1e-9) and covers_all(g, cut.sequence)
     assert cut.details["states"] <= state_cap(tiny) + 200  # one expansion's children over
+    # the dominance fronts are rebuilt from the stored states, so they stay within it too
+    assert cut.details["front_entries"] <= state_cap(tiny) + 200
 
     g16 = build(mout(20))
     opt = exact.solve_dp(g16, 1e6).cost
