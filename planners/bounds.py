@@ -131,7 +131,7 @@ def root_bound(g: ExplorationGraph, max_entries: int = 50_000_000) -> tuple[floa
 
     The largest of R1 and R2 (:func:`pair_bounds`) at the start configuration over the
     pairs it does not measure, computed row by row (no bit masks, so it holds beyond
-    62 pairs), and, when n·P² ≤ ``max_entries``, of the three-pair bound
+    62 pairs), and, when n·T² ≤ ``max_entries`` for the T pairs left, of the three-pair bound
     R3 = min over the first cover e reached of C[s, e] + R2[e, ·, ·] (as in
     :func:`triple_bounds`).  Returns (bound, which terms it used).
     """
@@ -156,11 +156,9 @@ def root_bound(g: ExplorationGraph, max_entries: int = 50_000_000) -> tuple[floa
         best, used = max(best, float(R2s.max())), "one- and two-pair"
     T = len(todo)
     if T >= 3 and n * T * T <= max_entries:
-        # R2 at every configuration e, then the cheapest first cover of one of a triple
-        R2 = np.empty((n, T, T))
-        for a, K in enumerate(members):
-            R2[:, a, :] = (C[:, K][:, None, :] + R1[:, K][None, :, :]).min(axis=2)
-        R2 = np.minimum(R2, R2.transpose(0, 2, 1))
+        # R2 at every configuration e (the A*'s table, restricted to the pairs left), then
+        # the cheapest first cover of one of a triple
+        R2 = pair_bounds(g)[1][np.ix_(np.arange(n), todo, todo)]
         # A[t, u, v] = min over covers e of t of C[s, e] + R2[e, u, v]
         A = np.stack([(C[s, K][:, None, None] + R2[K]).min(axis=0) for K in members])
         t_, u_, v_ = np.array(

@@ -58,6 +58,18 @@ def milp_memory_mb(g: ExplorationGraph) -> float:
     return n * (n - 1) / 2 * MILP_BYTES_PER_EDGE / 2**20
 
 
+def milp_oversize(g: ExplorationGraph, memory_mb: float) -> str | None:
+    """Why the covering-tour MILP may not be built within ``memory_mb`` MiB
+    (:func:`milp_memory_mb`), or None when it fits."""
+    need = milp_memory_mb(g)
+    if need <= memory_mb:
+        return None
+    return (
+        f"the MILP over {len(reduce_configs(g))} configurations would need about "
+        f"{need:,.0f} MiB, more than the {memory_mb:g} MiB allowed (--max-memory)"
+    )
+
+
 #: the methods: name → what it is (``plan solve --method``, ``plan compare``)
 REGISTRY: dict[str, str] = {
     "exact": "the exact portfolio: polished heuristics, then the A* (MILP beyond 62 pairs)",
@@ -132,12 +144,11 @@ def solve(
     if method == "dp":
         return exact.solve_dp(g, time_limit, incumbent=warm, **budget)
     if method == "milp":
-        need, have = milp_memory_mb(g), memory_mb or DEFAULT_MEMORY_MB
-        if need > have:
+        too_big = milp_oversize(g, memory_mb or DEFAULT_MEMORY_MB)
+        if too_big is not None:
             raise PlannerError(
-                f"the MILP over {len(reduce_configs(g))} configurations would need about "
-                f"{need:,.0f} MiB, more than the {have:g} MiB allowed; raise --max-memory, "
-                "or use method 'exact' (best heuristic with a proven bound)"
+                f"{too_big}; raise --max-memory, or use method 'exact' (best heuristic with "
+                "a proven bound)"
             )
         start = heuristics.greedy(g)
         if warm is not None and warm.cost < start.cost:
@@ -194,7 +205,7 @@ def solve_exact(
     3. Otherwise, the one-, two- and three-pair bound at the start
        (:func:`planners.bounds.root_bound`, valid for any number of pairs), and the
        covering-path MILP with ``solver`` (default: SCIP branch-and-cut) warm-started with
-       the incumbent when its model fits ``memory_mb`` (:func:`milp_memory_mb`); else the
+       the incumbent when its model fits ``memory_mb`` (:func:`milp_oversize`); else the
        incumbent with the root bound, status ``memory_limit``.
     """
     t0 = time.perf_counter()
@@ -211,7 +222,7 @@ def solve_exact(
     stages: list[str] = [f"incumbent {inc.method} {inc.cost:.6g} ({dt:.2f} s)"]
     if len(g.pairs) <= 62:
         milp_bound = None
-        if one_pair_per_move(g) and milp_memory_mb(g) <= memory_mb:
+        if one_pair_per_move(g) and milp_oversize(g, memory_mb) is None:
             # the seed's TSP case (Algorithm 1): branch-and-cut is strong, the A* is not
             m = exact.solve_milp(g, left() / 2, solver, warm=inc)
             stages.append(f"MILP {m.method} ({m.seconds:.2f} s): {m.status}")
@@ -230,8 +241,8 @@ def solve_exact(
     else:
         root, terms = root_bound(g)
         stages.append(f"root bound {root:.6g} ({terms} bound at the start)")
-        need = milp_memory_mb(g)
-        if need > memory_mb:
+        too_big = milp_oversize(g, memory_mb)
+        if too_big is not None:
             p = Plan(
                 "exact",
                 list(inc.sequence),
@@ -239,11 +250,7 @@ def solve_exact(
                 "memory_limit",
                 root,
                 time.perf_counter() - t0,
-                {
-                    "stop": f"memory: the MILP over {len(reduce_configs(g))} configurations "
-                    f"would need about {need:,.0f} MiB (> {memory_mb:g} MiB; --max-memory); "
-                    f"the bound is the {terms} bound at the start"
-                },
+                {"stop": f"memory: {too_big}; the bound is the {terms} bound at the start"},
             )
             stages.append("MILP skipped (memory)")
         else:

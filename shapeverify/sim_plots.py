@@ -28,6 +28,7 @@ _LEGEND = {
     "boundary": {"ls": "--", "color": "k", "label": "∂S"},
     "failed": {"ls": "", "marker": "o", "color": "0.55", "ms": 9, "label": "failed robot"},
     "contact": {"ls": "", "marker": "*", "color": "crimson", "ms": 12, "label": "contact"},
+    "disk": {"ls": "", "marker": "o", "mfc": "none", "mec": "tab:red", "ms": 9, "label": "robot"},
 }
 
 
@@ -76,16 +77,7 @@ def _mark_events(ax: Any, res: SimResult, sc: Scenario, r: float) -> None:
         _legend_entry("boundary"),
         Line2D([], [], color="tab:blue", lw=0.8, label="trajectory"),
         Line2D([], [], ls="", marker="x", color="k", label="start"),
-        Line2D(
-            [],
-            [],
-            ls="",
-            marker="o",
-            mfc="none",
-            mec="tab:red",
-            ms=9,
-            label="final position (disk of radius r), ▲ heading",
-        ),
+        _legend_entry("disk", label="final position (disk of radius r), ▲ heading"),
     ]
     if sc.schedule:
         handles.append(Line2D([], [], ls=":", color="k", label="later boundary"))
@@ -271,22 +263,13 @@ def animate_run(res: SimResult, sc: Scenario, out: Path, frames: int = 120, fps:
         handles = [
             _legend_entry("boundary"),
             Line2D([], [], color="tab:blue", lw=0.8, label="trail"),
-            Line2D([], [], ls="", marker="o", mfc="none", mec="tab:red", ms=9, label="robot"),
+            _legend_entry("disk"),
         ]
         if np.isfinite(fail_t).any():
             handles.append(_legend_entry("failed"))
         if np.isfinite(switch_t).any():
             handles.append(
-                Line2D(
-                    [],
-                    [],
-                    ls="",
-                    marker="o",
-                    mfc="none",
-                    mec="darkviolet",
-                    ms=9,
-                    label="switched to φ̂ (Fig. 4.13)",
-                )
+                _legend_entry("disk", mec="darkviolet", label="switched to φ̂ (Fig. 4.13)")
             )
         if contacts:
             handles.append(_legend_entry("contact"))

@@ -11,39 +11,32 @@ search code.  :mod:`shapeverify.engine.chain` composes the strategies in order.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 from ..budget import Outcome, run_with_budget
 from ..claims import Claim
 from ..recheck import recheck_counterexample, recheck_derivation
-from ..registry import guard_note, safe
+from ..registry import Run, guard_note, safe
 from ..search import describe
 from ..verdict import Attempt, Counterexample, Derivation, Result, Verdict
 
 
-@dataclass
-class Context:
-    """One verification: the claim, its guard and seed, the record of attempts, and what
-    earlier strategies leave for later ones (``state``; e.g. the decision procedure's
-    derivation for the branch-and-bound to upgrade)."""
+class Context(Run):
+    """One verification: the record of :class:`~shapeverify.engine.registry.Run` (the
+    claim, its attempts, the Result it ends with), plus the claim's guard and seed, the
+    engine's verify (for sub-claims a strategy reduces to) and what earlier strategies
+    leave for later ones (``state``; e.g. the decision procedure's derivation for the
+    branch-and-bound to upgrade)."""
 
-    claim: Claim
-    budget: float
-    seed: int
-    #: the engine's verify, for sub-claims a strategy reduces to
-    verify: Callable[..., Result]
-    attempts: list[Attempt] = field(default_factory=list)
-    state: dict[str, Any] = field(default_factory=dict)
-    #: appended to the final UNKNOWN summary (what would help next time)
-    hint: str = ""
-    t0: float = field(default_factory=time.perf_counter)
-
-    def done(self, verdict: Verdict, summary: str, **kw: Any) -> Result:
-        return Result(self.claim, verdict, summary, attempts=self.attempts,
-                      seconds=time.perf_counter() - self.t0, **kw)  # fmt: skip
+    def __init__(
+        self, claim: Claim, budget: float, seed: int, verify: Callable[..., Result]
+    ) -> None:
+        super().__init__(claim)
+        self.budget, self.seed, self.verify = budget, seed, verify
+        self.state: dict[str, Any] = {}
+        #: appended to the final UNKNOWN summary (what would help next time)
+        self.hint = ""
 
     def note(self, strategy: str, outcome: str, seconds: float, detail: str = "") -> None:
         self.attempts.append(Attempt(strategy, outcome, seconds, detail))
