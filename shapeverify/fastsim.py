@@ -48,9 +48,13 @@ from .team import (
 )
 
 # libgomp reads these when it starts: passive waiting (no spinning cores between parallel
-# regions — with other work on the machine active spin-waiting made runs 10-20× slower)
+# regions — with other work on the machine active spin-waiting made runs 10-20× slower),
+# after a short spin of 1000 iterations (a few µs; libgomp's own count when threads
+# outnumber cores): a step has ~17 barriers, and waking a sleeping thread through the
+# kernel at each cost 1/3 of the throughput at N = 10⁴ (2.0 against 3.1·10⁶ robot-steps/s
+# on 2 idle cores; benchmarks/bench_threads.py measures it under load as well)
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-os.environ.setdefault("GOMP_SPINCOUNT", "0")
+os.environ.setdefault("GOMP_SPINCOUNT", "1000")
 
 _LIBS: dict[str, Any] = {}
 
@@ -96,7 +100,7 @@ def cache_dir() -> Path:
 
 
 #: how the team library is compiled (part of the cache key)
-CFLAGS = ("-std=c99", "-O2", "-fopenmp", "-fPIC", "-shared", "-I.")
+CFLAGS = ("-std=c99", "-O2", "-fno-math-errno", "-fopenmp", "-fPIC", "-shared", "-I.")
 
 
 @cache
@@ -252,7 +256,7 @@ def build(sc: Scenario, K: int = 8) -> tuple[Any, Any, list[str]]:
         ctypes.c_int, dp, dp, dp, ctypes.POINTER(ctypes.c_ubyte), ctypes.POINTER(Params),
         ctypes.c_double, ctypes.c_int, ctypes.c_double, ctypes.c_int, ctypes.c_int, ip,
         ctypes.c_int, ip, ip, ip, dp, ctypes.POINTER(ctypes.c_ubyte), dp, dp, ip, ctypes.c_double,
-        ip, ip, ip, dp, dp,
+        ip, ip, ip, dp, dp, ip,
     ]  # fmt: skip
     _LIBS[key] = (lib, Params, params)
     return _LIBS[key]
@@ -323,15 +327,23 @@ class Team:
             _ptr(self.switch_t, ctypes.c_double), _ptr(self.switch_j, ctypes.c_int), t0,
             _ptr(o[0:], ctypes.c_int), _ptr(o[1:], ctypes.c_int), _ptr(o[2:], ctypes.c_int),
             _ptr(self.gap[0:], ctypes.c_double), _ptr(self.gap[1:], ctypes.c_double),
+            _ptr(o[3:], ctypes.c_int),
         )  # fmt: skip
         if done < 0:
             what = {
                 -2: "a size or buffer argument out of range",
                 -3: "a non-finite position, velocity, radius, parameter, step or range",
+                -4: "the neighbour lists did not fit in memory",
             }.get(int(done), f"error code {int(done)}")
             raise ShapeverifyError(
                 f"the c backend refused the team state: {what}; check the scenario's "
                 "positions and [controller] / [simulation] values (nothing was integrated)"
+            )
+        if int(o[0]) == 3:
+            raise ShapeverifyError(
+                f"the c backend ran out of memory for the neighbour lists after {int(done)} "
+                "steps (the robots crowd more neighbours into range than fit); reduce the "
+                "team or the influence range, or use --backend casadi"
             )
         return {
             "steps": int(done),
@@ -340,6 +352,7 @@ class Team:
             "nonfinite": int(o[0]) == 2,
             "pair": (int(o[1]), int(o[2])),
             "gap": float(self.gap[0]),
+            "list_builds": int(o[3]),
         }
 
 

@@ -196,28 +196,28 @@ int sv_team_run(int n, double *P, double *V, const double *rad, const unsigned c
                 const team_law_params *prm, double h, int steps, double range, int cap, int kn,
                 const int *graph, int ka, int *head, int *next, int *idx, double *work,
                 unsigned char *mode, double *latch, double *switch_t, int *switch_j, double t0,
-                int *contact, int *ci, int *cj, double *cgap, double *tdone);
+                int *contact, int *ci, int *cj, double *cgap, double *tdone, int *nbuild);
 int main(void) {
     double P[8] = {30, 0, 0, 30, -30, 0, 0, -30}, V[8] = {0}, rad[4] = {1, 1, 1, 1};
     unsigned char failed[4] = {0}, mode[4] = {0};
-    int graph[4] = {-1, -1, -1, -1}, head[64], next[4], idx[32], sj[4], c, ci, cj, rc;
+    int graph[4] = {-1, -1, -1, -1}, head[64], next[4], idx[32], sj[4], c, ci, cj, rc, nbd;
     double work[80], latch[12], st[4], gap, td;
     team_law_params p = TEAM_LAW_PARAMS_DEFAULT;
     team_law_state s = {1.0, 2.0, 0.0, 0.0};
     team_law_neighbor nb[1] = {{3.0, 4.0, 1.0, TEAM_LAW_NB_VALID}};
     double u[2];
     rc = sv_team_run(4, P, V, rad, failed, &p, 0.01, 3, 8.0, 64, 8, graph, 0, head, next, idx,
-                     work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td);
+                     work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td, &nbd);
     if (rc != 3) return 10;
     P[4] = NAN;
     if (sv_team_run(4, P, V, rad, failed, &p, 0.01, 3, 8.0, 64, 8, graph, 0, head, next, idx,
-                    work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td) != -3) return 11;
+                    work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td, &nbd) != -3) return 11;
     P[4] = -30; P[0] = NAN; P[1] = NAN;
     if (sv_team_run(4, P, V, rad, failed, &p, 0.01, 3, 8.0, 64, 8, graph, 0, head, next, idx,
-                    work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td) != -3) return 12;
+                    work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td, &nbd) != -3) return 12;
     P[0] = 1e300; P[1] = -1e300;
     rc = sv_team_run(4, P, V, rad, failed, &p, 0.01, 3, 8.0, 64, 8, graph, 0, head, next, idx,
-                     work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td);
+                     work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td, &nbd);
     if (rc < 0 && rc != -3) return 13;
     if (team_law_control(&p, &s, nb, 1, u) < 0) return 14;
     s.x = NAN;

@@ -191,6 +191,13 @@ def kernels_for(sc: Scenario) -> KernelSet:
     )
 
 
+#: what each team-only kernel holds (KernelSet.team_kernels)
+TEAM_KERNEL_DOCS = {
+    "robot": "phi, the theta key, grad phi and curl psi of one robot (Eq. (4.2), Sec. 4.2.2): "
+    "the team integrator's per-robot, per-stage pass, one projection for all six",
+}
+
+
 def generate(
     sc: Scenario,
     out_dir: str | Path,
@@ -221,6 +228,11 @@ def generate(
         for k, f in ks.kernels.items()
     ]
     math = sorted(set().union(*(used_math(k, prec) for k in kernels)))
+    # the team integrator's kernels (inside #ifdef …_TEAM_KEYED: never in a robot's build)
+    team_kernels = [
+        print_function(f, f"{ident}_k_{k}", prec, doc=TEAM_KERNEL_DOCS[k])
+        for k, f in ks.team_kernels.items()
+    ]
     gold = make_golden(sc, ks, K, precision, step, seed) if golden else Golden([], precision, seed)
     unicycle = sc.vehicle.model == "unicycle"
     uni_cases = unicycle_cases(sc, seed) if unicycle else []
@@ -260,6 +272,7 @@ def generate(
         if ks.order == 1
         else "Eq. (5.1): dq/dt = v, dv/dt = u",
         "kernels": kernels,
+        "team_kernels": team_kernels,
         "kernel_docs": ks.docs,
         "zero": prec.literal(0.0),
         "one": prec.literal(1.0),

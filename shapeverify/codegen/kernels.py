@@ -106,6 +106,10 @@ class KernelSet:
     options: dict[str, object] = field(default_factory=dict)
     #: extra state entries after (x, y, vx, vy): the hybrid law's (mode, x_f, y_f, r_f)
     extra_state: int = 0
+    #: kernels of the team integrator only (shapeverify's c backend, built with
+    #: ``-D…_TEAM_KEYED``; never in a robot's controller): ``robot`` = every per-robot
+    #: quantity of one RK4 stage in one call, the projection shared by its outputs
+    team_kernels: dict[str, ca.Function] = field(default_factory=dict)
 
     @property
     def ns(self) -> int:
@@ -301,11 +305,14 @@ def _first_order_common(m: ShapeModel, p1: int, key: str, circular: bool) -> dic
     x, y = _syms("x y")
     px, py = _project(m, x, y)
     keyf = _theta_key if key == "pseudo" else _theta
+    phikey = [to_casadi(m.phi, {X: px, Y: py}), keyf(m, px, py)]
+    fields = _shape_fields(m, px, py)
     ks = {
-        "phikey": _fn(
-            "phikey", [x, y], [to_casadi(m.phi, {X: px, Y: py}), keyf(m, px, py)], "x y", "phi key"
-        ),
-        "field": _fn("field", [x, y], _shape_fields(m, px, py), "x y", "gx gy cx cy"),
+        "phikey": _fn("phikey", [x, y], phikey, "x y", "phi key"),
+        "field": _fn("field", [x, y], fields, "x y", "gx gy cx cy"),
+        # the team integrator's per-robot pass: phikey and field as one function (one
+        # projection, one γ, β0 and their derivatives per robot and stage)
+        "robot": _fn("robot", [x, y], phikey + fields, "x y", "phi key gx gy cx cy"),
     }
     xi, yi, phii, keyi, ri, xj, yj, phij, keyj, rj = _syms("xi yi phii keyi ri xj yj phij keyj rj")
     term = _pair_d(xi, yi, ri, xj, yj, rj, p1)
@@ -363,6 +370,7 @@ def kernels_43(
     m = ShapeModel(algebraic(boundary), ws)
     circular = theta_order == "circular"
     ks = _first_order_common(m, p1, "pseudo", circular)
+    team = {"robot": ks.pop("robot")}
     ks["sigma"] = _sigma_kernel(sigma)
     ks["out"] = _out_kernel("out", 1.0 if clockwise else -1.0)
     return KernelSet(
@@ -384,6 +392,7 @@ def kernels_43(
             Param("radius", radius, "the robot's own disk radius r_i"),
         ],
         {"p1": p1, "sigma": sigma, "clockwise": clockwise, "theta_order": theta_order},
+        team_kernels=team,
     )
 
 
@@ -428,6 +437,7 @@ def kernels_48(
     each immobile neighbour j (Sec. 4.3.1); θ_ij = θ_i − θ_j needs true angles here."""
     m = ShapeModel(algebraic(boundary), ws)
     ks = _first_order_common(m, p1, "theta", theta_order == "circular")
+    team = {"robot": ks.pop("robot")}
     ks["sigma"] = _sigma_kernel(sigma)
     sig = sigma_minus(W, T1, T2, corrected=(sigma == "corrected"))
     sigp = sigma_plus(W, T1, T2)
@@ -503,6 +513,7 @@ def kernels_48(
             "nbar": nbar,
             "vorticity": vorticity,
         },
+        team_kernels=team,
     )
 
 
