@@ -7,8 +7,10 @@ Writes ``benchmarks/results/simulate.json``.  One "robot-step" is one RK4 step o
 robot (four evaluations of its control law).  The NumPy baseline evaluates Eq. (4.3)
 with all-pairs distances (in row blocks, to bound memory) and the same φ, ∇φ, ∇×ψ
 lambdified from the sympy model; both use the corrected σ₋, p1 = 2, t1 = t2 = 2.
-Targets of the issue: ≥ 10⁶ robot-steps/s at N = 10⁴ and ≥ 50× the baseline; cost
-close to N log N.  Run: ``python benchmarks/bench_simulate.py [--sizes 100,1000,10000]``.
+Targets (#21, :data:`TARGETS`, checked into ``meets_targets``): at N = 10⁴, ≥ 3·10⁶
+robot-steps/s on 2 idle cores, ≥ 5× the cKDTree + NumPy anchor and ≥ 3× the numba one in
+CPU time per robot-step (per core).
+Run: ``python benchmarks/bench_simulate.py [--sizes 100,1000,10000]``.
 """
 
 from __future__ import annotations
@@ -226,6 +228,24 @@ def one_step_agreement(fast, pairs, krates, P: np.ndarray, h: float) -> float:  
     return float(np.max(np.abs(Pc - kdtree_step(pairs, krates, P, h))))
 
 
+#: #21's targets at N = 10⁴ on this machine (2 idle cores; the ratios are of CPU time per
+#: robot-step, i.e. per core), each the key of the N = 10⁴ row it is checked against
+TARGETS = {
+    "c_robot_steps_per_s": 3e6,
+    "cpu_ratio_kdtree_numpy_over_c": 5.0,
+    "cpu_ratio_kdtree_numba_over_c": 3.0,
+}
+
+
+def meets_targets(rows: list[dict]) -> dict[str, bool | None]:
+    """Each target of :data:`TARGETS` against the N = 10⁴ row (None: not measured)."""
+    row = next((r for r in rows if r["N"] == 10000), {})
+    return {
+        k: (row[k] >= goal) if isinstance(row.get(k), int | float) else None
+        for k, goal in TARGETS.items()
+    }
+
+
 def _versions() -> dict[str, str]:
     import importlib.metadata as md
 
@@ -358,9 +378,11 @@ def main() -> None:
         "machine": platform.platform(),
         "law": "Eq. (4.3)",
         "K": 8,
-        "targets": {"robot_steps_per_s_at_1e4": 1e6, "speedup_at_1e4": 50},
+        "targets": TARGETS,
+        "meets_targets": meets_targets(rows),
         "backends": {
-            "c": "generated C controller + C team RK4, grid neighbours, OpenMP (fastsim.py)",
+            "c": "generated C controller + C team RK4, neighbour lists with a skin, OpenMP "
+            "(fastsim.py)",
             "casadi": "CasADi map over robots + cKDTree (simulate.py)",
             "numpy": "all-pairs NumPy of the same law (the naive baseline)",
             "kdtree_numpy": "cKDTree.query_pairs + NumPy bincount pair sums (what a competent "

@@ -117,6 +117,7 @@ def main() -> None:
         "benchmark": "threads",
         "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
         "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY"),
+        "gomp_spincount": os.environ.get("GOMP_SPINCOUNT"),
         "par_min": fastsim.PAR_MIN,
         "repeats": a.repeats,
         "idle": idle,

@@ -54,13 +54,14 @@ def op_counts(f: ca.Function) -> Counter:
 
 def per_robot_step(sc: Any, neighbours: float) -> dict[str, float]:
     """Operation counts of one robot-step of Eq. (4.3) with ``neighbours`` slots in use
-    (the keyed team integrator: φ/key once per robot and stage)."""
+    (the keyed team integrator: φ, key, ∇φ and ∇×ψ in one ``robot`` kernel once per robot
+    and stage)."""
     from shapeverify.codegen.emit import kernels_for
 
-    ks = kernels_for(sc).kernels
+    kset = kernels_for(sc)
+    ks = {**kset.kernels, **kset.team_kernels}
     stage: Counter = Counter()
-    for name, times in (("phikey", 1), ("pair", neighbours), ("sigma", 2), ("field", 1),
-                        ("out", 1)):  # fmt: skip
+    for name, times in (("robot", 1), ("pair", neighbours), ("sigma", 2), ("out", 1)):
         for k, v in op_counts(ks[name]).items():
             stage[k] += v * times
     return {k: 4 * v for k, v in stage.items()}
