@@ -116,9 +116,15 @@ def _token(node: ast.AST, source: str) -> str:
 
 
 class _Builder:
-    def __init__(self, source: str, variables: Mapping[str, sp.Expr]) -> None:
+    def __init__(
+        self,
+        source: str,
+        variables: Mapping[str, sp.Expr],
+        functions: Mapping[str, tuple[Callable[..., sp.Expr], int]] | None = None,
+    ) -> None:
         self.source = source
         self.variables = dict(variables)
+        self.functions = {**FUNCTIONS, **(functions or {})}
         self.nodes = 0
         #: per syntax node: (degree bound, exponential tower depth)
         self.size: dict[int, tuple[int, int]] = {}
@@ -257,7 +263,7 @@ class _Builder:
             return self.variables[name]
         if name in CONSTANTS:
             return CONSTANTS[name]
-        if name in FUNCTIONS:
+        if name in self.functions:
             raise self.fail(f"function '{name}' must be called, e.g. {name}(x)", node, name)
         allowed = ", ".join(sorted(self.variables)) or "none"
         raise self.fail(f"unknown name; allowed variables: {allowed}; constants: pi, E", node, name)
@@ -295,15 +301,15 @@ class _Builder:
                 _token(node.func, self.source),
             )
         name = node.func.id
-        if name not in FUNCTIONS:
-            allowed = ", ".join(sorted(FUNCTIONS))
+        if name not in self.functions:
+            allowed = ", ".join(sorted(self.functions))
             raise self.fail(f"unknown function; allowed: {allowed}", node.func, name)
         if node.keywords:
             kw = node.keywords[0]
             raise self.fail(
                 "keyword arguments are not allowed", kw, kw.arg if kw.arg is not None else "**"
             )
-        fn, nargs = FUNCTIONS[name]
+        fn, nargs = self.functions[name]
         if len(node.args) != nargs:
             raise self.fail(
                 f"function '{name}' takes {nargs} argument(s), got {len(node.args)}", node, name
@@ -312,7 +318,11 @@ class _Builder:
         return fn(*args)
 
 
-def parse_expression(text: str, variables: Mapping[str, sp.Expr] | None = None) -> sp.Expr:
+def parse_expression(
+    text: str,
+    variables: Mapping[str, sp.Expr] | None = None,
+    functions: Mapping[str, tuple[Callable[..., sp.Expr], int]] | None = None,
+) -> sp.Expr:
     """Parse ``text`` into a sympy expression over ``variables`` (allow-list only).
 
     Parameters
@@ -321,6 +331,9 @@ def parse_expression(text: str, variables: Mapping[str, sp.Expr] | None = None) 
         The user's expression, e.g. ``"r - (20 + sin(5*theta + pi/2))"``.
     variables:
         Map from allowed variable names to the sympy objects they stand for.
+    functions:
+        Functions allowed besides :data:`FUNCTIONS` (name → (builder, arity)), e.g. the
+        user laws' σ₋.
 
     Raises
     ------
@@ -354,7 +367,7 @@ def parse_expression(text: str, variables: Mapping[str, sp.Expr] | None = None) 
         ) from None
     except (ValueError, RecursionError, MemoryError) as exc:
         raise ExpressionError(f"cannot parse expression: {type(exc).__name__}") from None
-    builder = _Builder(text.strip(), variables or {})
+    builder = _Builder(text.strip(), variables or {}, functions)
     try:
         return builder.build(tree.body)
     except RecursionError:

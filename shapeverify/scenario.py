@@ -257,18 +257,20 @@ class RobotsSpec(_Strict):
 
 class UserLawSpec(_Strict):
     """A user's own law (``[controller.user]``, :mod:`shapeverify.user_law`):
-    u_i = sat(field + Σ_j pair), each a pair of safe expressions over documented names."""
+    u_i = sat(field(S) + Σ_j pair), each a pair of safe expressions over documented names;
+    ``sums`` names neighbour sums S = Σ_j s(q_i, q_j) that the field term may use."""
 
     order: StrictInt = 1
     field: tuple[str, str]
     pair: tuple[str, str] = ("0", "0")
+    sums: dict[str, str] = Field(default_factory=dict)
     #: optional saturation: ‖u‖ is capped at max_speed (u · u_max / max(‖u‖, u_max))
     max_speed: Number | None = None
     params: dict[str, Number] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _parse(self) -> UserLawSpec:
-        from .user_law import MAX_PARAMS, check_param_name, parse_terms
+        from .user_law import MAX_PARAMS, check_param_name, check_sum_names, parse_terms
 
         if self.order not in (1, 2):
             raise ValueError(
@@ -279,8 +281,14 @@ class UserLawSpec(_Strict):
             raise ValueError(f"at most {MAX_PARAMS} parameters, got {len(self.params)}")
         try:
             names = [check_param_name(n) for n in self.params]
-            parse_terms(self.field, names, self.order, pair=False, what="field")
-            parse_terms(self.pair, names, self.order, pair=True, what="pair")
+            sums = list(self.sums)
+            check_sum_names(sums, names)
+            parse_terms(self.field, names, self.order, pair=False, what="field", sums=sums)
+            parse_terms(self.pair, names, self.order, pair=True, what="pair", sums=sums)
+            parse_terms(
+                list(self.sums.values()), names, self.order, pair=True, what="sums",
+                sums=sums, labels=[f".{n}" for n in sums],
+            )  # fmt: skip
         except ModelError as exc:
             raise ValueError(str(exc)) from None
         if self.max_speed is not None and _num(self.max_speed, "max_speed") <= 0:
@@ -603,6 +611,7 @@ class Scenario(_Strict):
             tuple((n, _num(v, n)) for n, v in u.params.items()),
             u.order,
             None if u.max_speed is None else _num(u.max_speed, "max_speed"),
+            tuple(u.sums.items()),
         )
 
     def initial_positions(self) -> np.ndarray:

@@ -47,10 +47,11 @@ import casadi as ca
 import sympy as sp
 
 from .casadi_bridge import to_casadi
+from .codegen.casadi_model import ahead_on_circle, theta_key
 from .errors import ExpressionError, ModelError
 from .expr_parser import CONSTANTS, FUNCTIONS, parse_expression
 from .model.boundaries import Boundary, Workspace, X, Y
-from .model.navigation import ShapeModel, curl_z, grad
+from .model.navigation import ShapeModel, curl_z, grad, sigma_minus, sigma_plus
 from .model.pair_terms import RI, RJ, XI, XJ, YI, YJ, center_distance
 
 #: Names a field term may use (the robot's own state and the shape functions at q_i).
@@ -78,8 +79,29 @@ PAIR_ONLY: dict[str, str] = {
     "rho": "‖q_i − q_j‖, centre to centre",
     "d_ij": "‖q_i − q_j‖ − (r_i + r_j), the gap of Sec. 4.2.3",
     "phi_j": "φ(q_j), Eq. (4.2)",
+    "below_j": "1 if φ_j < φ_i, else 0: the neighbour is nearer ∂S (N_i of Eq. (4.4))",
+    "ahead_j": "1 if θ_j > θ_i, else 0, θ ∈ [0, 2π) about the boundary's centre (T_i of "
+    "Eq. (4.5), the seed's literal order; compared as a pseudo-angle of the same order)",
+    "ahead_ccw_j": "1 if q_j is ahead of q_i counter-clockwise, (q_i − c) × (q_j − c) > 0 about "
+    "the boundary's centre c, else 0 (the circular order beside the literal one: no seam at θ = 0)",
 }
 PAIR_NAMES: dict[str, str] = {**FIELD_NAMES, **PAIR_ONLY}
+#: Functions a user law may call besides :data:`shapeverify.expr_parser.FUNCTIONS`: the
+#: seed's priority functions of Secs. 4.2.3–4.2.4, from :mod:`shapeverify.model.navigation`.
+USER_FUNCTIONS: dict[str, tuple[Any, int]] = {
+    "sigma_minus": (lambda w, a, b: sigma_minus(w, a, b, corrected=True), 3),
+    "sigma_minus_printed": (lambda w, a, b: sigma_minus(w, a, b, corrected=False), 3),
+    "sigma_plus": (sigma_plus, 3),
+}
+USER_FUNCTION_DOCS: dict[str, str] = {
+    "sigma_minus": "σ₋(w, t1, t2) = 1/(1 + exp(−t1 (w + t2))), Sec. 4.2.3 corrected (σ₋(0) ≈ 1)",
+    "sigma_minus_printed": "σ₋ as printed in Sec. 4.2.3: 1/(1 + exp(−t1 (w − t2)))",
+    "sigma_plus": "σ₊(w, t1, t2) = 1/(1 + exp(t1 (w + t2))), Sec. 4.2.4",
+}
+#: names that only a pair or sum term may use (for the error hint of a field term)
+_NEIGHBOUR_NAMES = r"\b(x_j|y_j|r_j|rho|d_ij|phi_j|below_j|ahead_j|ahead_ccw_j)\b"
+#: At most this many neighbour sums per law.
+MAX_SUMS = 8
 #: Parameter names the generated C uses itself.
 _RESERVED_PARAMS = {"radius", "max_speed", "gain"}
 _C_KEYWORDS = set(
@@ -92,6 +114,9 @@ MAX_PARAMS = 32
 
 #: own velocity and radius symbols (X, Y of :mod:`shapeverify.model.boundaries` are the position)
 VX, VY = sp.symbols("v_x v_y", real=True)
+#: the pair indicators below_j and ahead_j in :meth:`UserLaw.pair` / :meth:`UserLaw.sum_terms`
+#: (their values: :meth:`UserLaw.indicators`)
+BELOW_J, AHEAD_J, AHEAD_CCW_J = sp.symbols("below_j ahead_j ahead_ccw_j", real=True)
 
 
 def check_param_name(name: str) -> str:
@@ -106,7 +131,7 @@ def check_param_name(name: str) -> str:
         "a name the law can use"
         if name in PAIR_NAMES
         else "a function"
-        if name in FUNCTIONS
+        if name in FUNCTIONS or name in USER_FUNCTIONS
         else "a constant"
         if name in CONSTANTS
         else "a C or Python keyword"
@@ -125,26 +150,50 @@ def _placeholders(names: Sequence[str]) -> dict[str, sp.Symbol]:
 
 
 def parse_terms(
-    exprs: Sequence[str], params: Sequence[str], order: int, *, pair: bool, what: str
+    exprs: Sequence[str],
+    params: Sequence[str],
+    order: int,
+    *,
+    pair: bool,
+    what: str,
+    sums: Sequence[str] = (),
+    labels: Sequence[str] | None = None,
 ) -> list[sp.Expr]:
-    """Parse the two components of a field or pair term over placeholder symbols (one per
-    documented name and parameter); the error names the component and the bad token."""
+    """Parse the components of a field, pair or sum term over placeholder symbols (one per
+    documented name, parameter and — in a field term — neighbour sum); the error names the
+    component and the bad token."""
     allowed = [
         n for n in (PAIR_NAMES if pair else FIELD_NAMES) if order == 2 or n not in ("vx", "vy")
     ]
-    table = _placeholders([*allowed, *params])
+    table = _placeholders([*allowed, *params, *([] if pair else sums)])
     out = []
     for k, text in enumerate(exprs):
         try:
-            out.append(parse_expression(text, table))
+            out.append(parse_expression(text, table, USER_FUNCTIONS))
         except ExpressionError as exc:
             hint = ""
             if order == 1 and re.search(r"\bv[xy]\b", text):
                 hint = " (vx, vy are the velocity of a second-order robot: set order = 2)"
-            elif not pair and re.search(r"\b(x_j|y_j|r_j|rho|d_ij|phi_j)\b", text):
-                hint = " (neighbour names belong in 'pair', summed over the neighbours)"
-            raise ModelError(f"{what}[{k}]: {exc}{hint}") from None
+            elif not pair and re.search(_NEIGHBOUR_NAMES, text):
+                hint = (
+                    " (neighbour names belong in 'pair', summed over the neighbours, or in a "
+                    "named neighbour sum of 'sums' that the field term uses)"
+                )
+            elif pair and sums and any(re.search(rf"\b{re.escape(n)}\b", text) for n in sums):
+                hint = " (a neighbour sum is used by the field term, not inside a pair or sum)"
+            label = labels[k] if labels is not None else f"[{k}]"
+            raise ModelError(f"{what}{label}: {exc}{hint}") from None
     return out
+
+
+def check_sum_names(sums: Sequence[str], params: Sequence[str]) -> None:
+    """Names of neighbour sums: like parameter names, and distinct from the parameters."""
+    if len(sums) > MAX_SUMS:
+        raise ModelError(f"at most {MAX_SUMS} neighbour sums, got {len(sums)}")
+    for n in sums:
+        check_param_name(n)
+        if n in params:
+            raise ModelError(f"sum name {n!r} is also a parameter; choose another name")
 
 
 @dataclass(frozen=True)
@@ -163,6 +212,10 @@ class UserLaw:
         1 (q̇ = u, Eq. (4.1)) or 2 (v̇ = u, Eq. (5.1)).
     max_speed:
         The saturation bound u_max, or None for none.
+    sums:
+        Named neighbour sums S = Σ_{j ∈ N_i} s(q_i, q_j), as (name, expression over the
+        pair names): the field term may use S inside any function — N_i and T_i of
+        Eqs. (4.4)–(4.5) under σ₋ in Eq. (4.3).
     """
 
     boundary: Boundary
@@ -172,6 +225,16 @@ class UserLaw:
     params: tuple[tuple[str, float], ...]
     order: int = 1
     max_speed: float | None = None
+    sums: tuple[tuple[str, str], ...] = ()
+
+    @property
+    def sum_names(self) -> list[str]:
+        return [n for n, _ in self.sums]
+
+    @property
+    def sum_symbols(self) -> dict[str, sp.Symbol]:
+        """The symbol each neighbour sum stands for in :meth:`field`."""
+        return {n: sp.Symbol(f"S_{n}", real=True) for n in self.sum_names}
 
     @property
     def model(self) -> ShapeModel:
@@ -207,36 +270,41 @@ class UserLaw:
             "vy": VY,
         }
 
-    def parsed(self) -> tuple[list[sp.Expr], list[sp.Expr], dict[str, sp.Symbol]]:
-        """The field and pair components over placeholder symbols (one per documented name
-        and parameter), and the placeholders: code generation maps each name to its own
-        (saturated, chain-ruled) CasADi value of the same model quantity."""
+    def parsed(
+        self,
+    ) -> tuple[list[sp.Expr], list[sp.Expr], list[sp.Expr], dict[str, sp.Symbol]]:
+        """The field, pair and neighbour-sum terms over placeholder symbols (one per
+        documented name, parameter and sum), and the placeholders: code generation maps
+        each name to its own (saturated, chain-ruled) CasADi value of the same model
+        quantity, and each sum name to the sum it accumulates."""
         names = [n for n, _ in self.params]
-        f = parse_terms(self.field_text, names, self.order, pair=False, what="field")
-        pr = parse_terms(self.pair_text, names, self.order, pair=True, what="pair")
-        return f, pr, _placeholders([*PAIR_NAMES, *names])
+        sn = self.sum_names
+        f = parse_terms(self.field_text, names, self.order, pair=False, what="field", sums=sn)
+        pr = parse_terms(self.pair_text, names, self.order, pair=True, what="pair", sums=sn)
+        sm = parse_terms(
+            [t for _, t in self.sums], names, self.order, pair=True, what="sums",
+            sums=sn, labels=[f".{n}" for n in sn],
+        )  # fmt: skip
+        return f, pr, sm, _placeholders([*PAIR_NAMES, *names, *sn])
 
     def _substitute(self, parsed: list[sp.Expr], values: Mapping[str, sp.Expr]) -> sp.Matrix:
-        ph = _placeholders([*PAIR_NAMES, *(n for n, _ in self.params)])
-        full = {**values, **self.param_symbols}
+        ph = _placeholders([*PAIR_NAMES, *(n for n, _ in self.params), *self.sum_names])
+        full = {**values, **self.param_symbols, **self.sum_symbols}
         sub = {ph[n]: full[n] for n in ph if n in full}
         return sp.Matrix([e.xreplace(sub) for e in parsed])
 
     def field(self, model: ShapeModel | None = None) -> sp.Matrix:
-        """F(q_i[, v_i]) in (X, Y, VX, VY, RI) and the parameter symbols; ``model`` defaults
-        to the law's own (code generation passes the trig-free algebraic form)."""
+        """F(q_i[, v_i], S) in (X, Y, VX, VY, RI), the parameter symbols and the sums'
+        symbols (:attr:`sum_symbols`); ``model`` defaults to the law's own (code generation
+        passes the trig-free algebraic form)."""
         m = model or self.model
         parsed = parse_terms(
-            self.field_text, [n for n, _ in self.params], self.order, pair=False, what="field"
-        )
+            self.field_text, [n for n, _ in self.params], self.order, pair=False,
+            what="field", sums=self.sum_names,
+        )  # fmt: skip
         return self._substitute(parsed, self._names(m, (X, Y), RI))
 
-    def pair(self, model: ShapeModel | None = None) -> sp.Matrix:
-        """P(q_i[, v_i], q_j) in (XI, YI, VX, VY, RI, XJ, YJ, RJ) and the parameters."""
-        m = model or self.model
-        parsed = parse_terms(
-            self.pair_text, [n for n, _ in self.params], self.order, pair=True, what="pair"
-        )
+    def _pair_names(self, m: ShapeModel) -> dict[str, sp.Expr]:
         names = self._names(m, (XI, YI), RI)
         rho = center_distance()
         names.update(
@@ -247,9 +315,49 @@ class UserLaw:
                 "rho": rho,
                 "d_ij": rho - (RI + RJ),
                 "phi_j": m.phi.subs({X: XJ, Y: YJ}, simultaneous=True),
+                "below_j": BELOW_J,
+                "ahead_j": AHEAD_J,
+                "ahead_ccw_j": AHEAD_CCW_J,
             }
         )
-        return self._substitute(parsed, names)
+        return names
+
+    def pair(self, model: ShapeModel | None = None) -> sp.Matrix:
+        """P(q_i[, v_i], q_j) in (XI, YI, VX, VY, RI, XJ, YJ, RJ) and the parameters; the
+        indicators below_j, ahead_j stay the symbols of :meth:`indicators`."""
+        m = model or self.model
+        parsed = parse_terms(
+            self.pair_text, [n for n, _ in self.params], self.order, pair=True, what="pair"
+        )
+        return self._substitute(parsed, self._pair_names(m))
+
+    def sum_terms(self, model: ShapeModel | None = None) -> sp.Matrix:
+        """One neighbour's share s(q_i, q_j) of each neighbour sum, like :meth:`pair`."""
+        m = model or self.model
+        parsed = parse_terms(
+            [t for _, t in self.sums], [n for n, _ in self.params], self.order, pair=True,
+            what="sums", labels=[f".{n}" for n in self.sum_names],
+        )  # fmt: skip
+        return self._substitute(parsed, self._pair_names(m))
+
+    def indicators(self, model: ShapeModel | None = None) -> dict[sp.Symbol, sp.Expr]:
+        """The symbolic value of below_j (φ_j < φ_i, Eq. (4.4)) and ahead_j (θ_j > θ_i,
+        θ ∈ [0, 2π) about the boundary's centre, Eq. (4.5)) as Piecewise indicators."""
+        m = model or self.model
+        phi = m.phi
+        cx, cy = (sp.nsimplify(c) for c in m.boundary.center)
+
+        def theta(x: sp.Expr, y: sp.Expr) -> sp.Expr:
+            t = sp.atan2(y - cy, x - cx)
+            return t + 2 * sp.pi * sp.Piecewise((1, t < 0), (0, True))
+
+        pi_, pj = (phi.subs({X: a, Y: b}, simultaneous=True) for a, b in ((XI, YI), (XJ, YJ)))
+        cross = (XI - cx) * (YJ - cy) - (YI - cy) * (XJ - cx)
+        return {
+            BELOW_J: sp.Piecewise((1, pj < pi_), (0, True)),
+            AHEAD_J: sp.Piecewise((1, theta(XJ, YJ) > theta(XI, YI)), (0, True)),
+            AHEAD_CCW_J: sp.Piecewise((1, cross > 0), (0, True)),
+        }
 
     def saturation_factor(self, u: sp.Matrix, umax: sp.Expr) -> sp.Expr:
         """u_max / max(‖u‖, u_max) ∈ (0, 1]: the factor the saturation multiplies u by (the
@@ -260,21 +368,30 @@ class UserLaw:
         """States, rates and saturation factors of n robots that all sense each other (the
         claim's setting): first order (x_1, y_1, …) with q̇ = u; second order (x_1, y_1, …,
         vx_1, vy_1, …) with q̇ = v, v̇ = u; the factor of robot i is 1 without saturation.
-        Parameters stay symbols (see :attr:`param_symbols`); the radius is the symbol r."""
-        F, Pm = self.field(), self.pair()
+        Parameters stay symbols (see :attr:`param_symbols`); the radius is the symbol r;
+        neighbour sums are written out over the other robots, indicators as Piecewise."""
+        F, Pm, Sm = self.field(), self.pair(), self.sum_terms()
+        ind = self.indicators()
+        Pm, Sm = Pm.xreplace(ind), Sm.xreplace(ind)
         qs = [sp.symbols(f"x_{i} y_{i}", real=True) for i in range(1, n + 1)]
         vs = [sp.symbols(f"vx_{i} vy_{i}", real=True) for i in range(1, n + 1)]
         r = sp.Symbol("r", positive=True)
+        syms = list(self.sum_symbols.values())
         us, sats = [], []
         for i in range(n):
             own = {X: qs[i][0], Y: qs[i][1], VX: vs[i][0], VY: vs[i][1], RI: r}
-            u = F.xreplace(own)
-            for j in range(n):
-                if j != i:
-                    u = u + Pm.xreplace(
-                        {XI: qs[i][0], YI: qs[i][1], VX: vs[i][0], VY: vs[i][1], RI: r,
-                         XJ: qs[j][0], YJ: qs[j][1], RJ: r}
-                    )  # fmt: skip
+
+            def at(e: sp.Matrix, j: int, i: int = i) -> sp.Matrix:
+                return e.xreplace(
+                    {XI: qs[i][0], YI: qs[i][1], VX: vs[i][0], VY: vs[i][1], RI: r,
+                     XJ: qs[j][0], YJ: qs[j][1], RJ: r}
+                )  # fmt: skip
+
+            others = [j for j in range(n) if j != i]
+            S = [sum((at(Sm, j)[k] for j in others), sp.Integer(0)) for k in range(len(syms))]
+            u = F.xreplace({**own, **dict(zip(syms, S, strict=True))})
+            for j in others:
+                u = u + at(Pm, j)
             k: sp.Expr = sp.Integer(1)
             if self.max_speed is not None:
                 k = self.saturation_factor(u, sp.Rational(repr(float(self.max_speed))))
@@ -287,20 +404,40 @@ class UserLaw:
 
     def function(self, K: int) -> ca.Function:
         """One robot's law over K neighbour slots (CasADi SX, unsaturated distances):
-        ``(q, v, Qx, Qy, mask, rj, ri, p) -> u``; ``.map(N)`` evaluates the team."""
+        ``(q, v, Qx, Qy, mask, rj, ri, p) -> u``; ``.map(N)`` evaluates the team.  The
+        neighbour sums accumulate over the slots in use before the field term reads them;
+        below_j and ahead_j are CasADi comparisons of the model's φ and θ."""
         q, v = ca.SX.sym("q", 2), ca.SX.sym("v", 2)
         Qx, Qy, mask, rj = (ca.SX.sym(s, K) for s in ("Qx", "Qy", "mask", "rj"))
         ri = ca.SX.sym("ri")
         psyms = list(self.param_symbols.values())
         p = ca.SX.sym("p", len(psyms) + 1)  # the parameters, then u_max
         pm = {s: p[k] for k, s in enumerate(psyms)}
-        F = to_casadi(self.field(), {X: q[0], Y: q[1], VX: v[0], VY: v[1], RI: ri, **pm})
         xj, yj, rjs = ca.SX.sym("xj"), ca.SX.sym("yj"), ca.SX.sym("rjs")
-        Pe = to_casadi(
-            self.pair(),
-            {XI: q[0], YI: q[1], VX: v[0], VY: v[1], RI: ri, XJ: xj, YJ: yj, RJ: rjs, **pm},
-        )
+        at_ij = {XI: q[0], YI: q[1], VX: v[0], VY: v[1], RI: ri, XJ: xj, YJ: yj, RJ: rjs, **pm}
+        m = self.model
+        phi_i = to_casadi(m.phi, {X: q[0], Y: q[1]})
+        phi_j = to_casadi(m.phi, {X: xj, Y: yj})
+        ind = {
+            BELOW_J: ca.if_else(phi_j < phi_i, 1, 0),
+            AHEAD_J: ca.if_else(theta_key(m, q[0], q[1]) < theta_key(m, xj, yj), 1, 0),
+            AHEAD_CCW_J: ca.if_else(ahead_on_circle(m, q[0], q[1], xj, yj), 1, 0),
+        }
+        Pe = to_casadi(self.pair(), {**at_ij, **ind})
         pf = ca.Function("pair", [q, v, ri, xj, yj, rjs, p], [Pe])
+        S: list[ca.SX] = []
+        if self.sums:
+            Se = to_casadi(self.sum_terms(), {**at_ij, **ind})
+            sf = ca.Function("sums", [q, v, ri, xj, yj, rjs, p], [Se])
+            acc = ca.SX.zeros(len(self.sums))
+            for k in range(K):
+                acc = acc + ca.if_else(mask[k] > 0, sf(q, v, ri, Qx[k], Qy[k], rj[k], p), 0)
+            S = [acc[k] for k in range(len(self.sums))]
+        F = to_casadi(
+            self.field(),
+            {X: q[0], Y: q[1], VX: v[0], VY: v[1], RI: ri, **pm,
+             **dict(zip(self.sum_symbols.values(), S, strict=True))},
+        )  # fmt: skip
         u = F
         for k in range(K):
             u = u + ca.if_else(mask[k] > 0, pf(q, v, ri, Qx[k], Qy[k], rj[k], p), 0)
@@ -323,6 +460,7 @@ def describe(spec: Any) -> dict[str, Any]:
         "order": spec.order,
         "field": list(spec.field),
         "pair": list(spec.pair),
+        "sums": dict(spec.sums),
         "max_speed": spec.max_speed,
         "params": dict(spec.params),
     }

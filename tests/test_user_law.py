@@ -222,7 +222,11 @@ claimed = "{claimed}"
 
 
 def _circle_law(tmp_path: Path, **user) -> Path:
-    d = copy.deepcopy(_with(**user))
+    return _circle_law_from(tmp_path, _with(**user))
+
+
+def _circle_law_from(tmp_path: Path, data: dict) -> Path:
+    d = copy.deepcopy(data)
     d["boundary"] = {"type": "circle", "radius": 10}
     d["workspace"] = {"R0": 30}
     d["robots"]["layout"] = {"kind": "ring", "r_min": 15, "r_max": 20}
@@ -337,3 +341,116 @@ def test_the_seeds_eq_5_3_written_as_data_reproduces_the_built_in_law() -> None:
     b = simulate(user, t_final=4, backend="casadi")
     assert a.traj.shape == b.traj.shape
     assert float(np.abs(a.traj - b.traj).max()) <= 1e-12
+
+
+# ------------------------------------------------------------------ Eq. (4.3) as data
+
+LAW43 = ROOT / "examples" / "seed_law_43.toml"
+
+
+def test_the_seeds_eq_4_3_written_as_data_reproduces_the_built_in_law() -> None:
+    """#19: Eq. (4.3) — σ₋ of neighbour sums N_i, T_i (Eqs. (4.4)–(4.5)) inside the field
+    term — written in ``examples/seed_law_43.toml`` as a user law with named neighbour
+    sums, gives fig4_8's built-in trajectories from the same start (bit for bit here)."""
+    from shapeverify.scenario import resolve_scenario
+
+    user = load_scenario(LAW43)
+    seed = load_scenario(resolve_scenario("fig4_8"))
+    assert user.controller.law == "user" and dict(user.controller.user.sums) == {
+        "N": "-below_j/d_ij**2",
+        "T": "-ahead_ccw_j/d_ij**2",
+    }
+    a = simulate(seed, t_final=150, backend="casadi", record_every=1)
+    b = simulate(user, t_final=150, backend="casadi", record_every=1)
+    assert a.traj.shape == b.traj.shape
+    assert float(np.abs(a.traj - b.traj).max()) <= 1e-9
+
+
+def test_eq_4_3_as_data_generates_the_built_in_controllers_c(tmp_path):
+    """The generated C of the data law (a sums kernel, then the field term) passes its own
+    golden round trip and computes the built-in Eq. (4.3) controller's u on the same
+    inputs (the built-in's golden cases replayed through the data law's reference)."""
+    from shapeverify.scenario import resolve_scenario
+
+    user = load_scenario(LAW43)
+    g = generate(user, tmp_path / "user", precision="double", step="rk4")
+    res = tc.host_roundtrip(g)
+    assert res["ok"], res["failures"]
+    text = (tmp_path / "user" / f"{g.name}.c").read_text()
+    assert "_k_sums(" in text and "S_N += s_N;" in text and "S_T += s_T;" in text
+    seed = load_scenario(resolve_scenario("fig4_8"))
+    K = 8
+    ref_seed = kernels_for(seed).reference(K)
+    ref_user = kernels_for(user).reference(K)
+    rng = np.random.default_rng(43)
+    checked = 0
+    for _ in range(40):
+        q = rng.uniform(-40, 40, 2)
+        ang = rng.uniform(0, 2 * math.pi, K)
+        dist = rng.uniform(4.2, 10, K)
+        Qx, Qy = q[0] + dist * np.cos(ang), q[1] + dist * np.sin(ang)
+        flags = (rng.uniform(size=K) < 0.8).astype(float)
+        r = np.full(K, 2.0)
+        # built-in parameters (t1, t2, gain, radius); the data law's (radius, k, t1, t2)
+        u1 = np.asarray(ref_seed([*q, 0, 0], Qx, Qy, r, flags, [2, 2, 10, 2])).ravel()
+        u2 = np.asarray(ref_user([*q, 0, 0], Qx, Qy, r, flags, [2, 10, 2, 2])).ravel()
+        assert np.allclose(u1, u2, rtol=1e-12, atol=1e-12), (q, u1, u2)
+        checked += 1
+    assert checked == 40
+
+
+def test_neighbour_sums_are_validated() -> None:
+    d = _with(field=["-k*phi_x*sigma_minus(N, 2, 2)", "-k*phi_y*sigma_minus(N, 2, 2)"])
+    d["controller"]["user"]["sums"] = {"N": "-below_j/d_ij**2"}
+    assert scenario_from_dict(d).user_law().sum_names == ["N"]
+    bad = copy.deepcopy(d)
+    bad["controller"]["user"]["sums"] = {"k": "1"}
+    with pytest.raises(ScenarioError, match="sum name 'k' is also a parameter"):
+        scenario_from_dict(bad)
+    bad = copy.deepcopy(d)
+    bad["controller"]["user"]["sums"] = {"N": "N + 1/d_ij"}
+    with pytest.raises(ScenarioError, match="used by the field term, not inside a pair"):
+        scenario_from_dict(bad)
+    bad = copy.deepcopy(d)
+    bad["controller"]["user"]["field"] = ["below_j", "0"]
+    with pytest.raises(ScenarioError, match="named neighbour sum"):
+        scenario_from_dict(bad)
+    bad = copy.deepcopy(d)
+    bad["controller"]["user"]["sums"] = {"sin": "1"}
+    with pytest.raises(ScenarioError, match="is a function"):
+        scenario_from_dict(bad)
+
+
+def test_vdot_claim_along_a_law_with_neighbour_sums(tmp_path):
+    """One robot (no neighbours, so N = T = 0): V = φ along −k(∇φ σ₋(N) + ∇×ψ σ₋(T)) has
+    V̇ = −k σ₋(0) ‖∇φ‖² (∇φ ⊥ ∇×ψ): PROVED; without the σ₋(0) factor it is REFUTED."""
+    d = _with(
+        field=[
+            "-k*(phi_x*sigma_minus(N, 2, 2) + curl_x*sigma_minus(T, 2, 2))",
+            "-k*(phi_y*sigma_minus(N, 2, 2) + curl_y*sigma_minus(T, 2, 2))",
+        ],
+        pair=["0", "0"],
+    )
+    d["controller"]["user"]["sums"] = {"N": "-below_j/d_ij**2", "T": "-ahead_ccw_j/d_ij**2"}
+    d["controller"]["user"]["params"] = {"k": 3}
+    _circle_law_from(tmp_path, d)
+    s0 = "1/(1 + exp(-4))"
+    good = f"-k*{s0}*(phi_x**2 + phi_y**2)"
+    assert _check(tmp_path, V="phi", rel="==", claimed=good) == "PROVED"
+    assert _check(tmp_path, V="phi", rel="==", claimed="-k*(phi_x**2 + phi_y**2)") == "REFUTED"
+
+
+@needs_arm
+def test_eq_4_3_as_data_builds_for_cortex_m4f_like_the_built_in(tmp_path):
+    """The same float and footprint checks as the built-in law: single precision only,
+    and within 10 % of the built-in Eq. (4.3) controller's flash (measured 2,308 B against
+    2,188 B; stack 136 B against 96 B: the sums are a second loop over the neighbours)."""
+    from shapeverify.scenario import resolve_scenario
+
+    fps = []
+    for i, sc in enumerate((load_scenario(LAW43), load_scenario(resolve_scenario("fig4_8")))):
+        g = generate(sc, tmp_path / str(i), precision="float", target="cortex-m4f")
+        assert tc.host_roundtrip(g)["ok"]
+        fps.append(tc.footprint(g))
+    assert fps[0]["double_calls"] == [] == fps[1]["double_calls"]
+    assert fps[0]["flash"] <= 1.1 * fps[1]["flash"] and fps[0]["stack"] <= 200

@@ -291,6 +291,7 @@ def generate(
         "repulsive": bool(ks.options.get("repulsive")),
         "attractive": bool(ks.options.get("attractive")),
         "user_params": list(ks.options.get("user_params") or []),  # type: ignore[call-overload]
+        "user_sums": list(ks.options.get("user_sums") or []),  # type: ignore[call-overload]
         "saturated": bool(ks.options.get("saturated")),
         "math": math,
         "bits_type": bits[0],

@@ -38,7 +38,6 @@ laws; one module keeps them from drifting apart.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
@@ -69,11 +68,10 @@ from ..model.pair_terms import (
     potential,
 )
 from ..user_law import UserLaw
+from .casadi_model import R_MIN, ahead_on_circle, project, theta, theta_key
 
 #: contact saturation: d_ij is evaluated as max(d_ij, D_MIN) (workspace units)
 D_MIN = 1e-3
-#: centre saturation: positions closer than R_MIN to the star's centre are projected out
-R_MIN = 1e-3
 #: Eq. (5.3): each component of u is clipped to [−U_MAX, U_MAX] (the saturated potentials
 #: reach ~1e15 otherwise, and one integration step would overflow single precision)
 U_MAX = 1e6
@@ -188,52 +186,6 @@ def algebraic(boundary: Boundary) -> Boundary:
     return replace(boundary, s=s2) if not s2.has(sp.atan2) else boundary
 
 
-def _radial_clamp(
-    cx: float, cy: float, x: ca.SX, y: ca.SX, lo: float | ca.SX | None, hi: float | ca.SX | None
-) -> tuple[ca.SX, ca.SX]:
-    """Project (x, y) radially about (cx, cy) into lo ≤ r ≤ hi (at r = 0: onto (cx + lo, cy))."""
-    dx, dy = x - cx, y - cy
-    r = ca.sqrt(dx * dx + dy * dy)
-    scale: ca.SX = ca.SX(1)
-    if hi is not None:
-        scale = ca.fmin(scale, hi / r)  # r = 0: hi/r = inf, scale stays 1
-    if lo is not None:
-        scale = ca.fmax(scale, lo / r)
-        return (
-            ca.if_else(r > 0, cx + dx * scale, cx + lo),
-            ca.if_else(r > 0, cy + dy * scale, cy),
-        )
-    return cx + dx * scale, cy + dy * scale
-
-
-def _project(m: ShapeModel, x: ca.SX, y: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """The position at which φ, ψ, f are evaluated: into ‖q‖ ≤ R0, out of ‖q − c‖ < R_MIN."""
-    x1, y1 = _radial_clamp(0.0, 0.0, x, y, None, float(m.workspace.R0))
-    cx, cy = (float(c) for c in m.boundary.center)
-    return _radial_clamp(cx, cy, x1, y1, R_MIN, None)
-
-
-def _theta_key(m: ShapeModel, x: ca.SX, y: ca.SX) -> ca.SX:
-    """Pseudo-angle: strictly increasing in θ ∈ [0, 2π), values in [0, 4)."""
-    cx, cy = (float(c) for c in m.boundary.center)
-    dx, dy = x - cx, y - cy
-    a = ca.fabs(dx) + ca.fabs(dy)
-    return ca.if_else(dy >= 0, 1 - dx / a, 3 + dx / a)
-
-
-def _theta(m: ShapeModel, x: ca.SX, y: ca.SX) -> ca.SX:
-    """θ ∈ [0, 2π) about the boundary's centre (Eq. (4.5))."""
-    cx, cy = (float(c) for c in m.boundary.center)
-    t = ca.atan2(y - cy, x - cx)
-    return ca.if_else(t < 0, t + 2 * math.pi, t)
-
-
-def _ahead(m: ShapeModel, xi: ca.SX, yi: ca.SX, xj: ca.SX, yj: ca.SX) -> ca.SX:
-    """j ahead of i on the circle: (q_i − c) × (q_j − c) > 0."""
-    cx, cy = (float(c) for c in m.boundary.center)
-    return (xi - cx) * (yj - cy) - (yi - cy) * (xj - cx) > 0
-
-
 def _fn(
     name: str, ins: Sequence[ca.SX], outs: Sequence[ca.SX], in_names: str, out_names: str
 ) -> ca.Function:
@@ -303,8 +255,8 @@ def _shape_fields(m: ShapeModel, x: ca.SX, y: ca.SX) -> list[ca.SX]:
 def _first_order_common(m: ShapeModel, p1: int, key: str, circular: bool) -> dict[str, ca.Function]:
     """phikey, field, sigma and pair kernels shared by Eqs. (4.3) and (4.8)."""
     x, y = _syms("x y")
-    px, py = _project(m, x, y)
-    keyf = _theta_key if key == "pseudo" else _theta
+    px, py = project(m, x, y)
+    keyf = theta_key if key == "pseudo" else theta
     phikey = [to_casadi(m.phi, {X: px, Y: py}), keyf(m, px, py)]
     fields = _shape_fields(m, px, py)
     ks = {
@@ -317,9 +269,9 @@ def _first_order_common(m: ShapeModel, p1: int, key: str, circular: bool) -> dic
     xi, yi, phii, keyi, ri, xj, yj, phij, keyj, rj = _syms("xi yi phii keyi ri xj yj phij keyj rj")
     term = _pair_d(xi, yi, ri, xj, yj, rj, p1)
     if circular:
-        pxi, pyi = _project(m, xi, yi)
-        pxj, pyj = _project(m, xj, yj)
-        ahead = _ahead(m, pxi, pyi, pxj, pyj)
+        pxi, pyi = project(m, xi, yi)
+        pxj, pyj = project(m, xj, yj)
+        ahead = ahead_on_circle(m, pxi, pyi, pxj, pyj)
     else:
         ahead = keyj > keyi
     ks["pair"] = _fn(
@@ -623,10 +575,10 @@ def kernels_hybrid(
     m = ShapeModel(algebraic(boundary), ws)
     ks = dict(ks43.kernels)
     x, y, fx, fy, fr = _syms("x y fx fy fr")
-    px, py = _project(m, x, y)
+    px, py = project(m, x, y)
     hf = _hat_fields(m, hat, px, py, fx, fy, fr)
     ks["phikey_hat"] = _fn(
-        "phikey_hat", [x, y, fx, fy, fr], [hf[0], _theta_key(m, px, py)], "x y fx fy fr", "phi key"
+        "phikey_hat", [x, y, fx, fy, fr], [hf[0], theta_key(m, px, py)], "x y fx fy fr", "phi key"
     )
     ks["field_hat"] = _fn("field_hat", [x, y, fx, fy, fr], hf[1:], "x y fx fy fr", "gx gy cx cy")
     ks["out_hat"] = _out_kernel("out_hat")
@@ -716,7 +668,7 @@ def kernels_53(
     m = ShapeModel(algebraic(boundary), ws)
     f = m.shape_function
     x, y, vx, vy, cs = _syms("x y vx vy c")
-    px, py = _project(m, x, y)
+    px, py = project(m, x, y)
     gf = to_casadi(grad(f), {X: px, Y: py})
     ks = {
         "self": _fn(
@@ -793,13 +745,15 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     projected position (like Eq. (4.3)), γ, ∇γ, β0 at it too; the own x, y as given;
     d_ij as max(d_ij, D_MIN) and ρ as max(ρ, R_MIN) (saturations, documented above)."""
     m = ShapeModel(algebraic(law.boundary), law.workspace)
-    fpar, ppar, ph = law.parsed()
+    fpar, ppar, spar, ph = law.parsed()
     names = [n for n, _ in law.params]
     P = {n: ca.SX.sym(n) for n in names}
+    sn = law.sum_names
+    S = {n: ca.SX.sym(f"S_{n}") for n in sn}
     x, y, vx, vy, rad = _syms("x y vx vy radius")
 
     def at(xx: ca.SX, yy: ca.SX) -> dict[str, ca.SX]:
-        px, py = _project(m, xx, yy)
+        px, py = project(m, xx, yy)
         gx, gy, cx, cy = _shape_fields(m, px, py)
         g = m.gamma
         gv = to_casadi(sp.Matrix([g, sp.diff(g, X), sp.diff(g, Y), m.beta0, m.phi]), {X: px, Y: py})
@@ -815,35 +769,52 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
 
     own = [x, y, vx, vy, rad]
     pnames = " ".join(names)
+    snames = " ".join(f"S_{n}" for n in sn)
     ks = {
         "self": _fn(
-            "self", [*own, *P.values()], translate(fpar, at(x, y)),
-            f"x y vx vy radius {pnames}", "fx fy",
+            "self", [*own, *P.values(), *S.values()], translate(fpar, {**at(x, y), **S}),
+            f"x y vx vy radius {pnames} {snames}", "fx fy",
         )
     }  # fmt: skip
     xj, yj, rj = _syms("xj yj rj")
     rho, _, _, dx, dy = _rel(x, y, xj, yj)
     d = to_casadi(distance(), {XI: dx, YI: dy, XJ: 0.0, YJ: 0.0, RI: rad, RJ: rj})
-    pxj, pyj = _project(m, xj, yj)
+    pxi, pyi = project(m, x, y)
+    pxj, pyj = project(m, xj, yj)
+    here = at(x, y)
+    phi_j = to_casadi(m.phi, {X: pxj, Y: pyj})
     values = {
-        **at(x, y),
+        **here,
         "x_j": xj,
         "y_j": yj,
         "r_j": rj,
         "rho": ca.fmax(rho, R_MIN),
         "d_ij": ca.fmax(d, D_MIN),
-        "phi_j": to_casadi(m.phi, {X: pxj, Y: pyj}),
+        "phi_j": phi_j,
+        # the indicators of Eqs. (4.4)-(4.5) at the projected positions, as in Eq. (4.3)
+        "below_j": ca.if_else(phi_j < here["phi"], 1, 0),
+        "ahead_j": ca.if_else(theta_key(m, pxi, pyi) < theta_key(m, pxj, pyj), 1, 0),
+        "ahead_ccw_j": ca.if_else(ahead_on_circle(m, pxi, pyi, pxj, pyj), 1, 0),
     }
     ks["pair"] = _fn(
         "pair", [*own, xj, yj, rj, *P.values()], translate(ppar, values),
         f"x y vx vy radius xj yj rj {pnames}", "px py",
     )  # fmt: skip
+    if sn:
+        ks["sums"] = _fn(
+            "sums", [*own, xj, yj, rj, *P.values()], translate(spar, values),
+            f"x y vx vy radius xj yj rj {pnames}", " ".join(f"s_{n}" for n in sn),
+        )  # fmt: skip
     params = [Param("radius", radius, "the robot's own disk radius r_i")]
     params += [Param(n, v, f"user parameter {n}") for n, v in law.params]
     docs = {
         "self": "the field term F(q_i) of the user law: " + ", ".join(law.field_text),
         "pair": "one sensed neighbour's term P(q_i, q_j): " + ", ".join(law.pair_text),
     }
+    if sn:
+        docs["sums"] = "one sensed neighbour's share of each neighbour sum: " + ", ".join(
+            f"{n} += {t}" for n, t in law.sums
+        )
     if law.max_speed is not None:
         ux, uy, um = _syms("ux uy max_speed")
         k = um / ca.fmax(ca.sqrt(ux * ux + uy * uy), um)
@@ -856,7 +827,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         ks,
         docs,
         params,
-        {"user_params": names, "saturated": law.max_speed is not None},
+        {"user_params": names, "saturated": law.max_speed is not None, "user_sums": sn},
     )
 
 
@@ -865,7 +836,14 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
     names = list(ks.options["user_params"])  # type: ignore[call-overload]
     up = [P[n] for n in names]
     own = [s[0], s[1], s[2] if ks.order == 2 else 0.0, s[3] if ks.order == 2 else 0.0]
-    fx, fy = k["self"](*own, P["radius"], *up)
+    sn = list(ks.options.get("user_sums", []))  # type: ignore[call-overload]
+    S = [ca.SX(0) for _ in sn]
+    if sn:  # the neighbour sums first: the field term reads them
+        for j in range(K):
+            sj = k["sums"](*own, P["radius"], Nx[j], Ny[j], Nr[j], *up)
+            sj = [sj] if len(sn) == 1 else list(sj)
+            S = [a + ca.if_else(flags[j][0], b, 0) for a, b in zip(S, sj, strict=True)]
+    fx, fy = k["self"](*own, P["radius"], *up, *S)
     u = ca.vertcat(fx, fy)
     for j in range(K):
         a, b = k["pair"](*own, P["radius"], Nx[j], Ny[j], Nr[j], *up)
