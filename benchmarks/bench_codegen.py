@@ -35,7 +35,7 @@ import numpy as np
 import sympy as sp
 
 from shapeverify import __version__
-from shapeverify.codegen import toolchain as tc
+from shapeverify.codegen.backends.c import toolchain as tc
 from shapeverify.codegen.emit import generate
 from shapeverify.model.boundaries import X, Y
 from shapeverify.model.navigation import ShapeModel

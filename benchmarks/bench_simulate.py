@@ -29,7 +29,7 @@ import sympy as sp
 from shapeverify.model import boundaries as bd
 from shapeverify.model.navigation import ShapeModel
 from shapeverify.scenario import scenario_from_dict
-from shapeverify.teams import Team43, neighbour_indices
+from shapeverify.sim.teams import Team43, neighbour_indices
 
 
 def _scenario(n: int, R0: float):
@@ -268,7 +268,7 @@ def main() -> None:
     import roofline
     from scipy.spatial import cKDTree
 
-    from shapeverify.fastsim import CFLAGS, Team
+    from shapeverify.sim.fastsim import CFLAGS, Team
 
     # this CPU's throughput per operation class, measured once for every size's roofline
     ns = roofline.throughput(list(CFLAGS))
@@ -353,7 +353,7 @@ def main() -> None:
         rows.append(row)
         print(rows[-1], flush=True)
     from shapeverify.scenario import load_scenario, resolve_scenario, shipped_scenarios
-    from shapeverify.simulate import simulate
+    from shapeverify.sim.simulate import simulate
 
     scen = []
     for name in shipped_scenarios():

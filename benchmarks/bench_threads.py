@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 from bench_simulate import _scenario, positions
 
-from shapeverify import fastsim
 from shapeverify.scenario import load_scenario, resolve_scenario
+from shapeverify.sim import fastsim
 
 
 def _burn(stop: Any) -> None:

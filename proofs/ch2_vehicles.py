@@ -3,7 +3,7 @@
 The reference point p = (x + l cos θ, y + l sin θ) of a unicycle (ẋ = v cos θ,
 ẏ = v sin θ, θ̇ = ω) moves as ṗ = M(θ)[v, ω]ᵀ with M(θ) = [[cos θ, −l sin θ],
 [sin θ, l cos θ]].  The claims: det M = l (so M is invertible exactly when l ≠ 0), the
-inverse used by :mod:`shapeverify.vehicles` is M's inverse, and with [v, ω]ᵀ = M⁻¹u the
+inverse used by :mod:`shapeverify.sim.vehicles` is M's inverse, and with [v, ω]ᵀ = M⁻¹u the
 reference point's velocity is u — the commanded holonomic velocity of Eq. (2.1) — exactly.
 The last step from "ṗ = u" to "the robot stays in the disk of radius l + r about p" is
 the triangle inequality (every body point is within r of the axle, the axle is l from p);

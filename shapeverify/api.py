@@ -24,8 +24,8 @@ from .expr_parser import parse_expression
 from .model import boundaries as bd
 from .model.boundaries import Boundary, circle, ellipse, star, superellipse
 from .scenario import Scenario, scenario_from_dict
-from .simulate import SimResult, run_figure
-from .simulate import simulate as _simulate
+from .sim.simulate import SimResult, run_figure
+from .sim.simulate import simulate as _simulate
 
 __all__ = [
     "Boundary",
@@ -126,7 +126,7 @@ def scenario(
 
 
 def simulate(sc: Scenario, **kw: Any) -> SimResult:
-    """Integrate a scenario's team (:func:`shapeverify.simulate.simulate`).
+    """Integrate a scenario's team (:func:`shapeverify.sim.simulate.simulate`).
 
     Parameters
     ----------

@@ -56,7 +56,7 @@ from .campaigns import (  # noqa: F401  (re-exported: the runners of every campa
 from .errors import ScenarioError
 from .safety import atomic_write_text, out_path
 from .scenario import Scenario, scenario_from_dict
-from .simulate import SimResult, simulate
+from .sim.simulate import SimResult, simulate
 
 #: safety properties are refuted by a finite run; the asymptotic ones (liveness,
 #: convergence) cannot be: a run that has not converged by t_final is an *observation*

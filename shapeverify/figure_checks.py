@@ -62,7 +62,7 @@ def evaluate(
     shortened: bool = False,
     run_other: Callable[[str, float], Any] | None = None,
 ) -> list[dict[str, Any]]:
-    """Verdicts of the checks on a :class:`~shapeverify.team.SimResult`; with ``shortened``
+    """Verdicts of the checks on a :class:`~shapeverify.sim.team.SimResult`; with ``shortened``
     (a run cut short of the scenario's horizon) the checks about the end of the run, and
     convergence checks beyond the run's end, are "not evaluated".  ``run_other(name, T)``
     simulates another scenario to horizon T (for ``final_positions_differ``)."""

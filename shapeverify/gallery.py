@@ -36,7 +36,7 @@ def run_shipped(name: str, t_final: float) -> Any:
     ``final_positions_differ`` check."""
     from .errors import ScenarioError
     from .scenario import shipped_scenarios
-    from .simulate import simulate
+    from .sim.simulate import simulate
 
     if name not in shipped_scenarios():
         raise ScenarioError(f"check.other = {name!r} is not a shipped scenario")
@@ -47,7 +47,7 @@ def run_shipped(name: str, t_final: float) -> Any:
 def gallery(out_dir: Path, names: list[str] | None = None, t_scale: float = 1.0) -> dict[str, Any]:
     import matplotlib.pyplot as plt
 
-    from .simulate import run_figure, simulate
+    from .sim.simulate import run_figure, simulate
 
     if not 0 < t_scale <= 1:
         raise ValueError(f"t_scale must be in (0, 1], got {t_scale}")

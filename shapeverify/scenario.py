@@ -443,7 +443,7 @@ class VehicleSpec(_Strict):
         return self
 
     def headings(self, n: int) -> np.ndarray:
-        from .vehicles import initial_headings
+        from .sim.vehicles import initial_headings
 
         h: float | list[float] | None
         if isinstance(self.heading, list):

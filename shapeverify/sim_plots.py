@@ -9,11 +9,11 @@ from typing import Any
 import numpy as np
 
 from .scenario import Scenario
-from .style import STYLE, length_label, save, styled, time_label
-from .team import (
+from .sim.team import (
     SimResult,
     graph_slots,
 )
+from .style import STYLE, length_label, save, styled, time_label
 
 
 def plot_run(res: SimResult, sc: Scenario, out: Path) -> Path:

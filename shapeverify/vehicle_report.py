@@ -19,7 +19,7 @@ import numpy as np
 
 from . import __version__
 from .scenario import load_scenario, resolve_scenario
-from .simulate import SimResult, plot_run, simulate
+from .sim.simulate import SimResult, plot_run, simulate
 
 DEFAULT = ("fig4_8", "fig4_8_unicycle", "fig4_8_fixed_speed")
 

@@ -13,8 +13,8 @@ import pytest
 from typer.testing import CliRunner
 
 from shapeverify.cli import app
-from shapeverify.codegen import toolchain as tc
-from shapeverify.codegen.cprinter import Precision, print_function
+from shapeverify.codegen.backends.c import toolchain as tc
+from shapeverify.codegen.backends.c.printer import Precision, print_function
 from shapeverify.codegen.emit import generate, kernels_for
 from shapeverify.codegen.golden import compare, parse_output
 from shapeverify.controllers import Law43, Law48, Law53

@@ -45,8 +45,8 @@ def _figures():
     from shapeverify.links.plots import map_figure, timeseries_figure
     from shapeverify.plotting import shape_figure
     from shapeverify.scenario import load_scenario, resolve_scenario
+    from shapeverify.sim.simulate import simulate
     from shapeverify.sim_plots import run_figure
-    from shapeverify.simulate import simulate
 
     def run():
         sc = load_scenario(resolve_scenario("fig4_11"))
@@ -89,8 +89,8 @@ def test_every_figure_is_in_the_project_style_with_labelled_axes(name, make) -> 
 def test_units_on_the_axes() -> None:
     """Fig. 4.11 gives metres and seconds; the rest of Chs. 4-5 is unitless and says so."""
     from shapeverify.scenario import load_scenario, resolve_scenario
+    from shapeverify.sim.simulate import simulate
     from shapeverify.sim_plots import run_figure
-    from shapeverify.simulate import simulate
 
     sc = load_scenario(resolve_scenario("fig4_11"))
     fig = run_figure(simulate(sc, t_final=5.0), sc)

@@ -50,7 +50,7 @@ def test_fig5_3_variants_start_alike_and_their_final_positions_are_compared():
     from shapeverify.figure_checks import evaluate
     from shapeverify.gallery import run_shipped
     from shapeverify.scenario import load_scenario, resolve_scenario
-    from shapeverify.simulate import simulate
+    from shapeverify.sim.simulate import simulate
 
     scs = {v: load_scenario(resolve_scenario(f"fig5_3_{v}")) for v in ("i", "ii", "iii")}
     P = scs["i"].initial_positions()
@@ -77,7 +77,7 @@ def test_linked_robots_must_start_within_delta():
 
     from shapeverify.errors import ScenarioError
     from shapeverify.scenario import resolve_scenario, scenario_from_dict
-    from shapeverify.simulate import simulate
+    from shapeverify.sim.simulate import simulate
 
     d = tomllib.loads(resolve_scenario("fig5_3_iii").read_text())
     d["robots"]["layout"] = {"kind": "random_annulus", "seed": 3, "r_min": 27, "r_max": 36}
@@ -102,7 +102,7 @@ def test_fig4_10_corrected_shows_the_caption_where_the_printed_law_collides(tmp_
     meets a contact between two mobile robots; modulated by f over the active neighbours
     (the text after Eq. (4.8)) the team converges with no contact (both backends agree)."""
     from shapeverify.scenario import load_scenario, resolve_scenario
-    from shapeverify.simulate import simulate
+    from shapeverify.sim.simulate import simulate
 
     sc = load_scenario(resolve_scenario("fig4_10_corrected"))
     assert sc.controller.vorticity == "active"

@@ -18,7 +18,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-from shapeverify import fastsim
 from shapeverify.cli import app
 from shapeverify.codegen.emit import generate
 from shapeverify.errors import ExpressionError, ScenarioError, ShapeverifyError
@@ -34,6 +33,7 @@ from shapeverify.safety import (
     private_dir,
 )
 from shapeverify.scenario import load_scenario, resolve_scenario, scenario_from_dict
+from shapeverify.sim import fastsim
 
 INJECT = 'x */\n__attribute__((constructor)) static void pwn(void) { system("id"); }\n/* '
 GCC = shutil.which("gcc") is not None

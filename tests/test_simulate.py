@@ -16,7 +16,7 @@ from shapeverify.model import boundaries as bd
 from shapeverify.model.navigation import ShapeModel, sigma_minus
 from shapeverify.model.pair_terms import XI, XJ, YI, YJ, pair_term, potential
 from shapeverify.scenario import load_scenario, resolve_scenario, scenario_from_dict
-from shapeverify.simulate import min_gap, simulate
+from shapeverify.sim.simulate import min_gap, simulate
 
 
 def _sympy_43(q, nbrs, r, t1=2, t2=2, corrected=True):
@@ -275,7 +275,7 @@ def test_printed_psi_hat_reverses_the_circulation():
 def test_assumption_warnings_say_which_and_by_how_much():
     import tomllib
 
-    from shapeverify.simulate import assumption_warnings
+    from shapeverify.sim.simulate import assumption_warnings
 
     d = tomllib.loads(Path(resolve_scenario("fig4_9")).read_text())
     assert assumption_warnings(scenario_from_dict(d)) == []
@@ -342,13 +342,13 @@ def test_c_backend_reports_progress_and_threads_do_not_change_results(monkeypatc
     """#21: the c backend's progress moves (chunked stepping), and the thread count is a
     speed setting only: one and two threads give the same trajectory bit for bit."""
     from shapeverify.scenario import load_scenario, resolve_scenario
-    from shapeverify.simulate import simulate
+    from shapeverify.sim.simulate import simulate
 
     sc = load_scenario(resolve_scenario("fig4_8"))
     seen: list[float] = []
     a = simulate(sc, t_final=20, backend="c", progress=seen.append, threads=1)
     assert len(seen) >= 4 and seen == sorted(seen) and seen[-1] == 1.0
-    from shapeverify import fastsim
+    from shapeverify.sim import fastsim
 
     monkeypatch.setattr(fastsim, "PAR_MIN", 1)  # two threads even for 20 robots
     b = simulate(sc, t_final=20, backend="c", threads=2)
@@ -359,7 +359,7 @@ def test_c_backend_reports_progress_and_threads_do_not_change_results(monkeypatc
 def test_energy_is_eq_5_8_with_the_pair_potentials_and_decreases(backend) -> None:
     """E of Eq. (5.8), each edge once, includes Σ g_ij of Eq. (5.5) over the path graph
     (so it exceeds Σ f + ½vᵀv) and is non-increasing (Ė = −c vᵀv), on both backends."""
-    from shapeverify.team import energy_function
+    from shapeverify.sim.team import energy_function
 
     sc = load_scenario(resolve_scenario("fig5_3_iii"))
     res = simulate(sc, record_every=10, t_final=6.0, backend=backend)
@@ -402,7 +402,7 @@ def test_team_integrator_shares_each_robots_phi_and_key(tmp_path: Path) -> None:
     embedded controller is unchanged) and gathers them for the neighbours; the hybrid
     controller's neighbours' φ̂ depends on the evaluating robot, so it keeps the per-slot
     evaluation.  The c backend still agrees with CasADi (test above)."""
-    from shapeverify import fastsim
+    from shapeverify.sim import fastsim
 
     assert fastsim.TEAM_DEFINES == (f"-D{fastsim.TEAM_NAME.upper()}_TEAM_KEYED",)
     for name, keyed in (("fig4_9", True), ("fig4_10", True), ("fig4_14", False)):

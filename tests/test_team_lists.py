@@ -11,8 +11,8 @@ import shutil
 import numpy as np
 import pytest
 
-from shapeverify import fastsim
 from shapeverify.scenario import horizon, load_scenario, resolve_scenario, scenario_from_dict
+from shapeverify.sim import fastsim
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 

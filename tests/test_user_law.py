@@ -13,14 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shapeverify.codegen import toolchain as tc
+from shapeverify.codegen.backends.c import toolchain as tc
 from shapeverify.codegen.emit import generate, kernels_for
 from shapeverify.controllers import Law53
 from shapeverify.engine import verify
 from shapeverify.errors import ClaimError, ScenarioError
 from shapeverify.model.navigation import ShapeModel
 from shapeverify.scenario import load_scenario, scenario_from_dict
-from shapeverify.simulate import simulate
+from shapeverify.sim.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "user_law.toml"

@@ -18,8 +18,8 @@ from shapeverify.errors import ScenarioError
 from shapeverify.links.mission import load_mission, resolve_mission, run_mission
 from shapeverify.model.vehicles import offset_inverse, offset_matrix
 from shapeverify.scenario import load_scenario, resolve_scenario, scenario_from_dict
-from shapeverify.simulate import simulate
-from shapeverify.vehicles import Carrier, FixedSpeed, Unicycle
+from shapeverify.sim.simulate import simulate
+from shapeverify.sim.vehicles import Carrier, FixedSpeed, Unicycle
 
 RNG = np.random.default_rng(9)
 
@@ -179,8 +179,8 @@ def test_trucks_follow_routes_at_fixed_speed() -> None:
 
 
 def test_codegen_emits_the_unicycle_wrapper(tmp_path: Path) -> None:
+    from shapeverify.codegen.backends.c.toolchain import unicycle_roundtrip
     from shapeverify.codegen.emit import generate
-    from shapeverify.codegen.toolchain import unicycle_roundtrip
 
     sc = load_scenario(resolve_scenario("fig4_11_unicycle"))
     g = generate(sc, tmp_path, precision="double")

@@ -34,7 +34,7 @@ def codegen_cmd(
     user law)."""
     import json
 
-    from ..codegen import toolchain as tc
+    from ..codegen.backends.c import toolchain as tc
     from ..codegen.emit import generate
     from ..scenario import load_scenario, resolve_scenario
 

@@ -50,7 +50,7 @@ def simulate_cmd(
 
     from ..links.mission import is_mission
     from ..scenario import load_scenario, resolve_scenario
-    from ..simulate import plot_run, simulate
+    from ..sim.simulate import plot_run, simulate
 
     if is_mission(scenario):
         _simulate_mission(scenario, out_dir, seed, check, runs, scheduler, workers, resume)
@@ -74,7 +74,7 @@ def simulate_cmd(
     for w in res.settings.get("warnings", []):
         console.print(f"[yellow]warning:[/] {w}", highlight=False)
     if animate:
-        from ..simulate import animate_run
+        from ..sim.simulate import animate_run
 
         typer.echo(f"wrote {animate_run(res, sc, out_path(out_dir, f'{sc.meta.name}.gif'))}")
     conv = (

@@ -1,8 +1,8 @@
 """Write the C library of one scenario's controller: header, source, harness, vectors, build files.
 
 Entry point: :func:`generate`.  The kernels come from :mod:`.kernels` (translated from the
-sympy model), are printed by :mod:`.cprinter`, and composed by the templates in
-``shapeverify/templates/c``; the golden vectors by :mod:`.golden`.
+sympy model), are printed by :mod:`.backends.c.printer`, and composed by the templates in
+``shapeverify/codegen/backends/c/templates``; the golden vectors by :mod:`.golden`.
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ from .. import __version__
 from ..errors import ScenarioError
 from ..safety import c_comment, cmake_comment
 from ..scenario import Scenario
-from ..vehicles import unicycle_function
-from .cprinter import Precision, print_function, used_math
+from ..sim.vehicles import unicycle_function
+from .backends.c.printer import Precision, print_function, used_math
 from .golden import Golden, make_golden
 from .kernels import (
     D_MIN,
@@ -43,7 +43,7 @@ LAW_TITLES = {
     "user": "a user law: u = sat(F(q_i) + sum_j P(q_i, q_j)) (shapeverify.user_law)",
 }
 STEP_TITLES = {"euler": "explicit Euler", "rk4": "classical Runge-Kutta (RK4)"}
-_TEMPLATES = Path(__file__).resolve().parent.parent / "templates" / "c"
+_TEMPLATES = Path(__file__).resolve().parent / "backends" / "c" / "templates"
 
 
 @dataclass
@@ -75,7 +75,7 @@ def c_env() -> Environment:
     import shlex
 
     env = Environment(
-        loader=PackageLoader("shapeverify", "templates/c"),
+        loader=PackageLoader("shapeverify.codegen.backends.c", "templates"),
         undefined=StrictUndefined,
         keep_trailing_newline=True,
         autoescape=False,
@@ -239,7 +239,7 @@ def generate(
     if unicycle:
         uk = print_function(
             unicycle_function(), f"{ident}_k_unicycle", prec,
-            doc="Sec. 2.1.2: (v, omega) = M(theta)^-1 u / alpha (shapeverify.vehicles)",
+            doc="Sec. 2.1.2: (v, omega) = M(theta)^-1 u / alpha (shapeverify.sim.vehicles)",
         )  # fmt: skip
         math = sorted(set(math) | used_math(uk, prec))
     # absolute: the toolchain runs the built harness from inside the folder

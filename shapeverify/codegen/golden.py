@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import ShapeverifyError
 from ..scenario import Scenario
-from .cprinter import Precision
+from .backends.c.printer import Precision
 from .kernels import KernelSet
 
 VALID, IMMOBILE, LINKED = 1, 2, 4

@@ -80,7 +80,7 @@ def integrate(claim: Trajectory, rtol: float) -> tuple[np.ndarray, np.ndarray, l
     from scipy.integrate import solve_ivp
 
     from ..scenario import scenario_from_dict
-    from ..teams import Team43, Team48, neighbour_indices
+    from ..sim.teams import Team43, Team48, neighbour_indices
 
     sc = scenario_from_dict(claim.scenario, f"<claim {claim.id}>")
     if sc.controller.law not in ("4.3", "4.8"):

@@ -421,7 +421,7 @@ def run_mission(m: Mission, seed: int | None = None) -> MissionResult:
 
     trucks = m.vehicle.model == "fixed_speed"
     if trucks:
-        from ..vehicles import FixedSpeed
+        from ..sim.vehicles import FixedSpeed
 
         vs = m.vehicle
         loop = FixedSpeed(ms.speed, vs.lookahead, vs.kp, vs.ki, vs.kd, vs.tau_d, vs.omega_max)

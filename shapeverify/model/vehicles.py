@@ -3,7 +3,7 @@
 p = (x + l cos θ, y + l sin θ) moves as ṗ = M(θ) [v, ω]ᵀ with
 M(θ) = [[cos θ, −l sin θ], [sin θ, l cos θ]] (the unnumbered equation of Sec. 2.1.2), and
 the wrapper [v, ω]ᵀ = M(θ)⁻¹ u divided by α = max(1, |v|/v_max, |ω|/ω_max).  The
-simulator's CasADi function and the generated C wrapper (:mod:`shapeverify.vehicles`,
+simulator's CasADi function and the generated C wrapper (:mod:`shapeverify.sim.vehicles`,
 :mod:`shapeverify.codegen.emit`) and the ledger's claims (``proofs/ch2_vehicles.py``) are
 derived from it.
 """

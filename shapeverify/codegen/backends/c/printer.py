@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..errors import ModelError
+from ....errors import ModelError
 
 _UNARY_FN = {
     ca.OP_SQRT: "sqrt",

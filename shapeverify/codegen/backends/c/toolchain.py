@@ -19,9 +19,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..errors import ShapeverifyError
-from .emit import Generated
-from .golden import compare, parse_output
+from ....errors import ShapeverifyError
+from ...emit import Generated
+from ...golden import compare, parse_output
 
 STRICT = [
     "-std=c99",

@@ -1,7 +1,7 @@
 """The team evaluators of the CasADi backend: per law, the model's CasADi function of one
 robot mapped over the team (``Function.map``), the neighbour search (cKDTree, K nearest
 within the range) and the per-step mode updates of the hybrid controller (Fig. 4.13).
-:mod:`shapeverify.simulate` integrates them; :mod:`shapeverify.engine.dynamic` re-uses
+:mod:`shapeverify.sim.simulate` integrates them; :mod:`shapeverify.engine.dynamic` re-uses
 them for its independent re-integration.
 """
 
@@ -12,9 +12,9 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .controllers import Law43, Law53
-from .model.boundaries import Boundary, Workspace
-from .scenario import Scenario
+from ..controllers import Law43, Law53
+from ..model.boundaries import Boundary, Workspace
+from ..scenario import Scenario
 from .team import (
     graph_slots,
 )
@@ -112,7 +112,7 @@ class TeamHybrid(Team43):
 
     def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
         super().__init__(sc, b, ws, K)
-        from .controllers import HatModel, LawHat
+        from ..controllers import HatModel, LawHat
 
         c = sc.controller
         self.boundary = b
@@ -125,7 +125,7 @@ class TeamHybrid(Team43):
     def update_modes(
         self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray, live: np.ndarray, t: float
     ) -> list[dict[str, Any]]:
-        from .controllers import near_boundary
+        from ..controllers import near_boundary
 
         events = []
         for i in np.nonzero(live & ~self.switched)[0]:
@@ -173,7 +173,7 @@ class Team48(Team43):
     def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
         super().__init__(sc, b, ws, K)
         c = sc.controller
-        from .controllers import Law48
+        from ..controllers import Law48
 
         self.law48 = Law48(
             b,

@@ -34,12 +34,12 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from .casadi_bridge import to_casadi
-from .expr_parser import parse_number
-from .model.vehicles import ELL, TH, UX, UY, VMAX, WMAX, unicycle_model
+from ..casadi_bridge import to_casadi
+from ..expr_parser import parse_number
+from ..model.vehicles import ELL, TH, UX, UY, VMAX, WMAX, unicycle_model
 
 if TYPE_CHECKING:
-    from .scenario import Scenario
+    from ..scenario import Scenario
 
 #: the inputs of the unicycle wrapper, in order (CasADi and C)
 UNICYCLE_INPUTS = ("theta", "u_x", "u_y", "l", "v_max", "omega_max")

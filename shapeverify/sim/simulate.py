@@ -14,8 +14,8 @@ Eq. (4.3) (``law = "4.3"``), Eq. (4.8) with immobile (failed) robots
 its neighbours) and Eq. (5.3) (``law = "5.3"``).  A ``[[schedule]]`` switches the boundary
 at given times (Fig. 4.11), and the hybrid controller of Fig. 4.13 (``law = "hybrid"``)
 switches each robot once to φ̂ of Eqs. (4.11)–(4.12) when it senses a failed robot near
-∂S.  The result type, d_ij and the start checks live in :mod:`shapeverify.team`, shared
-with the generated-C backend (:mod:`shapeverify.fastsim`).
+∂S.  The result type, d_ij and the start checks live in :mod:`shapeverify.sim.team`, shared
+with the generated-C backend (:mod:`shapeverify.sim.fastsim`).
 """
 
 from __future__ import annotations
@@ -26,12 +26,13 @@ from typing import Any
 
 import numpy as np
 
-from .boundary_distance import BoundaryDistance
-from .errors import ModelError, ScenarioError
-from .model.boundaries import Boundary, Workspace
-from .model.navigation import ShapeModel
-from .scenario import Scenario, horizon
-from .sim_plots import animate_run, plot_run, run_figure  # noqa: F401  (re-exported)
+from ..boundary_distance import BoundaryDistance
+from ..errors import ModelError, ScenarioError
+from ..model.boundaries import Boundary, Workspace
+from ..model.navigation import ShapeModel
+from ..scenario import Scenario, horizon
+from ..sim_plots import animate_run, plot_run, run_figure  # noqa: F401  (re-exported)
+from ..user_law import describe
 from .team import (
     SimResult,
     assumption_warnings,
@@ -48,7 +49,6 @@ from .teams import (  # noqa: F401  (re-exported)
     TeamUser,
     neighbour_indices,
 )
-from .user_law import describe
 from .vehicles import Carrier
 
 
@@ -213,9 +213,9 @@ def simulate(
     threads: int | None = None,
 ) -> SimResult:
     """Run a scenario; see the module docstring.  ``backend="c"`` runs Eq. (4.3) on the
-    generated C controller and team integrator (:mod:`shapeverify.fastsim`); ``threads``
+    generated C controller and team integrator (:mod:`shapeverify.sim.fastsim`); ``threads``
     caps its threads (default: the free cores, and one thread below
-    :data:`shapeverify.fastsim.PAR_MIN` robots).  Results do not depend on ``threads``."""
+    :data:`shapeverify.sim.fastsim.PAR_MIN` robots).  Results do not depend on ``threads``."""
     import sympy as sp
 
     if backend not in ("casadi", "c", "auto"):

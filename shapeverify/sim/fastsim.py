@@ -1,8 +1,8 @@
 """The "c" simulation backend: the generated C controller (:mod:`shapeverify.codegen`)
-driven by a generated team integrator (``templates/c/team.c.j2``), compiled once per
-scenario with gcc (OpenMP over robots) and called through ctypes.
+driven by a generated team integrator (``codegen/backends/c/templates/team.c.j2``),
+compiled once per scenario with gcc (OpenMP over robots) and called through ctypes.
 
-Same integration scheme as :func:`shapeverify.simulate.simulate` (RK4, neighbours — the K
+Same integration scheme as :func:`shapeverify.sim.simulate.simulate` (RK4, neighbours — the K
 nearest within the influence range plus twice the radius — from the start of each step,
 a step ending in contact retried with h/2 up to 12 times, then reported), on the same
 model: the C kernels are translated from the sympy model like the CasADi functions, with
@@ -33,11 +33,11 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from . import __version__
-from .errors import ScenarioError, ShapeverifyError
-from .safety import atomic_write_text, private_dir
-from .scenario import Scenario
-from .scenario import horizon as run_horizon
+from .. import __version__
+from ..errors import ScenarioError, ShapeverifyError
+from ..safety import atomic_write_text, private_dir
+from ..scenario import Scenario
+from ..scenario import horizon as run_horizon
 from .team import (
     SimResult,
     assumption_warnings,
@@ -172,7 +172,7 @@ TEAM_DEFINES = (f"-D{TEAM_NAME.upper()}_TEAM_KEYED",)
 def write_team_sources(sc: Scenario, K: int, out: Path) -> Any:
     """Write the team library's C sources (``team_law.h/.c`` and ``team.c``) into ``out``;
     returns the :class:`~shapeverify.codegen.emit.Generated` of the controller."""
-    from .codegen.emit import c_env, generate
+    from ..codegen.emit import c_env, generate
 
     kn, ka = _slots(sc, K)
     g = generate(sc, out, precision="double", K=kn + ka, name=TEAM_NAME, golden=False)
@@ -273,7 +273,7 @@ class Team:
         self.lib, Params, names = build(sc, K)
         self.threads = threads_for(threads) if n >= PAR_MIN else 1
         c = sc.controller
-        from .codegen.emit import scenario_params
+        from ..codegen.emit import scenario_params
 
         vals = scenario_params(sc)
         self.params = Params(*(vals[p] for p in names))
@@ -380,8 +380,8 @@ def simulate_c(
     fail_time = np.full(n, np.inf)
     for f in sc.failed:
         fail_time[f.index] = float(f.at_time)
-    from .boundary_distance import BoundaryDistance
-    from .model.navigation import ShapeModel
+    from ..boundary_distance import BoundaryDistance
+    from ..model.navigation import ShapeModel
 
     xs, ys = sp.Symbol("x", real=True), sp.Symbol("y", real=True)
     cur: dict[str, Any] = {}
@@ -406,7 +406,7 @@ def simulate_c(
     prev: dict[str, Any] = {}
 
     def record(t: float) -> None:
-        """The metrics of :func:`shapeverify.simulate.simulate`; the first-order velocity
+        """The metrics of :func:`shapeverify.sim.simulate.simulate`; the first-order velocity
         is the displacement since the last record over the time between them."""
         live = fail_time > t
         with np.errstate(all="ignore"):

@@ -1,5 +1,5 @@
-"""What both simulation backends share (the CasADi team of :mod:`shapeverify.simulate`
-and the generated-C team of :mod:`shapeverify.fastsim`): the result type, the contact
+"""What both simulation backends share (the CasADi team of :mod:`shapeverify.sim.simulate`
+and the generated-C team of :mod:`shapeverify.sim.fastsim`): the result type, the contact
 metric d_ij, the graph slots of Eq. (5.3), the start checks and the standing-assumption
 warnings.  Neither backend imports the other for these.
 """
@@ -14,9 +14,9 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .errors import ScenarioError
-from .model.boundaries import Boundary, Workspace
-from .scenario import Scenario
+from ..errors import ScenarioError
+from ..model.boundaries import Boundary, Workspace
+from ..scenario import Scenario
 
 
 @dataclass
@@ -90,7 +90,7 @@ def energy_function(sc: Scenario, n: int) -> Callable[..., float] | None:
         return None
     import sympy as sp
 
-    from .model.pair_terms import DELTA, potential
+    from ..model.pair_terms import DELTA, potential
 
     rho = sp.Symbol("rho", positive=True)
     g54 = sp.lambdify(rho, potential("5.4", c.k1, rho), "numpy")
@@ -195,7 +195,7 @@ def assumption_warnings(sc: Scenario) -> list[str]:
 
     if sc.controller.law == "5.3":
         return []
-    from .model.boundaries import X, Y
+    from ..model.boundaries import X, Y
 
     b = sc.build_boundary()
     out = []

@@ -1,0 +1,1 @@
+"""Code-generation backends (one subpackage per target language)."""
