@@ -19,7 +19,13 @@ import tomllib
 from pathlib import Path
 
 from shapeverify import __version__
-from shapeverify.falsify import DaskRunner, ProcessPoolRunner, Ranges, SerialRunner, campaign
+from shapeverify.campaigns.falsify import (
+    DaskRunner,
+    ProcessPoolRunner,
+    Ranges,
+    SerialRunner,
+    campaign,
+)
 from shapeverify.scenario import resolve_scenario
 
 

@@ -33,7 +33,7 @@ import numpy as np
 import psutil
 
 from shapeverify import __version__
-from shapeverify.falsify import Ranges, _run_seed
+from shapeverify.campaigns.falsify import Ranges, _run_seed
 from shapeverify.scenario import resolve_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -273,7 +273,7 @@ def solve_exact(
 
 def plot_plan(g: ExplorationGraph, plan: Plan, out: Path) -> Path:
     """Save :func:`plan_figure` to ``out``."""
-    from shapeverify.style import save
+    from shapeverify.reports.style import save
 
     return save(plan_figure(g, plan), out)
 
@@ -281,8 +281,8 @@ def plot_plan(g: ExplorationGraph, plan: Plan, out: Path) -> Path:
 def plan_figure(g: ExplorationGraph, plan: Plan, ax: Any = None) -> Any:
     """The plan on the roadmap: roads, radiomap pairs (dashed) and each robot's route;
     drawn on ``ax`` if given (else a new Figure), returns the matplotlib Figure (in the
-    project style, :mod:`shapeverify.style`)."""
-    from shapeverify.style import styled
+    project style, :mod:`shapeverify.reports.style`)."""
+    from shapeverify.reports.style import styled
 
     return styled(_plan_figure)(g, plan, ax)
 

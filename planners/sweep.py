@@ -5,7 +5,7 @@ One task per roadmap (family, n, k, seed): the roadmap is drawn from its seed
 and the heuristics run beside it; the task's row says, per method, the cost, status, proven
 bound and time, and the gap of each heuristic to the exact plan (to the optimum when it is
 proven, else to the exact method's best plan, flagged).  Tasks go through
-:mod:`shapeverify.campaigns` (in-process, process pool or Dask) and stream to a JSON-lines
+:mod:`shapeverify.campaigns.runner` (in-process, process pool or Dask) and stream to a JSON-lines
 file; ``resume`` skips the roadmaps already there.  Timings depend on how many tasks share
 the machine: the summary states the runner.
 """
@@ -79,7 +79,7 @@ def sweep(
     progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, Any]:
     """Run the sweep; returns the rows and per-(family, n) summaries."""
-    from shapeverify.campaigns import SerialRunner, run_tasks
+    from shapeverify.campaigns.runner import SerialRunner, run_tasks
 
     bad = [f for f in families if f not in FAMILIES]
     if bad:

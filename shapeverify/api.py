@@ -159,7 +159,7 @@ def plot(res: SimResult, sc: Scenario) -> Any:
     Returns
     -------
     matplotlib.figure.Figure
-        In the project style (:mod:`shapeverify.style`); save it with ``fig.savefig``.
+        In the project style (:mod:`shapeverify.reports.style`); save it with ``fig.savefig``.
     """
     return run_figure(res, sc)
 

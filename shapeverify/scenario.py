@@ -65,8 +65,8 @@ from pydantic import (
 
 from .errors import ExpressionError, ModelError, ScenarioError
 from .expr_parser import parse_exact, parse_number
-from .figure_checks import CheckSpec
 from .model import boundaries as bd
+from .reports.figure_checks import CheckSpec
 from .safety import UnsafeInputError, check_name
 
 
@@ -553,7 +553,7 @@ class Scenario(_Strict):
     controller: ControllerSpec
     failed: list[FailedSpec] = Field(default_factory=list)
     schedule: list[ScheduleSpec] = Field(default_factory=list)
-    #: the figure's point as checks of a run (:mod:`shapeverify.figure_checks`)
+    #: the figure's point as checks of a run (:mod:`shapeverify.reports.figure_checks`)
     check: list[CheckSpec] = Field(default_factory=list)
     simulation: SimulationSpec = Field(default_factory=SimulationSpec)
     vehicle: VehicleSpec = Field(default_factory=VehicleSpec)

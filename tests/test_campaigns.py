@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from shapeverify.campaigns import (
+from shapeverify.campaigns.runner import (
     CampaignError,
     DaskRunner,
     ProcessPoolRunner,
@@ -148,7 +148,7 @@ def _cli(*args: str) -> list[str]:
 
 
 def test_cli_campaign_interrupted_then_resumed_equals_in_process(tmp_path: Path) -> None:
-    from shapeverify.falsify import Ranges, campaign
+    from shapeverify.campaigns.falsify import Ranges, campaign
     from shapeverify.scenario import resolve_scenario
 
     opts = ["falsify", "fig4_8", "--instances", "16", "--n-min", "4", "--n-max", "7",

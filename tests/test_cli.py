@@ -98,7 +98,7 @@ def test_shape_figures_are_labelled_and_ch5_is_built_from_f(tmp_path: Path) -> N
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from shapeverify.plotting import shape_figure
+    from shapeverify.reports.plotting import shape_figure
     from shapeverify.scenario import load_scenario, resolve_scenario
 
     for name, panels in (("seed_star", 4), ("fig5_1", 2)):

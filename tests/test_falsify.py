@@ -11,8 +11,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from shapeverify.cli import app
-from shapeverify.falsify import (
+from shapeverify.campaigns.falsify import (
     ProcessPoolRunner,
     Ranges,
     SerialRunner,
@@ -25,6 +24,7 @@ from shapeverify.falsify import (
     trajectory_hash,
     write_counterexamples,
 )
+from shapeverify.cli import app
 from shapeverify.scenario import resolve_scenario
 
 
@@ -135,7 +135,7 @@ def _die_once(args: tuple[str, int]) -> int:
 
 
 def test_dask_local_cluster_equals_in_process_and_survives_a_dead_worker(tmp_path):
-    from shapeverify.falsify import DaskRunner, campaign
+    from shapeverify.campaigns.falsify import DaskRunner, campaign
 
     b = base("fig4_8")
     rg = Ranges(n=(4, 6), t_final=8)
@@ -152,7 +152,7 @@ def test_dask_local_cluster_equals_in_process_and_survives_a_dead_worker(tmp_pat
 
 
 def test_resume_skips_finished_instances(tmp_path):
-    from shapeverify.falsify import campaign
+    from shapeverify.campaigns.falsify import campaign
 
     b = base("fig4_8")
     rg = Ranges(n=(4, 6), t_final=8)

@@ -1,5 +1,5 @@
 """One project style for every figure (#23): each figure function returns a matplotlib
-Figure drawn in :data:`shapeverify.style.STYLE`, and every data axis is labelled, with
+Figure drawn in :data:`shapeverify.reports.style.STYLE`, and every data axis is labelled, with
 units where the scenario gives them."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import pytest
 
-from shapeverify.style import STYLE, length_label, time_label
+from shapeverify.reports.style import STYLE, length_label, time_label
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -43,10 +43,10 @@ def _figures():
     from shapeverify.engine.certified import certificate_figure
     from shapeverify.links.mission import load_mission, run_mission
     from shapeverify.links.plots import map_figure, timeseries_figure
-    from shapeverify.plotting import shape_figure
+    from shapeverify.reports.plotting import shape_figure
+    from shapeverify.reports.sim_plots import run_figure
     from shapeverify.scenario import load_scenario, resolve_scenario
     from shapeverify.sim.simulate import simulate
-    from shapeverify.sim_plots import run_figure
 
     def run():
         sc = load_scenario(resolve_scenario("fig4_11"))
@@ -88,9 +88,9 @@ def test_every_figure_is_in_the_project_style_with_labelled_axes(name, make) -> 
 
 def test_units_on_the_axes() -> None:
     """Fig. 4.11 gives metres and seconds; the rest of Chs. 4-5 is unitless and says so."""
+    from shapeverify.reports.sim_plots import run_figure
     from shapeverify.scenario import load_scenario, resolve_scenario
     from shapeverify.sim.simulate import simulate
-    from shapeverify.sim_plots import run_figure
 
     sc = load_scenario(resolve_scenario("fig4_11"))
     fig = run_figure(simulate(sc, t_final=5.0), sc)

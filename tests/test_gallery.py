@@ -11,7 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from shapeverify.cli import app
-from shapeverify.gallery import figure_scenarios
+from shapeverify.reports.gallery import figure_scenarios
 
 
 def test_every_figure_scenario_states_checks() -> None:
@@ -47,8 +47,8 @@ def test_fig5_3_variants_start_alike_and_their_final_positions_are_compared():
     moves the team (HELD), proximity maintenance (iii) hardly does (VIOLATED, a finding)."""
     import numpy as np
 
-    from shapeverify.figure_checks import evaluate
-    from shapeverify.gallery import run_shipped
+    from shapeverify.reports.figure_checks import evaluate
+    from shapeverify.reports.gallery import run_shipped
     from shapeverify.scenario import load_scenario, resolve_scenario
     from shapeverify.sim.simulate import simulate
 

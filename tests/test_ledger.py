@@ -24,7 +24,7 @@ def results() -> list:
 
 
 def test_regenerated_verdicts_match_committed_report(results: list, tmp_path: Path) -> None:
-    from shapeverify.report import write_reports
+    from shapeverify.reports.ledger import write_reports
 
     committed = json.loads(COMMITTED.read_text())
     assert committed["seed"] == SEED

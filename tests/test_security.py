@@ -286,7 +286,7 @@ def test_html_report_escapes_claim_text(tmp_path: Path) -> None:
 
     from shapeverify.engine.claims import Identity
     from shapeverify.engine.runner import verify_all
-    from shapeverify.report import write_reports
+    from shapeverify.reports.ledger import write_reports
 
     x = sp.Symbol("x", real=True)
     c = Identity.equal(
@@ -328,8 +328,8 @@ def test_report_sets_are_replaced_whole_or_not_at_all(tmp_path: Path, monkeypatc
 
 
 def test_falsify_resume_refuses_another_campaign(tmp_path: Path) -> None:
-    from shapeverify.campaigns import CampaignError, SerialRunner
-    from shapeverify.falsify import Ranges, campaign
+    from shapeverify.campaigns.falsify import Ranges, campaign
+    from shapeverify.campaigns.runner import CampaignError, SerialRunner
 
     base = _raw("fig4_8")
     base["robots"]["count"] = 3

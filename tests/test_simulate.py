@@ -381,8 +381,8 @@ def test_run_figure_marks_failed_robots_contacts_and_has_a_legend() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from shapeverify.reports.sim_plots import run_figure
     from shapeverify.scenario import load_scenario, resolve_scenario
-    from shapeverify.sim_plots import run_figure
 
     sc = load_scenario(resolve_scenario("fig4_10"))
     res = simulate(sc, t_final=150, backend="c")

@@ -305,7 +305,7 @@ def test_claim_scenario_must_stay_in_the_claim_folder(tmp_path):
 def test_falsify_runs_user_laws_and_finds_a_collision():
     """The same instance under the example law keeps its robots apart; without the pair
     term (field only) robots that reach ∂S together collide, and falsify says so."""
-    from shapeverify.falsify import run
+    from shapeverify.campaigns.falsify import run
 
     d = _data()
     d["simulation"]["t_final"] = 60.0

@@ -199,7 +199,7 @@ def test_codegen_emits_the_unicycle_wrapper(tmp_path: Path) -> None:
 
 
 def test_compare_vehicles_report(tmp_path: Path) -> None:
-    from shapeverify.vehicle_report import compare, markdown, write
+    from shapeverify.reports.vehicles import compare, markdown, write
 
     rep = compare(["fig4_11", "fig4_11_unicycle"], tmp_path, t_final=40.0)
     rows = {r["vehicle"]: r for r in rep["runs"]}
@@ -214,7 +214,7 @@ def test_compare_vehicles_report(tmp_path: Path) -> None:
 
 
 def test_falsification_campaigns_carry_the_vehicle_model() -> None:
-    from shapeverify.falsify import Ranges, SerialRunner, campaign, instance, run
+    from shapeverify.campaigns.falsify import Ranges, SerialRunner, campaign, instance, run
 
     base = tomllib.loads(resolve_scenario("fig4_11_unicycle").read_text())
     d = instance(base, 3, Ranges(t_final=6))

@@ -294,7 +294,7 @@ def plan_sweep(
     from planners.errors import PlannerError
     from planners.sweep import sweep, write
 
-    from ..campaigns import CampaignProgress, runner_for
+    from ..campaigns.runner import CampaignProgress, runner_for
 
     rows_file = out_dir / "rows_planner_sweep.jsonl"
     try:

@@ -25,7 +25,7 @@ def shape_show(
     quantity: str = typer.Option("auto", help="phi | f | auto (f for Eq. (5.3) scenarios)"),
 ) -> None:
     """Draw the boundary, the workspace, φ (Eq. 4.2) and the fields of Fig. 4.2."""
-    from ..plotting import save_shape_figure
+    from ..reports.plotting import save_shape_figure
     from ..scenario import load_scenario, resolve_scenario
 
     try:

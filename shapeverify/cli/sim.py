@@ -92,8 +92,8 @@ def simulate_cmd(
         typer.echo(f"  known: {k}")
     violated = False
     if check and sc.check:
-        from ..figure_checks import evaluate
-        from ..gallery import run_shipped
+        from ..reports.figure_checks import evaluate
+        from ..reports.gallery import run_shipped
 
         for v in evaluate(list(sc.check), res, run_other=run_shipped):
             violated |= v["verdict"] == "violated"
@@ -112,7 +112,7 @@ def figures_cmd(
 ) -> None:
     """The figure gallery: every seed figure's scenario run and drawn, with the figure's
     point as checks and the run's key figures → reports/figures.{json,md,html}."""
-    from ..gallery import gallery
+    from ..reports.gallery import gallery
 
     try:
         if not 0 < t_scale <= 1:
@@ -136,7 +136,7 @@ def compare_vehicles_cmd(
     out_dir: Path = typer.Option(Path("reports"), "-o", "--out-dir"),
 ) -> None:
     """Point robots against unicycles and fixed-speed vehicles: reports/simulation.{json,md}."""
-    from ..vehicle_report import DEFAULT, compare, write
+    from ..reports.vehicles import DEFAULT, compare, write
 
     try:
         rep = compare(tuple(scenarios) if scenarios else DEFAULT, out_dir)
@@ -164,7 +164,7 @@ def _simulate_mission(
 ) -> None:
     import json as _json
 
-    from ..campaigns import CampaignProgress, runner_for
+    from ..campaigns.runner import CampaignProgress, runner_for
     from ..links.checks import check_mission
     from ..links.mission import load_mission, resolve_mission, run_mission
     from ..links.plots import plot_map, plot_timeseries
@@ -251,8 +251,8 @@ def falsify_cmd(
     import json as _json
     import tomllib
 
-    from ..campaigns import CampaignProgress
-    from ..falsify import Ranges, campaign, runner_for, write_counterexamples
+    from ..campaigns.falsify import Ranges, campaign, runner_for, write_counterexamples
+    from ..campaigns.runner import CampaignProgress
     from ..scenario import load_scenario, resolve_scenario
 
     try:
@@ -316,7 +316,7 @@ def falsify_cmd(
 @app.command("replay")
 def replay_cmd(file: Path = typer.Argument(..., help="a counterexample JSON of `falsify`")) -> None:
     """Re-run a stored counterexample and check it reproduces bit for bit."""
-    from ..falsify import replay
+    from ..campaigns.falsify import replay
 
     try:
         r = replay(file)

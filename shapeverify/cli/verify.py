@@ -34,7 +34,7 @@ def prove(
     from proofs import ledger
 
     from ..engine.runner import default_jobs, verify_all
-    from ..report import write_reports
+    from ..reports.ledger import write_reports
 
     claims = ledger.all_claims()
     if only:
@@ -102,7 +102,7 @@ def check(
     """Verify the claims of a user's claim file (format: docs in shapeverify.claimfile)."""
     from ..claimfile import load_claim_file
     from ..engine.runner import default_jobs, verify_all
-    from ..report import write_reports
+    from ..reports.ledger import write_reports
 
     try:
         claims, model = load_claim_file(file)

@@ -246,7 +246,7 @@ def bracket_min(
 
 def draw_certificate(cert: dict[str, Any], path: Path, title: str = "") -> Path:
     """Save :func:`certificate_figure` to ``path``."""
-    from ..style import save
+    from ..reports.style import save
 
     return save(certificate_figure(cert, title), path, dpi=90)
 
@@ -255,7 +255,7 @@ def certificate_figure(cert: dict[str, Any], title: str = "", ax: Any = None) ->
     """Picture of a 2-D subdivision: boxes settled by sign, outside the region, undecided
     (colour key in the legend, the claim's variables on the axes); drawn on ``ax`` if
     given, returns the matplotlib Figure."""
-    from ..style import styled
+    from ..reports.style import styled
 
     return styled(_certificate_figure)(cert, title, ax)
 

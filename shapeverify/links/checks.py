@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from ..campaigns import Runner, SerialRunner, run_tasks
+from ..campaigns.runner import Runner, SerialRunner, run_tasks
 from ..engine.verdict import Verdict
 from .mission import Mission, MissionResult, run_mission
 
@@ -171,7 +171,7 @@ def check_mission(
 ) -> dict[str, Any]:
     """Run the mission with seeds seed0, seed0+1, … and evaluate every applicable check.
 
-    The runs are a campaign (:mod:`shapeverify.campaigns`): in-process by default, or on a
+    The runs are a campaign (:mod:`shapeverify.campaigns.runner`): in-process by default, or on a
     process pool or Dask via ``runner``; rows stream to ``rows_file`` and ``resume`` skips
     the seeds already there.  The verdicts do not depend on the runner."""
     seed0 = m.mission.seed if seed0 is None else seed0

@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..style import save, styled
+from ..reports.style import save, styled
 from .mission import MissionResult
 
 

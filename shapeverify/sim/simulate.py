@@ -30,8 +30,8 @@ from ..boundary_distance import BoundaryDistance
 from ..errors import ModelError, ScenarioError
 from ..model.boundaries import Boundary, Workspace
 from ..model.navigation import ShapeModel
+from ..reports.sim_plots import animate_run, plot_run, run_figure  # noqa: F401  (re-exported)
 from ..scenario import Scenario, horizon
-from ..sim_plots import animate_run, plot_run, run_figure  # noqa: F401  (re-exported)
 from ..user_law import describe
 from .team import (
     SimResult,

@@ -22,8 +22,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .model.boundaries import Boundary, Workspace
-from .model.navigation import ShapeModel
+from ..model.boundaries import Boundary, Workspace
+from ..model.navigation import ShapeModel
 from .style import length_label, save, styled
 
 
@@ -101,7 +101,7 @@ def shape_figure(
 
     xa, ya, ina = _grid(ws, n_arrows)
     if second:
-        from .model.navigation import grad
+        from ..model.navigation import grad
 
         gf = model.numeric(grad(model.shape_function))
         with np.errstate(all="ignore"):

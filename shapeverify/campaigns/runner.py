@@ -28,8 +28,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-from .errors import ShapeverifyError
-from .safety import atomic_write_text
+from ..errors import ShapeverifyError
+from ..safety import atomic_write_text
 
 
 class CampaignError(ShapeverifyError):

@@ -21,8 +21,8 @@ from typing import Any, Literal
 
 from jinja2 import Environment, PackageLoader, select_autoescape
 
-from .engine.verdict import Result
-from .safety import ReportSet, atomic_write_text, check_name
+from ..engine.verdict import Result
+from ..safety import ReportSet, atomic_write_text, check_name
 
 
 def versions() -> dict[str, str]:
@@ -102,7 +102,7 @@ def _figure_png(boundary: Any = None, workspace: Any = None, title: str | None =
     """φ and the fields of Fig. 4.2 for a boundary (default: the seed's star), base64 PNG."""
     import matplotlib.pyplot as plt
 
-    from .model.boundaries import Workspace, star
+    from ..model.boundaries import Workspace, star
     from .plotting import shape_figure
 
     fig = shape_figure(
@@ -133,7 +133,7 @@ def certificate_path(out_dir: Path, claim_id: str, taken: set[str] | None = None
 
 
 def _draw(task: tuple[dict[str, Any], Path, str]) -> Path:
-    from .engine.certified import draw_certificate
+    from ..engine.certified import draw_certificate
 
     cert, png, title = task
     return draw_certificate(cert, png, title=title)
@@ -196,7 +196,7 @@ def save_certificates(
 
 def _env() -> Environment:
     return Environment(
-        loader=PackageLoader("shapeverify", "templates"),
+        loader=PackageLoader("shapeverify.reports", "templates"),
         # the HTML template is report.html.j2: escape by the name's inner extension too
         autoescape=select_autoescape(
             enabled_extensions=("html", "html.j2"), default_for_string=True, default=False

@@ -26,7 +26,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, StrictFloat, model_validator
 
-from .safety import UnsafeInputError, check_name
+from ..safety import UnsafeInputError, check_name
 
 
 class CheckSpec(BaseModel):

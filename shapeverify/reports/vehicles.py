@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
-from .scenario import load_scenario, resolve_scenario
-from .sim.simulate import SimResult, plot_run, simulate
+from .. import __version__
+from ..scenario import load_scenario, resolve_scenario
+from ..sim.simulate import SimResult, plot_run, simulate
 
 DEFAULT = ("fig4_8", "fig4_8_unicycle", "fig4_8_fixed_speed")
 

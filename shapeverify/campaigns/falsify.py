@@ -22,11 +22,11 @@ safety property becomes a counterexample: the instance is made explicit (positio
 out), then shrunk — Hypothesis-style, greedily — to fewer robots and a shorter horizon
 while the same property still fails; it is stored with the SHA-256 of its trajectory, and
 ``shapeverify replay FILE`` re-runs it and checks the hash bit for bit.  Instances run
-through :mod:`shapeverify.campaigns` (in-process, a local process pool or Dask), one task
+through :mod:`shapeverify.campaigns.runner` (in-process, a local process pool or Dask), one task
 per seed, streamed to a results file that ``--resume`` continues.
 
 Size: a campaign, its shrinking and its replayable counterexample files share the instance
-encoding; the scheduler and progress live in shapeverify.campaigns.
+encoding; the scheduler and progress live in shapeverify.campaigns.runner.
 """
 
 from __future__ import annotations
@@ -44,8 +44,12 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
-from . import __version__
-from .campaigns import (  # noqa: F401  (re-exported: the runners of every campaign)
+from .. import __version__
+from ..errors import ScenarioError
+from ..safety import atomic_write_text, out_path
+from ..scenario import Scenario, scenario_from_dict
+from ..sim.simulate import SimResult, simulate
+from .runner import (  # noqa: F401  (re-exported: the runners of every campaign)
     DaskRunner,
     ProcessPoolRunner,
     Runner,
@@ -53,10 +57,6 @@ from .campaigns import (  # noqa: F401  (re-exported: the runners of every campa
     run_tasks,
     runner_for,
 )
-from .errors import ScenarioError
-from .safety import atomic_write_text, out_path
-from .scenario import Scenario, scenario_from_dict
-from .sim.simulate import SimResult, simulate
 
 #: safety properties are refuted by a finite run; the asymptotic ones (liveness,
 #: convergence) cannot be: a run that has not converged by t_final is an *observation*
@@ -82,7 +82,7 @@ class Ranges:
 
 
 def _float(v: Any) -> float:
-    from .expr_parser import parse_number
+    from ..expr_parser import parse_number
 
     return float(parse_number(v)) if isinstance(v, str) else float(v)
 

@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from .scenario import Scenario
-from .sim.team import (
+from ..scenario import Scenario
+from ..sim.team import (
     SimResult,
     graph_slots,
 )
@@ -98,7 +98,7 @@ def _hat_curves(res: SimResult, sc: Scenario, b: Any) -> list[np.ndarray]:
     """∂Ŝ = {γ̂ = 0} (Eq. (4.11)) about every failed robot some robot switched for."""
     if sc.controller.law != "hybrid":
         return []
-    from .boundary_distance import BoundaryDistance
+    from ..boundary_distance import BoundaryDistance
 
     bdist = BoundaryDistance.for_scenario(sc, b, sc.workspace.build())
     js = sorted({int(e["robots"][1]) for e in res.events if e.get("kind") == "switch"})

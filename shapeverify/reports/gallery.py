@@ -15,10 +15,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from . import __version__
+from .. import __version__
+from ..safety import ReportSet, ensure_out_dir, out_path
+from ..scenario import load_scenario, resolve_scenario, shipped_scenarios
 from .figure_checks import evaluate
-from .safety import ReportSet, ensure_out_dir, out_path
-from .scenario import load_scenario, resolve_scenario, shipped_scenarios
 
 
 def figure_scenarios() -> list[str]:
@@ -34,9 +34,9 @@ def figure_scenarios() -> list[str]:
 def run_shipped(name: str, t_final: float) -> Any:
     """A shipped scenario (by name only) run to ``t_final``: the other variant of a
     ``final_positions_differ`` check."""
-    from .errors import ScenarioError
-    from .scenario import shipped_scenarios
-    from .sim.simulate import simulate
+    from ..errors import ScenarioError
+    from ..scenario import shipped_scenarios
+    from ..sim.simulate import simulate
 
     if name not in shipped_scenarios():
         raise ScenarioError(f"check.other = {name!r} is not a shipped scenario")
@@ -47,7 +47,7 @@ def run_shipped(name: str, t_final: float) -> Any:
 def gallery(out_dir: Path, names: list[str] | None = None, t_scale: float = 1.0) -> dict[str, Any]:
     import matplotlib.pyplot as plt
 
-    from .sim.simulate import run_figure, simulate
+    from ..sim.simulate import run_figure, simulate
 
     if not 0 < t_scale <= 1:
         raise ValueError(f"t_scale must be in (0, 1], got {t_scale}")
