@@ -614,3 +614,54 @@ def test_mutated_inputs_give_a_one_line_error_and_write_nothing(tmp_path_factory
     if res.exit_code == 2:
         assert res.output.strip(), "an error must say what was wrong"
         assert not out.exists() or not any(out.iterdir()), "nothing is written on bad input"
+
+
+@pytest.mark.skipif(not GCC, reason="needs gcc")
+def test_team_integrator_reports_neighbour_lists_out_of_memory(tmp_path: Path) -> None:
+    """#21: the neighbour lists are the one allocation of sv_team_run; when it fails (a
+    realloc that returns NULL, linked in for the test) the run returns SV_ENOMEM before
+    changing any state, under ASan + UBSan (no leak, no use of the failed buffer)."""
+    sc = load_scenario(resolve_scenario("fig4_9"))
+    fastsim.write_team_sources(sc, 8, tmp_path)
+    main = r"""
+#include <stddef.h>
+#include <stdio.h>
+#include "team_law.h"
+void *sv_fail_realloc(void *p, size_t n) { (void)p; (void)n; return NULL; }
+int sv_team_run(int n, double *P, double *V, const double *rad, const unsigned char *failed,
+                const team_law_params *prm, double h, int steps, double range, int cap, int kn,
+                const int *graph, int ka, int *head, int *next, int *idx, double *work,
+                unsigned char *mode, double *latch, double *switch_t, int *switch_j, double t0,
+                int *contact, int *ci, int *cj, double *cgap, double *tdone, int *nbuild);
+enum { N = 40 };
+int main(void) {
+    double P[2 * N], P0[2 * N], V[2 * N] = {0}, rad[N], work[20 * N], latch[3 * N], st[N];
+    double gap, td;
+    unsigned char failed[N] = {0}, mode[N] = {0};
+    int graph[N], head[64 * N], next[N], idx[8 * N], sj[N], c, ci, cj, rc, nbd, i;
+    team_law_params p = TEAM_LAW_PARAMS_DEFAULT;
+    for (i = 0; i < N; ++i) {  /* a 8 x 5 block, 1.5 apart: every robot has ~39 candidates */
+        P[2 * i] = 30.0 + 1.5 * (i % 8);
+        P[2 * i + 1] = 1.5 * (i / 8);
+        rad[i] = 0.5;
+        graph[i] = -1;
+    }
+    for (i = 0; i < 2 * N; ++i) P0[i] = P[i];
+    rc = sv_team_run(N, P, V, rad, failed, &p, 0.01, 3, 20.0, 64 * N, 8, graph, 0, head, next,
+                     idx, work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td, &nbd);
+    if (rc != -4) { printf("rc %d\n", rc); return 10; }
+    for (i = 0; i < 2 * N; ++i) if (P[i] != P0[i]) return 11;
+    puts("ok");
+    return 0;
+}
+"""
+    (tmp_path / "main.c").write_text(main)
+    flags = ["-std=c99", "-g", "-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover"]
+    res = subprocess.run(
+        ["gcc", *flags, *fastsim.TEAM_DEFINES, "-Drealloc=sv_fail_realloc", "-I.",
+         "team_law.c", "team.c", "main.c", "-lm", "-o", "t"],
+        cwd=tmp_path, capture_output=True, text=True,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    run = subprocess.run(["./t"], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0 and run.stdout.strip() == "ok", (run.stdout, run.stderr)

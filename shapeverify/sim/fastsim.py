@@ -302,6 +302,10 @@ class Team:
         self.out = np.zeros(4, dtype=np.intc)
         self.gap = np.zeros(2)
 
+    def _stop(self, done: int) -> dict[str, Any]:
+        return {"steps": done, "t": 0.0, "contact": False, "nonfinite": False,
+                "pair": (-1, -1), "gap": float("nan"), "list_builds": 0}  # fmt: skip
+
     def run(
         self,
         P: np.ndarray,
@@ -312,7 +316,8 @@ class Team:
         t0: float = 0.0,
     ) -> dict[str, Any]:
         """Advance ``P`` (and ``V`` for Eq. (5.3); N×2, C-contiguous float64, updated in
-        place) by ``steps`` steps."""
+        place) by ``steps`` steps.  ``out_of_memory`` in the result: the neighbour lists did
+        not fit, after ``steps`` steps (whose state ``P`` holds; 0: nothing was changed)."""
         fl = np.ascontiguousarray(failed, dtype=np.ubyte)
         o = self.out
         self.lib.sv_team_threads(self.threads, PAR_MIN)
@@ -329,23 +334,19 @@ class Team:
             _ptr(self.gap[0:], ctypes.c_double), _ptr(self.gap[1:], ctypes.c_double),
             _ptr(o[3:], ctypes.c_int),
         )  # fmt: skip
+        if done == -4:  # SV_ENOMEM before the first step: nothing was integrated
+            return {**self._stop(0), "out_of_memory": True}
         if done < 0:
             what = {
                 -2: "a size or buffer argument out of range",
                 -3: "a non-finite position, velocity, radius, parameter, step or range",
-                -4: "the neighbour lists did not fit in memory",
             }.get(int(done), f"error code {int(done)}")
             raise ShapeverifyError(
                 f"the c backend refused the team state: {what}; check the scenario's "
                 "positions and [controller] / [simulation] values (nothing was integrated)"
             )
-        if int(o[0]) == 3:
-            raise ShapeverifyError(
-                f"the c backend ran out of memory for the neighbour lists after {int(done)} "
-                "steps (the robots crowd more neighbours into range than fit); reduce the "
-                "team or the influence range, or use --backend casadi"
-            )
         return {
+            "out_of_memory": int(o[0]) == 3,
             "steps": int(done),
             "t": float(self.gap[1]),
             "contact": int(o[0]) == 1,
@@ -463,6 +464,23 @@ def simulate_c(
             )
         t += r["t"]
         steps += r["steps"]
+        if r["out_of_memory"]:  # the steps done are kept (P is their state)
+            events.append(
+                {
+                    "kind": "out of memory",
+                    "t": t,
+                    "robots": [],
+                    "message": f"the c backend's neighbour lists did not fit in memory at "
+                    f"t = {t:.4g} (the robots crowd more neighbours into range than fit): "
+                    "the run stops here; reduce the team or the influence range, or use "
+                    "--backend casadi",
+                }
+            )
+            if r["steps"]:
+                ts.append(t)
+                traj.append(P.copy())
+                record(t)
+            break
         if r["nonfinite"]:
             events.append(
                 {
