@@ -12,6 +12,6 @@ autodoc_typehints = "description"
 autodoc_default_options = {"members": True, "undoc-members": False}
 exclude_patterns = ["_build"]
 html_theme = "alabaster"
-suppress_warnings = ["autodoc.import_object"]
+# no suppress_warnings: a module or member that fails to import fails the -W build
 nitpicky = False
 napoleon_use_ivar = True

@@ -27,6 +27,9 @@ def test_sphinx_builds_the_docs_with_warnings_as_errors(tmp_path: Path) -> None:
         "shapeverify.user_law.UserLaw",
         "shapeverify.engine.composed.Composed",
         "shapeverify.claimfile.load_claims",
+        # the shape model's section (it named the pre-model/ modules and rendered empty)
+        "shapeverify.model.boundaries.star",
+        "shapeverify.model.navigation.ShapeModel",
     )
     for name in names:
         assert f'id="{name}"' in api, name
