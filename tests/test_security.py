@@ -209,6 +209,12 @@ int main(void) {
     rc = sv_team_run(4, P, V, rad, failed, &p, 0.01, 3, 8.0, 64, 8, graph, 0, head, next, idx,
                      work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td, &nbd);
     if (rc != 3) return 10;
+    {   /* no neighbour slots at all (kn = 0), robots in range of each other */
+        double Q[8] = {30, 0, 33, 0, 30, 3, 33, 3};
+        rc = sv_team_run(4, Q, V, rad, failed, &p, 0.01, 3, 8.0, 64, 0, graph, 0, head, next,
+                         idx, work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td, &nbd);
+        if (rc != 3 || idx[0] != -1) return 18;
+    }
     P[4] = NAN;
     if (sv_team_run(4, P, V, rad, failed, &p, 0.01, 3, 8.0, 64, 8, graph, 0, head, next, idx,
                     work, mode, latch, st, sj, 0.0, &c, &ci, &cj, &gap, &td, &nbd) != -3) return 11;
