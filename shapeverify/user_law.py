@@ -194,6 +194,12 @@ def check_sum_names(sums: Sequence[str], params: Sequence[str]) -> None:
         check_param_name(n)
         if n in params:
             raise ModelError(f"sum name {n!r} is also a parameter; choose another name")
+        clash = sorted({f"S_{n}", f"s_{n}"} & set(params))
+        if clash:  # the generated C names a sum's total S_<name> and one share s_<name>
+            raise ModelError(
+                f"sum name {n!r}: parameter {clash[0]!r} has the name the generated C gives "
+                "this sum; rename one of them"
+            )
 
 
 @dataclass(frozen=True)

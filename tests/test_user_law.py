@@ -416,6 +416,10 @@ def test_neighbour_sums_are_validated() -> None:
     with pytest.raises(ScenarioError, match="named neighbour sum"):
         scenario_from_dict(bad)
     bad = copy.deepcopy(d)
+    bad["controller"]["user"]["params"] = {"k": 1, "S_N": 2}
+    with pytest.raises(ScenarioError, match="has the name the generated C gives"):
+        scenario_from_dict(bad)
+    bad = copy.deepcopy(d)
     bad["controller"]["user"]["sums"] = {"sin": "1"}
     with pytest.raises(ScenarioError, match="is a function"):
         scenario_from_dict(bad)
