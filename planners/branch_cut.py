@@ -557,6 +557,8 @@ def covering_tour_bc(
             best.order, best.cost = list(warm_order), tour_cost(C, list(warm_order))
 
     model.setPresolve(scip.SCIP_PARAMSETTING.OFF)  # keep variables untouched for the callbacks
+    # the time limit covers building the model too (SCIP's clock starts at its solve)
+    model.setParam("limits/time", max(time_limit - (time.perf_counter() - t0), 0.1))
     model.optimize()
     status = model.getStatus()
     lb = float(model.getDualbound())
