@@ -458,3 +458,21 @@ def test_eq_4_3_as_data_builds_for_cortex_m4f_like_the_built_in(tmp_path):
         fps.append(tc.footprint(g))
     assert fps[0]["double_calls"] == [] == fps[1]["double_calls"]
     assert fps[0]["flash"] <= 1.1 * fps[1]["flash"] and fps[0]["stack"] <= 200
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
+@pytest.mark.parametrize(
+    ("example", "t_final"),
+    [("seed_law_43.toml", 100.0), ("user_law.toml", 30.0), ("seed_law_53.toml", 3.0)],
+)
+def test_user_laws_run_on_the_c_team_backend_as_on_casadi(example: str, t_final: float):
+    """The c backend integrates a user law with its own generated controller (first order
+    with neighbour sums, first order, second order): the same trajectory as the CasADi
+    translation (measured 1e-14), and the law recorded in the settings."""
+    sc = load_scenario(ROOT / "examples" / example)
+    a = simulate(sc, t_final=t_final, backend="c", record_every=1)
+    b = simulate(sc, t_final=t_final, backend="casadi", record_every=1)
+    assert a.settings["backend"] == "c" and b.settings["backend"] == "casadi"
+    assert a.traj.shape == b.traj.shape and not a.events and not b.events
+    assert float(np.abs(a.traj - b.traj).max()) <= 1e-9
+    assert a.settings["user_law"] == b.settings["user_law"]

@@ -99,7 +99,7 @@ def scenario_params(sc: Scenario) -> dict[str, float]:
     """The runtime parameters of the generated controllers (the fields of ``<name>_params``),
     as the scenario sets them; each law uses the ones it has."""
     c = sc.controller
-    return {
+    out = {
         "t1": float(c.t1),
         "t2": float(c.t2),
         "gain": float(sc.simulation.get("gain", 1.0)),
@@ -109,6 +109,12 @@ def scenario_params(sc: Scenario) -> dict[str, float]:
         "c": float(c.c),
         "Delta": float(c.Delta),
     }
+    if c.user is not None:  # a user law's own parameters (and saturation) come last
+        law = sc.user_law()
+        out.update({n: float(v) for n, v in law.params})
+        if law.max_speed is not None:
+            out["max_speed"] = float(law.max_speed)
+    return out
 
 
 def vehicle_params(sc: Scenario) -> tuple[float, float, float]:

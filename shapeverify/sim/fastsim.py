@@ -7,9 +7,11 @@ nearest within the influence range plus twice the radius — from the start of e
 a step ending in contact retried with h/2 up to 12 times, then reported), on the same
 model: the C kernels are translated from the sympy model like the CasADi functions, with
 the saturations of :mod:`shapeverify.codegen.kernels` (inactive in normal operation).
-Eqs. (4.3) and (4.8) (immobile robots flagged to their neighbours) and the second-order
-Eq. (5.3) (graph neighbours out of sensing range get attraction-only slots), with boundary
-schedules (one compiled library per boundary).
+Eqs. (4.3) and (4.8) (immobile robots flagged to their neighbours), the second-order
+Eq. (5.3) (graph neighbours out of sensing range get attraction-only slots), the hybrid
+controller of Fig. 4.13 and user laws (their own generated controller; neighbours within
+the influence or sensing range centre to centre, as :class:`shapeverify.sim.teams.TeamUser`),
+with boundary schedules (one compiled library per boundary).
 
 Size: the c backend's cache (keyed, verified, private), its build and its ctypes team
 wrapper are one lifecycle.
@@ -38,6 +40,7 @@ from ..errors import ScenarioError, ShapeverifyError
 from ..safety import atomic_write_text, private_dir
 from ..scenario import Scenario
 from ..scenario import horizon as run_horizon
+from ..user_law import describe
 from .team import (
     SimResult,
     assumption_warnings,
@@ -85,7 +88,7 @@ def threads_for(requested: int | None = None) -> int:
     return max(1, min(cores, int(cores - others + 0.5)))
 
 
-SUPPORTED = ("4.3", "4.8", "5.3", "hybrid")
+SUPPORTED = ("4.3", "4.8", "5.3", "hybrid", "user")
 #: laws whose team integrator computes each robot's φ and θ key once per RK4 stage and
 #: gathers them for the neighbours (the controller's keyed entry, -D…_TEAM_KEYED)
 KEYED_LAWS = ("4.3", "4.8")
@@ -234,8 +237,8 @@ def build(sc: Scenario, K: int = 8) -> tuple[Any, Any, list[str]]:
     the digest of the generated sources and verified before every load)."""
     if sc.controller.law not in SUPPORTED:
         raise ScenarioError(
-            f"{sc.meta.name}: the c backend runs Eqs. (4.3), (4.8), (5.3) and Fig. 4.13 (law "
-            f"{sc.controller.law!r}; user laws run on CasADi); use --backend casadi"
+            f"{sc.meta.name}: the c backend runs Eqs. (4.3), (4.8), (5.3), Fig. 4.13 and user "
+            f"laws (law {sc.controller.law!r}); use --backend casadi"
         )
     key = _key(sc, K)
     if key in _LIBS:
@@ -282,6 +285,10 @@ class Team:
         r = float(sc.robots.radius)
         if c.law == "5.3":  # as teams.Team53
             self.range = float(sc.robots.sensing_range or float(c.delta) * 2)
+        elif c.law == "user":  # as teams.TeamUser: centre to centre
+            order = c.user.order if c.user is not None else 1
+            rng = sc.robots.influence_range if order == 1 else sc.robots.sensing_range
+            self.range = float(rng if rng is not None else 4 * r)
         else:
             R = float(sc.robots.influence_range if sc.robots.influence_range is not None else 4 * r)
             self.range = R + 2 * r
@@ -400,7 +407,8 @@ def simulate_c(
     events: list[dict[str, Any]] = []
     tol = float(sc.simulation.get("converge_tol", 0.5 * float(sc.robots.radius)))
 
-    second = sc.controller.law == "5.3"
+    user = sc.controller.user
+    second = sc.controller.law == "5.3" or (user is not None and user.order == 2)
     energy = energy_function(sc, n)
     V = np.zeros_like(P) if second else None
     met["E"], met["mean_tangential_speed"] = [], []
@@ -530,5 +538,6 @@ def simulate_c(
             "record_every": record_every,
             "warnings": warnings,
             "converge_tol": tol,
+            "user_law": describe(user) if user is not None else None,
         },
     )
