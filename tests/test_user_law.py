@@ -476,3 +476,19 @@ def test_user_laws_run_on_the_c_team_backend_as_on_casadi(example: str, t_final:
     assert a.traj.shape == b.traj.shape and not a.events and not b.events
     assert float(np.abs(a.traj - b.traj).max()) <= 1e-9
     assert a.settings["user_law"] == b.settings["user_law"]
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
+def test_an_undefined_user_law_stops_both_backends_alike():
+    """c/(x − x_j) is undefined for two robots at the same x: the C controller returns
+    _EDOMAIN, which the team integrator turns into a NaN rate (not u = 0), so the c
+    backend stops with a non-finite state at t = 0 exactly like the CasADi backend."""
+    d = _with(pair=["c/(x - x_j)", "c/(y - y_j)"])
+    d["robots"]["count"] = 2
+    d["robots"].pop("layout", None)
+    d["robots"]["positions"] = [[30.0, 0.0], [30.0, 3.0]]
+    sc = scenario_from_dict(d)
+    for backend in ("c", "casadi"):
+        r = simulate(sc, t_final=5, backend=backend, record_every=1)
+        assert [(e["kind"], e["t"]) for e in r.events] == [("non-finite state", 0.0)], backend
+        assert r.traj.shape == (1, 2, 2)
