@@ -199,7 +199,9 @@ def record_metrics(
     d, tang = state["bdist"].nearest(P[ok], sw)
     met["max_dist_to_boundary"].append(float(np.max(d)) if len(d) else 0.0)
     v = vel[ok]
-    met["mean_tangential_speed"].append(float(np.mean(np.sum(v * tang, axis=1))) if len(v) else 0.0)
+    with np.errstate(invalid="ignore"):  # a non-finite last state (the run stops there): NaN
+        tv = float(np.mean(np.sum(v * tang, axis=1))) if len(v) else 0.0
+    met["mean_tangential_speed"].append(tv)
 
 
 def simulate(
