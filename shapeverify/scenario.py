@@ -270,7 +270,7 @@ class UserLawSpec(_Strict):
 
     @model_validator(mode="after")
     def _parse(self) -> UserLawSpec:
-        from .user_law import MAX_PARAMS, check_param_name, check_sum_names, parse_terms
+        from .user_law import MAX_PARAMS, check_param_name, check_sum_names, parse_law
 
         if self.order not in (1, 2):
             raise ValueError(
@@ -281,14 +281,8 @@ class UserLawSpec(_Strict):
             raise ValueError(f"at most {MAX_PARAMS} parameters, got {len(self.params)}")
         try:
             names = [check_param_name(n) for n in self.params]
-            sums = list(self.sums)
-            check_sum_names(sums, names)
-            parse_terms(self.field, names, self.order, pair=False, what="field", sums=sums)
-            parse_terms(self.pair, names, self.order, pair=True, what="pair", sums=sums)
-            parse_terms(
-                list(self.sums.values()), names, self.order, pair=True, what="sums",
-                sums=sums, labels=[f".{n}" for n in sums],
-            )  # fmt: skip
+            check_sum_names(list(self.sums), names)
+            parse_law(self.field, self.pair, self.sums, names, self.order)
         except ModelError as exc:
             raise ValueError(str(exc)) from None
         if self.max_speed is not None and _num(self.max_speed, "max_speed") <= 0:

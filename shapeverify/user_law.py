@@ -41,6 +41,7 @@ import keyword
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import casadi as ca
@@ -50,7 +51,7 @@ from .casadi_bridge import to_casadi
 from .codegen.casadi_model import ahead_on_circle, theta_key
 from .errors import ExpressionError, ModelError
 from .expr_parser import CONSTANTS, FUNCTIONS, parse_expression
-from .model.boundaries import Boundary, Workspace, X, Y
+from .model.boundaries import Boundary, Workspace, X, Y, polar
 from .model.navigation import ShapeModel, curl_z, grad, sigma_minus, sigma_plus
 from .model.pair_terms import RI, RJ, XI, XJ, YI, YJ, center_distance
 
@@ -89,17 +90,15 @@ PAIR_NAMES: dict[str, str] = {**FIELD_NAMES, **PAIR_ONLY}
 #: Functions a user law may call besides :data:`shapeverify.expr_parser.FUNCTIONS`: the
 #: seed's priority functions of Secs. 4.2.3–4.2.4, from :mod:`shapeverify.model.navigation`.
 USER_FUNCTIONS: dict[str, tuple[Any, int]] = {
+    # σ₋(w, t1, t2) = 1/(1 + exp(−t1 (w + t2))), Sec. 4.2.3 corrected (σ₋(0) ≈ 1)
     "sigma_minus": (lambda w, a, b: sigma_minus(w, a, b, corrected=True), 3),
+    # σ₋ as printed in Sec. 4.2.3: 1/(1 + exp(−t1 (w − t2)))
     "sigma_minus_printed": (lambda w, a, b: sigma_minus(w, a, b, corrected=False), 3),
+    # σ₊(w, t1, t2) = 1/(1 + exp(t1 (w + t2))), Sec. 4.2.4
     "sigma_plus": (sigma_plus, 3),
 }
-USER_FUNCTION_DOCS: dict[str, str] = {
-    "sigma_minus": "σ₋(w, t1, t2) = 1/(1 + exp(−t1 (w + t2))), Sec. 4.2.3 corrected (σ₋(0) ≈ 1)",
-    "sigma_minus_printed": "σ₋ as printed in Sec. 4.2.3: 1/(1 + exp(−t1 (w − t2)))",
-    "sigma_plus": "σ₊(w, t1, t2) = 1/(1 + exp(t1 (w + t2))), Sec. 4.2.4",
-}
 #: names that only a pair or sum term may use (for the error hint of a field term)
-_NEIGHBOUR_NAMES = r"\b(x_j|y_j|r_j|rho|d_ij|phi_j|below_j|ahead_j|ahead_ccw_j)\b"
+_NEIGHBOUR_NAMES = r"\b(" + "|".join(PAIR_ONLY) + r")\b"
 #: At most this many neighbour sums per law.
 MAX_SUMS = 8
 #: Parameter names the generated C uses itself.
@@ -184,6 +183,26 @@ def parse_terms(
             label = labels[k] if labels is not None else f"[{k}]"
             raise ModelError(f"{what}{label}: {exc}{hint}") from None
     return out
+
+
+def parse_law(
+    field: Sequence[str],
+    pair: Sequence[str],
+    sums: Mapping[str, str],
+    params: Sequence[str],
+    order: int,
+) -> tuple[list[sp.Expr], list[sp.Expr], list[sp.Expr]]:
+    """The field, pair and neighbour-sum terms of a law over placeholder symbols (see
+    :func:`parse_terms`); raises :class:`ModelError` naming the bad term."""
+    sn = list(sums)
+    return (
+        parse_terms(field, params, order, pair=False, what="field", sums=sn),
+        parse_terms(pair, params, order, pair=True, what="pair", sums=sn),
+        parse_terms(
+            list(sums.values()), params, order, pair=True, what="sums", sums=sn,
+            labels=[f".{n}" for n in sn],
+        ),
+    )  # fmt: skip
 
 
 def check_sum_names(sums: Sequence[str], params: Sequence[str]) -> None:
@@ -276,6 +295,13 @@ class UserLaw:
             "vy": VY,
         }
 
+    @cached_property
+    def _terms(self) -> tuple[list[sp.Expr], list[sp.Expr], list[sp.Expr]]:
+        return parse_law(
+            self.field_text, self.pair_text, dict(self.sums), [n for n, _ in self.params],
+            self.order,
+        )  # fmt: skip
+
     def parsed(
         self,
     ) -> tuple[list[sp.Expr], list[sp.Expr], list[sp.Expr], dict[str, sp.Symbol]]:
@@ -284,14 +310,7 @@ class UserLaw:
         each name to its own (saturated, chain-ruled) CasADi value of the same model
         quantity, and each sum name to the sum it accumulates."""
         names = [n for n, _ in self.params]
-        sn = self.sum_names
-        f = parse_terms(self.field_text, names, self.order, pair=False, what="field", sums=sn)
-        pr = parse_terms(self.pair_text, names, self.order, pair=True, what="pair", sums=sn)
-        sm = parse_terms(
-            [t for _, t in self.sums], names, self.order, pair=True, what="sums",
-            sums=sn, labels=[f".{n}" for n in sn],
-        )  # fmt: skip
-        return f, pr, sm, _placeholders([*PAIR_NAMES, *names, *sn])
+        return (*self._terms, _placeholders([*PAIR_NAMES, *names, *self.sum_names]))
 
     def _substitute(self, parsed: list[sp.Expr], values: Mapping[str, sp.Expr]) -> sp.Matrix:
         ph = _placeholders([*PAIR_NAMES, *(n for n, _ in self.params), *self.sum_names])
@@ -304,11 +323,7 @@ class UserLaw:
         symbols (:attr:`sum_symbols`); ``model`` defaults to the law's own (code generation
         passes the trig-free algebraic form)."""
         m = model or self.model
-        parsed = parse_terms(
-            self.field_text, [n for n, _ in self.params], self.order, pair=False,
-            what="field", sums=self.sum_names,
-        )  # fmt: skip
-        return self._substitute(parsed, self._names(m, (X, Y), RI))
+        return self._substitute(self._terms[0], self._names(m, (X, Y), RI))
 
     def _pair_names(self, m: ShapeModel) -> dict[str, sp.Expr]:
         names = self._names(m, (XI, YI), RI)
@@ -332,19 +347,12 @@ class UserLaw:
         """P(q_i[, v_i], q_j) in (XI, YI, VX, VY, RI, XJ, YJ, RJ) and the parameters; the
         indicators below_j, ahead_j stay the symbols of :meth:`indicators`."""
         m = model or self.model
-        parsed = parse_terms(
-            self.pair_text, [n for n, _ in self.params], self.order, pair=True, what="pair"
-        )
-        return self._substitute(parsed, self._pair_names(m))
+        return self._substitute(self._terms[1], self._pair_names(m))
 
     def sum_terms(self, model: ShapeModel | None = None) -> sp.Matrix:
         """One neighbour's share s(q_i, q_j) of each neighbour sum, like :meth:`pair`."""
         m = model or self.model
-        parsed = parse_terms(
-            [t for _, t in self.sums], [n for n, _ in self.params], self.order, pair=True,
-            what="sums", labels=[f".{n}" for n in self.sum_names],
-        )  # fmt: skip
-        return self._substitute(parsed, self._pair_names(m))
+        return self._substitute(self._terms[2], self._pair_names(m))
 
     def indicators(self, model: ShapeModel | None = None) -> dict[sp.Symbol, sp.Expr]:
         """The symbolic value of below_j (φ_j < φ_i, Eq. (4.4)) and ahead_j (θ_j > θ_i,
@@ -352,9 +360,10 @@ class UserLaw:
         m = model or self.model
         phi = m.phi
         cx, cy = (sp.nsimplify(c) for c in m.boundary.center)
+        th = polar((cx, cy))[1]  # atan2 about the centre, in (−π, π]
 
-        def theta(x: sp.Expr, y: sp.Expr) -> sp.Expr:
-            t = sp.atan2(y - cy, x - cx)
+        def theta(x: sp.Expr, y: sp.Expr) -> sp.Expr:  # into [0, 2π), Eq. (4.5)
+            t = th.subs({X: x, Y: y}, simultaneous=True)
             return t + 2 * sp.pi * sp.Piecewise((1, t < 0), (0, True))
 
         pi_, pj = (phi.subs({X: a, Y: b}, simultaneous=True) for a, b in ((XI, YI), (XJ, YJ)))
