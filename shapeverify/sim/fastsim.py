@@ -309,10 +309,6 @@ class Team:
         self.out = np.zeros(4, dtype=np.intc)
         self.gap = np.zeros(2)
 
-    def _stop(self, done: int) -> dict[str, Any]:
-        return {"steps": done, "t": 0.0, "contact": False, "nonfinite": False,
-                "pair": (-1, -1), "gap": float("nan"), "list_builds": 0}  # fmt: skip
-
     def run(
         self,
         P: np.ndarray,
@@ -341,8 +337,10 @@ class Team:
             _ptr(self.gap[0:], ctypes.c_double), _ptr(self.gap[1:], ctypes.c_double),
             _ptr(o[3:], ctypes.c_int),
         )  # fmt: skip
-        if done == -4:  # SV_ENOMEM before the first step: nothing was integrated
-            return {**self._stop(0), "out_of_memory": True}
+        # out of memory for the neighbour lists: SV_ENOMEM before the first step (nothing
+        # changed; the outputs are as sv_team_run reset them), or after `done` steps
+        oom = done == -4 or int(o[0]) == 3
+        done = 0 if done == -4 else done
         if done < 0:
             what = {
                 -2: "a size or buffer argument out of range",
@@ -353,7 +351,7 @@ class Team:
                 "positions and [controller] / [simulation] values (nothing was integrated)"
             )
         return {
-            "out_of_memory": int(o[0]) == 3,
+            "out_of_memory": oom,
             "steps": int(done),
             "t": float(self.gap[1]),
             "contact": int(o[0]) == 1,
