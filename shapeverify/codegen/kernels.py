@@ -752,16 +752,16 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     S = {n: ca.SX.sym(f"S_{n}") for n in sn}
     x, y, vx, vy, rad = _syms("x y vx vy radius")
 
-    def at(xx: ca.SX, yy: ca.SX) -> dict[str, ca.SX]:
-        px, py = project(m, xx, yy)
-        gx, gy, cx, cy = _shape_fields(m, px, py)
-        g = m.gamma
-        gv = to_casadi(sp.Matrix([g, sp.diff(g, X), sp.diff(g, Y), m.beta0, m.phi]), {X: px, Y: py})
-        return {
-            "x": xx, "y": yy, "vx": vx, "vy": vy, "r_i": rad,
-            "gamma": gv[0], "gamma_x": gv[1], "gamma_y": gv[2], "beta0": gv[3], "phi": gv[4],
-            "phi_x": gx, "phi_y": gy, "curl_x": cx, "curl_y": cy,
-        }  # fmt: skip
+    # the own names, at the robot's projected position (one projection for all of them)
+    pxi, pyi = project(m, x, y)
+    gx, gy, cx, cy = _shape_fields(m, pxi, pyi)
+    g = m.gamma
+    gv = to_casadi(sp.Matrix([g, sp.diff(g, X), sp.diff(g, Y), m.beta0, m.phi]), {X: pxi, Y: pyi})
+    here = {
+        "x": x, "y": y, "vx": vx, "vy": vy, "r_i": rad,
+        "gamma": gv[0], "gamma_x": gv[1], "gamma_y": gv[2], "beta0": gv[3], "phi": gv[4],
+        "phi_x": gx, "phi_y": gy, "curl_x": cx, "curl_y": cy,
+    }  # fmt: skip
 
     def translate(exprs: list[sp.Expr], values: dict[str, ca.SX]) -> list[ca.SX]:
         mp = {ph[k]: v for k, v in {**values, **P}.items() if k in ph}
@@ -772,16 +772,14 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     snames = " ".join(f"S_{n}" for n in sn)
     ks = {
         "self": _fn(
-            "self", [*own, *P.values(), *S.values()], translate(fpar, {**at(x, y), **S}),
+            "self", [*own, *P.values(), *S.values()], translate(fpar, {**here, **S}),
             f"x y vx vy radius {pnames} {snames}", "fx fy",
         )
     }  # fmt: skip
     xj, yj, rj = _syms("xj yj rj")
     rho, _, _, dx, dy = _rel(x, y, xj, yj)
     d = to_casadi(distance(), {XI: dx, YI: dy, XJ: 0.0, YJ: 0.0, RI: rad, RJ: rj})
-    pxi, pyi = project(m, x, y)
     pxj, pyj = project(m, xj, yj)
-    here = at(x, y)
     phi_j = to_casadi(m.phi, {X: pxj, Y: pyj})
     values = {
         **here,
