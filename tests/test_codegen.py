@@ -52,6 +52,59 @@ def test_float_literals_and_math_have_no_double():
     assert "sqrt(" in dcode and "sqrtf" not in dcode
 
 
+def _run_printed(code: str, name: str, points: list[tuple[float, ...]], tmp: Path) -> np.ndarray:
+    """Compile one printed double function (two inputs, one output) and evaluate it."""
+    src = tmp / f"{name}.c"
+    calls = "\n".join(
+        f'    {{ double z; {name}({a!r}, {b!r}, &z); printf("%.17g\\n", z); }}' for a, b in points
+    )
+    main = f"int main(void) {{\n{calls}\n    return 0;\n}}\n"
+    src.write_text("#include <math.h>\n#include <stdio.h>\n" + code + main)
+    exe = tmp / name
+    subprocess.run(
+        ["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", str(src), "-lm", "-o", str(exe)],
+        check=True,
+        capture_output=True,
+    )
+    out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
+    return np.array([float(v) for v in out.split()])
+
+
+def test_reciprocals_of_one_root_share_one_division(tmp_path):
+    """a/ρ + b/ρ³ + c/ρ⁵ + d/(x²+y²) with ρ = √(x²+y²): the radicand is a sum of squares,
+    read as ρ², so the four divisions become one (1/ρ) and products of its powers, and the
+    values equal CasADi's to a few ulps; no denominator that became dead is printed."""
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    s2 = x * x + y * y
+    rho = ca.sqrt(s2)
+    f = ca.Function("k", [x, y], [3 * x / rho + y / (rho * s2) - 2 / (rho * s2 * s2) + x / s2])
+    f = ca.Function("k", [x, y], [f(x, y)], ["x", "y"], ["z"])
+    code = print_function(f, "k", Precision("double"), storage="")
+    assert code.count(" / ") == 1 and "r_0 = 1.0 / " in code
+    plain = print_function(f, "k", Precision("double"), storage="", share_reciprocals=False)
+    assert plain.count(" / ") == 4
+    pts = [(0.3, -1.7), (12.5, 3.25), (-1e-3, 2e-3), (0.0, 0.0)]
+    got = _run_printed(code, "k", pts, tmp_path)
+    want = np.array([float(f(a, b)) for a, b in pts])
+    np.testing.assert_allclose(got[:3], want[:3], rtol=1e-14)
+    assert not np.isfinite(got[3]) and not np.isfinite(want[3])  # 0/0 stays non-finite
+
+
+def test_a_radicand_of_unknown_sign_is_not_read_as_a_square(tmp_path):
+    """1/x and 1/√x do not share: for x < 0, 1/x is finite while √x is NaN, so reading x as
+    (√x)² would turn a finite value into NaN in the unselected branch's neighbour."""
+    x, y = ca.SX.sym("x"), ca.SX.sym("y")
+    f = ca.Function(
+        "k", [x, y], [ca.if_else(x > 0, 1 / ca.sqrt(x) + 1 / (x * ca.sqrt(x)), 1 / x + y / x)],
+        ["x", "y"], ["z"],
+    )  # fmt: skip
+    code = print_function(f, "k", Precision("double"), storage="")
+    pts = [(-4.0, 1.0), (4.0, 1.0)]
+    got = _run_printed(code, "k", pts, tmp_path)
+    np.testing.assert_allclose(got, [float(f(a, b)) for a, b in pts], rtol=1e-15)
+    assert got[0] == -0.5
+
+
 def test_printer_refuses_what_it_cannot_print():
     x = ca.SX.sym("x", 2)
     with pytest.raises(ModelError, match="not scalar"):

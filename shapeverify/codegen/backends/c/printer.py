@@ -163,6 +163,117 @@ def _fuse(nodes: list[_Node]) -> None:
                 nodes[i] = _Node(_SELECT, (l[0], l[1], r[1]))
 
 
+def _reachable(
+    nodes: list[_Node], roots: list[int], plan: dict[int, tuple[int, int]]
+) -> tuple[set[int], set[int]]:
+    """The live nodes (reachable from ``roots``) and those of them read as values (not only
+    as conditions); a division in ``plan`` reads its numerator and the base of its
+    denominator instead of the denominator."""
+    live: set[int] = set()
+    as_value: set[int] = set(roots)
+    stack = list(roots)
+    while stack:
+        i = stack.pop()
+        if i in live:
+            continue
+        live.add(i)
+        n = nodes[i]
+        args = n.args
+        if i in plan:
+            args = (args[0], plan[i][0]) if n.op == ca.OP_DIV else (plan[i][0],)
+        cond_args = {0} if n.op in (ca.OP_IF_ELSE_ZERO, _SELECT) else set()
+        if n.op in (ca.OP_NOT, ca.OP_AND, ca.OP_OR):
+            cond_args = set(range(len(args)))
+        for k, arg in enumerate(args):
+            if k not in cond_args:
+                as_value.add(arg)
+            stack.append(arg)
+    return live, as_value
+
+
+def _nonnegative(nodes: list[_Node]) -> list[bool]:
+    """Per node, whether its value is ≥ +0 or NaN for every input (never -0 or negative):
+    squares, absolute values, roots, exponentials, and sums, products and selections of
+    such -- the radicands whose square root ``s`` satisfies ``a = s·s`` exactly in real
+    arithmetic, with ``a = 0`` giving ``s = 0``."""
+    out: list[bool] = []
+    for n in nodes:
+        op, a = n.op, n.args
+        if op == ca.OP_CONST:
+            ok = n.value > 0.0 or (n.value == 0.0 and np.copysign(1.0, n.value) > 0)
+        elif op in (ca.OP_SQ, ca.OP_FABS, ca.OP_SQRT, ca.OP_EXP):
+            ok = True
+        elif op == ca.OP_MUL:
+            ok = a[0] == a[1] or (out[a[0]] and out[a[1]])
+        elif op == ca.OP_ADD:
+            ok = out[a[0]] and out[a[1]]
+        elif op == ca.OP_IF_ELSE_ZERO:
+            ok = out[a[1]]
+        elif op == _SELECT:
+            ok = out[a[1]] and out[a[2]]
+        elif op == ca.OP_FMAX:
+            ok = out[a[0]] or out[a[1]]
+        elif op == ca.OP_FMIN:
+            ok = out[a[0]] and out[a[1]]
+        else:
+            ok = False
+        out.append(ok)
+    return out
+
+
+def _reciprocal_plan(
+    nodes: list[_Node], live: set[int], as_value: set[int]
+) -> dict[int, tuple[int, int]]:
+    """Divisions to print as products with a power of one shared reciprocal.
+
+    Each denominator is written as a power ``b**e`` of one base node where it can be read
+    off the graph: products and integer powers of one node, and a non-negative radicand
+    ``a`` of a live ``s = sqrt(a)`` read as ``s**2`` (so that 1/ρ, 1/ρ³, 1/ρ⁵ and 1/ρ⁷ of
+    the star's gradient become one division).  A base divided by two or more times gets
+    ``1/b`` once and its powers by multiplication: ``{division node: (base, e)}``."""
+    nonneg = _nonnegative(nodes)
+    root_of = {
+        n.args[0]: i
+        for i, n in enumerate(nodes)
+        if i in live and n.op == ca.OP_SQRT and nonneg[n.args[0]]
+    }
+    mono: dict[int, tuple[int, int] | None] = {}
+
+    def monomial(i: int) -> tuple[int, int] | None:
+        if i in mono:
+            return mono[i]
+        n = nodes[i]
+        m: tuple[int, int] | None = (i, 1)
+        if i in root_of:
+            m = (root_of[i], 2)
+        elif n.op in (ca.OP_SQ, ca.OP_MUL, ca.OP_CONSTPOW):
+            if n.op == ca.OP_SQ:
+                parts = [monomial(n.args[0])] * 2
+            elif n.op == ca.OP_MUL:
+                parts = [monomial(n.args[0]), monomial(n.args[1])]
+            else:
+                k = nodes[n.args[1]]
+                whole = k.op == ca.OP_CONST and float(k.value).is_integer() and 1 <= k.value <= 8
+                parts = [monomial(n.args[0])] * int(k.value) if whole else [(i, 1)]
+            bases = {p[0] for p in parts if p is not None}
+            if len(bases) == 1 and all(p is not None for p in parts):
+                m = (bases.pop(), sum(p[1] for p in parts if p is not None))
+        mono[i] = m
+        return m
+
+    found: dict[int, tuple[int, int]] = {}
+    for i in sorted(live):
+        n = nodes[i]
+        if i in as_value and n.op in (ca.OP_DIV, ca.OP_INV):
+            m = monomial(n.args[1] if n.op == ca.OP_DIV else n.args[0])
+            if m is not None:
+                found[i] = m
+    uses: dict[int, int] = {}
+    for b, _ in found.values():
+        uses[b] = uses.get(b, 0) + 1
+    return {i: m for i, m in found.items() if uses[m[0]] >= 2}
+
+
 def print_function(
     f: ca.Function,
     c_name: str,
@@ -174,11 +285,13 @@ def print_function(
 ) -> str:
     """The C definition of ``f`` (scalar inputs → scalar out-parameters).
 
-    ``share_reciprocals``: a denominator that divides two or more live values is inverted
-    once (``r_k = 1 / v``, at its first use) and the divisions become products — a
-    division costs ~3-14× a multiplication (x86-64 divider, Cortex-M4F's VDIV), and
+    ``share_reciprocals``: denominators that are powers of one base (the same node, its
+    products and integer powers, or a non-negative radicand read as the square of its live
+    root) and divide two or more live values share one division: ``r_k = 1 / b`` at its
+    first use, its powers ``r_k_e`` by multiplication, and the divisions become products —
+    a division costs ~3-14× a multiplication (x86-64 divider, Cortex-M4F's VDIV), and
     CasADi's SX graph keeps every a/b as its own division.  The result differs from the
-    plain quotient by at most an ulp or two (golden vectors compare to 1e-12 relative)."""
+    plain quotient by a few ulps (golden vectors compare to 1e-12 relative)."""
     for i in range(f.n_in()):
         if f.size1_in(i) * f.size2_in(i) != 1:
             raise ModelError(f"{f.name()}: input {f.name_in(i)} is not scalar")
@@ -189,34 +302,33 @@ def print_function(
     zero, one = prec.literal(0.0), prec.literal(1.0)
     nodes, outs = _graph(f)
     _fuse(nodes)
-    # live nodes (reachable from the outputs) and which are used as conditions only
-    live: set[int] = set()
-    as_value: set[int] = set()
-    stack = [n for _, n in outs]
-    as_value.update(stack)
-    while stack:
-        i = stack.pop()
-        if i in live:
-            continue
-        live.add(i)
-        n = nodes[i]
-        cond_args = {0} if n.op in (ca.OP_IF_ELSE_ZERO, _SELECT) else set()
-        if n.op in (ca.OP_NOT, ca.OP_AND, ca.OP_OR):
-            cond_args = set(range(len(n.args)))
-        for k, arg in enumerate(n.args):
-            if k not in cond_args:
-                as_value.add(arg)
-            stack.append(arg)
+    live, as_value = _reachable(nodes, [n for _, n in outs], {})
     text: dict[int, str] = {}
     lines: list[str] = []
     count = 0
-    # denominators shared by two or more live divisions, and their reciprocals once printed
-    uses: dict[int, int] = {}
-    for i in live:
-        if nodes[i].op == ca.OP_DIV and i in as_value:
-            uses[nodes[i].args[1]] = uses.get(nodes[i].args[1], 0) + 1
-    shared = {d for d, k in uses.items() if k >= 2 and share_reciprocals}
-    recip: dict[int, str] = {}
+    plan = _reciprocal_plan(nodes, live, as_value) if share_reciprocals else {}
+    if plan:  # denominators read only by rewritten divisions are no longer printed
+        live, as_value = _reachable(nodes, [n for _, n in outs], plan)
+    recip: dict[tuple[int, int], str] = {}  # (base, power) -> C name of base**-power
+
+    def power(b: int, e: int) -> str:
+        """The C name of 1 / b**e, printed once at its first use (addition chain over the
+        powers already printed, else halving)."""
+        if (b, e) in recip:
+            return recip[(b, e)]
+        if e == 1:
+            rhs = f"{one} / {text[b]}"
+            name = f"r_{sum(1 for k in recip if k[1] == 1)}"
+        else:
+            have = sorted((k[1] for k in recip if k[0] == b), reverse=True)
+            e1 = next((a for a in have if a < e and (e - a) in have), e // 2)
+            x1, x2 = power(b, e1), power(b, e - e1)
+            rhs = f"{x1} * {x2}"
+            name = f"{power(b, 1)}_{e}"
+        recip[(b, e)] = name
+        lines.append(f"    const {real} {name} = {rhs};")
+        return name
+
     expr: str
     logical = set(_COMPARE) | {ca.OP_NOT, ca.OP_AND, ca.OP_OR}
 
@@ -247,12 +359,13 @@ def print_function(
             continue  # printed inline where it is used as a condition
         a = text.get(n.args[0], "") if n.args else ""
         b = text.get(n.args[1], "") if len(n.args) > 1 else ""
-        if op == ca.OP_DIV and n.args[1] in shared:
-            d = n.args[1]
-            if d not in recip:
-                recip[d] = f"r_{len(recip)}"
-                lines.append(f"    const {real} {recip[d]} = {one} / {b};")
-            expr = f"{a} * {recip[d]}"
+        if i in plan:
+            rp = power(*plan[i])
+            num = nodes[n.args[0]]
+            if op == ca.OP_INV or (num.op == ca.OP_CONST and num.value == 1.0):
+                text[i] = rp  # 1 / d is the reciprocal itself
+                continue
+            expr = f"{a} * {rp}"
         elif op in _INFIX:
             expr = f"{a} {_INFIX[op]} {b}"
         elif op == ca.OP_NEG:
