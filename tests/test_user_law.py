@@ -378,6 +378,8 @@ def test_eq_4_3_as_data_generates_the_built_in_controllers_c(tmp_path):
     assert res["ok"], res["failures"]
     text = (tmp_path / "user" / f"{g.name}.c").read_text()
     assert "_k_sums(" in text and "S_N += s_N;" in text and "S_T += s_T;" in text
+    # its pair term is 0: no pair kernel and no second loop over the neighbours
+    assert "_k_pair" not in text and text.count("for (k = 0; k < n; ++k)") == 2  # + finite check
     seed = load_scenario(resolve_scenario("fig4_8"))
     K = 8
     ref_seed = kernels_for(seed).reference(K)
@@ -447,8 +449,8 @@ def test_vdot_claim_along_a_law_with_neighbour_sums(tmp_path):
 @needs_arm
 def test_eq_4_3_as_data_builds_for_cortex_m4f_like_the_built_in(tmp_path):
     """The same float and footprint checks as the built-in law: single precision only,
-    and within 10 % of the built-in Eq. (4.3) controller's flash (measured 2,308 B against
-    2,188 B; stack 136 B against 96 B: the sums are a second loop over the neighbours)."""
+    and within 10 % of the built-in Eq. (4.3) controller's flash (measured 2,248 B against
+    2,160 B; stack 136 B against 88 B: the sums kernel keeps more values live)."""
     from shapeverify.scenario import resolve_scenario
 
     fps = []

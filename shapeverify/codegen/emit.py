@@ -298,6 +298,7 @@ def generate(
         "attractive": bool(ks.options.get("attractive")),
         "user_params": list(ks.options.get("user_params") or []),  # type: ignore[call-overload]
         "user_sums": list(ks.options.get("user_sums") or []),  # type: ignore[call-overload]
+        "user_pair": bool(ks.options.get("user_pair", True)),
         "saturated": bool(ks.options.get("saturated")),
         "math": math,
         "bits_type": bits[0],

@@ -794,10 +794,14 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         "ahead_j": ca.if_else(theta_key(m, pxi, pyi) < theta_key(m, pxj, pyj), 1, 0),
         "ahead_ccw_j": ca.if_else(ahead_on_circle(m, pxi, pyi, pxj, pyj), 1, 0),
     }
-    ks["pair"] = _fn(
-        "pair", [*own, xj, yj, rj, *P.values()], translate(ppar, values),
-        f"x y vx vy radius xj yj rj {pnames}", "px py",
-    )  # fmt: skip
+    # a law whose pair term is identically 0 (the seed's Eq. (4.3): all of it in sums) gets
+    # no pair kernel and no second neighbour loop
+    has_pair = any(e != 0 for e in ppar)
+    if has_pair:
+        ks["pair"] = _fn(
+            "pair", [*own, xj, yj, rj, *P.values()], translate(ppar, values),
+            f"x y vx vy radius xj yj rj {pnames}", "px py",
+        )  # fmt: skip
     if sn:
         ks["sums"] = _fn(
             "sums", [*own, xj, yj, rj, *P.values()], translate(spar, values),
@@ -805,10 +809,9 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         )  # fmt: skip
     params = [Param("radius", radius, "the robot's own disk radius r_i")]
     params += [Param(n, v, f"user parameter {n}") for n, v in law.params]
-    docs = {
-        "self": "the field term F(q_i) of the user law: " + ", ".join(law.field_text),
-        "pair": "one sensed neighbour's term P(q_i, q_j): " + ", ".join(law.pair_text),
-    }
+    docs = {"self": "the field term F(q_i) of the user law: " + ", ".join(law.field_text)}
+    if has_pair:
+        docs["pair"] = "one sensed neighbour's term P(q_i, q_j): " + ", ".join(law.pair_text)
     if sn:
         docs["sums"] = "one sensed neighbour's share of each neighbour sum: " + ", ".join(
             f"{n} += {t}" for n, t in law.sums
@@ -825,7 +828,12 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         ks,
         docs,
         params,
-        {"user_params": names, "saturated": law.max_speed is not None, "user_sums": sn},
+        {
+            "user_params": names,
+            "saturated": law.max_speed is not None,
+            "user_sums": sn,
+            "user_pair": has_pair,
+        },
     )
 
 
@@ -843,7 +851,7 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
             S = [a + ca.if_else(flags[j][0], b, 0) for a, b in zip(S, sj, strict=True)]
     fx, fy = k["self"](*own, P["radius"], *up, *S)
     u = ca.vertcat(fx, fy)
-    for j in range(K):
+    for j in range(K if "pair" in k else 0):
         a, b = k["pair"](*own, P["radius"], Nx[j], Ny[j], Nr[j], *up)
         u = u + ca.vertcat(ca.if_else(flags[j][0], a, 0), ca.if_else(flags[j][0], b, 0))
     if "sat" in k:
