@@ -606,7 +606,7 @@ def _derivative_user(spec: ClaimSpec, sc: Any, title: str, prov: str) -> Claim:
     """V̇ along a user law (:meth:`shapeverify.user_law.UserLaw.team_law`) for ``robots``
     robots that all sense each other, at the scenario's parameter values (exact as written)
     and radius.  V and ``claimed`` are per-robot expressions summed over the team, over the
-    boundary names, the field names of :data:`shapeverify.user_law.FIELD_NAMES` at each
+    boundary names, the field names of :data:`shapeverify.user_law_syntax.FIELD_NAMES` at each
     robot and the law's parameters."""
     from .expr_parser import parse_exact
     from .user_law import RI, VX, VY

@@ -270,7 +270,7 @@ class UserLawSpec(_Strict):
 
     @model_validator(mode="after")
     def _parse(self) -> UserLawSpec:
-        from .user_law import MAX_PARAMS, check_param_name, check_sum_names, parse_law
+        from .user_law_syntax import MAX_PARAMS, check_param_name, check_sum_names, parse_law
 
         if self.order not in (1, 2):
             raise ValueError(

@@ -28,8 +28,8 @@ of them, nearest first).
     c = 0.4
 
 The expressions go through the safe parser (:mod:`shapeverify.expr_parser`) over the
-names of :data:`FIELD_NAMES` / :data:`PAIR_NAMES` and the law's own parameters; every
-name stands for the *model's* expression (φ of Eq. (4.2), ∇×ψ of Sec. 4.2.2, d_ij of
+names of :mod:`shapeverify.user_law_syntax` and the law's own parameters; every name
+stands for the *model's* expression (φ of Eq. (4.2), ∇×ψ of Sec. 4.2.2, d_ij of
 Sec. 4.2.3 …), substituted symbolically, so the CasADi function the simulator integrates,
 the generated C kernels and the ledger's derivative claims all derive from one sympy
 expression per component (:meth:`UserLaw.field`, :meth:`UserLaw.pair`).
@@ -37,8 +37,6 @@ expression per component (:meth:`UserLaw.field`, :meth:`UserLaw.pair`).
 
 from __future__ import annotations
 
-import keyword
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -49,176 +47,20 @@ import sympy as sp
 
 from .casadi_bridge import to_casadi
 from .codegen.casadi_model import ahead_on_circle, theta_key
-from .errors import ExpressionError, ModelError
-from .expr_parser import CONSTANTS, FUNCTIONS, parse_expression
+from .codegen.casadi_model import theta as casadi_theta
 from .model.boundaries import Boundary, Workspace, X, Y, polar
-from .model.navigation import ShapeModel, curl_z, grad, sigma_minus, sigma_plus
-from .model.pair_terms import RI, RJ, XI, XJ, YI, YJ, center_distance
-
-#: Names a field term may use (the robot's own state and the shape functions at q_i).
-FIELD_NAMES: dict[str, str] = {
-    "x": "x_i, the robot's own position",
-    "y": "y_i, the robot's own position",
-    "r_i": "the robot's own disk radius",
-    "gamma": "γ(q_i) of the boundary (γ < 0 inside S, 0 on ∂S)",
-    "gamma_x": "∂γ/∂x at q_i",
-    "gamma_y": "∂γ/∂y at q_i",
-    "beta0": "β0(q_i) = R0² − ‖q_i‖² of the workspace (Eq. (4.2))",
-    "phi": "φ(q_i) = γ²/(γ² + β0), Eq. (4.2)",
-    "phi_x": "∂φ/∂x at q_i",
-    "phi_y": "∂φ/∂y at q_i",
-    "curl_x": "(∇×ψ)_x at q_i, Sec. 4.2.2 (−∇×ψ circulates counter-clockwise)",
-    "curl_y": "(∇×ψ)_y at q_i",
-    "vx": "the robot's own velocity (order = 2 only)",
-    "vy": "the robot's own velocity (order = 2 only)",
-}
-#: Names a pair term may use, besides those of :data:`FIELD_NAMES`.
-PAIR_ONLY: dict[str, str] = {
-    "x_j": "the neighbour's position",
-    "y_j": "the neighbour's position",
-    "r_j": "the neighbour's disk radius",
-    "rho": "‖q_i − q_j‖, centre to centre",
-    "d_ij": "‖q_i − q_j‖ − (r_i + r_j), the gap of Sec. 4.2.3",
-    "phi_j": "φ(q_j), Eq. (4.2)",
-    "below_j": "1 if φ_j < φ_i, else 0: the neighbour is nearer ∂S (N_i of Eq. (4.4))",
-    "ahead_j": "1 if θ_j > θ_i, else 0, θ ∈ [0, 2π) about the boundary's centre (T_i of "
-    "Eq. (4.5), the seed's literal order; compared as a pseudo-angle of the same order)",
-    "ahead_ccw_j": "1 if q_j is ahead of q_i counter-clockwise, (q_i − c) × (q_j − c) > 0 about "
-    "the boundary's centre c, else 0 (the circular order beside the literal one: no seam at θ = 0)",
-}
-PAIR_NAMES: dict[str, str] = {**FIELD_NAMES, **PAIR_ONLY}
-#: Functions a user law may call besides :data:`shapeverify.expr_parser.FUNCTIONS`: the
-#: seed's priority functions of Secs. 4.2.3–4.2.4, from :mod:`shapeverify.model.navigation`.
-USER_FUNCTIONS: dict[str, tuple[Any, int]] = {
-    # σ₋(w, t1, t2) = 1/(1 + exp(−t1 (w + t2))), Sec. 4.2.3 corrected (σ₋(0) ≈ 1)
-    "sigma_minus": (lambda w, a, b: sigma_minus(w, a, b, corrected=True), 3),
-    # σ₋ as printed in Sec. 4.2.3: 1/(1 + exp(−t1 (w − t2)))
-    "sigma_minus_printed": (lambda w, a, b: sigma_minus(w, a, b, corrected=False), 3),
-    # σ₊(w, t1, t2) = 1/(1 + exp(t1 (w + t2))), Sec. 4.2.4
-    "sigma_plus": (sigma_plus, 3),
-}
-#: names that only a pair or sum term may use (for the error hint of a field term)
-_NEIGHBOUR_NAMES = r"\b(" + "|".join(PAIR_ONLY) + r")\b"
-#: At most this many neighbour sums per law.
-MAX_SUMS = 8
-#: Parameter names the generated C uses itself.
-_RESERVED_PARAMS = {"radius", "max_speed", "gain"}
-_C_KEYWORDS = set(
-    "auto break case char const continue default do double else enum extern float for goto "
-    "if inline int long register restrict return short signed sizeof static struct switch "
-    "typedef union unsigned void volatile while _Bool _Complex _Imaginary NULL".split()
-)
-PARAM_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}")
-MAX_PARAMS = 32
+from .model.navigation import ShapeModel, curl_z, grad
+from .model.pair_terms import RI, RJ, XI, XJ, YI, YJ, beta_obstacle, center_distance
+from .user_law_syntax import PAIR_NAMES, WITHOUT_J, parse_law, placeholders
 
 #: own velocity and radius symbols (X, Y of :mod:`shapeverify.model.boundaries` are the position)
 VX, VY = sp.symbols("v_x v_y", real=True)
 #: the pair indicators below_j and ahead_j in :meth:`UserLaw.pair` / :meth:`UserLaw.sum_terms`
 #: (their values: :meth:`UserLaw.indicators`)
 BELOW_J, AHEAD_J, AHEAD_CCW_J = sp.symbols("below_j ahead_j ahead_ccw_j", real=True)
-
-
-def check_param_name(name: str) -> str:
-    """A parameter name of a user law: an identifier usable in C, not a documented name,
-    function, constant or C/Python keyword."""
-    if not PARAM_PATTERN.fullmatch(name):
-        raise ModelError(
-            f"parameter name {name!r}: use a letter then letters, digits or '_' "
-            "(at most 32 characters)"
-        )
-    clash = (
-        "a name the law can use"
-        if name in PAIR_NAMES
-        else "a function"
-        if name in FUNCTIONS or name in USER_FUNCTIONS
-        else "a constant"
-        if name in CONSTANTS
-        else "a C or Python keyword"
-        if name in _C_KEYWORDS or keyword.iskeyword(name)
-        else "used by the generated code"
-        if name in _RESERVED_PARAMS or name.lower().startswith("sv_")
-        else None
-    )
-    if clash:
-        raise ModelError(f"parameter name {name!r} is {clash}; choose another name")
-    return name
-
-
-def _placeholders(names: Sequence[str]) -> dict[str, sp.Symbol]:
-    return {n: sp.Symbol(f"_u_{n}", real=True) for n in names}
-
-
-def parse_terms(
-    exprs: Sequence[str],
-    params: Sequence[str],
-    order: int,
-    *,
-    pair: bool,
-    what: str,
-    sums: Sequence[str] = (),
-    labels: Sequence[str] | None = None,
-) -> list[sp.Expr]:
-    """Parse the components of a field, pair or sum term over placeholder symbols (one per
-    documented name, parameter and — in a field term — neighbour sum); the error names the
-    component and the bad token."""
-    allowed = [
-        n for n in (PAIR_NAMES if pair else FIELD_NAMES) if order == 2 or n not in ("vx", "vy")
-    ]
-    table = _placeholders([*allowed, *params, *([] if pair else sums)])
-    out = []
-    for k, text in enumerate(exprs):
-        try:
-            out.append(parse_expression(text, table, USER_FUNCTIONS))
-        except ExpressionError as exc:
-            hint = ""
-            if order == 1 and re.search(r"\bv[xy]\b", text):
-                hint = " (vx, vy are the velocity of a second-order robot: set order = 2)"
-            elif not pair and re.search(_NEIGHBOUR_NAMES, text):
-                hint = (
-                    " (neighbour names belong in 'pair', summed over the neighbours, or in a "
-                    "named neighbour sum of 'sums' that the field term uses)"
-                )
-            elif pair and sums and any(re.search(rf"\b{re.escape(n)}\b", text) for n in sums):
-                hint = " (a neighbour sum is used by the field term, not inside a pair or sum)"
-            label = labels[k] if labels is not None else f"[{k}]"
-            raise ModelError(f"{what}{label}: {exc}{hint}") from None
-    return out
-
-
-def parse_law(
-    field: Sequence[str],
-    pair: Sequence[str],
-    sums: Mapping[str, str],
-    params: Sequence[str],
-    order: int,
-) -> tuple[list[sp.Expr], list[sp.Expr], list[sp.Expr]]:
-    """The field, pair and neighbour-sum terms of a law over placeholder symbols (see
-    :func:`parse_terms`); raises :class:`ModelError` naming the bad term."""
-    sn = list(sums)
-    return (
-        parse_terms(field, params, order, pair=False, what="field", sums=sn),
-        parse_terms(pair, params, order, pair=True, what="pair", sums=sn),
-        parse_terms(
-            list(sums.values()), params, order, pair=True, what="sums", sums=sn,
-            labels=[f".{n}" for n in sn],
-        ),
-    )  # fmt: skip
-
-
-def check_sum_names(sums: Sequence[str], params: Sequence[str]) -> None:
-    """Names of neighbour sums: like parameter names, and distinct from the parameters."""
-    if len(sums) > MAX_SUMS:
-        raise ModelError(f"at most {MAX_SUMS} neighbour sums, got {len(sums)}")
-    for n in sums:
-        check_param_name(n)
-        if n in params:
-            raise ModelError(f"sum name {n!r} is also a parameter; choose another name")
-        clash = sorted({f"S_{n}", f"s_{n}"} & set(params))
-        if clash:  # the generated C names a sum's total S_<name> and one share s_<name>
-            raise ModelError(
-                f"sum name {n!r}: parameter {clash[0]!r} has the name the generated C gives "
-                "this sum; rename one of them"
-            )
+#: above_j, immobile_j and θ_i, θ_j, also kept as symbols until their values are known
+ABOVE_J, IMMOBILE_J = sp.symbols("above_j immobile_j", real=True)
+THETA_I, THETA_J = sp.symbols("theta_i theta_j", real=True)
 
 
 @dataclass(frozen=True)
@@ -262,6 +104,11 @@ class UserLaw:
         return {n: sp.Symbol(f"S_{n}", real=True) for n in self.sum_names}
 
     @property
+    def without_symbols(self) -> dict[str, sp.Symbol]:
+        """The symbol each ``S_without_j`` stands for in :meth:`pair`."""
+        return {f"{n}{WITHOUT_J}": sp.Symbol(f"W_{n}", real=True) for n in self.sum_names}
+
+    @property
     def model(self) -> ShapeModel:
         return ShapeModel(self.boundary, self.workspace)
 
@@ -291,6 +138,7 @@ class UserLaw:
             "phi_y": at(gphi[1]),
             "curl_x": at(cpsi[0]),
             "curl_y": at(cpsi[1]),
+            "theta": THETA_I,
             "vx": VX,
             "vy": VY,
         }
@@ -309,12 +157,15 @@ class UserLaw:
         documented name, parameter and sum), and the placeholders: code generation maps
         each name to its own (saturated, chain-ruled) CasADi value of the same model
         quantity, and each sum name to the sum it accumulates."""
+        return (*self._terms, self._allplaceholders())
+
+    def _allplaceholders(self) -> dict[str, sp.Symbol]:
         names = [n for n, _ in self.params]
-        return (*self._terms, _placeholders([*PAIR_NAMES, *names, *self.sum_names]))
+        return placeholders([*PAIR_NAMES, *names, *self.sum_names, *self.without_symbols])
 
     def _substitute(self, parsed: list[sp.Expr], values: Mapping[str, sp.Expr]) -> sp.Matrix:
-        ph = _placeholders([*PAIR_NAMES, *(n for n, _ in self.params), *self.sum_names])
-        full = {**values, **self.param_symbols, **self.sum_symbols}
+        ph = self._allplaceholders()
+        full = {**values, **self.param_symbols, **self.sum_symbols, **self.without_symbols}
         sub = {ph[n]: full[n] for n in ph if n in full}
         return sp.Matrix([e.xreplace(sub) for e in parsed])
 
@@ -339,13 +190,29 @@ class UserLaw:
                 "below_j": BELOW_J,
                 "ahead_j": AHEAD_J,
                 "ahead_ccw_j": AHEAD_CCW_J,
+                "above_j": ABOVE_J,
+                "theta_j": THETA_J,
+                "immobile_j": IMMOBILE_J,
             }
         )
+        names.update(self.curl_beta())
         return names
 
+    def curl_beta(self) -> dict[str, sp.Expr]:
+        """∇_i × (0, 0, β_j) of Eq. (4.8) in (XI, YI, XJ, YJ, RI, RJ), with β0 at q_j (the
+        corrected form) and at q_i (as printed): the names curl_beta[_printed]_x/_y."""
+        R0 = sp.nsimplify(self.workspace.R0)
+        out = {}
+        for tag, literal in (("", False), ("_printed", True)):
+            b = beta_obstacle(literal).subs(sp.Symbol("R_0", positive=True), R0)
+            out[f"curl_beta{tag}_x"] = sp.diff(b, YI)
+            out[f"curl_beta{tag}_y"] = -sp.diff(b, XI)
+        return out
+
     def pair(self, model: ShapeModel | None = None) -> sp.Matrix:
-        """P(q_i[, v_i], q_j) in (XI, YI, VX, VY, RI, XJ, YJ, RJ) and the parameters; the
-        indicators below_j, ahead_j stay the symbols of :meth:`indicators`."""
+        """P(q_i[, v_i], q_j) in (XI, YI, VX, VY, RI, XJ, YJ, RJ), the parameters, the sums'
+        symbols (:attr:`sum_symbols`, :attr:`without_symbols`) and those of
+        :meth:`indicators` (below_j, ahead_j, θ …) and :data:`IMMOBILE_J`."""
         m = model or self.model
         return self._substitute(self._terms[1], self._pair_names(m))
 
@@ -354,24 +221,29 @@ class UserLaw:
         m = model or self.model
         return self._substitute(self._terms[2], self._pair_names(m))
 
+    def theta(self, x: sp.Expr, y: sp.Expr) -> sp.Expr:
+        """θ ∈ [0, 2π) of (x, y) about the boundary's centre (Eq. (4.5)), as a Piecewise."""
+        cx, cy = (sp.nsimplify(c) for c in self.boundary.center)
+        t = polar((cx, cy))[1].subs({X: x, Y: y}, simultaneous=True)  # atan2, in (−π, π]
+        return t + 2 * sp.pi * sp.Piecewise((1, t < 0), (0, True))
+
     def indicators(self, model: ShapeModel | None = None) -> dict[sp.Symbol, sp.Expr]:
-        """The symbolic value of below_j (φ_j < φ_i, Eq. (4.4)) and ahead_j (θ_j > θ_i,
-        θ ∈ [0, 2π) about the boundary's centre, Eq. (4.5)) as Piecewise indicators."""
+        """The symbolic value of below_j (φ_j < φ_i, Eq. (4.4)), above_j (φ_j > φ_i) and
+        ahead_j (θ_j > θ_i, θ ∈ [0, 2π) about the boundary's centre, Eq. (4.5)) as
+        Piecewise indicators, and of θ_i, θ_j."""
         m = model or self.model
         phi = m.phi
         cx, cy = (sp.nsimplify(c) for c in m.boundary.center)
-        th = polar((cx, cy))[1]  # atan2 about the centre, in (−π, π]
-
-        def theta(x: sp.Expr, y: sp.Expr) -> sp.Expr:  # into [0, 2π), Eq. (4.5)
-            t = th.subs({X: x, Y: y}, simultaneous=True)
-            return t + 2 * sp.pi * sp.Piecewise((1, t < 0), (0, True))
-
+        theta = self.theta
         pi_, pj = (phi.subs({X: a, Y: b}, simultaneous=True) for a, b in ((XI, YI), (XJ, YJ)))
         cross = (XI - cx) * (YJ - cy) - (YI - cy) * (XJ - cx)
         return {
             BELOW_J: sp.Piecewise((1, pj < pi_), (0, True)),
+            ABOVE_J: sp.Piecewise((1, pj > pi_), (0, True)),
             AHEAD_J: sp.Piecewise((1, theta(XJ, YJ) > theta(XI, YI)), (0, True)),
             AHEAD_CCW_J: sp.Piecewise((1, cross > 0), (0, True)),
+            THETA_I: theta(XI, YI),
+            THETA_J: theta(XJ, YJ),
         }
 
     def saturation_factor(self, u: sp.Matrix, umax: sp.Expr) -> sp.Expr:
@@ -379,19 +251,26 @@ class UserLaw:
         identity while ‖u‖ ≤ u_max, else ‖u‖ becomes u_max)."""
         return umax / sp.Max(sp.sqrt(u[0] ** 2 + u[1] ** 2), umax)
 
-    def team_law(self, n: int) -> tuple[list[sp.Symbol], list[sp.Expr], list[sp.Expr]]:
+    def team_law(
+        self, n: int, immobile: Sequence[int] = ()
+    ) -> tuple[list[sp.Symbol], list[sp.Expr], list[sp.Expr]]:
         """States, rates and saturation factors of n robots that all sense each other (the
         claim's setting): first order (x_1, y_1, …) with q̇ = u; second order (x_1, y_1, …,
         vx_1, vy_1, …) with q̇ = v, v̇ = u; the factor of robot i is 1 without saturation.
         Parameters stay symbols (see :attr:`param_symbols`); the radius is the symbol r;
-        neighbour sums are written out over the other robots, indicators as Piecewise."""
+        neighbour sums are written out over the other robots (``S_without_j`` over the
+        others but j), indicators and θ as Piecewise.  The robots of ``immobile`` (0-based)
+        have failed: their rates are 0 and immobile_j is 1 for them."""
         F, Pm, Sm = self.field(), self.pair(), self.sum_terms()
         ind = self.indicators()
         Pm, Sm = Pm.xreplace(ind), Sm.xreplace(ind)
+        F = F.xreplace({THETA_I: self.theta(X, Y)})
         qs = [sp.symbols(f"x_{i} y_{i}", real=True) for i in range(1, n + 1)]
         vs = [sp.symbols(f"vx_{i} vy_{i}", real=True) for i in range(1, n + 1)]
         r = sp.Symbol("r", positive=True)
         syms = list(self.sum_symbols.values())
+        wsyms = list(self.without_symbols.values())
+        fixed = {int(k) for k in immobile}
         us, sats = [], []
         for i in range(n):
             own = {X: qs[i][0], Y: qs[i][1], VX: vs[i][0], VY: vs[i][1], RI: r}
@@ -399,14 +278,24 @@ class UserLaw:
             def at(e: sp.Matrix, j: int, i: int = i) -> sp.Matrix:
                 return e.xreplace(
                     {XI: qs[i][0], YI: qs[i][1], VX: vs[i][0], VY: vs[i][1], RI: r,
-                     XJ: qs[j][0], YJ: qs[j][1], RJ: r}
+                     XJ: qs[j][0], YJ: qs[j][1], RJ: r, IMMOBILE_J: int(j in fixed)}
                 )  # fmt: skip
 
+            if i in fixed:
+                us.append(sp.zeros(2, 1))
+                sats.append(sp.Integer(1))
+                continue
             others = [j for j in range(n) if j != i]
-            S = [sum((at(Sm, j)[k] for j in others), sp.Integer(0)) for k in range(len(syms))]
-            u = F.xreplace({**own, **dict(zip(syms, S, strict=True))})
+            share = {j: at(Sm, j) for j in others}
+            S = [sum((share[j][k] for j in others), sp.Integer(0)) for k in range(len(syms))]
+            sums = dict(zip(syms, S, strict=True))
+            u = F.xreplace({**own, **sums})
             for j in others:
-                u = u + at(Pm, j)
+                W = [
+                    sum((share[m][k] for m in others if m != j), sp.Integer(0))
+                    for k in range(len(syms))
+                ]
+                u = u + at(Pm, j).xreplace({**sums, **dict(zip(wsyms, W, strict=True))})
             k: sp.Expr = sp.Integer(1)
             if self.max_speed is not None:
                 k = self.saturation_factor(u, sp.Rational(repr(float(self.max_speed))))
@@ -415,53 +304,78 @@ class UserLaw:
         if self.order == 1:
             return [s for q in qs for s in q], [c for u in us for c in u], sats
         states = [s for q in qs for s in q] + [s for v in vs for s in v]
-        return states, [c for v in vs for c in v] + [c for u in us for c in u], sats
+        zero = (sp.Integer(0), sp.Integer(0))
+        vel = [c for i, v in enumerate(vs) for c in (zero if i in fixed else v)]
+        return states, vel + [c for u in us for c in u], sats
 
     def function(self, K: int) -> ca.Function:
         """One robot's law over K neighbour slots (CasADi SX, unsaturated distances):
-        ``(q, v, Qx, Qy, mask, rj, ri, p) -> u``; ``.map(N)`` evaluates the team.  The
-        neighbour sums accumulate over the slots in use before the field term reads them;
-        below_j and ahead_j are CasADi comparisons of the model's φ and θ."""
+        ``(q, v, Qx, Qy, mask, imm, rj, ri, p) -> u`` (``imm``: the slot's robot has
+        failed); ``.map(N)`` evaluates the team.  The neighbour sums accumulate over the
+        slots in use before the field and pair terms read them (``S_without_j`` skips slot
+        j); below_j, above_j, ahead_j and θ are CasADi comparisons and atan2 of the model's
+        φ and the boundary's centre."""
         q, v = ca.SX.sym("q", 2), ca.SX.sym("v", 2)
-        Qx, Qy, mask, rj = (ca.SX.sym(s, K) for s in ("Qx", "Qy", "mask", "rj"))
+        Qx, Qy, mask, imm, rj = (ca.SX.sym(s, K) for s in ("Qx", "Qy", "mask", "imm", "rj"))
         ri = ca.SX.sym("ri")
         psyms = list(self.param_symbols.values())
         p = ca.SX.sym("p", len(psyms) + 1)  # the parameters, then u_max
         pm = {s: p[k] for k, s in enumerate(psyms)}
-        xj, yj, rjs = ca.SX.sym("xj"), ca.SX.sym("yj"), ca.SX.sym("rjs")
-        at_ij = {XI: q[0], YI: q[1], VX: v[0], VY: v[1], RI: ri, XJ: xj, YJ: yj, RJ: rjs, **pm}
+        xj, yj, rjs, imj = ca.SX.sym("xj"), ca.SX.sym("yj"), ca.SX.sym("rjs"), ca.SX.sym("imj")
         m = self.model
+
+        def theta(x: ca.SX, y: ca.SX) -> ca.SX:  # θ ∈ [0, 2π) about the centre, Eq. (4.5)
+            return casadi_theta(m, x, y)
+
+        at_ij = {
+            XI: q[0], YI: q[1], VX: v[0], VY: v[1], RI: ri, XJ: xj, YJ: yj, RJ: rjs, **pm,
+            THETA_I: theta(q[0], q[1]), THETA_J: theta(xj, yj),
+            IMMOBILE_J: ca.if_else(imj > 0, 1, 0),  # a select: immobile_j * P is 0 if mobile
+        }  # fmt: skip
         phi_i = to_casadi(m.phi, {X: q[0], Y: q[1]})
         phi_j = to_casadi(m.phi, {X: xj, Y: yj})
         ind = {
             BELOW_J: ca.if_else(phi_j < phi_i, 1, 0),
+            ABOVE_J: ca.if_else(phi_j > phi_i, 1, 0),
             AHEAD_J: ca.if_else(theta_key(m, q[0], q[1]) < theta_key(m, xj, yj), 1, 0),
             AHEAD_CCW_J: ca.if_else(ahead_on_circle(m, q[0], q[1], xj, yj), 1, 0),
         }
-        Pe = to_casadi(self.pair(), {**at_ij, **ind})
-        pf = ca.Function("pair", [q, v, ri, xj, yj, rjs, p], [Pe])
-        S: list[ca.SX] = []
+        ns = len(self.sums)
+        Sin, Win = ca.SX.sym("S", ns), ca.SX.sym("W", ns)
+        sw = {
+            **{s: Sin[k] for k, s in enumerate(self.sum_symbols.values())},
+            **{s: Win[k] for k, s in enumerate(self.without_symbols.values())},
+        }
+        Pe = to_casadi(self.pair(), {**at_ij, **ind, **sw})
+        pf = ca.Function("pair", [q, v, ri, xj, yj, rjs, imj, p, Sin, Win], [Pe])
+        S = ca.SX.zeros(ns)
+        shares: list[ca.SX] = []
         if self.sums:
             Se = to_casadi(self.sum_terms(), {**at_ij, **ind})
-            sf = ca.Function("sums", [q, v, ri, xj, yj, rjs, p], [Se])
-            acc = ca.SX.zeros(len(self.sums))
+            sf = ca.Function("sums", [q, v, ri, xj, yj, rjs, imj, p], [Se])
             for k in range(K):
-                acc = acc + ca.if_else(mask[k] > 0, sf(q, v, ri, Qx[k], Qy[k], rj[k], p), 0)
-            S = [acc[k] for k in range(len(self.sums))]
+                sh = ca.if_else(mask[k] > 0, sf(q, v, ri, Qx[k], Qy[k], rj[k], imm[k], p), 0)
+                shares.append(sh)
+                S = S + sh
         F = to_casadi(
             self.field(),
-            {X: q[0], Y: q[1], VX: v[0], VY: v[1], RI: ri, **pm,
-             **dict(zip(self.sum_symbols.values(), S, strict=True))},
+            {X: q[0], Y: q[1], VX: v[0], VY: v[1], RI: ri, **pm, THETA_I: theta(q[0], q[1]),
+             **{s: S[k] for k, s in enumerate(self.sum_symbols.values())}},
         )  # fmt: skip
         u = F
         for k in range(K):
-            u = u + ca.if_else(mask[k] > 0, pf(q, v, ri, Qx[k], Qy[k], rj[k], p), 0)
+            W = ca.SX.zeros(ns)
+            for m_ in range(K if self.sums else 0):  # the sums over the other slots
+                if m_ != k:
+                    W = W + shares[m_]
+            Pk = pf(q, v, ri, Qx[k], Qy[k], rj[k], imm[k], p, S, W)
+            u = u + ca.if_else(mask[k] > 0, Pk, 0)
         if self.max_speed is not None:
             um = p[len(psyms)]
             u = u * (um / ca.fmax(ca.sqrt(u[0] ** 2 + u[1] ** 2), um))
         return ca.Function(
-            "law_user", [q, v, Qx, Qy, mask, rj, ri, p], [u],
-            ["q", "v", "Qx", "Qy", "mask", "rj", "ri", "p"], ["u"],
+            "law_user", [q, v, Qx, Qy, mask, imm, rj, ri, p], [u],
+            ["q", "v", "Qx", "Qy", "mask", "imm", "rj", "ri", "p"], ["u"],
         )  # fmt: skip
 
     def parameter_vector(self) -> list[float]:

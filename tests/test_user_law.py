@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import sympy as sp
 
 from shapeverify.codegen.backends.c import toolchain as tc
 from shapeverify.codegen.emit import generate, kernels_for
@@ -107,7 +108,8 @@ def test_eq_5_3_written_as_a_user_law_is_the_seeds_law():
         q, v = rng.uniform(-30, 30, 2), rng.uniform(-2, 2, 2)
         Qx, Qy = q[0] + rng.uniform(-4, 4, K), q[1] + rng.uniform(-4, 4, K)
         mask = np.array([1.0, 1.0, 0.0])
-        u1 = np.asarray(f_user(q, v, Qx, Qy, mask, np.ones(K), 1.0, [1.5, 0.0])).ravel()
+        u1 = np.asarray(f_user(q, v, Qx, Qy, mask, np.zeros(K), np.ones(K), 1.0, [1.5, 0.0]))
+        u1 = u1.ravel()
         far = np.array([q[0] + 1e6]), np.array([q[1]])
         u2 = np.asarray(f_seed(q, v, Qx, Qy, mask, *far, [0.0], [1.5, 10.0])).ravel()
         assert np.allclose(u1, u2, rtol=1e-12, atol=1e-12)
@@ -130,7 +132,7 @@ def test_generated_kernels_equal_the_simulated_law():
         p = [1.0, 40.0, 20.0, 0.5]
         u_ref = np.asarray(ref([*q, 0, 0], Qx, Qy, np.ones(K), flags, p)).ravel()
         u_sim = np.asarray(
-            sim(q, [0, 0], Qx, Qy, flags, np.ones(K), 1.0, law.parameter_vector())
+            sim(q, [0, 0], Qx, Qy, flags, np.zeros(K), np.ones(K), 1.0, law.parameter_vector())
         ).ravel()
         assert np.allclose(u_ref, u_sim, rtol=1e-10, atol=1e-12)
 
@@ -165,7 +167,7 @@ def test_second_order_user_law_and_saturation():
     law = sc.user_law()
     f = law.function(8)
     u = np.asarray(
-        f([40, 0], [0, 0], np.full(8, 1e6), np.zeros(8), np.zeros(8), np.ones(8), 1.0,
+        f([40, 0], [0, 0], np.full(8, 1e6), np.zeros(8), np.zeros(8), np.zeros(8), np.ones(8), 1.0,
           law.parameter_vector())
     ).ravel()  # fmt: skip
     assert abs(np.hypot(*u) - 3.0) < 1e-12  # far out, the raw −∇f is much larger than 3
@@ -411,7 +413,20 @@ def test_neighbour_sums_are_validated() -> None:
         scenario_from_dict(bad)
     bad = copy.deepcopy(d)
     bad["controller"]["user"]["sums"] = {"N": "N + 1/d_ij"}
-    with pytest.raises(ScenarioError, match="used by the field term, not inside a pair"):
+    with pytest.raises(ScenarioError, match="used by the field or pair term, not inside a sum"):
+        scenario_from_dict(bad)
+    bad["controller"]["user"]["sums"] = {"N": "N_without_j + 1/d_ij"}
+    with pytest.raises(ScenarioError, match="not inside a sum"):
+        scenario_from_dict(bad)
+    ok = copy.deepcopy(d)  # a pair term reads the sums, and each sum without neighbour j
+    ok["controller"]["user"]["pair"] = ["N*N_without_j*immobile_j/d_ij", "above_j*theta_j"]
+    assert scenario_from_dict(ok).user_law().pair().free_symbols >= {
+        sp.Symbol("S_N", real=True),
+        sp.Symbol("W_N", real=True),
+    }
+    bad = copy.deepcopy(d)
+    bad["controller"]["user"]["params"] = {"k": 1, "N_without_j": 2}
+    with pytest.raises(ScenarioError, match="a name the law or the generated C gives"):
         scenario_from_dict(bad)
     bad = copy.deepcopy(d)
     bad["controller"]["user"]["field"] = ["below_j", "0"]
@@ -419,7 +434,7 @@ def test_neighbour_sums_are_validated() -> None:
         scenario_from_dict(bad)
     bad = copy.deepcopy(d)
     bad["controller"]["user"]["params"] = {"k": 1, "S_N": 2}
-    with pytest.raises(ScenarioError, match="has the name the generated C gives"):
+    with pytest.raises(ScenarioError, match="has a name the law or the generated C gives"):
         scenario_from_dict(bad)
     bad = copy.deepcopy(d)
     bad["controller"]["user"]["sums"] = {"sin": "1"}
@@ -494,3 +509,91 @@ def test_an_undefined_user_law_stops_both_backends_alike():
         r = simulate(sc, t_final=5, backend=backend, record_every=1)
         assert [(e["kind"], e["t"]) for e in r.events] == [("non-finite state", 0.0)], backend
         assert r.traj.shape == (1, 2, 2)
+
+
+# ------------------------------------------------------------------ Eq. (4.8) as data
+
+LAW48 = ROOT / "examples" / "seed_law_48.toml"
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
+@pytest.mark.parametrize("backend", ["casadi", "c"])
+def test_the_seeds_eq_4_8_written_as_data_reproduces_the_built_in_law(backend: str) -> None:
+    """#19: Eq. (4.8) — the vorticity term around immobile neighbours, with N̄_i summed over
+    the *other* neighbours (``A_without_j``), β_j's curl (``curl_beta_x/_y``), σ₊ and
+    immobile_j — written in ``examples/seed_law_48.toml`` gives fig4_10's built-in
+    trajectories on both backends, up to the same contact (the ledger's counterexample to
+    Prop. 4.3.1) at the same time between the same robots."""
+    from shapeverify.scenario import resolve_scenario
+
+    user = load_scenario(LAW48)
+    seed = load_scenario(resolve_scenario("fig4_10"))
+    assert user.controller.law == "user" and [f.index for f in user.failed] == [0, 1, 2]
+    a = simulate(seed, t_final=150, backend=backend)
+    b = simulate(user, t_final=150, backend=backend)
+    assert a.traj.shape == b.traj.shape
+    assert float(np.abs(a.traj - b.traj).max()) <= 1e-9
+    ca_, cb_ = ([e for e in r.events if e["kind"] == "contact"] for r in (a, b))
+    assert len(ca_) == len(cb_) == 1
+    assert ca_[0]["robots"] == cb_[0]["robots"] and ca_[0]["t"] == cb_[0]["t"]
+    assert float(np.abs(b.traj[:, :3] - b.traj[0, :3]).max()) == 0.0  # the failed stay put
+
+
+def test_an_immobile_neighbour_term_is_zero_for_a_mobile_one() -> None:
+    """immobile_j is a select: immobile_j · P is 0 for a mobile neighbour even where P is
+    undefined (coincident robots), in the simulated function as in the kernels."""
+    law = load_scenario(LAW48).user_law()
+    f = law.function(1)
+    q = [28.07, 24.57]
+    p = law.parameter_vector()
+    u_mobile = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [1.0], [0.0], [2.0], 2.0, p)).ravel()
+    u_alone = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [0.0], [0.0], [2.0], 2.0, p)).ravel()
+    assert np.isfinite(u_mobile).all() and np.allclose(u_mobile, u_alone, rtol=1e-15)
+    u_imm = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [1.0], [1.0], [2.0], 2.0, p)).ravel()
+    assert not np.isfinite(u_imm).all()  # ∇_i d_ij is 0/0 there: undefined, not 0
+
+
+def test_team_law_of_eq_4_8_as_data_equals_the_simulated_function() -> None:
+    """The claims' symbolic team (sums written out, A_without_j over the others but j,
+    immobile robots with zero rates) equals the CasADi function the simulator integrates,
+    at a configuration where all three robots sense each other."""
+    law = load_scenario(LAW48).user_law()
+    states, rates, _ = law.team_law(3, immobile=[2])
+    P = np.array([[30.0, 2.0], [33.5, 4.0], [31.5, 6.5]])
+    pv = {s: v for s, (_, v) in zip(law.param_symbols.values(), law.params, strict=True)}
+    env = {**{s: float(x) for s, x in zip(states, P.ravel(), strict=True)}, **pv}
+    env[sp.Symbol("r", positive=True)] = 0.5
+    got = np.array([float(r.xreplace(env).evalf(30)) for r in rates]).reshape(3, 2)
+    assert np.all(got[2] == 0.0)
+    f = law.function(2)
+    for i in range(2):
+        others = [j for j in range(3) if j != i]
+        u = f(P[i], [0, 0], P[others, 0], P[others, 1], [1.0, 1.0],
+              [float(j == 2) for j in others], [0.5, 0.5], 0.5, law.parameter_vector())  # fmt: skip
+        assert np.allclose(np.asarray(u).ravel(), got[i], rtol=1e-10, atol=1e-12)
+
+
+def test_eq_4_8_as_data_generates_c_that_passes_its_round_trip(tmp_path):
+    """Its generated C (three sums, one of them kept per slot for A_without_j, the pair
+    term reading the sums and the immobile flag) passes the double-precision golden round
+    trip, RK4 step included."""
+    g = generate(load_scenario(LAW48), tmp_path / "user", precision="double", step="rk4")
+    res = tc.host_roundtrip(g)
+    assert res["ok"], res["failures"]
+    text = (tmp_path / "user" / f"{g.name}.c").read_text()
+    assert "sh_A[k] = s_A;" in text and "W_A += sh_A[m];" in text and "sh_N" not in text
+
+
+@needs_arm
+def test_eq_4_8_as_data_builds_for_cortex_m4f_like_the_built_in(tmp_path):
+    """Single precision only, and within 10 % of the built-in Eq. (4.8) controller's flash
+    (measured 6,356 B against fig4_10's 5,928 B)."""
+    from shapeverify.scenario import resolve_scenario
+
+    fps = []
+    for i, sc in enumerate((load_scenario(LAW48), load_scenario(resolve_scenario("fig4_10")))):
+        g = generate(sc, tmp_path / str(i), precision="float", target="cortex-m4f")
+        assert tc.host_roundtrip(g)["ok"]
+        fps.append(tc.footprint(g))
+    assert fps[0]["double_calls"] == [] == fps[1]["double_calls"]
+    assert fps[0]["flash"] <= 1.1 * fps[1]["flash"]

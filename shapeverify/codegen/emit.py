@@ -299,6 +299,7 @@ def generate(
         "user_params": list(ks.options.get("user_params") or []),  # type: ignore[call-overload]
         "user_sums": list(ks.options.get("user_sums") or []),  # type: ignore[call-overload]
         "user_pair": bool(ks.options.get("user_pair", True)),
+        "user_wj": list(ks.options.get("user_wj") or []),  # type: ignore[call-overload]
         "saturated": bool(ks.options.get("saturated")),
         "math": math,
         "bits_type": bits[0],

@@ -68,6 +68,7 @@ from ..model.pair_terms import (
     potential,
 )
 from ..user_law import UserLaw
+from ..user_law_syntax import WITHOUT_J
 from .casadi_model import R_MIN, ahead_on_circle, project, theta, theta_key
 
 #: contact saturation: d_ij is evaluated as max(d_ij, D_MIN) (workspace units)
@@ -750,6 +751,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     P = {n: ca.SX.sym(n) for n in names}
     sn = law.sum_names
     S = {n: ca.SX.sym(f"S_{n}") for n in sn}
+    W = {f"{n}{WITHOUT_J}": ca.SX.sym(f"W_{n}") for n in sn}  # the sums without slot j
     x, y, vx, vy, rad = _syms("x y vx vy radius")
 
     # the own names, at the robot's projected position (one projection for all of them)
@@ -760,7 +762,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     here = {
         "x": x, "y": y, "vx": vx, "vy": vy, "r_i": rad,
         "gamma": gv[0], "gamma_x": gv[1], "gamma_y": gv[2], "beta0": gv[3], "phi": gv[4],
-        "phi_x": gx, "phi_y": gy, "curl_x": cx, "curl_y": cy,
+        "phi_x": gx, "phi_y": gy, "curl_x": cx, "curl_y": cy, "theta": theta(m, pxi, pyi),
     }  # fmt: skip
 
     def translate(exprs: list[sp.Expr], values: dict[str, ca.SX]) -> list[ca.SX]:
@@ -776,7 +778,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
             f"x y vx vy radius {pnames} {snames}", "fx fy",
         )
     }  # fmt: skip
-    xj, yj, rj = _syms("xj yj rj")
+    xj, yj, rj, imj = _syms("xj yj rj imj")
     rho, _, _, dx, dy = _rel(x, y, xj, yj)
     d = to_casadi(distance(), {XI: dx, YI: dy, XJ: 0.0, YJ: 0.0, RI: rad, RJ: rj})
     pxj, pyj = project(m, xj, yj)
@@ -793,19 +795,32 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         "below_j": ca.if_else(phi_j < here["phi"], 1, 0),
         "ahead_j": ca.if_else(theta_key(m, pxi, pyi) < theta_key(m, pxj, pyj), 1, 0),
         "ahead_ccw_j": ca.if_else(ahead_on_circle(m, pxi, pyi, pxj, pyj), 1, 0),
+        "above_j": ca.if_else(phi_j > here["phi"], 1, 0),
+        "theta_j": theta(m, pxj, pyj),
+        # a 0/1 select, not the input itself: immobile_j * P is then P where the neighbour
+        # is immobile and 0 elsewhere, even where P is undefined (coincident robots)
+        "immobile_j": ca.if_else(imj > 0, 1, 0),
     }
+    at = {XI: x, YI: y, XJ: xj, YJ: yj, RI: rad, RJ: rj}
+    values.update({k: to_casadi(e, at) for k, e in law.curl_beta().items()})
+    # which sums the pair term reads, and whether it reads any S_without_j
+    used = set().union(*(e.free_symbols for e in ppar)) if ppar else set()
+    wj = [n for n in sn if ph[f"{n}{WITHOUT_J}"] in used]
+    sp_in = [*S.values(), *(W[f"{n}{WITHOUT_J}"] for n in wj)]
+    sp_names = " ".join([*(f"S_{n}" for n in sn), *(f"W_{n}" for n in wj)])
     # a law whose pair term is identically 0 (the seed's Eq. (4.3): all of it in sums) gets
     # no pair kernel and no second neighbour loop
     has_pair = any(e != 0 for e in ppar)
     if has_pair:
         ks["pair"] = _fn(
-            "pair", [*own, xj, yj, rj, *P.values()], translate(ppar, values),
-            f"x y vx vy radius xj yj rj {pnames}", "px py",
+            "pair", [*own, xj, yj, rj, imj, *P.values(), *sp_in],
+            translate(ppar, {**values, **S, **W}),
+            f"x y vx vy radius xj yj rj imj {pnames} {sp_names}", "px py",
         )  # fmt: skip
     if sn:
         ks["sums"] = _fn(
-            "sums", [*own, xj, yj, rj, *P.values()], translate(spar, values),
-            f"x y vx vy radius xj yj rj {pnames}", " ".join(f"s_{n}" for n in sn),
+            "sums", [*own, xj, yj, rj, imj, *P.values()], translate(spar, values),
+            f"x y vx vy radius xj yj rj imj {pnames}", " ".join(f"s_{n}" for n in sn),
         )  # fmt: skip
     params = [Param("radius", radius, "the robot's own disk radius r_i")]
     params += [Param(n, v, f"user parameter {n}") for n, v in law.params]
@@ -833,6 +848,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
             "saturated": law.max_speed is not None,
             "user_sums": sn,
             "user_pair": has_pair,
+            "user_wj": wj,
         },
     )
 
@@ -843,16 +859,27 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
     up = [P[n] for n in names]
     own = [s[0], s[1], s[2] if ks.order == 2 else 0.0, s[3] if ks.order == 2 else 0.0]
     sn = list(ks.options.get("user_sums", []))  # type: ignore[call-overload]
+    wj = list(ks.options.get("user_wj", []))  # type: ignore[call-overload]
     S = [ca.SX(0) for _ in sn]
-    if sn:  # the neighbour sums first: the field term reads them
+    share: list[list[ca.SX]] = []
+    imm = [ca.if_else(flags[j][1], 1, 0) for j in range(K)]
+    if sn:  # the neighbour sums first: the field and pair terms read them
         for j in range(K):
-            sj = k["sums"](*own, P["radius"], Nx[j], Ny[j], Nr[j], *up)
+            sj = k["sums"](*own, P["radius"], Nx[j], Ny[j], Nr[j], imm[j], *up)
             sj = [sj] if len(sn) == 1 else list(sj)
-            S = [a + ca.if_else(flags[j][0], b, 0) for a, b in zip(S, sj, strict=True)]
+            share.append([ca.if_else(flags[j][0], b, 0) for b in sj])
+            S = [a + b for a, b in zip(S, share[-1], strict=True)]
     fx, fy = k["self"](*own, P["radius"], *up, *S)
     u = ca.vertcat(fx, fy)
     for j in range(K if "pair" in k else 0):
-        a, b = k["pair"](*own, P["radius"], Nx[j], Ny[j], Nr[j], *up)
+        Wj = []
+        for n in wj:  # the sum over the other slots, in slot order
+            w: ca.SX = ca.SX(0)
+            for m in range(K):
+                if m != j:
+                    w = w + share[m][sn.index(n)]
+            Wj.append(w)
+        a, b = k["pair"](*own, P["radius"], Nx[j], Ny[j], Nr[j], imm[j], *up, *S, *Wj)
         u = u + ca.vertcat(ca.if_else(flags[j][0], a, 0), ca.if_else(flags[j][0], b, 0))
     if "sat" in k:
         sx, sy = k["sat"](u[0], u[1], P["max_speed"])

@@ -305,8 +305,13 @@ def simulate(
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         team = state["team"]
         if second:
+            if law == "user":
+                A = team.accel(P, V, nb, immobile=~live(t))
+                Vd = V.copy()
+                A[~live(t)] = Vd[~live(t)] = 0.0  # failed robots do not move
+                return Vd, A, Z
             return V, team.accel(P, V, nb), Z
-        if law == "4.8":
+        if law in ("4.8", "user"):
             U = team.rates(P, *nb, immobile=~live(t))
         else:
             U = team.rates(P, *nb)

@@ -236,24 +236,37 @@ class TeamUser:
     def neighbours(self, P: np.ndarray) -> Any:
         return neighbour_indices(P, self.R, self.K)
 
-    def _eval(self, P: np.ndarray, V: np.ndarray, nb: Any) -> np.ndarray:
+    def _eval(
+        self, P: np.ndarray, V: np.ndarray, nb: Any, immobile: np.ndarray | None = None
+    ) -> np.ndarray:
         idx, mask = nb
         n = len(P)
         if n not in self._maps:
             self._maps[n] = self.f.map(n, "serial")
         Qx, Qy = _padded(P, idx)
-        rj = self.radii[np.where(idx >= 0, idx, 0)]
+        safe = np.where(idx >= 0, idx, 0)
+        rj = self.radii[safe]
+        imm = (immobile if immobile is not None else np.zeros(n, dtype=bool))[safe] & (idx >= 0)
         u = self._maps[n](
-            P.T, V.T, Qx.T, Qy.T, mask.T, rj.T, self.radii[None, :],
+            P.T, V.T, Qx.T, Qy.T, mask.T, imm.astype(float).T, rj.T, self.radii[None, :],
             np.repeat(self.p[:, None], n, axis=1),
         )  # fmt: skip
         return np.asarray(u).T
 
-    def rates(self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
-        return self._eval(P, np.zeros_like(P), (idx, mask))
+    def rates(
+        self,
+        P: np.ndarray,
+        idx: np.ndarray,
+        mask: np.ndarray,
+        immobile: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """q̇ of a first-order law; ``immobile`` flags the failed robots (immobile_j)."""
+        return self._eval(P, np.zeros_like(P), (idx, mask), immobile)
 
-    def accel(self, P: np.ndarray, V: np.ndarray, nb: Any) -> np.ndarray:
-        return self._eval(P, V, nb)
+    def accel(
+        self, P: np.ndarray, V: np.ndarray, nb: Any, immobile: np.ndarray | None = None
+    ) -> np.ndarray:
+        return self._eval(P, V, nb, immobile)
 
 
 class Team53:
