@@ -263,6 +263,9 @@ class UserLawSpec(_Strict):
     order: StrictInt = 1
     field: tuple[str, str]
     pair: tuple[str, str] = ("0", "0")
+    #: the term of each neighbour in the desired graph G^d ([controller] graph), Eq. (5.3)'s
+    #: Σ over A^d_ij = 1 — the proximity maintenance of Eq. (5.5)
+    graph_pair: tuple[str, str] = ("0", "0")
     sums: dict[str, str] = Field(default_factory=dict)
     #: optional saturation: ‖u‖ is capped at max_speed (u · u_max / max(‖u‖, u_max))
     max_speed: Number | None = None
@@ -282,12 +285,17 @@ class UserLawSpec(_Strict):
         try:
             names = [check_param_name(n) for n in self.params]
             check_sum_names(list(self.sums), names)
-            parse_law(self.field, self.pair, self.sums, names, self.order)
+            parse_law(self.field, self.pair, self.sums, names, self.order, self.graph_pair)
         except ModelError as exc:
             raise ValueError(str(exc)) from None
         if self.max_speed is not None and _num(self.max_speed, "max_speed") <= 0:
             raise ValueError("max_speed must be positive (or left out for no saturation)")
         return self
+
+    @property
+    def has_graph_pair(self) -> bool:
+        """Whether the law has a graph pair term (not the default 0, 0)."""
+        return tuple(t.strip() for t in self.graph_pair) != ("0", "0")
 
 
 class ControllerSpec(_Strict):
@@ -338,6 +346,13 @@ class ControllerSpec(_Strict):
                 "law = 'user' needs a [controller.user] table with field = [ux, uy] "
                 "(and optionally pair, params, order, max_speed)"
             )
+        if self.law == "user" and self.user is not None and self.user.has_graph_pair:
+            if not isinstance(self.graph, list) and self.graph != "path":
+                raise ValueError(
+                    "[controller.user] graph_pair sums over the desired graph's neighbours: set "
+                    "[controller] graph = 'path' or an edge list [[i, j], ...] (at most 2 "
+                    f"neighbours per robot), got graph = {self.graph!r}"
+                )
         if self.law != "user" and self.user is not None:
             raise ValueError(
                 f"[controller.user] is only read with law = 'user' (this scenario has law = "
@@ -606,6 +621,7 @@ class Scenario(_Strict):
             u.order,
             None if u.max_speed is None else _num(u.max_speed, "max_speed"),
             tuple(u.sums.items()),
+            u.graph_pair,
         )
 
     def initial_positions(self) -> np.ndarray:

@@ -81,8 +81,12 @@ class UserLaw:
         The saturation bound u_max, or None for none.
     sums:
         Named neighbour sums S = Σ_{j ∈ N_i} s(q_i, q_j), as (name, expression over the
-        pair names): the field term may use S inside any function — N_i and T_i of
-        Eqs. (4.4)–(4.5) under σ₋ in Eq. (4.3).
+        pair names): the field and pair terms may use S inside any function — N_i and T_i of
+        Eqs. (4.4)–(4.5) under σ₋ in Eq. (4.3) — and the pair term ``S_without_j``.
+    graph_text:
+        The term G(q_i[, v_i], q_j) of each neighbour j in the desired graph G^d (the
+        scenario's ``[controller] graph``), summed over A^d_ij = 1 as in Eq. (5.3): the
+        proximity maintenance of Eq. (5.5).
     """
 
     boundary: Boundary
@@ -93,6 +97,12 @@ class UserLaw:
     order: int = 1
     max_speed: float | None = None
     sums: tuple[tuple[str, str], ...] = ()
+    graph_text: tuple[str, str] = ("0", "0")
+
+    @property
+    def has_graph_pair(self) -> bool:
+        """Whether the graph pair term (Σ over the desired graph G^d) is not identically 0."""
+        return any(e != 0 for e in self._terms[3])
 
     @property
     def sum_names(self) -> list[str]:
@@ -144,27 +154,27 @@ class UserLaw:
         }
 
     @cached_property
-    def _terms(self) -> tuple[list[sp.Expr], list[sp.Expr], list[sp.Expr]]:
+    def _terms(self) -> tuple[list[sp.Expr], list[sp.Expr], list[sp.Expr], list[sp.Expr]]:
         return parse_law(
             self.field_text, self.pair_text, dict(self.sums), [n for n, _ in self.params],
-            self.order,
+            self.order, self.graph_text,
         )  # fmt: skip
 
     def parsed(
         self,
-    ) -> tuple[list[sp.Expr], list[sp.Expr], list[sp.Expr], dict[str, sp.Symbol]]:
-        """The field, pair and neighbour-sum terms over placeholder symbols (one per
+    ) -> tuple[list[sp.Expr], list[sp.Expr], list[sp.Expr], list[sp.Expr], dict[str, sp.Symbol]]:
+        """The field, pair, neighbour-sum and graph-pair terms over placeholder symbols (one per
         documented name, parameter and sum), and the placeholders: code generation maps
         each name to its own (saturated, chain-ruled) CasADi value of the same model
         quantity, and each sum name to the sum it accumulates."""
-        return (*self._terms, self._allplaceholders())
+        return (*self._terms, self._all_placeholders())
 
-    def _allplaceholders(self) -> dict[str, sp.Symbol]:
+    def _all_placeholders(self) -> dict[str, sp.Symbol]:
         names = [n for n, _ in self.params]
         return placeholders([*PAIR_NAMES, *names, *self.sum_names, *self.without_symbols])
 
     def _substitute(self, parsed: list[sp.Expr], values: Mapping[str, sp.Expr]) -> sp.Matrix:
-        ph = self._allplaceholders()
+        ph = self._all_placeholders()
         full = {**values, **self.param_symbols, **self.sum_symbols, **self.without_symbols}
         sub = {ph[n]: full[n] for n in ph if n in full}
         return sp.Matrix([e.xreplace(sub) for e in parsed])
@@ -216,6 +226,11 @@ class UserLaw:
         m = model or self.model
         return self._substitute(self._terms[1], self._pair_names(m))
 
+    def graph_pair(self, model: ShapeModel | None = None) -> sp.Matrix:
+        """G(q_i[, v_i], q_j) of a desired-graph neighbour, like :meth:`pair`."""
+        m = model or self.model
+        return self._substitute(self._terms[3], self._pair_names(m))
+
     def sum_terms(self, model: ShapeModel | None = None) -> sp.Matrix:
         """One neighbour's share s(q_i, q_j) of each neighbour sum, like :meth:`pair`."""
         m = model or self.model
@@ -252,7 +267,10 @@ class UserLaw:
         return umax / sp.Max(sp.sqrt(u[0] ** 2 + u[1] ** 2), umax)
 
     def team_law(
-        self, n: int, immobile: Sequence[int] = ()
+        self,
+        n: int,
+        immobile: Sequence[int] = (),
+        graph: Sequence[tuple[int, int]] | None = None,
     ) -> tuple[list[sp.Symbol], list[sp.Expr], list[sp.Expr]]:
         """States, rates and saturation factors of n robots that all sense each other (the
         claim's setting): first order (x_1, y_1, …) with q̇ = u; second order (x_1, y_1, …,
@@ -260,10 +278,14 @@ class UserLaw:
         Parameters stay symbols (see :attr:`param_symbols`); the radius is the symbol r;
         neighbour sums are written out over the other robots (``S_without_j`` over the
         others but j), indicators and θ as Piecewise.  The robots of ``immobile`` (0-based)
-        have failed: their rates are 0 and immobile_j is 1 for them."""
-        F, Pm, Sm = self.field(), self.pair(), self.sum_terms()
+        have failed: their rates are 0 and immobile_j is 1 for them.  The graph pair term
+        sums over the edges of ``graph`` (0-based; default the path 0–1–…–(n−1))."""
+        F, Pm, Sm, Gm = self.field(), self.pair(), self.sum_terms(), self.graph_pair()
         ind = self.indicators()
-        Pm, Sm = Pm.xreplace(ind), Sm.xreplace(ind)
+        Pm, Sm, Gm = Pm.xreplace(ind), Sm.xreplace(ind), Gm.xreplace(ind)
+        edges = [(k, k + 1) for k in range(n - 1)] if graph is None else list(graph)
+        linked = {i: sorted({b for a, b in edges if a == i} | {a for a, b in edges if b == i})
+                  for i in range(n)}  # fmt: skip
         F = F.xreplace({THETA_I: self.theta(X, Y)})
         qs = [sp.symbols(f"x_{i} y_{i}", real=True) for i in range(1, n + 1)]
         vs = [sp.symbols(f"vx_{i} vy_{i}", real=True) for i in range(1, n + 1)]
@@ -296,6 +318,9 @@ class UserLaw:
                     for k in range(len(syms))
                 ]
                 u = u + at(Pm, j).xreplace({**sums, **dict(zip(wsyms, W, strict=True))})
+            if self.has_graph_pair:
+                for j in linked[i]:
+                    u = u + at(Gm, j)
             k: sp.Expr = sp.Integer(1)
             if self.max_speed is not None:
                 k = self.saturation_factor(u, sp.Rational(repr(float(self.max_speed))))
@@ -308,15 +333,17 @@ class UserLaw:
         vel = [c for i, v in enumerate(vs) for c in (zero if i in fixed else v)]
         return states, vel + [c for u in us for c in u], sats
 
-    def function(self, K: int) -> ca.Function:
-        """One robot's law over K neighbour slots (CasADi SX, unsaturated distances):
-        ``(q, v, Qx, Qy, mask, imm, rj, ri, p) -> u`` (``imm``: the slot's robot has
-        failed); ``.map(N)`` evaluates the team.  The neighbour sums accumulate over the
-        slots in use before the field and pair terms read them (``S_without_j`` skips slot
-        j); below_j, above_j, ahead_j and θ are CasADi comparisons and atan2 of the model's
-        φ and the boundary's centre."""
+    def function(self, K: int, KA: int = 2) -> ca.Function:
+        """One robot's law over K neighbour slots and KA desired-graph slots (CasADi SX,
+        unsaturated distances): ``(q, v, Qx, Qy, mask, imm, rj, Ax, Ay, amask, ar, ri, p)
+        -> u`` (``imm``: the slot's robot has failed; ``A*``: the graph neighbours, summed
+        by the graph pair term); ``.map(N)`` evaluates the team.  The neighbour sums
+        accumulate over the slots in use before the field and pair terms read them
+        (``S_without_j`` skips slot j); below_j, above_j, ahead_j and θ are CasADi
+        comparisons and atan2 of the model's φ and the boundary's centre."""
         q, v = ca.SX.sym("q", 2), ca.SX.sym("v", 2)
         Qx, Qy, mask, imm, rj = (ca.SX.sym(s, K) for s in ("Qx", "Qy", "mask", "imm", "rj"))
+        Ax, Ay, amask, ar = (ca.SX.sym(s, KA) for s in ("Ax", "Ay", "amask", "ar"))
         ri = ca.SX.sym("ri")
         psyms = list(self.param_symbols.values())
         p = ca.SX.sym("p", len(psyms) + 1)  # the parameters, then u_max
@@ -370,12 +397,19 @@ class UserLaw:
                     W = W + shares[m_]
             Pk = pf(q, v, ri, Qx[k], Qy[k], rj[k], imm[k], p, S, W)
             u = u + ca.if_else(mask[k] > 0, Pk, 0)
+        if self.has_graph_pair:
+            Ge = to_casadi(self.graph_pair(), {**at_ij, **ind})
+            gf = ca.Function("graph_pair", [q, v, ri, xj, yj, rjs, imj, p], [Ge])
+            for a in range(KA):
+                Ga = gf(q, v, ri, Ax[a], Ay[a], ar[a], 0, p)
+                u = u + ca.if_else(amask[a] > 0, Ga, 0)
         if self.max_speed is not None:
             um = p[len(psyms)]
             u = u * (um / ca.fmax(ca.sqrt(u[0] ** 2 + u[1] ** 2), um))
         return ca.Function(
-            "law_user", [q, v, Qx, Qy, mask, imm, rj, ri, p], [u],
-            ["q", "v", "Qx", "Qy", "mask", "imm", "rj", "ri", "p"], ["u"],
+            "law_user", [q, v, Qx, Qy, mask, imm, rj, Ax, Ay, amask, ar, ri, p], [u],
+            ["q", "v", "Qx", "Qy", "mask", "imm", "rj", "Ax", "Ay", "amask", "ar", "ri", "p"],
+            ["u"],
         )  # fmt: skip
 
     def parameter_vector(self) -> list[float]:

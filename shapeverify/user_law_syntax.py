@@ -151,7 +151,10 @@ def parse_terms(
                     "named neighbour sum of 'sums' that the field term uses)"
                 )
             elif in_sum and sums and any(re.search(rf"\b{re.escape(n)}", text) for n in sums):
-                hint = " (a neighbour sum is used by the field or pair term, not inside a sum)"
+                hint = (
+                    " (a neighbour sum is used by the field or pair term, not inside a sum or "
+                    "the graph pair term)"
+                )
             label = labels[k] if labels is not None else f"[{k}]"
             raise ModelError(f"{what}{label}: {exc}{hint}") from None
     return out
@@ -163,9 +166,12 @@ def parse_law(
     sums: Mapping[str, str],
     params: Sequence[str],
     order: int,
-) -> tuple[list[sp.Expr], list[sp.Expr], list[sp.Expr]]:
-    """The field, pair and neighbour-sum terms of a law over placeholder symbols (see
-    :func:`parse_terms`); raises :class:`ModelError` naming the bad term."""
+    graph_pair: Sequence[str] = ("0", "0"),
+) -> tuple[list[sp.Expr], list[sp.Expr], list[sp.Expr], list[sp.Expr]]:
+    """The field, pair, neighbour-sum and graph-pair terms of a law over placeholder
+    symbols (see :func:`parse_terms`; the graph pair term of a desired-graph neighbour,
+    Eq. (5.3)'s Σ over A^d_ij = 1, uses the pair names, not the sums); raises
+    :class:`ModelError` naming the bad term."""
     sn = list(sums)
     return (
         parse_terms(field, params, order, pair=False, what="field", sums=sn),
@@ -173,6 +179,9 @@ def parse_law(
         parse_terms(
             list(sums.values()), params, order, pair=True, what="sums", sums=sn,
             labels=[f".{n}" for n in sn], in_sum=True,
+        ),
+        parse_terms(
+            graph_pair, params, order, pair=True, what="graph_pair", sums=sn, in_sum=True
         ),
     )  # fmt: skip
 

@@ -5,6 +5,7 @@ along it."""
 from __future__ import annotations
 
 import copy
+import json
 import math
 import shutil
 import tomllib
@@ -26,6 +27,8 @@ from shapeverify.sim.simulate import simulate
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "user_law.toml"
 needs_arm = pytest.mark.skipif(not tc.have(tc.ARM_GCC), reason=tc.INSTALL_HINT)
+#: the desired-graph inputs (Ax, Ay, amask, ar) of UserLaw.function with no graph neighbour
+_NOGRAPH = (np.zeros(2), np.zeros(2), np.zeros(2), np.ones(2))
 
 
 def _data() -> dict:
@@ -108,7 +111,9 @@ def test_eq_5_3_written_as_a_user_law_is_the_seeds_law():
         q, v = rng.uniform(-30, 30, 2), rng.uniform(-2, 2, 2)
         Qx, Qy = q[0] + rng.uniform(-4, 4, K), q[1] + rng.uniform(-4, 4, K)
         mask = np.array([1.0, 1.0, 0.0])
-        u1 = np.asarray(f_user(q, v, Qx, Qy, mask, np.zeros(K), np.ones(K), 1.0, [1.5, 0.0]))
+        u1 = np.asarray(
+            f_user(q, v, Qx, Qy, mask, np.zeros(K), np.ones(K), *_NOGRAPH, 1.0, [1.5, 0.0])
+        )
         u1 = u1.ravel()
         far = np.array([q[0] + 1e6]), np.array([q[1]])
         u2 = np.asarray(f_seed(q, v, Qx, Qy, mask, *far, [0.0], [1.5, 10.0])).ravel()
@@ -132,7 +137,18 @@ def test_generated_kernels_equal_the_simulated_law():
         p = [1.0, 40.0, 20.0, 0.5]
         u_ref = np.asarray(ref([*q, 0, 0], Qx, Qy, np.ones(K), flags, p)).ravel()
         u_sim = np.asarray(
-            sim(q, [0, 0], Qx, Qy, flags, np.zeros(K), np.ones(K), 1.0, law.parameter_vector())
+            sim(
+                q,
+                [0, 0],
+                Qx,
+                Qy,
+                flags,
+                np.zeros(K),
+                np.ones(K),
+                *_NOGRAPH,
+                1.0,
+                law.parameter_vector(),
+            )
         ).ravel()
         assert np.allclose(u_ref, u_sim, rtol=1e-10, atol=1e-12)
 
@@ -167,7 +183,8 @@ def test_second_order_user_law_and_saturation():
     law = sc.user_law()
     f = law.function(8)
     u = np.asarray(
-        f([40, 0], [0, 0], np.full(8, 1e6), np.zeros(8), np.zeros(8), np.zeros(8), np.ones(8), 1.0,
+        f([40, 0], [0, 0], np.full(8, 1e6), np.zeros(8), np.zeros(8), np.zeros(8), np.ones(8),
+          *_NOGRAPH, 1.0,
           law.parameter_vector())
     ).ravel()  # fmt: skip
     assert abs(np.hypot(*u) - 3.0) < 1e-12  # far out, the raw −∇f is much larger than 3
@@ -546,10 +563,13 @@ def test_an_immobile_neighbour_term_is_zero_for_a_mobile_one() -> None:
     f = law.function(1)
     q = [28.07, 24.57]
     p = law.parameter_vector()
-    u_mobile = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [1.0], [0.0], [2.0], 2.0, p)).ravel()
-    u_alone = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [0.0], [0.0], [2.0], 2.0, p)).ravel()
+    u_mobile = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [1.0], [0.0], [2.0], *_NOGRAPH, 2.0, p))
+    u_mobile = u_mobile.ravel()
+    u_alone = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [0.0], [0.0], [2.0], *_NOGRAPH, 2.0, p))
+    u_alone = u_alone.ravel()
     assert np.isfinite(u_mobile).all() and np.allclose(u_mobile, u_alone, rtol=1e-15)
-    u_imm = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [1.0], [1.0], [2.0], 2.0, p)).ravel()
+    u_imm = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [1.0], [1.0], [2.0], *_NOGRAPH, 2.0, p))
+    u_imm = u_imm.ravel()
     assert not np.isfinite(u_imm).all()  # ∇_i d_ij is 0/0 there: undefined, not 0
 
 
@@ -569,7 +589,8 @@ def test_team_law_of_eq_4_8_as_data_equals_the_simulated_function() -> None:
     for i in range(2):
         others = [j for j in range(3) if j != i]
         u = f(P[i], [0, 0], P[others, 0], P[others, 1], [1.0, 1.0],
-              [float(j == 2) for j in others], [0.5, 0.5], 0.5, law.parameter_vector())  # fmt: skip
+              [float(j == 2) for j in others], [0.5, 0.5], *_NOGRAPH, 0.5,
+              law.parameter_vector())  # fmt: skip
         assert np.allclose(np.asarray(u).ravel(), got[i], rtol=1e-10, atol=1e-12)
 
 
@@ -597,3 +618,78 @@ def test_eq_4_8_as_data_builds_for_cortex_m4f_like_the_built_in(tmp_path):
         fps.append(tc.footprint(g))
     assert fps[0]["double_calls"] == [] == fps[1]["double_calls"]
     assert fps[0]["flash"] <= 1.1 * fps[1]["flash"]
+
+
+# ------------------------------------------------------------------ Eq. (5.5) as data
+
+LAW55 = ROOT / "examples" / "seed_law_55.toml"
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
+@pytest.mark.parametrize("backend", ["casadi", "c"])
+def test_the_seeds_eq_5_5_written_as_data_reproduces_the_built_in_law(backend: str) -> None:
+    """#19: Eq. (5.3) with the proximity maintenance of Eq. (5.5) over the desired path
+    graph — a graph pair term summed over the linked neighbours, sensed or not — written in
+    ``examples/seed_law_55.toml`` gives fig5_3_iii's built-in trajectories on both
+    backends."""
+    from shapeverify.scenario import resolve_scenario
+
+    user = load_scenario(LAW55)
+    seed = load_scenario(resolve_scenario("fig5_3_iii"))
+    assert user.controller.graph == "path" and user.user_law().has_graph_pair
+    a = simulate(seed, t_final=4, backend=backend)
+    b = simulate(user, t_final=4, backend=backend)
+    assert a.traj.shape == b.traj.shape
+    assert float(np.abs(a.traj - b.traj).max()) <= 1e-12
+    # and the graph term moves the team: without it, the trajectories differ
+    d = tomllib.loads(LAW55.read_text())
+    d["controller"]["user"].pop("graph_pair")
+    c = simulate(scenario_from_dict(d), t_final=4, backend=backend)
+    assert float(np.abs(c.traj - b.traj).max()) > 1e-3
+
+
+def test_a_graph_pair_term_needs_a_desired_graph() -> None:
+    d = tomllib.loads(LAW55.read_text())
+    d["controller"]["graph"] = "none"
+    with pytest.raises(ScenarioError, match="graph_pair sums over the desired graph"):
+        scenario_from_dict(d)
+    d["controller"]["graph"] = [[0, 1], [1, 2]]  # an edge list is a desired graph too
+    assert scenario_from_dict(d).user_law().has_graph_pair
+    d["controller"]["user"]["graph_pair"] = ["N + x_j", "0"]
+    d["controller"]["user"]["sums"] = {"N": "1/d_ij"}
+    with pytest.raises(ScenarioError, match=r"graph_pair.*not inside a sum or the graph pair"):
+        scenario_from_dict(d)
+
+
+def test_team_law_of_eq_5_5_as_data_equals_the_simulated_function() -> None:
+    """The claims' team sums the graph pair term over the path 0–1–2 (robot 1 has two
+    linked neighbours, the ends one), as the simulator's function does over graph slots."""
+    law = load_scenario(LAW55).user_law()
+    states, rates, _ = law.team_law(3)
+    P = np.array([[30.0, 2.0], [36.0, 4.0], [41.5, 6.5]])
+    V = np.array([[0.1, -0.2], [0.0, 0.3], [-0.4, 0.1]])
+    pv = {s: v for s, (_, v) in zip(law.param_symbols.values(), law.params, strict=True)}
+    env = {**{s: float(x) for s, x in zip(states, [*P.ravel(), *V.ravel()], strict=True)}, **pv}
+    env[sp.Symbol("r", positive=True)] = 0.5
+    got = np.array([float(r.xreplace(env).evalf(30)) for r in rates[6:]]).reshape(3, 2)
+    f = law.function(1)
+    far = ([1e6], [1e6], [0.0], [0.0], [0.5])  # no sensed neighbour (the pair term is 0)
+    for i, links in enumerate(([1], [0, 2], [1])):
+        A = links + [links[0]] * (2 - len(links))
+        amask = [1.0] * len(links) + [0.0] * (2 - len(links))
+        u = f(P[i], V[i], *far, P[A, 0], P[A, 1], amask, [0.5, 0.5], 0.5,
+              law.parameter_vector())  # fmt: skip
+        assert np.allclose(np.asarray(u).ravel(), got[i], rtol=1e-12, atol=1e-14)
+
+
+def test_eq_5_5_as_data_generates_c_that_passes_its_round_trip(tmp_path):
+    """Its generated C sums the graph pair term over the linked slots (a linked-only
+    neighbour out of sensing range included in the golden cases) and passes the
+    double-precision round trip, RK4 step included."""
+    g = generate(load_scenario(LAW55), tmp_path / "user", precision="double", step="rk4")
+    res = tc.host_roundtrip(g)
+    assert res["ok"], res["failures"]
+    text = (tmp_path / "user" / f"{g.name}.c").read_text()
+    assert "_k_gpair(" in text and "_NB_LINKED) == 0u" in text and "_k_pair(" not in text
+    gold = json.loads((tmp_path / "user" / "golden.json").read_text())
+    assert any("linked only" in c["label"] for c in gold["cases"])

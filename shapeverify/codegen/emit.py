@@ -300,6 +300,7 @@ def generate(
         "user_sums": list(ks.options.get("user_sums") or []),  # type: ignore[call-overload]
         "user_pair": bool(ks.options.get("user_pair", True)),
         "user_wj": list(ks.options.get("user_wj") or []),  # type: ignore[call-overload]
+        "user_graph": bool(ks.options.get("user_graph")),
         "saturated": bool(ks.options.get("saturated")),
         "math": math,
         "bits_type": bits[0],

@@ -136,11 +136,12 @@ def make_golden(
     p0 = [prm.default for prm in ks.params]
     dt = float(sc.simulation.get("dt", 0.01)) / 10
     second = ks.order == 2
-    attractive = bool(ks.options.get("attractive"))
+    attractive = bool(ks.options.get("attractive") or ks.options.get("user_graph"))
 
     def flags(kind: str) -> int:
         f = VALID
-        if ks.law in ("4.8", "hybrid") and rng.random() < 0.4:
+        immobile = ks.law in ("4.8", "hybrid") or bool(ks.options.get("user_immobile"))
+        if immobile and rng.random() < 0.4:
             f |= IMMOBILE
         if attractive and rng.random() < 0.5:
             f |= LINKED
@@ -333,7 +334,8 @@ def _evaluate(
             np.array([f for *_, f in pad], dtype=float),
             np.array(c.p),
         )
-        c.rc = sum(1 for *_, f in used if f & (VALID | LINKED if ks.law == "5.3" else VALID))
+        counted = VALID | LINKED if ks.law == "5.3" or ks.options.get("user_graph") else VALID
+        c.rc = sum(1 for *_, f in used if f & counted)
         c.u = [float(v) for v in np.asarray(ref(*args)).ravel()]
         if ks.law == "user" and not all(math.isfinite(v) for v in c.u):
             # a user law undefined here: the C returns EDOMAIN with u = 0 and keeps the state

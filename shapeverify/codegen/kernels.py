@@ -746,7 +746,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     projected position (like Eq. (4.3)), γ, ∇γ, β0 at it too; the own x, y as given;
     d_ij as max(d_ij, D_MIN) and ρ as max(ρ, R_MIN) (saturations, documented above)."""
     m = ShapeModel(algebraic(law.boundary), law.workspace)
-    fpar, ppar, spar, ph = law.parsed()
+    fpar, ppar, spar, gpar, ph = law.parsed()
     names = [n for n, _ in law.params]
     P = {n: ca.SX.sym(n) for n in names}
     sn = law.sum_names
@@ -806,6 +806,8 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     # which sums the pair term reads, and whether it reads any S_without_j
     used = set().union(*(e.free_symbols for e in ppar)) if ppar else set()
     wj = [n for n in sn if ph[f"{n}{WITHOUT_J}"] in used]
+    # whether the law reads immobile_j (the golden vectors then flag immobile neighbours)
+    reads_imm = any(ph["immobile_j"] in e.free_symbols for e in [*ppar, *spar])
     sp_in = [*S.values(), *(W[f"{n}{WITHOUT_J}"] for n in wj)]
     sp_names = " ".join([*(f"S_{n}" for n in sn), *(f"W_{n}" for n in wj)])
     # a law whose pair term is identically 0 (the seed's Eq. (4.3): all of it in sums) gets
@@ -817,6 +819,12 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
             translate(ppar, {**values, **S, **W}),
             f"x y vx vy radius xj yj rj imj {pnames} {sp_names}", "px py",
         )  # fmt: skip
+    has_graph = law.has_graph_pair
+    if has_graph:  # the term of each desired-graph neighbour (linked slots, Eq. (5.3))
+        ks["gpair"] = _fn(
+            "gpair", [*own, xj, yj, rj, *P.values()], translate(gpar, values),
+            f"x y vx vy radius xj yj rj {pnames}", "gx gy",
+        )  # fmt: skip
     if sn:
         ks["sums"] = _fn(
             "sums", [*own, xj, yj, rj, imj, *P.values()], translate(spar, values),
@@ -827,6 +835,10 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     docs = {"self": "the field term F(q_i) of the user law: " + ", ".join(law.field_text)}
     if has_pair:
         docs["pair"] = "one sensed neighbour's term P(q_i, q_j): " + ", ".join(law.pair_text)
+    if has_graph:
+        docs["gpair"] = "one desired-graph neighbour's term G(q_i, q_j): " + ", ".join(
+            law.graph_text
+        )
     if sn:
         docs["sums"] = "one sensed neighbour's share of each neighbour sum: " + ", ".join(
             f"{n} += {t}" for n, t in law.sums
@@ -849,6 +861,8 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
             "user_sums": sn,
             "user_pair": has_pair,
             "user_wj": wj,
+            "user_immobile": reads_imm,
+            "user_graph": has_graph,
         },
     )
 
@@ -881,6 +895,9 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
             Wj.append(w)
         a, b = k["pair"](*own, P["radius"], Nx[j], Ny[j], Nr[j], imm[j], *up, *S, *Wj)
         u = u + ca.vertcat(ca.if_else(flags[j][0], a, 0), ca.if_else(flags[j][0], b, 0))
+    for j in range(K if "gpair" in k else 0):  # the desired-graph neighbours (linked)
+        a, b = k["gpair"](*own, P["radius"], Nx[j], Ny[j], Nr[j], *up)
+        u = u + ca.vertcat(ca.if_else(flags[j][2], a, 0), ca.if_else(flags[j][2], b, 0))
     if "sat" in k:
         sx, sy = k["sat"](u[0], u[1], P["max_speed"])
         u = ca.vertcat(sx, sy)

@@ -140,6 +140,8 @@ def _slots(sc: Scenario, K: int) -> tuple[int, int]:
     """(nearest-neighbour slots, graph slots) of a scenario's team library."""
     c = sc.controller
     ka = 2 if c.law == "5.3" and c.interaction in ("5.5", "sum") else 0
+    if c.law == "user" and c.user is not None and c.user.has_graph_pair:
+        ka = 2  # the desired graph's neighbours of the graph pair term
     return K, ka
 
 

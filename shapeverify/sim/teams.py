@@ -231,6 +231,10 @@ class TeamUser:
         self.R = float(rng if rng is not None else 4 * r)
         self.radii = np.full(sc.robots.count, r)
         self.p = np.array(self.law.parameter_vector())
+        n = sc.robots.count
+        # the desired graph G^d of the graph pair term (Eq. (5.3)'s A^d_ij), 2 slots
+        self.A = graph_slots(sc, n, 2) if self.law.has_graph_pair else np.full((n, 2), -1)
+        self.amask = (self.A >= 0).astype(float)
         self._maps: dict[Any, Any] = {}
 
     def neighbours(self, P: np.ndarray) -> Any:
@@ -247,9 +251,11 @@ class TeamUser:
         safe = np.where(idx >= 0, idx, 0)
         rj = self.radii[safe]
         imm = (immobile if immobile is not None else np.zeros(n, dtype=bool))[safe] & (idx >= 0)
+        Ax, Ay = _padded(P, self.A)
+        ar = self.radii[np.where(self.A >= 0, self.A, 0)]
         u = self._maps[n](
-            P.T, V.T, Qx.T, Qy.T, mask.T, imm.astype(float).T, rj.T, self.radii[None, :],
-            np.repeat(self.p[:, None], n, axis=1),
+            P.T, V.T, Qx.T, Qy.T, mask.T, imm.astype(float).T, rj.T, Ax.T, Ay.T,
+            self.amask.T, ar.T, self.radii[None, :], np.repeat(self.p[:, None], n, axis=1),
         )  # fmt: skip
         return np.asarray(u).T
 
