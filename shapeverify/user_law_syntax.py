@@ -80,6 +80,29 @@ _NEIGHBOUR_NAMES = r"\b(" + "|".join(PAIR_ONLY) + r")\b"
 MAX_SUMS = 8
 #: Parameter names the generated C uses itself.
 _RESERVED_PARAMS = {"radius", "max_speed", "gain"}
+#: The generated kernels' own argument names (the neighbour's xj, yj, rj, imj and the
+#: outputs px, py, fx, fy, gx, gy, sx, sy, ux, uy): a parameter of the same name would be a
+#: second argument of that name.
+_KERNEL_ARGS = set("xj yj rj imj px py fx fy gx gy sx sy ux uy".split())
+#: <math.h>'s functions (any precision suffix), its macros, and the other library names the
+#: generated C sees (errno, assert): as a kernel argument a parameter ``pow`` would hide
+#: pow(), and ``p->NAN`` would expand the macro.
+_MATH_BASE = (
+    "acos asin atan atan2 cos sin tan acosh asinh atanh cosh sinh tanh exp exp2 expm1 frexp "
+    "ilogb ldexp log log10 log1p log2 logb modf scalbn scalbln cbrt fabs hypot pow sqrt erf "
+    "erfc lgamma tgamma ceil floor nearbyint rint lrint llrint round lround llround trunc fmod "
+    "remainder remquo copysign nan nextafter nexttoward fdim fmax fmin fma"
+).split()
+_C_LIBRARY = {f"{b}{s}" for b in _MATH_BASE for s in ("", "f", "l")} | set(
+    "NAN INFINITY HUGE_VAL HUGE_VALF HUGE_VALL FP_INFINITE FP_NAN FP_NORMAL FP_SUBNORMAL "
+    "FP_ZERO FP_FAST_FMA FP_FAST_FMAF FP_FAST_FMAL FP_ILOGB0 FP_ILOGBNAN MATH_ERRNO "
+    "MATH_ERREXCEPT math_errhandling fpclassify isfinite isinf isnan isnormal signbit "
+    "isgreater isgreaterequal isless islessequal islessgreater isunordered float_t double_t "
+    "M_E M_LOG2E M_LOG10E M_LN2 M_LN10 M_PI M_PI_2 M_PI_4 M_1_PI M_2_PI M_2_SQRTPI M_SQRT2 "
+    "M_SQRT1_2 errno EDOM ERANGE EILSEQ assert printf fprintf stdout stderr size_t".split()
+)
+#: the printer's local names (v_12, r_0, r_0_5: :mod:`shapeverify.codegen.backends.c.printer`)
+_PRINTER_LOCAL = re.compile(r"[vr]_[0-9]+(_[0-9]+)?")
 _C_KEYWORDS = set(
     "auto break case char const continue default do double else enum extern float for goto "
     "if inline int long register restrict return short signed sizeof static struct switch "
@@ -106,8 +129,13 @@ def check_param_name(name: str) -> str:
         if name in CONSTANTS
         else "a C or Python keyword"
         if name in _C_KEYWORDS or keyword.iskeyword(name)
+        else "a name of the C library the generated code uses"
+        if name in _C_LIBRARY
         else "used by the generated code"
-        if name in _RESERVED_PARAMS or name.lower().startswith("sv_")
+        if name in _RESERVED_PARAMS
+        or name in _KERNEL_ARGS
+        or _PRINTER_LOCAL.fullmatch(name)
+        or name.lower().startswith("sv_")
         else None
     )
     if clash:

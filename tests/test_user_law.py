@@ -54,6 +54,18 @@ def _with(**user) -> dict:
         ({"params": {"int": 1}}, "C or Python keyword"),
         ({"params": {"phi": 1}}, "a name the law can use"),
         ({"params": {"radius": 1}}, "used by the generated code"),
+        # the generated kernels' own arguments and the printer's locals
+        ({"params": {"xj": 1}}, "used by the generated code"),
+        ({"params": {"imj": 1}}, "used by the generated code"),
+        ({"params": {"px": 1}}, "used by the generated code"),
+        ({"params": {"gy": 1}}, "used by the generated code"),
+        ({"params": {"v_0": 1}}, "used by the generated code"),
+        ({"params": {"r_2_5": 1}}, "used by the generated code"),
+        # names of <math.h> and errno: a kernel argument pow hides pow(), p->NAN expands
+        ({"params": {"pow": 1}}, "C library"),
+        ({"params": {"sqrtf": 1}}, "C library"),
+        ({"params": {"NAN": 1}}, "C library"),
+        ({"params": {"errno": 1}}, "C library"),
         ({"params": {"k-1": 1}}, "use a letter"),
         ({"order": 3}, "order must be 1"),
         ({"max_speed": 0}, "max_speed must be positive"),
