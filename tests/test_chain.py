@@ -7,6 +7,7 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import pytest
 import sympy as sp
 
 from shapeverify.engine import Identity, Sign, Verdict, verify
@@ -115,3 +116,26 @@ def test_the_certificate_checker_shares_no_code_with_the_search() -> None:
         if isinstance(n, ast.ImportFrom) and n.module
     }
     assert mods <= {"__future__", "fractions", "typing", "arb_compile", "region"}, mods
+
+
+def test_one_compiler_serves_real_and_complex_balls() -> None:
+    """#19: the packing's curve-length integrand goes through the engine's one sympy → Arb
+    compiler (over acb balls), not a second compiler: on a real point both forms enclose
+    the same value; nodes that are not analytic (|·|, max, atan2) are refused over complex
+    balls, where ``acb.integral`` needs an analytic integrand."""
+    import flint
+    import sympy as sp
+
+    from shapeverify.engine import packing
+    from shapeverify.engine.arb_compile import compile_acb, compile_arb
+    from shapeverify.errors import ClaimError
+
+    t = sp.Symbol("t", real=True)
+    e = (3 + sp.cos(5 * t)) ** 2 + sp.sin(t) ** 3 / 7 - sp.Rational(1, 3)
+    r = compile_arb(e, [t])([flint.arb(flint.fmpq(1, 3))])
+    z = compile_acb(e, t)(flint.acb(flint.arb(flint.fmpq(1, 3))))
+    assert z.imag == 0 and r.overlaps(z.real) and r.rad() < 1e-12 and z.real.rad() < 1e-12
+    for bad in (sp.Abs(sp.sin(t)), sp.Max(t, 1), sp.atan2(1, t), sp.sqrt(t)):
+        with pytest.raises(ClaimError, match="not analytic"):
+            compile_acb(bad, t)
+    assert not hasattr(packing, "_compile_acb")

@@ -4,7 +4,8 @@
 symbol: every operation rounds outward, so the ball it returns contains every value the
 expression takes on the input balls.  Point enclosures (:func:`shapeverify.engine.arb_eval.
 enclose`), the certified branch-and-bound (:mod:`.certified`), its independent checker and
-the packing certificates all evaluate through it; the helpers here (:func:`ipow`,
+the packing certificates (over complex balls, :func:`compile_acb`, for the curve length's
+``acb.integral``) all evaluate through it; the helpers here (:func:`ipow`,
 :func:`abs_ball`, :func:`minmax`) are the operations python-flint gets wrong or lacks for
 balls straddling 0.
 
@@ -128,11 +129,23 @@ def _periodic_atan2(arg: sp.Expr) -> tuple[int, sp.Expr, sp.Expr, sp.Expr] | Non
 
 
 def compile_arb(
-    expr: sp.Expr, syms: Sequence[sp.Symbol], digits: int = DPS
+    expr: sp.Expr, syms: Sequence[sp.Symbol], digits: int = DPS, *, complex_balls: bool = False
 ) -> Callable[[list[flint.arb]], flint.arb]:
     """Compile ``expr`` to a function of Arb balls (one per symbol), evaluated at ``digits``
-    decimal digits; a NaN ball where an operation is undefined on its inputs."""
+    decimal digits; a NaN ball where an operation is undefined on its inputs.
+
+    ``complex_balls``: the function of acb (complex) balls instead, for the integrands of
+    ``acb.integral`` (see :func:`compile_acb`); only the nodes that are analytic functions
+    of their arguments (numbers, +, ×, integer powers, exp, log, sin, cos, tan, atan,
+    sinh, cosh, tanh) are accepted then."""
     pos = {s: i for i, s in enumerate(syms)}
+    lift: Callable[[flint.arb], flint.arb] = flint.acb if complex_balls else (lambda a: a)
+
+    def real_only(e: sp.Basic) -> None:
+        if complex_balls:
+            raise ClaimError(
+                f"cannot integrate {type(e).__name__} rigorously (not analytic): {str(e)[:60]}"
+            )
     # common subexpressions: each distinct node is compiled once and, within one
     # evaluation, enclosed once (the same ball serves every occurrence, as it would if
     # it were recomputed: the enclosure stays rigorous)
@@ -165,19 +178,19 @@ def compile_arb(
             k = pos[e]
             return lambda v: v[k]
         if e.is_Integer:
-            c = flint.arb(int(e))
+            c = lift(flint.arb(int(e)))
             return lambda v: c
         if e.is_Rational:  # rounded at the precision of the evaluation, not of compiling
             fq = flint.fmpq(int(e.p), int(e.q))
-            return lambda v: flint.arb(fq)
+            return lambda v: lift(flint.arb(fq))
         if isinstance(e, sp.Float):
             # the Float's exact binary value (its str() keeps only 15 digits)
-            c = _arb_of_number(e)
+            c = lift(_arb_of_number(e))
             return lambda v: c
         if e is sp.pi:
-            return lambda v: flint.arb.pi()
+            return lambda v: lift(flint.arb.pi())
         if e is sp.E:
-            return lambda v: flint.arb(1).exp()
+            return lambda v: lift(flint.arb(1).exp())
         if isinstance(e, sp.Add):
             fs = [build(a) for a in e.args]
 
@@ -201,6 +214,9 @@ def compile_arb(
         if isinstance(e, sp.Pow):
             fb = build(e.base)
             x = e.exp
+            if x.is_Integer and complex_balls:  # acb ** int is a product: analytic
+                n = int(x)
+                return lambda v: fb(v) ** n if n >= 0 else 1 / fb(v) ** (-n)
             if x.is_Integer:
                 # python-flint's arb ** int is NaN for a ball straddling 0: ipow encloses
                 # even powers through |b| and odd ones monotonically (arb_eval.ipow)
@@ -208,6 +224,7 @@ def compile_arb(
                 if n >= 0:
                     return lambda v: ipow(fb(v), n)
                 return lambda v: flint.arb(1) / ipow(fb(v), -n)
+            real_only(e)
             if x == sp.Rational(1, 2):
                 return lambda v: fb(v).sqrt()
             if x == sp.Rational(-1, 2):
@@ -240,7 +257,11 @@ def compile_arb(
             sp.cosh: "cosh",
             sp.tanh: "tanh",
         }
-        if isinstance(e, sp.sin | sp.cos) and (per := _periodic_atan2(e.args[0])) is not None:
+        if (
+            isinstance(e, sp.sin | sp.cos)
+            and not complex_balls
+            and (per := _periodic_atan2(e.args[0])) is not None
+        ):
             # sin/cos(k·atan2(Y, X) + c), k an integer: 2π-periodic in the angle, so where
             # the box lies left of the origin the angle may be taken on the branch
             # atan2(−Y, −X) + π ∈ (0, 2π), continuous across the negative x-axis (atan2's
@@ -267,6 +288,8 @@ def compile_arb(
                     return getattr(fa(v), name)()
 
                 return unary_fn
+        if isinstance(e, sp.Abs | sp.Max | sp.Min | sp.sign | sp.atan2):
+            real_only(e)
         if isinstance(e, sp.Abs):
             fa = build(e.args[0])
 
@@ -308,9 +331,18 @@ def compile_arb(
         try:
             return f(v)
         except (ZeroDivisionError, ValueError):
-            return flint.arb("nan")
+            return lift(flint.arb("nan"))
         finally:
             seen.clear()
             flint.ctx.dps = old
 
     return run
+
+
+def compile_acb(
+    expr: sp.Expr, var: sp.Symbol, digits: int = DPS
+) -> Callable[[flint.acb], flint.acb]:
+    """``expr`` as an analytic function of one acb ball (the integrand form of
+    ``flint.acb.integral``): :func:`compile_arb` over complex balls."""
+    f = compile_arb(expr, [var], digits, complex_balls=True)
+    return lambda z: f([z])

@@ -33,6 +33,7 @@ import numpy as np
 import sympy as sp
 
 from ..errors import ClaimError
+from .arb_compile import compile_acb
 from .budget import run_with_budget
 from .claims import Claim
 from .registry import Chain, Kind, Run, register, safe
@@ -68,41 +69,11 @@ class Packing(Claim):
         )
 
 
-def _compile_acb(e: sp.Basic, var: sp.Symbol) -> Callable[[Any], Any]:
-    """``e`` as a function of one acb ball (sums, products, integer powers, sin, cos)."""
-    if e == var:
-        return lambda z: z
-    if e.is_Integer or e.is_Rational:
-        c = flint.acb(flint.arb(flint.fmpq(int(e.p), int(e.q))))
-        return lambda z: c
-    if e is sp.pi:
-        return lambda z: flint.acb(flint.arb.pi())
-    if isinstance(e, sp.Add | sp.Mul):
-        fs = [_compile_acb(a, var) for a in e.args]
-        add = isinstance(e, sp.Add)
-
-        def op(z: Any) -> Any:
-            acc = fs[0](z)
-            for f in fs[1:]:
-                acc = acc + f(z) if add else acc * f(z)
-            return acc
-
-        return op
-    if isinstance(e, sp.Pow) and e.exp.is_Integer and int(e.exp) >= 0:
-        fb, n = _compile_acb(e.base, var), int(e.exp)
-        return lambda z: fb(z) ** n
-    if isinstance(e, sp.sin | sp.cos):
-        fa = _compile_acb(e.args[0], var)
-        name = "sin" if isinstance(e, sp.sin) else "cos"
-        return lambda z: getattr(fa(z), name)()
-    raise ClaimError(f"cannot integrate {type(e).__name__} rigorously: {str(e)[:60]}")
-
-
 def curve_length(claim: Packing) -> flint.arb:
     """A rigorous enclosure of the curve's length ∫₀^{2π} ‖(x′, y′)‖ dt."""
     t = claim.var
     speed2 = sp.expand(sp.diff(claim.curve[0], t) ** 2 + sp.diff(claim.curve[1], t) ** 2)
-    f = _compile_acb(speed2, t)
+    f = compile_acb(speed2, t, DPS)
     old = flint.ctx.dps
     flint.ctx.dps = DPS
     try:
