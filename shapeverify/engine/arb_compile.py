@@ -146,6 +146,7 @@ def compile_arb(
             raise ClaimError(
                 f"cannot integrate {type(e).__name__} rigorously (not analytic): {str(e)[:60]}"
             )
+
     # common subexpressions: each distinct node is compiled once and, within one
     # evaluation, enclosed once (the same ball serves every occurrence, as it would if
     # it were recomputed: the enclosure stays rigorous)
