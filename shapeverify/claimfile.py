@@ -603,13 +603,14 @@ def _claim_scenario(spec: ClaimSpec, folder: Path | None) -> Any:
 
 
 def _derivative_user(spec: ClaimSpec, sc: Any, title: str, prov: str) -> Claim:
-    """V̇ along a user law (:meth:`shapeverify.user_law.UserLaw.team_law`) for ``robots``
+    """V̇ along a user law (:func:`shapeverify.user_law_claims.team_law`) for ``robots``
     robots that all sense each other, at the scenario's parameter values (exact as written)
     and radius.  V and ``claimed`` are per-robot expressions summed over the team, over the
     boundary names, the field names of :data:`shapeverify.user_law_syntax.FIELD_NAMES` at each
     robot and the law's parameters."""
     from .expr_parser import parse_exact
     from .user_law import RI, VX, VY
+    from .user_law_claims import team_law
 
     n = spec.robots
     rel = spec.relation or "<=0"
@@ -619,7 +620,7 @@ def _derivative_user(spec: ClaimSpec, sc: Any, title: str, prov: str) -> Claim:
     u = sc.controller.user
     exact = {law.param_symbols[k]: parse_exact(v, what=k) for k, v in u.params.items()}
     radius = parse_exact(sc.robots.radius, what="radius")
-    states, rates, sats = law.team_law(n)
+    states, rates, sats = team_law(law, n)
     fix = {**exact, sp.Symbol("r", positive=True): radius}
     rates = [r.xreplace(fix) for r in rates]
     sats = [k.xreplace(fix) for k in sats]

@@ -255,6 +255,20 @@ class RobotsSpec(_Strict):
         return self
 
 
+class SwitchedLawSpec(_Strict):
+    """The law a robot runs after the switch of Fig. 4.13 (``[controller.user.switched]``):
+    the first time it senses a valid, immobile neighbour within ``reach`` (the gap d_ij)
+    that lies within ``reach`` of ∂S (first-order distance |γ|/‖∇γ‖), it latches that robot
+    (x_f, y_f, r_f) and runs this field term, over the names of φ̂, ψ̂ of Eqs. (4.11)–(4.12)
+    about it ([controller] a, b, c_hat, d, kappa, phi_hat_form, psi_hat_orientation), for
+    good.  First order only."""
+
+    field: tuple[str, str]
+    sums: dict[str, str] = Field(default_factory=dict)
+    #: the switch's reach (default: the robots' influence range)
+    reach: Number | None = None
+
+
 class UserLawSpec(_Strict):
     """A user's own law (``[controller.user]``, :mod:`shapeverify.user_law`):
     u_i = sat(field(S) + Σ_j pair), each a pair of safe expressions over documented names;
@@ -270,10 +284,18 @@ class UserLawSpec(_Strict):
     #: optional saturation: ‖u‖ is capped at max_speed (u · u_max / max(‖u‖, u_max))
     max_speed: Number | None = None
     params: dict[str, Number] = Field(default_factory=dict)
+    #: the law after the hybrid switch of Fig. 4.13, if any
+    switched: SwitchedLawSpec | None = None
 
     @model_validator(mode="after")
     def _parse(self) -> UserLawSpec:
-        from .user_law_syntax import MAX_PARAMS, check_param_name, check_sum_names, parse_law
+        from .user_law_syntax import (
+            MAX_PARAMS,
+            check_param_name,
+            check_sum_names,
+            parse_law,
+            parse_switched,
+        )
 
         if self.order not in (1, 2):
             raise ValueError(
@@ -286,6 +308,16 @@ class UserLawSpec(_Strict):
             names = [check_param_name(n) for n in self.params]
             check_sum_names(list(self.sums), names)
             parse_law(self.field, self.pair, self.sums, names, self.order, self.graph_pair)
+            if self.switched is not None:
+                if self.order != 1:
+                    raise ModelError(
+                        "switched: the hybrid switch of Fig. 4.13 is for first-order laws "
+                        "(order = 1)"
+                    )
+                check_sum_names(list(self.switched.sums), names)
+                parse_switched(self.switched.field, self.switched.sums, names)
+                if self.switched.reach is not None and _num(self.switched.reach, "reach") <= 0:
+                    raise ModelError("switched.reach must be positive")
         except ModelError as exc:
             raise ValueError(str(exc)) from None
         if self.max_speed is not None and _num(self.max_speed, "max_speed") <= 0:
@@ -605,6 +637,24 @@ class Scenario(_Strict):
     def build_workspace(self) -> bd.Workspace:
         return self.workspace.build()
 
+    def _switch_of(self, u: UserLawSpec, boundary: bd.Boundary | None) -> tuple[Any, ...]:
+        """(switched field, switched sums, φ̂ model, reach) of a user law's switch."""
+        if u.switched is None:
+            return (None, (), None, 0.0)
+        from .controllers import HatModel
+
+        b = boundary if boundary is not None else self.build_boundary()
+        reach = u.switched.reach
+        if reach is None:
+            reach = self.robots.influence_range
+        if reach is None:
+            raise ScenarioError(
+                f"{self.meta.name}: [controller.user.switched] needs reach = … (or "
+                "[robots] influence_range)"
+            )
+        hat = HatModel.of_scenario(self, b, self.build_workspace())
+        return (u.switched.field, tuple(u.switched.sums.items()), hat, _num(reach, "reach"))
+
     def user_law(self, boundary: bd.Boundary | None = None) -> Any:
         """The :class:`shapeverify.user_law.UserLaw` of a ``law = "user"`` scenario."""
         from .user_law import UserLaw
@@ -622,6 +672,7 @@ class Scenario(_Strict):
             None if u.max_speed is None else _num(u.max_speed, "max_speed"),
             tuple(u.sums.items()),
             u.graph_pair,
+            *self._switch_of(u, boundary),
         )
 
     def initial_positions(self) -> np.ndarray:

@@ -37,7 +37,7 @@ expression per component (:meth:`UserLaw.field`, :meth:`UserLaw.pair`).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -51,7 +51,15 @@ from .codegen.casadi_model import theta as casadi_theta
 from .model.boundaries import Boundary, Workspace, X, Y, polar
 from .model.navigation import ShapeModel, curl_z, grad
 from .model.pair_terms import RI, RJ, XI, XJ, YI, YJ, beta_obstacle, center_distance
-from .user_law_syntax import PAIR_NAMES, WITHOUT_J, parse_law, placeholders
+from .user_law_syntax import (
+    HAT_NAMES,
+    HAT_PAIR_ONLY,
+    PAIR_NAMES,
+    WITHOUT_J,
+    parse_law,
+    parse_switched,
+    placeholders,
+)
 
 #: own velocity and radius symbols (X, Y of :mod:`shapeverify.model.boundaries` are the position)
 VX, VY = sp.symbols("v_x v_y", real=True)
@@ -61,6 +69,9 @@ BELOW_J, AHEAD_J, AHEAD_CCW_J = sp.symbols("below_j ahead_j ahead_ccw_j", real=T
 #: above_j, immobile_j and θ_i, θ_j, also kept as symbols until their values are known
 ABOVE_J, IMMOBILE_J = sp.symbols("above_j immobile_j", real=True)
 THETA_I, THETA_J = sp.symbols("theta_i theta_j", real=True)
+#: below_hat_j (φ̂_j < φ̂_i) and the latched failed robot of the switch (Fig. 4.13)
+BELOW_HAT_J = sp.Symbol("below_hat_j", real=True)
+XF, YF, RF = sp.symbols("x_f y_f r_f", real=True)
 
 
 @dataclass(frozen=True)
@@ -98,6 +109,17 @@ class UserLaw:
     max_speed: float | None = None
     sums: tuple[tuple[str, str], ...] = ()
     graph_text: tuple[str, str] = ("0", "0")
+    switched_text: tuple[str, str] | None = None
+    switched_sums: tuple[tuple[str, str], ...] = ()
+    #: the φ̂, ψ̂ model of the switch (:class:`shapeverify.controllers.HatModel`, in X, Y
+    #: and the latched robot's x_f, y_f, r_f) and the switch's reach
+    hat: Any = None
+    reach: float = 0.0
+
+    @property
+    def has_switch(self) -> bool:
+        """Whether the law switches once to a second field term (Fig. 4.13)."""
+        return self.switched_text is not None
 
     @property
     def has_graph_pair(self) -> bool:
@@ -171,11 +193,18 @@ class UserLaw:
 
     def _all_placeholders(self) -> dict[str, sp.Symbol]:
         names = [n for n, _ in self.params]
-        return placeholders([*PAIR_NAMES, *names, *self.sum_names, *self.without_symbols])
+        sums = {*self.sum_names, *(n for n, _ in self.switched_sums)}
+        return placeholders(
+            [*PAIR_NAMES, *HAT_NAMES, *HAT_PAIR_ONLY, *names, *sums, *self.without_symbols]
+        )
 
     def _substitute(self, parsed: list[sp.Expr], values: Mapping[str, sp.Expr]) -> sp.Matrix:
         ph = self._all_placeholders()
-        full = {**values, **self.param_symbols, **self.sum_symbols, **self.without_symbols}
+        switched = {n: sp.Symbol(f"S_{n}", real=True) for n, _ in self.switched_sums}
+        full = {
+            **values, **self.param_symbols, **switched, **self.sum_symbols,
+            **self.without_symbols,
+        }  # fmt: skip
         sub = {ph[n]: full[n] for n in ph if n in full}
         return sp.Matrix([e.xreplace(sub) for e in parsed])
 
@@ -226,6 +255,43 @@ class UserLaw:
         m = model or self.model
         return self._substitute(self._terms[1], self._pair_names(m))
 
+    @cached_property
+    def _switched_terms(self) -> tuple[list[sp.Expr], list[sp.Expr]]:
+        if self.switched_text is None:
+            return [], []
+        return parse_switched(
+            self.switched_text, dict(self.switched_sums), [n for n, _ in self.params]
+        )
+
+    def _hat_names(self, q: tuple[sp.Expr, sp.Expr]) -> dict[str, sp.Expr]:
+        h = self.hat
+        sub = {X: q[0], Y: q[1]}
+
+        def at(e: sp.Expr) -> sp.Expr:
+            return e.subs(sub, simultaneous=True)
+
+        gp, cp = h.grad_phi(), h.curl_psi()
+        return {
+            "gamma_hat": at(h.gamma), "phi_hat": at(h.phi),
+            "phi_hat_x": at(gp[0]), "phi_hat_y": at(gp[1]),
+            "curl_hat_x": at(cp[0]), "curl_hat_y": at(cp[1]),
+            "x_f": XF, "y_f": YF, "r_f": RF,
+        }  # fmt: skip
+
+    def switched_field(self) -> sp.Matrix:
+        """The field term after the switch (Fig. 4.13) in (X, Y, RI), x_f, y_f, r_f, the
+        parameters and its sums' symbols ``S_<name>``."""
+        names = {**self._names(self.model, (X, Y), RI), **self._hat_names((X, Y))}
+        return self._substitute(self._switched_terms[0], names)
+
+    def switched_sum_terms(self) -> sp.Matrix:
+        """One neighbour's share of each sum of the law after the switch, like
+        :meth:`sum_terms`, with φ̂_j and below_hat_j (:data:`BELOW_HAT_J`)."""
+        names = {**self._pair_names(self.model), **self._hat_names((XI, YI))}
+        names["phi_hat_j"] = self.hat.phi.subs({X: XJ, Y: YJ}, simultaneous=True)
+        names["below_hat_j"] = BELOW_HAT_J
+        return self._substitute(self._switched_terms[1], names)
+
     def graph_pair(self, model: ShapeModel | None = None) -> sp.Matrix:
         """G(q_i[, v_i], q_j) of a desired-graph neighbour, like :meth:`pair`."""
         m = model or self.model
@@ -261,90 +327,20 @@ class UserLaw:
             THETA_J: theta(XJ, YJ),
         }
 
-    def saturation_factor(self, u: sp.Matrix, umax: sp.Expr) -> sp.Expr:
-        """u_max / max(‖u‖, u_max) ∈ (0, 1]: the factor the saturation multiplies u by (the
-        identity while ‖u‖ ≤ u_max, else ‖u‖ becomes u_max)."""
-        return umax / sp.Max(sp.sqrt(u[0] ** 2 + u[1] ** 2), umax)
-
-    def team_law(
-        self,
-        n: int,
-        immobile: Sequence[int] = (),
-        graph: Sequence[tuple[int, int]] | None = None,
-    ) -> tuple[list[sp.Symbol], list[sp.Expr], list[sp.Expr]]:
-        """States, rates and saturation factors of n robots that all sense each other (the
-        claim's setting): first order (x_1, y_1, …) with q̇ = u; second order (x_1, y_1, …,
-        vx_1, vy_1, …) with q̇ = v, v̇ = u; the factor of robot i is 1 without saturation.
-        Parameters stay symbols (see :attr:`param_symbols`); the radius is the symbol r;
-        neighbour sums are written out over the other robots (``S_without_j`` over the
-        others but j), indicators and θ as Piecewise.  The robots of ``immobile`` (0-based)
-        have failed: their rates are 0 and immobile_j is 1 for them.  The graph pair term
-        sums over the edges of ``graph`` (0-based; default the path 0–1–…–(n−1))."""
-        F, Pm, Sm, Gm = self.field(), self.pair(), self.sum_terms(), self.graph_pair()
-        ind = self.indicators()
-        Pm, Sm, Gm = Pm.xreplace(ind), Sm.xreplace(ind), Gm.xreplace(ind)
-        edges = [(k, k + 1) for k in range(n - 1)] if graph is None else list(graph)
-        linked = {i: sorted({b for a, b in edges if a == i} | {a for a, b in edges if b == i})
-                  for i in range(n)}  # fmt: skip
-        F = F.xreplace({THETA_I: self.theta(X, Y)})
-        qs = [sp.symbols(f"x_{i} y_{i}", real=True) for i in range(1, n + 1)]
-        vs = [sp.symbols(f"vx_{i} vy_{i}", real=True) for i in range(1, n + 1)]
-        r = sp.Symbol("r", positive=True)
-        syms = list(self.sum_symbols.values())
-        wsyms = list(self.without_symbols.values())
-        fixed = {int(k) for k in immobile}
-        us, sats = [], []
-        for i in range(n):
-            own = {X: qs[i][0], Y: qs[i][1], VX: vs[i][0], VY: vs[i][1], RI: r}
-
-            def at(e: sp.Matrix, j: int, i: int = i) -> sp.Matrix:
-                return e.xreplace(
-                    {XI: qs[i][0], YI: qs[i][1], VX: vs[i][0], VY: vs[i][1], RI: r,
-                     XJ: qs[j][0], YJ: qs[j][1], RJ: r, IMMOBILE_J: int(j in fixed)}
-                )  # fmt: skip
-
-            if i in fixed:
-                us.append(sp.zeros(2, 1))
-                sats.append(sp.Integer(1))
-                continue
-            others = [j for j in range(n) if j != i]
-            share = {j: at(Sm, j) for j in others}
-            S = [sum((share[j][k] for j in others), sp.Integer(0)) for k in range(len(syms))]
-            sums = dict(zip(syms, S, strict=True))
-            u = F.xreplace({**own, **sums})
-            for j in others:
-                W = [
-                    sum((share[m][k] for m in others if m != j), sp.Integer(0))
-                    for k in range(len(syms))
-                ]
-                u = u + at(Pm, j).xreplace({**sums, **dict(zip(wsyms, W, strict=True))})
-            if self.has_graph_pair:
-                for j in linked[i]:
-                    u = u + at(Gm, j)
-            k: sp.Expr = sp.Integer(1)
-            if self.max_speed is not None:
-                k = self.saturation_factor(u, sp.Rational(repr(float(self.max_speed))))
-            us.append(u * k)
-            sats.append(k)
-        if self.order == 1:
-            return [s for q in qs for s in q], [c for u in us for c in u], sats
-        states = [s for q in qs for s in q] + [s for v in vs for s in v]
-        zero = (sp.Integer(0), sp.Integer(0))
-        vel = [c for i, v in enumerate(vs) for c in (zero if i in fixed else v)]
-        return states, vel + [c for u in us for c in u], sats
-
     def function(self, K: int, KA: int = 2) -> ca.Function:
         """One robot's law over K neighbour slots and KA desired-graph slots (CasADi SX,
-        unsaturated distances): ``(q, v, Qx, Qy, mask, imm, rj, Ax, Ay, amask, ar, ri, p)
-        -> u`` (``imm``: the slot's robot has failed; ``A*``: the graph neighbours, summed
-        by the graph pair term); ``.map(N)`` evaluates the team.  The neighbour sums
+        unsaturated distances): ``(q, v, Qx, Qy, mask, imm, rj, Ax, Ay, amask, ar, ri, z,
+        p) -> u`` (``imm``: the slot's robot has failed; ``A*``: the graph neighbours,
+        summed by the graph pair term; ``z`` = (mode, x_f, y_f, r_f): the switch of
+        Fig. 4.13, after which the switched field term and its sums replace the law);
+        ``.map(N)`` evaluates the team.  The neighbour sums
         accumulate over the slots in use before the field and pair terms read them
         (``S_without_j`` skips slot j); below_j, above_j, ahead_j and θ are CasADi
         comparisons and atan2 of the model's φ and the boundary's centre."""
         q, v = ca.SX.sym("q", 2), ca.SX.sym("v", 2)
         Qx, Qy, mask, imm, rj = (ca.SX.sym(s, K) for s in ("Qx", "Qy", "mask", "imm", "rj"))
         Ax, Ay, amask, ar = (ca.SX.sym(s, KA) for s in ("Ax", "Ay", "amask", "ar"))
-        ri = ca.SX.sym("ri")
+        ri, z = ca.SX.sym("ri"), ca.SX.sym("z", 4)
         psyms = list(self.param_symbols.values())
         p = ca.SX.sym("p", len(psyms) + 1)  # the parameters, then u_max
         pm = {s: p[k] for k, s in enumerate(psyms)}
@@ -403,12 +399,34 @@ class UserLaw:
             for a in range(KA):
                 Ga = gf(q, v, ri, Ax[a], Ay[a], ar[a], 0, p)
                 u = u + ca.if_else(amask[a] > 0, Ga, 0)
+        if self.has_switch:  # Fig. 4.13: after the switch, the second law replaces the first
+            hm = {XF: z[1], YF: z[2], RF: z[3]}
+            hphi_i = to_casadi(self.hat.phi, {X: q[0], Y: q[1], **hm})
+            hphi_j = to_casadi(self.hat.phi, {X: xj, Y: yj, **hm})
+            ind2 = {**ind, BELOW_HAT_J: ca.if_else(hphi_j < hphi_i, 1, 0)}
+            n2 = len(self.switched_sums)
+            S2 = ca.SX.zeros(n2)
+            if n2:
+                Se2 = to_casadi(self.switched_sum_terms(), {**at_ij, **ind2, **hm})
+                sf2 = ca.Function("sums2", [q, v, ri, xj, yj, rjs, imj, z, p], [Se2])
+                for k in range(K):
+                    sh = sf2(q, v, ri, Qx[k], Qy[k], rj[k], imm[k], z, p)
+                    S2 = S2 + ca.if_else(mask[k] > 0, sh, 0)
+            s2 = {
+                sp.Symbol(f"S_{n}", real=True): S2[k] for k, (n, _) in enumerate(self.switched_sums)
+            }
+            F2 = to_casadi(
+                self.switched_field(),
+                {X: q[0], Y: q[1], RI: ri, **pm, THETA_I: theta(q[0], q[1]), **hm, **s2},
+            )
+            u = ca.if_else(z[0] > 0.5, F2, u)
         if self.max_speed is not None:
             um = p[len(psyms)]
             u = u * (um / ca.fmax(ca.sqrt(u[0] ** 2 + u[1] ** 2), um))
         return ca.Function(
-            "law_user", [q, v, Qx, Qy, mask, imm, rj, Ax, Ay, amask, ar, ri, p], [u],
-            ["q", "v", "Qx", "Qy", "mask", "imm", "rj", "Ax", "Ay", "amask", "ar", "ri", "p"],
+            "law_user", [q, v, Qx, Qy, mask, imm, rj, Ax, Ay, amask, ar, ri, z, p], [u],
+            ["q", "v", "Qx", "Qy", "mask", "imm", "rj", "Ax", "Ay", "amask", "ar", "ri", "z",
+             "p"],
             ["u"],
         )  # fmt: skip
 

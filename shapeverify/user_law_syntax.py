@@ -64,6 +64,24 @@ PAIR_ONLY: dict[str, str] = {
 #: the neighbours other than j (N̄_i of Eq. (4.8) sums over Γ_i ∖ j).
 WITHOUT_J = "_without_j"
 PAIR_NAMES: dict[str, str] = {**FIELD_NAMES, **PAIR_ONLY}
+#: Names the law after the switch of Fig. 4.13 may use besides :data:`FIELD_NAMES`: the
+#: modified navigation function about the latched failed robot (Eqs. (4.11)–(4.12)).
+HAT_NAMES: dict[str, str] = {
+    "gamma_hat": "γ̂(q_i) of Eq. (4.11) about the latched failed robot",
+    "phi_hat": "φ̂(q_i) of Eq. (4.12)",
+    "phi_hat_x": "∂φ̂/∂x at q_i",
+    "phi_hat_y": "∂φ̂/∂y at q_i",
+    "curl_hat_x": "(∇×ψ̂)_x at q_i, ψ̂ of Sec. 4.5 ([controller] psi_hat_orientation)",
+    "curl_hat_y": "(∇×ψ̂)_y at q_i",
+    "x_f": "the latched failed robot's position",
+    "y_f": "the latched failed robot's position",
+    "r_f": "the latched failed robot's radius",
+}
+#: ... and, in its sums, besides :data:`PAIR_NAMES`:
+HAT_PAIR_ONLY: dict[str, str] = {
+    "phi_hat_j": "φ̂(q_j), Eq. (4.12)",
+    "below_hat_j": "1 if φ̂_j < φ̂_i, else 0 (N_i of Eq. (4.4) under φ̂)",
+}
 #: Functions a user law may call besides :data:`shapeverify.expr_parser.FUNCTIONS`: the
 #: seed's priority functions of Secs. 4.2.3–4.2.4, from :mod:`shapeverify.model.navigation`.
 USER_FUNCTIONS: dict[str, tuple[Any, int]] = {
@@ -122,7 +140,7 @@ def check_param_name(name: str) -> str:
         )
     clash = (
         "a name the law can use"
-        if name in PAIR_NAMES
+        if name in PAIR_NAMES or name in HAT_NAMES or name in HAT_PAIR_ONLY
         else "a function"
         if name in FUNCTIONS or name in USER_FUNCTIONS
         else "a constant"
@@ -157,6 +175,7 @@ def parse_terms(
     sums: Sequence[str] = (),
     labels: Sequence[str] | None = None,
     in_sum: bool = False,
+    extra: Sequence[str] = (),
 ) -> list[sp.Expr]:
     """Parse the components of a field, pair or sum term over placeholder symbols (one per
     documented name, parameter and — in a field or pair term — neighbour sum, and in a pair
@@ -164,7 +183,7 @@ def parse_terms(
     allowed = [
         n for n in (PAIR_NAMES if pair else FIELD_NAMES) if order == 2 or n not in ("vx", "vy")
     ]
-    table = placeholders([*allowed, *params, *_sum_names(sums, pair=pair, in_sum=in_sum)])
+    table = placeholders([*allowed, *extra, *params, *_sum_names(sums, pair=pair, in_sum=in_sum)])
     out = []
     for k, text in enumerate(exprs):
         try:
@@ -210,6 +229,23 @@ def parse_law(
         ),
         parse_terms(
             graph_pair, params, order, pair=True, what="graph_pair", sums=sn, in_sum=True
+        ),
+    )  # fmt: skip
+
+
+def parse_switched(
+    field: Sequence[str], sums: Mapping[str, str], params: Sequence[str]
+) -> tuple[list[sp.Expr], list[sp.Expr]]:
+    """The field and neighbour-sum terms of the law after the switch of Fig. 4.13 (first
+    order): the field over :data:`FIELD_NAMES`, :data:`HAT_NAMES` and its own sums, the
+    sums over :data:`PAIR_NAMES`, :data:`HAT_NAMES` and :data:`HAT_PAIR_ONLY`."""
+    sn = list(sums)
+    hat = list(HAT_NAMES)
+    return (
+        parse_terms(field, params, 1, pair=False, what="switched.field", sums=sn, extra=hat),
+        parse_terms(
+            list(sums.values()), params, 1, pair=True, what="switched.sums", sums=sn,
+            labels=[f".{n}" for n in sn], in_sum=True, extra=[*hat, *HAT_PAIR_ONLY],
         ),
     )  # fmt: skip
 

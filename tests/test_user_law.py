@@ -19,16 +19,19 @@ from shapeverify.codegen.backends.c import toolchain as tc
 from shapeverify.codegen.emit import generate, kernels_for
 from shapeverify.controllers import Law53
 from shapeverify.engine import verify
-from shapeverify.errors import ClaimError, ScenarioError
+from shapeverify.errors import ClaimError, ModelError, ScenarioError
 from shapeverify.model.navigation import ShapeModel
 from shapeverify.scenario import load_scenario, scenario_from_dict
 from shapeverify.sim.simulate import simulate
+from shapeverify.user_law_claims import team_law
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "user_law.toml"
 needs_arm = pytest.mark.skipif(not tc.have(tc.ARM_GCC), reason=tc.INSTALL_HINT)
 #: the desired-graph inputs (Ax, Ay, amask, ar) of UserLaw.function with no graph neighbour
 _NOGRAPH = (np.zeros(2), np.zeros(2), np.zeros(2), np.ones(2))
+#: the switch state (mode, x_f, y_f, r_f) of UserLaw.function before any switch
+_Z = np.zeros(4)
 
 
 def _data() -> dict:
@@ -124,7 +127,7 @@ def test_eq_5_3_written_as_a_user_law_is_the_seeds_law():
         Qx, Qy = q[0] + rng.uniform(-4, 4, K), q[1] + rng.uniform(-4, 4, K)
         mask = np.array([1.0, 1.0, 0.0])
         u1 = np.asarray(
-            f_user(q, v, Qx, Qy, mask, np.zeros(K), np.ones(K), *_NOGRAPH, 1.0, [1.5, 0.0])
+            f_user(q, v, Qx, Qy, mask, np.zeros(K), np.ones(K), *_NOGRAPH, 1.0, _Z, [1.5, 0.0])
         )
         u1 = u1.ravel()
         far = np.array([q[0] + 1e6]), np.array([q[1]])
@@ -159,6 +162,7 @@ def test_generated_kernels_equal_the_simulated_law():
                 np.ones(K),
                 *_NOGRAPH,
                 1.0,
+                _Z,
                 law.parameter_vector(),
             )
         ).ravel()
@@ -196,7 +200,7 @@ def test_second_order_user_law_and_saturation():
     f = law.function(8)
     u = np.asarray(
         f([40, 0], [0, 0], np.full(8, 1e6), np.zeros(8), np.zeros(8), np.zeros(8), np.ones(8),
-          *_NOGRAPH, 1.0,
+          *_NOGRAPH, 1.0, _Z,
           law.parameter_vector())
     ).ravel()  # fmt: skip
     assert abs(np.hypot(*u) - 3.0) < 1e-12  # far out, the raw −∇f is much larger than 3
@@ -575,12 +579,12 @@ def test_an_immobile_neighbour_term_is_zero_for_a_mobile_one() -> None:
     f = law.function(1)
     q = [28.07, 24.57]
     p = law.parameter_vector()
-    u_mobile = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [1.0], [0.0], [2.0], *_NOGRAPH, 2.0, p))
+    u_mobile = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [1.0], [0.0], [2.0], *_NOGRAPH, 2.0, _Z, p))
     u_mobile = u_mobile.ravel()
-    u_alone = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [0.0], [0.0], [2.0], *_NOGRAPH, 2.0, p))
+    u_alone = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [0.0], [0.0], [2.0], *_NOGRAPH, 2.0, _Z, p))
     u_alone = u_alone.ravel()
     assert np.isfinite(u_mobile).all() and np.allclose(u_mobile, u_alone, rtol=1e-15)
-    u_imm = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [1.0], [1.0], [2.0], *_NOGRAPH, 2.0, p))
+    u_imm = np.asarray(f(q, [0, 0], [q[0]], [q[1]], [1.0], [1.0], [2.0], *_NOGRAPH, 2.0, _Z, p))
     u_imm = u_imm.ravel()
     assert not np.isfinite(u_imm).all()  # ∇_i d_ij is 0/0 there: undefined, not 0
 
@@ -590,7 +594,7 @@ def test_team_law_of_eq_4_8_as_data_equals_the_simulated_function() -> None:
     immobile robots with zero rates) equals the CasADi function the simulator integrates,
     at a configuration where all three robots sense each other."""
     law = load_scenario(LAW48).user_law()
-    states, rates, _ = law.team_law(3, immobile=[2])
+    states, rates, _ = team_law(law, 3, immobile=[2])
     P = np.array([[30.0, 2.0], [33.5, 4.0], [31.5, 6.5]])
     pv = {s: v for s, (_, v) in zip(law.param_symbols.values(), law.params, strict=True)}
     env = {**{s: float(x) for s, x in zip(states, P.ravel(), strict=True)}, **pv}
@@ -601,7 +605,7 @@ def test_team_law_of_eq_4_8_as_data_equals_the_simulated_function() -> None:
     for i in range(2):
         others = [j for j in range(3) if j != i]
         u = f(P[i], [0, 0], P[others, 0], P[others, 1], [1.0, 1.0],
-              [float(j == 2) for j in others], [0.5, 0.5], *_NOGRAPH, 0.5,
+              [float(j == 2) for j in others], [0.5, 0.5], *_NOGRAPH, 0.5, _Z,
               law.parameter_vector())  # fmt: skip
         assert np.allclose(np.asarray(u).ravel(), got[i], rtol=1e-10, atol=1e-12)
 
@@ -677,7 +681,7 @@ def test_team_law_of_eq_5_5_as_data_equals_the_simulated_function() -> None:
     """The claims' team sums the graph pair term over the path 0–1–2 (robot 1 has two
     linked neighbours, the ends one), as the simulator's function does over graph slots."""
     law = load_scenario(LAW55).user_law()
-    states, rates, _ = law.team_law(3)
+    states, rates, _ = team_law(law, 3)
     P = np.array([[30.0, 2.0], [36.0, 4.0], [41.5, 6.5]])
     V = np.array([[0.1, -0.2], [0.0, 0.3], [-0.4, 0.1]])
     pv = {s: v for s, (_, v) in zip(law.param_symbols.values(), law.params, strict=True)}
@@ -689,7 +693,7 @@ def test_team_law_of_eq_5_5_as_data_equals_the_simulated_function() -> None:
     for i, links in enumerate(([1], [0, 2], [1])):
         A = links + [links[0]] * (2 - len(links))
         amask = [1.0] * len(links) + [0.0] * (2 - len(links))
-        u = f(P[i], V[i], *far, P[A, 0], P[A, 1], amask, [0.5, 0.5], 0.5,
+        u = f(P[i], V[i], *far, P[A, 0], P[A, 1], amask, [0.5, 0.5], 0.5, _Z,
               law.parameter_vector())  # fmt: skip
         assert np.allclose(np.asarray(u).ravel(), got[i], rtol=1e-12, atol=1e-14)
 
@@ -705,3 +709,55 @@ def test_eq_5_5_as_data_generates_c_that_passes_its_round_trip(tmp_path):
     assert "_k_gpair(" in text and "_NB_LINKED) == 0u" in text and "_k_pair(" not in text
     gold = json.loads((tmp_path / "user" / "golden.json").read_text())
     assert any("linked only" in c["label"] for c in gold["cases"])
+
+
+# ------------------------------------------------------------------ Fig. 4.13 as data
+
+LAWHY = ROOT / "examples" / "seed_law_hybrid.toml"
+
+
+def test_the_seeds_hybrid_controller_written_as_data_reproduces_the_built_in_law() -> None:
+    """#19: Fig. 4.13's hybrid controller — Eq. (4.3) with φ, then, from the first time a
+    robot senses a failed neighbour near ∂S, Eq. (4.3) with φ̂, ψ̂ of Eqs. (4.11)–(4.12)
+    about it — written in ``examples/seed_law_hybrid.toml`` gives fig4_14's built-in
+    trajectories and the same switches (robot, failed robot, time)."""
+    from shapeverify.scenario import resolve_scenario
+
+    user = load_scenario(LAWHY)
+    seed = load_scenario(resolve_scenario("fig4_14"))
+    assert user.user_law().has_switch and user.user_law().reach == 6.0
+    a = simulate(seed, t_final=160, backend="casadi")
+    b = simulate(user, t_final=160, backend="casadi")
+    assert a.traj.shape == b.traj.shape
+    assert float(np.abs(a.traj - b.traj).max()) <= 1e-9
+    sw = [[(e["t"], e["robots"]) for e in r.events if e["kind"] == "switch"] for r in (a, b)]
+    assert sw[0] == sw[1] and len(sw[0]) >= 4
+    # without the switch the same law never changes its field: the trajectories part
+    d = tomllib.loads(LAWHY.read_text())
+    d["controller"]["user"].pop("switched")
+    c = simulate(scenario_from_dict(d), t_final=160, backend="casadi")
+    assert not any(e["kind"] == "switch" for e in c.events)
+    assert float(np.abs(c.traj - b.traj).max()) > 1e-3
+
+
+def test_a_switched_user_law_is_validated_and_kept_off_the_c_paths(tmp_path) -> None:
+    d = tomllib.loads(LAWHY.read_text())
+    bad = copy.deepcopy(d)
+    bad["controller"]["user"]["field"] = ["-k*phi_hat_x", "0"]  # φ̂ only after the switch
+    with pytest.raises(ScenarioError, match=r"field\[0\].*phi_hat_x"):
+        scenario_from_dict(bad)
+    bad = copy.deepcopy(d)
+    bad["controller"]["user"]["switched"]["field"] = ["-k*x_j", "0"]
+    with pytest.raises(ScenarioError, match=r"switched.field\[0\]"):
+        scenario_from_dict(bad)
+    bad = copy.deepcopy(d)
+    bad["controller"]["user"]["switched"]["reach"] = 0
+    with pytest.raises(ScenarioError, match="reach must be positive"):
+        scenario_from_dict(bad)
+    sc = scenario_from_dict(d)
+    with pytest.raises(ScenarioError, match="without a switch"):
+        simulate(sc, t_final=1, backend="c")
+    with pytest.raises(ModelError, match="not printed as C yet"):
+        generate(sc, tmp_path / "c", precision="double")
+    # auto picks the CasADi backend for it
+    assert simulate(sc, t_final=2, backend="auto").settings["backend"] == "casadi"

@@ -745,6 +745,11 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     the model's quantity: φ, ∇φ, ∇×ψ through the chain rule of :func:`_shape_fields` at the
     projected position (like Eq. (4.3)), γ, ∇γ, β0 at it too; the own x, y as given;
     d_ij as max(d_ij, D_MIN) and ρ as max(ρ, R_MIN) (saturations, documented above)."""
+    if law.has_switch:
+        raise ModelError(
+            "a user law with a hybrid switch ([controller.user.switched]) is not printed as C "
+            "yet; simulate it with --backend casadi"
+        )
     m = ShapeModel(algebraic(law.boundary), law.workspace)
     fpar, ppar, spar, gpar, ph = law.parsed()
     names = [n for n, _ in law.params]

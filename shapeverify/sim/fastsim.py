@@ -89,6 +89,17 @@ def threads_for(requested: int | None = None) -> int:
 
 
 SUPPORTED = ("4.3", "4.8", "5.3", "hybrid", "user")
+
+
+def c_supports(sc: Scenario) -> bool:
+    """Whether the c backend runs the scenario's law: the laws of :data:`SUPPORTED`, except
+    a user law with a hybrid switch (``[controller.user.switched]``: CasADi backend only)."""
+    c = sc.controller
+    if c.law not in SUPPORTED:
+        return False
+    return not (c.law == "user" and c.user is not None and c.user.switched is not None)
+
+
 #: laws whose team integrator computes each robot's φ and θ key once per RK4 stage and
 #: gathers them for the neighbours (the controller's keyed entry, -D…_TEAM_KEYED)
 KEYED_LAWS = ("4.3", "4.8")
@@ -237,10 +248,11 @@ def _compile(sc: Scenario, K: int, root: Path) -> tuple[Path, Any]:
 def build(sc: Scenario, K: int = 8) -> tuple[Any, Any, list[str]]:
     """Generate, compile and load the team library of a scenario (cached on disk, keyed by
     the digest of the generated sources and verified before every load)."""
-    if sc.controller.law not in SUPPORTED:
+    if not c_supports(sc):
         raise ScenarioError(
             f"{sc.meta.name}: the c backend runs Eqs. (4.3), (4.8), (5.3), Fig. 4.13 and user "
-            f"laws (law {sc.controller.law!r}); use --backend casadi"
+            f"laws without a switch (law {sc.controller.law!r}); use --backend casadi (auto "
+            "picks it)"
         )
     key = _key(sc, K)
     if key in _LIBS:

@@ -194,7 +194,7 @@ def record_metrics(
     met["min_gap"].append(min_gap(P, radii)[0])
     team = state["team"]
     sw = None
-    if isinstance(team, TeamHybrid):
+    if getattr(team, "switches", False):  # Fig. 4.13 (built in or a user law's switch)
         sw = np.where(team.switched[:, None], team.failed_at, np.nan)[ok]
     d, tang = state["bdist"].nearest(P[ok], sw)
     met["max_dist_to_boundary"].append(float(np.max(d)) if len(d) else 0.0)
@@ -222,7 +222,7 @@ def simulate(
 
     if backend not in ("casadi", "c", "auto"):
         raise ScenarioError(f"backend must be 'casadi', 'c' or 'auto', got {backend!r}")
-    from .fastsim import SUPPORTED
+    from .fastsim import c_supports
 
     vehicle = sc.vehicle.model
     if backend == "c" and vehicle != "point":
@@ -231,7 +231,7 @@ def simulate(
             f"vehicle.model = {vehicle!r} runs on --backend casadi (auto picks it)"
         )
     if backend == "c" or (
-        backend == "auto" and sc.controller.law in SUPPORTED and vehicle == "point" and _have_cc()
+        backend == "auto" and c_supports(sc) and vehicle == "point" and _have_cc()
     ):
         from .fastsim import simulate_c
 
@@ -358,7 +358,7 @@ def simulate(
             converged_at = None
         h = min(h0, T - t, (schedule[0][0] - t) if schedule else np.inf)
         nb = neighbours(P)
-        if law == "hybrid":
+        if getattr(state["team"], "switches", False):
             events.extend(state["team"].update_modes(P, *nb, live(t), t))
         if second and simcfg.get("integrator", "rk4") == "cvodes":
             Pn, Vn = state["team"].cvodes_step(P, V, nb, h)

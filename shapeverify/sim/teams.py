@@ -104,6 +104,46 @@ class Team43:
         return np.asarray(u).T
 
 
+def latch_failed(
+    boundary: Boundary,
+    P: np.ndarray,
+    idx: np.ndarray,
+    mask: np.ndarray,
+    live: np.ndarray,
+    t: float,
+    switched: np.ndarray,
+    failed_at: np.ndarray,
+    radii: np.ndarray,
+    reach: float,
+) -> list[dict[str, Any]]:
+    """Fig. 4.13's switch: each live robot not yet switched latches the first sensed,
+    failed neighbour within ``reach`` of it (gap d_ij) that lies within ``reach`` of ∂S
+    (first-order distance), in slot order, and switches for good (``switched`` and
+    ``failed_at`` = (x_f, y_f, r_f) updated in place).  Returns the switch events."""
+    from ..controllers import near_boundary
+
+    events = []
+    for i in np.nonzero(live & ~switched)[0]:
+        for j in idx[i][(idx[i] >= 0) & (mask[i] > 0)]:
+            if live[j] or np.hypot(*(P[j] - P[i])) - radii[i] - radii[j] > reach:
+                continue
+            near, dist = near_boundary(boundary, (float(P[j, 0]), float(P[j, 1])), reach)
+            if near:
+                switched[i] = True
+                failed_at[i] = [P[j, 0], P[j, 1], radii[j]]
+                events.append(
+                    {
+                        "kind": "switch",
+                        "t": t,
+                        "robots": [int(i), int(j)],
+                        "message": f"robot {i} senses failed robot {j} "
+                        f"({dist:.3g} from ∂S) at t = {t:.4g} and switches to φ̂",
+                    }
+                )
+                break
+    return events
+
+
 class TeamHybrid(Team43):
     """The hybrid controller of Fig. 4.13: controller I (Eq. (4.3) with φ, ψ) until a robot
     first senses an immobile neighbour in close proximity of ∂S (first-order distance
@@ -122,31 +162,16 @@ class TeamHybrid(Team43):
         self.switched = np.zeros(n, dtype=bool)
         self.failed_at = np.zeros((n, 3))
 
+    #: the team latches failed neighbours (Fig. 4.13): simulate calls update_modes
+    switches = True
+
     def update_modes(
         self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray, live: np.ndarray, t: float
     ) -> list[dict[str, Any]]:
-        from ..controllers import near_boundary
-
-        events = []
-        for i in np.nonzero(live & ~self.switched)[0]:
-            for j in idx[i][(idx[i] >= 0) & (mask[i] > 0)]:
-                if live[j] or np.hypot(*(P[j] - P[i])) - self.radii[i] - self.radii[j] > self.R:
-                    continue
-                near, dist = near_boundary(self.boundary, (float(P[j, 0]), float(P[j, 1])), self.R)
-                if near:
-                    self.switched[i] = True
-                    self.failed_at[i] = [P[j, 0], P[j, 1], self.radii[j]]
-                    events.append(
-                        {
-                            "kind": "switch",
-                            "t": t,
-                            "robots": [int(i), int(j)],
-                            "message": f"robot {i} senses failed robot {j} "
-                            f"({dist:.3g} from ∂S) at t = {t:.4g} and switches to φ̂",
-                        }
-                    )
-                    break
-        return events
+        return latch_failed(
+            self.boundary, P, idx, mask, live, t, self.switched, self.failed_at, self.radii,
+            self.R,
+        )  # fmt: skip
 
     def rates(self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
         U = super().rates(P, idx, mask)
@@ -236,9 +261,24 @@ class TeamUser:
         self.A = graph_slots(sc, n, 2) if self.law.has_graph_pair else np.full((n, 2), -1)
         self.amask = (self.A >= 0).astype(float)
         self._maps: dict[Any, Any] = {}
+        # the switch of Fig. 4.13 (a law with [controller.user.switched])
+        self.switches = self.law.has_switch
+        self.boundary = b
+        self.switched = np.zeros(n, dtype=bool)
+        self.failed_at = np.zeros((n, 3))
 
     def neighbours(self, P: np.ndarray) -> Any:
         return neighbour_indices(P, self.R, self.K)
+
+    def update_modes(
+        self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray, live: np.ndarray, t: float
+    ) -> list[dict[str, Any]]:
+        if not self.switches:
+            return []
+        return latch_failed(
+            self.boundary, P, idx, mask, live, t, self.switched, self.failed_at, self.radii,
+            self.law.reach,
+        )  # fmt: skip
 
     def _eval(
         self, P: np.ndarray, V: np.ndarray, nb: Any, immobile: np.ndarray | None = None
@@ -253,9 +293,10 @@ class TeamUser:
         imm = (immobile if immobile is not None else np.zeros(n, dtype=bool))[safe] & (idx >= 0)
         Ax, Ay = _padded(P, self.A)
         ar = self.radii[np.where(self.A >= 0, self.A, 0)]
+        z = np.c_[self.switched.astype(float), self.failed_at]
         u = self._maps[n](
             P.T, V.T, Qx.T, Qy.T, mask.T, imm.astype(float).T, rj.T, Ax.T, Ay.T,
-            self.amask.T, ar.T, self.radii[None, :], np.repeat(self.p[:, None], n, axis=1),
+            self.amask.T, ar.T, self.radii[None, :], z.T, np.repeat(self.p[:, None], n, axis=1),
         )  # fmt: skip
         return np.asarray(u).T
 
