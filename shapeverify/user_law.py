@@ -263,6 +263,10 @@ class UserLaw:
             self.switched_text, dict(self.switched_sums), [n for n, _ in self.params]
         )
 
+    def switched_parsed(self) -> tuple[list[sp.Expr], list[sp.Expr]]:
+        """The switched field and sum terms over the placeholders of :meth:`parsed`."""
+        return self._switched_terms
+
     def _hat_names(self, q: tuple[sp.Expr, sp.Expr]) -> dict[str, sp.Expr]:
         h = self.hat
         sub = {X: q[0], Y: q[1]}

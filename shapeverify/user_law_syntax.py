@@ -97,11 +97,11 @@ _NEIGHBOUR_NAMES = r"\b(" + "|".join(PAIR_ONLY) + r")\b"
 #: At most this many neighbour sums per law.
 MAX_SUMS = 8
 #: Parameter names the generated C uses itself.
-_RESERVED_PARAMS = {"radius", "max_speed", "gain"}
+_RESERVED_PARAMS = {"radius", "max_speed", "gain", "reach"}
 #: The generated kernels' own argument names (the neighbour's xj, yj, rj, imj and the
 #: outputs px, py, fx, fy, gx, gy, sx, sy, ux, uy): a parameter of the same name would be a
 #: second argument of that name.
-_KERNEL_ARGS = set("xj yj rj imj px py fx fy gx gy sx sy ux uy".split())
+_KERNEL_ARGS = set("xj yj rj imj px py fx fy fr fx2 fy2 gx gy sx sy ux uy".split())
 #: <math.h>'s functions (any precision suffix), its macros, and the other library names the
 #: generated C sees (errno, assert): as a kernel argument a parameter ``pow`` would hide
 #: pow(), and ``p->NAN`` would expand the macro.

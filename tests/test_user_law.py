@@ -19,7 +19,7 @@ from shapeverify.codegen.backends.c import toolchain as tc
 from shapeverify.codegen.emit import generate, kernels_for
 from shapeverify.controllers import Law53
 from shapeverify.engine import verify
-from shapeverify.errors import ClaimError, ModelError, ScenarioError
+from shapeverify.errors import ClaimError, ScenarioError
 from shapeverify.model.navigation import ShapeModel
 from shapeverify.scenario import load_scenario, scenario_from_dict
 from shapeverify.sim.simulate import simulate
@@ -716,18 +716,22 @@ def test_eq_5_5_as_data_generates_c_that_passes_its_round_trip(tmp_path):
 LAWHY = ROOT / "examples" / "seed_law_hybrid.toml"
 
 
-def test_the_seeds_hybrid_controller_written_as_data_reproduces_the_built_in_law() -> None:
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
+@pytest.mark.parametrize("backend", ["casadi", "c"])
+def test_the_seeds_hybrid_controller_written_as_data_reproduces_the_built_in_law(
+    backend: str,
+) -> None:
     """#19: Fig. 4.13's hybrid controller — Eq. (4.3) with φ, then, from the first time a
     robot senses a failed neighbour near ∂S, Eq. (4.3) with φ̂, ψ̂ of Eqs. (4.11)–(4.12)
     about it — written in ``examples/seed_law_hybrid.toml`` gives fig4_14's built-in
-    trajectories and the same switches (robot, failed robot, time)."""
+    trajectories and the same switches (robot, failed robot, time) on both backends."""
     from shapeverify.scenario import resolve_scenario
 
     user = load_scenario(LAWHY)
     seed = load_scenario(resolve_scenario("fig4_14"))
     assert user.user_law().has_switch and user.user_law().reach == 6.0
-    a = simulate(seed, t_final=160, backend="casadi")
-    b = simulate(user, t_final=160, backend="casadi")
+    a = simulate(seed, t_final=160, backend=backend)
+    b = simulate(user, t_final=160, backend=backend)
     assert a.traj.shape == b.traj.shape
     assert float(np.abs(a.traj - b.traj).max()) <= 1e-9
     sw = [[(e["t"], e["robots"]) for e in r.events if e["kind"] == "switch"] for r in (a, b)]
@@ -735,12 +739,12 @@ def test_the_seeds_hybrid_controller_written_as_data_reproduces_the_built_in_law
     # without the switch the same law never changes its field: the trajectories part
     d = tomllib.loads(LAWHY.read_text())
     d["controller"]["user"].pop("switched")
-    c = simulate(scenario_from_dict(d), t_final=160, backend="casadi")
+    c = simulate(scenario_from_dict(d), t_final=160, backend=backend)
     assert not any(e["kind"] == "switch" for e in c.events)
     assert float(np.abs(c.traj - b.traj).max()) > 1e-3
 
 
-def test_a_switched_user_law_is_validated_and_kept_off_the_c_paths(tmp_path) -> None:
+def test_a_switched_user_law_is_validated() -> None:
     d = tomllib.loads(LAWHY.read_text())
     bad = copy.deepcopy(d)
     bad["controller"]["user"]["field"] = ["-k*phi_hat_x", "0"]  # φ̂ only after the switch
@@ -754,10 +758,37 @@ def test_a_switched_user_law_is_validated_and_kept_off_the_c_paths(tmp_path) -> 
     bad["controller"]["user"]["switched"]["reach"] = 0
     with pytest.raises(ScenarioError, match="reach must be positive"):
         scenario_from_dict(bad)
-    sc = scenario_from_dict(d)
-    with pytest.raises(ScenarioError, match="without a switch"):
-        simulate(sc, t_final=1, backend="c")
-    with pytest.raises(ModelError, match="not printed as C yet"):
-        generate(sc, tmp_path / "c", precision="double")
-    # auto picks the CasADi backend for it
-    assert simulate(sc, t_final=2, backend="auto").settings["backend"] == "casadi"
+    bad = copy.deepcopy(d)
+    bad["controller"]["user"]["params"]["reach"] = 1  # the switch's own parameter
+    with pytest.raises(ScenarioError, match="used by the generated code"):
+        scenario_from_dict(bad)
+
+
+def test_the_hybrid_as_data_generates_c_that_passes_its_round_trip(tmp_path):
+    """Its generated C keeps the mode and the latched robot in the state, switches in
+    update_mode (the golden cases include switches, latched controller II and a failed
+    robot far from ∂S) and passes the double-precision round trip, RK4 step included."""
+    g = generate(load_scenario(LAWHY), tmp_path / "user", precision="double", step="rk4")
+    res = tc.host_roundtrip(g)
+    assert res["ok"], res["failures"]
+    text = (tmp_path / "user" / f"{g.name}.c").read_text()
+    assert "_update_mode(" in text and "_k_self2(" in text and "_k_sums2(" in text
+    gold = json.loads((tmp_path / "user" / "golden.json").read_text())
+    assert sum(c["switched"] == 1 for c in gold["cases"]) >= 4
+    assert any(c["mode"] == 1 and c["switched"] == 0 for c in gold["cases"])
+
+
+@needs_arm
+def test_the_hybrid_as_data_builds_for_cortex_m4f(tmp_path):
+    """Single precision only, and within 25 % of the built-in hybrid controller's flash
+    (measured 4,172 B against fig4_14's 3,464 B: its sums are separate kernels per law, where
+    the built-in shares one pair kernel between controllers I and II)."""
+    from shapeverify.scenario import resolve_scenario
+
+    fps = []
+    for i, sc in enumerate((load_scenario(LAWHY), load_scenario(resolve_scenario("fig4_14")))):
+        g = generate(sc, tmp_path / str(i), precision="float", target="cortex-m4f")
+        assert tc.host_roundtrip(g)["ok"]
+        fps.append(tc.footprint(g))
+    assert fps[0]["double_calls"] == [] == fps[1]["double_calls"]
+    assert fps[0]["flash"] <= 1.25 * fps[1]["flash"], fps

@@ -301,6 +301,9 @@ def generate(
         "user_pair": bool(ks.options.get("user_pair", True)),
         "user_wj": list(ks.options.get("user_wj") or []),  # type: ignore[call-overload]
         "user_graph": bool(ks.options.get("user_graph")),
+        "user_switch": bool(ks.options.get("user_switch")),
+        "user_sums2": list(ks.options.get("user_sums2") or []),  # type: ignore[call-overload]
+        "switching": ks.switching,
         "saturated": bool(ks.options.get("saturated")),
         "math": math,
         "bits_type": bits[0],

@@ -221,7 +221,7 @@ def make_golden(
         add(f"on the boundary of S #{i}", q, around(q, min(3, K)))
     add("angle seam: neighbour across theta = 0", (cx + 0.3 * R0, cy + 0.01),
         [(cx + 0.3 * R0 + 0.2, cy - 2.5 * r_own, r_own, VALID)])  # fmt: skip
-    if ks.law == "hybrid":
+    if ks.switching:
         _hybrid_cases(sc, ks, K, rng, add, around, r_own)
     if attractive:
         q = rand_q()
@@ -313,12 +313,12 @@ def _evaluate(
         if not 0 <= c.n <= K:
             c.rc, c.u = -1, [0.0, 0.0]
             c.step = list(c.s[:4]) if step else []
-            if ks.law == "hybrid":
+            if ks.switching:
                 c.switched, c.mode = -1, int(c.s[4])
             continue
         used = c.nb[: c.n]
         s_eval = list(c.s)
-        if ks.law == "hybrid":  # the harness runs update_mode first
+        if ks.switching:  # the harness runs update_mode first
             from .kernels import update_mode
 
             pd = {prm.name: c.p[i] for i, prm in enumerate(ks.params)}

@@ -111,6 +111,12 @@ class KernelSet:
     team_kernels: dict[str, ca.Function] = field(default_factory=dict)
 
     @property
+    def switching(self) -> bool:
+        """Whether the law switches once (Fig. 4.13: the built-in hybrid law, or a user law
+        with a switch): its state carries the mode and the latched robot."""
+        return self.law == "hybrid" or bool(self.options.get("user_switch"))
+
+    @property
     def ns(self) -> int:
         return 4 + self.extra_state
 
@@ -511,11 +517,20 @@ def _compose_48(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
 # --------------------------------------------------------------------------- Fig. 4.13
 
 
+def _near_kernel(m: ShapeModel) -> ca.Function:
+    """1 if a point lies within ``reach`` of ∂S (first-order distance |γ|/‖∇γ‖, Sec. 4.5)."""
+    xq, yq, rq = _syms("xq yq reach")
+    g = m.gamma
+    gv = to_casadi(sp.Matrix([g, sp.diff(g, X), sp.diff(g, Y)]), {X: xq, Y: yq})
+    dist = ca.fabs(gv[0]) / ca.fmax(ca.sqrt(gv[1] * gv[1] + gv[2] * gv[2]), 1e-12)
+    return _fn("near", [xq, yq, rq], [ca.if_else(dist <= rq, 1.0, 0.0)], "xq yq reach", "flag")
+
+
 def _hat_fields(
     m: ShapeModel, hm: dict, x: ca.SX, y: ca.SX, fx: ca.SX, fy: ca.SX, fr: ca.SX
 ) -> list[ca.SX]:
     """φ̂, ∇φ̂ and ∇×ψ̂ of Eqs. (4.11)–(4.12) by the chain rule through s, β_i and β0, with
-    s − b s0 ≥ D_MIN and β_i = ‖q − q_f‖ − r_f ≥ D_MIN (saturation)."""
+    s − b s0 ≥ D_MIN and β_i = ‖q − q_f‖ − r_f ≥ D_MIN (saturation), then γ̂ itself."""
     from ..model.navigation import gamma_hat_of, phi_hat, psi_hat
 
     Ss, Bs, Gs, B0s = sp.symbols("S B_i G B_0", real=True)
@@ -547,7 +562,7 @@ def _hat_fields(
     gy = outer[1] * ggy + outer[2] * base[5]
     px = outer[3] * ggx + outer[4] * base[4]
     py = outer[3] * ggy + outer[4] * base[5]
-    return [outer[0], gx, gy, py, -px]
+    return [outer[0], gx, gy, py, -px, ghv[0]]
 
 
 def kernels_hybrid(
@@ -581,15 +596,9 @@ def kernels_hybrid(
     ks["phikey_hat"] = _fn(
         "phikey_hat", [x, y, fx, fy, fr], [hf[0], theta_key(m, px, py)], "x y fx fy fr", "phi key"
     )
-    ks["field_hat"] = _fn("field_hat", [x, y, fx, fy, fr], hf[1:], "x y fx fy fr", "gx gy cx cy")
+    ks["field_hat"] = _fn("field_hat", [x, y, fx, fy, fr], hf[1:5], "x y fx fy fr", "gx gy cx cy")
     ks["out_hat"] = _out_kernel("out_hat")
-    xq, yq, rq = _syms("xq yq reach")
-    g = m.gamma
-    gv = to_casadi(sp.Matrix([g, sp.diff(g, X), sp.diff(g, Y)]), {X: xq, Y: yq})
-    dist = ca.fabs(gv[0]) / ca.fmax(ca.sqrt(gv[1] * gv[1] + gv[2] * gv[2]), 1e-12)
-    ks["near"] = _fn(
-        "near", [xq, yq, rq], [ca.if_else(dist <= rq, 1.0, 0.0)], "xq yq reach", "flag"
-    )
+    ks["near"] = _near_kernel(m)
     docs = dict(ks43.docs)
     docs.update(
         {
@@ -745,11 +754,6 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     the model's quantity: φ, ∇φ, ∇×ψ through the chain rule of :func:`_shape_fields` at the
     projected position (like Eq. (4.3)), γ, ∇γ, β0 at it too; the own x, y as given;
     d_ij as max(d_ij, D_MIN) and ρ as max(ρ, R_MIN) (saturations, documented above)."""
-    if law.has_switch:
-        raise ModelError(
-            "a user law with a hybrid switch ([controller.user.switched]) is not printed as C "
-            "yet; simulate it with --backend casadi"
-        )
     m = ShapeModel(algebraic(law.boundary), law.workspace)
     fpar, ppar, spar, gpar, ph = law.parsed()
     names = [n for n, _ in law.params]
@@ -848,6 +852,46 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         docs["sums"] = "one sensed neighbour's share of each neighbour sum: " + ", ".join(
             f"{n} += {t}" for n, t in law.sums
         )
+    sn2 = [n for n, _ in law.switched_sums]
+    if law.has_switch:  # Fig. 4.13: the law after the switch, about the latched robot
+        fpar2, spar2 = law.switched_parsed()
+        fx_, fy_, fr_ = _syms("fx fy fr")
+        h = law.hat
+        hm = {"a": h.a, "b": h.b, "c": h.c, "d": h.d, "kappa": h.kappa, "form": h.form,
+              "orientation": h.orientation}  # fmt: skip
+        hi = _hat_fields(m, hm, pxi, pyi, fx_, fy_, fr_)
+        hj = _hat_fields(m, hm, pxj, pyj, fx_, fy_, fr_)
+        hat_here = {
+            "phi_hat": hi[0], "phi_hat_x": hi[1], "phi_hat_y": hi[2], "curl_hat_x": hi[3],
+            "curl_hat_y": hi[4], "gamma_hat": hi[5], "x_f": fx_, "y_f": fy_, "r_f": fr_,
+        }  # fmt: skip
+        S2 = {n: ca.SX.sym(f"S_{n}") for n in sn2}
+        latch = [fx_, fy_, fr_]
+        ks["self2"] = _fn(
+            "self2", [*own, *latch, *P.values(), *S2.values()],
+            translate(fpar2, {**here, **hat_here, **S2}),
+            f"x y vx vy radius fx fy fr {pnames} {' '.join(f'S_{n}' for n in sn2)}", "fx2 fy2",
+        )  # fmt: skip
+        docs["self2"] = "the field term after the switch (Fig. 4.13): " + ", ".join(
+            law.switched_text or ()
+        )
+        if sn2:
+            v2 = {**values, **hat_here, "phi_hat_j": hj[0],
+                  "below_hat_j": ca.if_else(hj[0] < hi[0], 1, 0)}  # fmt: skip
+            ks["sums2"] = _fn(
+                "sums2", [*own, xj, yj, rj, imj, *latch, *P.values()], translate(spar2, v2),
+                f"x y vx vy radius xj yj rj imj fx fy fr {pnames}",
+                " ".join(f"s_{n}" for n in sn2),
+            )  # fmt: skip
+            docs["sums2"] = "one neighbour's share of each sum after the switch: " + ", ".join(
+                f"{n} += {t}" for n, t in law.switched_sums
+            )
+        ks["near"] = _near_kernel(m)
+        docs["near"] = "1 if a point is within reach of dS (distance |gamma|/|grad gamma|)"
+        params.append(
+            Param("reach", law.reach, "the switch's reach: a failed neighbour this close to "
+                  "the robot and to dS is latched (Fig. 4.13)")
+        )  # fmt: skip
     if law.max_speed is not None:
         ux, uy, um = _syms("ux uy max_speed")
         k = um / ca.fmax(ca.sqrt(ux * ux + uy * uy), um)
@@ -868,7 +912,10 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
             "user_wj": wj,
             "user_immobile": reads_imm,
             "user_graph": has_graph,
+            "user_switch": law.has_switch,
+            "user_sums2": sn2,
         },
+        extra_state=4 if law.has_switch else 0,
     )
 
 
@@ -903,6 +950,17 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
     for j in range(K if "gpair" in k else 0):  # the desired-graph neighbours (linked)
         a, b = k["gpair"](*own, P["radius"], Nx[j], Ny[j], Nr[j], *up)
         u = u + ca.vertcat(ca.if_else(flags[j][2], a, 0), ca.if_else(flags[j][2], b, 0))
+    if "self2" in k:  # Fig. 4.13: in mode 1 the switched law about the latch s[5:8]
+        latch = [s[5], s[6], s[7]]
+        sn2 = list(ks.options.get("user_sums2", []))  # type: ignore[call-overload]
+        S2 = [ca.SX(0) for _ in sn2]
+        for j in range(K if sn2 else 0):
+            sj = k["sums2"](*own, P["radius"], Nx[j], Ny[j], Nr[j], imm[j], *latch, *up)
+            sj = [sj] if len(sn2) == 1 else list(sj)
+            S2 = [a + ca.if_else(flags[j][0], b, 0) for a, b in zip(S2, sj, strict=True)]
+        f2x, f2y = k["self2"](*own, P["radius"], *latch, *up, *S2)
+        on = s[4] > 0.5
+        u = ca.vertcat(ca.if_else(on, f2x, u[0]), ca.if_else(on, f2y, u[1]))
     if "sat" in k:
         sx, sy = k["sat"](u[0], u[1], P["max_speed"])
         u = ca.vertcat(sx, sy)

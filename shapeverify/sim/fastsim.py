@@ -92,12 +92,8 @@ SUPPORTED = ("4.3", "4.8", "5.3", "hybrid", "user")
 
 
 def c_supports(sc: Scenario) -> bool:
-    """Whether the c backend runs the scenario's law: the laws of :data:`SUPPORTED`, except
-    a user law with a hybrid switch (``[controller.user.switched]``: CasADi backend only)."""
-    c = sc.controller
-    if c.law not in SUPPORTED:
-        return False
-    return not (c.law == "user" and c.user is not None and c.user.switched is not None)
+    """Whether the c backend runs the scenario's law (those of :data:`SUPPORTED`)."""
+    return sc.controller.law in SUPPORTED
 
 
 #: laws whose team integrator computes each robot's φ and θ key once per RK4 stage and
@@ -202,6 +198,7 @@ def write_team_sources(sc: Scenario, K: int, out: Path) -> Any:
             version=__version__,
             order=g.kernelset.order,
             law=g.kernelset.law,
+            switching=g.kernelset.switching,
             has_radius=any(p.name == "radius" for p in g.kernelset.params),
             keyed=g.kernelset.law in KEYED_LAWS,
         )
@@ -251,8 +248,7 @@ def build(sc: Scenario, K: int = 8) -> tuple[Any, Any, list[str]]:
     if not c_supports(sc):
         raise ScenarioError(
             f"{sc.meta.name}: the c backend runs Eqs. (4.3), (4.8), (5.3), Fig. 4.13 and user "
-            f"laws without a switch (law {sc.controller.law!r}); use --backend casadi (auto "
-            "picks it)"
+            f"laws (law {sc.controller.law!r}); use --backend casadi"
         )
     key = _key(sc, K)
     if key in _LIBS:
