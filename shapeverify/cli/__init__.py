@@ -6,6 +6,8 @@ Commands
     Draw ∂S, ∂W, φ and the fields of Fig. 4.2.
 ``shapeverify scenario check FILE`` / ``shapeverify scenario list``
     Validate a scenario file (the seed's laws or a user law); list the shipped ones.
+``shapeverify scenario as-data SCENARIO -o DIR``
+    Write a scenario's built-in law as the equivalent user law (to start your own).
 ``shapeverify simulate SCENARIO_OR_MISSION -o DIR``
     Run a team (Eqs. (4.3), (4.8), (5.3), Fig. 4.13, a user law) or an Algorithm 4 mission.
 ``shapeverify figures``

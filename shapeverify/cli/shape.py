@@ -1,4 +1,4 @@
-"""``shapeverify shape show`` and ``shapeverify scenario check|list``."""
+"""``shapeverify shape show`` and ``shapeverify scenario check|as-data|list``."""
 
 from __future__ import annotations
 
@@ -82,6 +82,31 @@ def scenario_check(file: Path = typer.Argument(..., help="scenario TOML file")) 
         typer.echo(f"  assumed: {a}")
     for k in sc.meta.known:
         typer.echo(f"  known: {k}")
+
+
+@scenario_app.command("as-data")
+def scenario_as_data(
+    scenario: str = typer.Argument(..., help="scenario file or shipped name"),
+    out_dir: Path = typer.Option(
+        Path("."), "-o", "--out-dir", help="folder for <scenario name>_as_data.toml"
+    ),
+) -> None:
+    """Write a scenario's built-in law (Eqs. (4.3), (4.8), (5.3), Fig. 4.13) as the
+    equivalent user law, to start your own law from the seed's."""
+    from ..laws_as_data import as_data_toml
+    from ..safety import atomic_write_text
+    from ..scenario import load_scenario, resolve_scenario
+
+    try:
+        sc = load_scenario(resolve_scenario(scenario))
+        if sc.controller.law == "user":
+            raise ShapeverifyError(f"{sc.meta.name} already has a user law")
+        text = as_data_toml(sc)
+        ensure_out_dir(out_dir)
+        path = atomic_write_text(out_path(out_dir, f"{sc.meta.name}_as_data.toml"), text)
+    except ShapeverifyError as exc:
+        fail(exc)
+    console.print(f"wrote {path}")
 
 
 @scenario_app.command("list")

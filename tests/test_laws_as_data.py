@@ -1,0 +1,126 @@
+"""#19: every built-in law of the seed, with every option a shipped scenario runs it with,
+is a composition of the documented user-law terms — :func:`shapeverify.laws_as_data.as_data`
+writes it as data, and the data form reproduces the built-in law."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from shapeverify.cli import app
+from shapeverify.codegen.backends.c import toolchain as tc
+from shapeverify.codegen.emit import generate
+from shapeverify.laws_as_data import as_data, as_data_toml
+from shapeverify.scenario import load_scenario, resolve_scenario, shipped_scenarios
+from shapeverify.sim.simulate import simulate
+
+BUILT_IN = [
+    n for n in shipped_scenarios() if load_scenario(resolve_scenario(n)).controller.law != "user"
+]
+
+
+def test_every_built_in_law_is_covered() -> None:
+    laws = {load_scenario(resolve_scenario(n)).controller.law for n in BUILT_IN}
+    assert laws == {"4.3", "4.8", "hybrid", "5.3"} and len(BUILT_IN) >= 19
+
+
+@pytest.mark.parametrize("name", BUILT_IN)
+def test_the_data_form_reproduces_the_built_in_law(name: str) -> None:
+    """Same trajectories (to 1e-12; most are bit for bit) and the same events, on the
+    CasADi backend, over the first 30 s (first order) or 2 s (Eq. (5.3))."""
+    sc = load_scenario(resolve_scenario(name))
+    data = as_data(sc)
+    assert data.controller.law == "user" and data.controller.user is not None
+    T = 2.0 if sc.controller.law == "5.3" else 30.0
+    a = simulate(sc, t_final=T, backend="casadi")
+    b = simulate(data, t_final=T, backend="casadi")
+    assert a.traj.shape == b.traj.shape
+    assert float(np.abs(a.traj - b.traj).max()) <= 1e-12
+    assert [(e["kind"], e["t"]) for e in a.events] == [(e["kind"], e["t"]) for e in b.events]
+
+
+@pytest.mark.parametrize("name", BUILT_IN)
+def test_the_data_form_is_a_scenario_file_that_reads_back(name: str, tmp_path: Path) -> None:
+    sc = load_scenario(resolve_scenario(name))
+    f = tmp_path / "law.toml"
+    f.write_text(as_data_toml(sc))
+    assert load_scenario(f).model_dump() == as_data(sc).model_dump()
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
+@pytest.mark.parametrize(
+    "name", ["fig4_9", "fig4_10_corrected", "fig4_14_psi_literal", "fig5_3_iv"]
+)
+def test_the_data_forms_generate_c_that_passes_its_round_trip(name: str, tmp_path: Path) -> None:
+    """Eq. (4.3), Eq. (4.8) with the active vorticity, the hybrid law with the printed ψ̂
+    orientation and Eq. (5.3) with both potentials: each data form's C passes its golden
+    round trip (double precision, RK4 step)."""
+    data = as_data(load_scenario(resolve_scenario(name)))
+    g = generate(data, tmp_path / "c", precision="double", step="rk4")
+    res = tc.host_roundtrip(g)
+    assert res["ok"], res["failures"]
+
+
+def test_scenario_as_data_writes_the_file(tmp_path: Path) -> None:
+    runner = CliRunner()
+    r = runner.invoke(app, ["scenario", "as-data", "fig4_8", "-o", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    out = tmp_path / "fig4_8_as_data.toml"
+    text = out.read_text()
+    assert text.startswith("# fig4_8's built-in law") and 'law = "user"' in text
+    assert load_scenario(out).controller.user.sums == {
+        "N": "-below_j/d_ij**2",
+        "T": "-ahead_ccw_j/d_ij**2",
+    }
+    r = runner.invoke(app, ["scenario", "as-data", str(out), "-o", str(tmp_path)])
+    assert r.exit_code != 0 and "already has a user law" in r.output
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["fig4_8", "fig4_8_seam", "fig4_10", "fig4_10_corrected", "fig4_14", "fig4_14_psi_literal"],
+)
+def test_the_data_forms_c_kernels_compute_the_built_in_laws_u(name: str) -> None:
+    """What the generated C computes (the kernels' composed reference, saturations
+    included) is the same u for the built-in law and its data form at generic states —
+    half of them straddling θ = 0, where the printed and the circular order differ — with
+    immobile neighbours, and (hybrid) in either mode."""
+    import math
+
+    from shapeverify.codegen.emit import kernels_for
+
+    sc = load_scenario(resolve_scenario(name))
+    data = as_data(sc)
+    K = 8
+    ks1, ks2 = kernels_for(sc), kernels_for(data)
+    ref1, ref2 = ks1.reference(K), ks2.reference(K)
+    p1 = [prm.default for prm in ks1.params]
+    p2 = [prm.default for prm in ks2.params]
+    r = float(sc.robots.radius)
+    cx, cy = (float(c) for c in sc.build_boundary().center)
+    rng = np.random.default_rng(7)
+    checked = 0
+    for k in range(60):
+        if k % 2:  # near the seam θ = 0, neighbours on both sides of it
+            q = np.array([cx + rng.uniform(22, 30), cy + rng.uniform(-1, 1)])
+        else:
+            q = rng.uniform(-30, 30, 2)
+        ang = rng.uniform(0, 2 * math.pi, K)
+        dist = rng.uniform(2 * r + 0.3, 2 * r + 5, K)
+        Qx, Qy = q[0] + dist * np.cos(ang), q[1] + dist * np.sin(ang)
+        flags = np.where(rng.uniform(size=K) < 0.8, 1.0, 0.0)
+        flags = flags + np.where((flags > 0) & (rng.uniform(size=K) < 0.3), 2.0, 0.0)
+        s = [*q, 0.0, 0.0]
+        if ks1.switching:  # mode 1 about a failed robot at a boundary point, or mode 0
+            s += [float(k % 3 == 0), cx, cy + 21.5, r]
+        u1 = np.asarray(ref1(s, Qx, Qy, np.full(K, r), flags, p1)).ravel()
+        u2 = np.asarray(ref2(s, Qx, Qy, np.full(K, r), flags, p2)).ravel()
+        if not (np.isfinite(u1).all() and np.isfinite(u2).all()):
+            continue
+        assert np.allclose(u1, u2, rtol=1e-9, atol=1e-12), (k, q, u1, u2)
+        checked += 1
+    assert checked >= 50
