@@ -76,6 +76,8 @@ def test_scenario_as_data_writes_the_file(tmp_path: Path) -> None:
         "N": "-below_j/d_ij**2",
         "T": "-ahead_ccw_j/d_ij**2",
     }
+    r = runner.invoke(app, ["scenario", "check", str(out)])
+    assert r.exit_code == 0 and "sum N = Σ_j -below_j/d_ij**2" in r.output
     r = runner.invoke(app, ["scenario", "as-data", str(out), "-o", str(tmp_path)])
     assert r.exit_code != 0 and "already has a user law" in r.output
 

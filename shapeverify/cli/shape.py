@@ -73,6 +73,17 @@ def scenario_check(file: Path = typer.Argument(..., help="scenario TOML file")) 
         typer.echo(f"  controller: user law of order {c.user.order}")
         typer.echo(f"    field = {list(c.user.field)}")
         typer.echo(f"    pair  = {list(c.user.pair)} (summed over sensed neighbours)")
+        for name, term in c.user.sums.items():
+            typer.echo(f"    sum {name} = Σ_j {term}")
+        if c.user.has_graph_pair:
+            typer.echo(
+                f"    graph_pair = {list(c.user.graph_pair)} (summed over graph = {c.graph!r})"
+            )
+        if c.user.switched is not None:
+            sw = c.user.switched
+            typer.echo(f"    switched (Fig. 4.13, reach {sw.reach}): field = {list(sw.field)}")
+            for name, term in sw.sums.items():
+                typer.echo(f"      sum {name} = Σ_j {term}")
         if c.user.params:
             typer.echo(f"    params: {', '.join(f'{k} = {v}' for k, v in c.user.params.items())}")
     else:
