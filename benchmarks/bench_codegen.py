@@ -387,10 +387,16 @@ def host(sc, M: int, repeats: int) -> dict:
 
 
 def m4f(names: list[str]) -> dict:
+    """Footprints of the shipped scenarios' controllers, and of their laws written as data
+    (``<name>_as_data``: :func:`shapeverify.laws_as_data.as_data`, the same law as a user
+    law) beside them."""
+    from shapeverify.laws_as_data import as_data
+
     work = Path(tempfile.mkdtemp(prefix="svbench_m4f_"))
     rows = []
-    for name in names:
-        sc = load_scenario(resolve_scenario(name))
+    todo = [(n, load_scenario(resolve_scenario(n))) for n in names]
+    todo += [(f"{n}_as_data", as_data(sc)) for n, sc in todo]
+    for name, sc in todo:
         for K in (8, 32, 64) if name == "fig4_9" else (8,):
             g = generate(sc, work / f"{name}_{K}", precision="float", K=K, seed=SEED)
             fp = tc.footprint(g)
