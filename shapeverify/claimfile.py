@@ -387,11 +387,13 @@ def _region_domain(
     )
 
 
-def _parse(text: str | None, names: dict[str, sp.Expr], field: str) -> sp.Expr:
+def _parse(
+    text: str | None, names: dict[str, sp.Expr], field: str, functions: Any = None
+) -> sp.Expr:
     if text is None:
         raise ClaimError(f"field '{field}' is required for this kind of claim")
     try:
-        return parse_expression(text, names)
+        return parse_expression(text, names, functions)
     except ExpressionError as exc:
         raise ClaimError(f"field '{field}': {exc}") from None
 
@@ -607,10 +609,12 @@ def _derivative_user(spec: ClaimSpec, sc: Any, title: str, prov: str) -> Claim:
     robots that all sense each other, at the scenario's parameter values (exact as written)
     and radius.  V and ``claimed`` are per-robot expressions summed over the team, over the
     boundary names, the field names of :data:`shapeverify.user_law_syntax.FIELD_NAMES` at each
-    robot and the law's parameters."""
+    robot, the law's neighbour sums at each robot (written out over the others), the
+    law's parameters and functions (σ₋, σ₊)."""
     from .expr_parser import parse_exact
     from .user_law import RI, VX, VY
-    from .user_law_claims import team_law
+    from .user_law_claims import team_law, team_sums
+    from .user_law_syntax import USER_FUNCTIONS
 
     n = spec.robots
     rel = spec.relation or "<=0"
@@ -622,6 +626,7 @@ def _derivative_user(spec: ClaimSpec, sc: Any, title: str, prov: str) -> Claim:
     radius = parse_exact(sc.robots.radius, what="radius")
     states, rates, sats = team_law(law, n)
     fix = {**exact, sp.Symbol("r", positive=True): radius}
+    sums = [{k: v.xreplace(fix) for k, v in d.items()} for d in team_sums(law, n)]
     rates = [r.xreplace(fix) for r in rates]
     sats = [k.xreplace(fix) for k in sats]
     model = law.model
@@ -635,11 +640,12 @@ def _derivative_user(spec: ClaimSpec, sc: Any, title: str, prov: str) -> Claim:
         own.update({"vx": vxi, "vy": vyi, "sat": sats[i - 1]})
         names.update({k: v.xreplace({VX: vxi, VY: vyi, RI: radius}) for k, v in own.items()})
         names.update({k: law.param_symbols[k].xreplace(exact) for k in u.params})
+        names.update(sums[i - 1])  # the law's neighbour sums at robot i
         if law.order == 1:
             names.pop("vx"), names.pop("vy")
-        V += _parse(spec.V, names, "V")
+        V += _parse(spec.V, names, "V", USER_FUNCTIONS)
         if rel == "==":
-            claimed += _parse(spec.claimed, names, "claimed")
+            claimed += _parse(spec.claimed, names, "claimed", USER_FUNCTIONS)
     rad = float(model.workspace.R0) * 0.95
     iv = {s: (-rad, rad) for s in states}
     cons = [sp.Float(rad) ** 2 - states[2 * k] ** 2 - states[2 * k + 1] ** 2 for k in range(n)]

@@ -21,6 +21,39 @@ def saturation_factor(u: sp.Matrix, umax: sp.Expr) -> sp.Expr:
     return umax / sp.Max(sp.sqrt(u[0] ** 2 + u[1] ** 2), umax)
 
 
+def _team_symbols(n: int) -> tuple[list[tuple[sp.Symbol, ...]], list[tuple[sp.Symbol, ...]]]:
+    """(x_i, y_i) and (vx_i, vy_i) of the claim's n robots, 1-based names."""
+    qs = [sp.symbols(f"x_{i} y_{i}", real=True) for i in range(1, n + 1)]
+    vs = [sp.symbols(f"vx_{i} vy_{i}", real=True) for i in range(1, n + 1)]
+    return qs, vs
+
+
+def _at_pair(e: sp.Matrix, n: int, i: int, j: int, fixed: set[int]) -> sp.Matrix:
+    """A pair or sum term of robot i and its neighbour j in the claim's team (radius r)."""
+    qs, vs = _team_symbols(n)
+    r = sp.Symbol("r", positive=True)
+    return e.xreplace(
+        {XI: qs[i][0], YI: qs[i][1], VX: vs[i][0], VY: vs[i][1], RI: r,
+         XJ: qs[j][0], YJ: qs[j][1], RJ: r, IMMOBILE_J: int(j in fixed)}
+    )  # fmt: skip
+
+
+def team_sums(law: UserLaw, n: int, immobile: Sequence[int] = ()) -> list[dict[str, sp.Expr]]:
+    """Each robot's neighbour sums written out over the other robots of the claim's team
+    (n robots that all sense each other; indicators as Piecewise; immobile_j 1 for the
+    robots of ``immobile``): ``[{sum name: Σ_{j ≠ i} s(q_i, q_j)}, …]``."""
+    Sm = law.sum_terms().xreplace(law.indicators())
+    fixed = {int(k) for k in immobile}
+    out = []
+    for i in range(n):
+        acc = [sp.Integer(0) for _ in law.sum_names]
+        for j in (j for j in range(n) if j != i):
+            sh = _at_pair(Sm, n, i, j, fixed)
+            acc = [a + sh[k] for k, a in enumerate(acc)]
+        out.append(dict(zip(law.sum_names, acc, strict=True)))
+    return out
+
+
 def team_law(
     law: UserLaw,
     n: int,
@@ -43,8 +76,7 @@ def team_law(
     linked = {i: sorted({b for a, b in edges if a == i} | {a for a, b in edges if b == i})
               for i in range(n)}  # fmt: skip
     F = F.xreplace({THETA_I: law.theta(X, Y)})
-    qs = [sp.symbols(f"x_{i} y_{i}", real=True) for i in range(1, n + 1)]
-    vs = [sp.symbols(f"vx_{i} vy_{i}", real=True) for i in range(1, n + 1)]
+    qs, vs = _team_symbols(n)
     r = sp.Symbol("r", positive=True)
     syms = list(law.sum_symbols.values())
     wsyms = list(law.without_symbols.values())
@@ -54,10 +86,7 @@ def team_law(
         own = {X: qs[i][0], Y: qs[i][1], VX: vs[i][0], VY: vs[i][1], RI: r}
 
         def at(e: sp.Matrix, j: int, i: int = i) -> sp.Matrix:
-            return e.xreplace(
-                {XI: qs[i][0], YI: qs[i][1], VX: vs[i][0], VY: vs[i][1], RI: r,
-                 XJ: qs[j][0], YJ: qs[j][1], RJ: r, IMMOBILE_J: int(j in fixed)}
-            )  # fmt: skip
+            return _at_pair(e, n, i, j, fixed)
 
         if i in fixed:
             us.append(sp.zeros(2, 1))

@@ -20,10 +20,11 @@ from shapeverify.codegen.emit import generate, kernels_for
 from shapeverify.controllers import Law53
 from shapeverify.engine import verify
 from shapeverify.errors import ClaimError, ScenarioError
+from shapeverify.model.boundaries import X, Y
 from shapeverify.model.navigation import ShapeModel
 from shapeverify.scenario import load_scenario, scenario_from_dict
 from shapeverify.sim.simulate import simulate
-from shapeverify.user_law_claims import team_law
+from shapeverify.user_law_claims import team_law, team_sums
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "user_law.toml"
@@ -492,6 +493,44 @@ def test_vdot_claim_along_a_law_with_neighbour_sums(tmp_path):
     good = f"-k*{s0}*(phi_x**2 + phi_y**2)"
     assert _check(tmp_path, V="phi", rel="==", claimed=good) == "PROVED"
     assert _check(tmp_path, V="phi", rel="==", claimed="-k*(phi_x**2 + phi_y**2)") == "REFUTED"
+
+
+def test_a_claim_names_the_laws_neighbour_sums_and_its_functions(tmp_path):
+    """V and claimed may use the law's neighbour sums at each robot (written out over the
+    others) and σ₋, σ₊: V̇ = −k σ₋(N) ‖∇φ‖² along Eq. (4.3) as data (one robot: N = 0) is
+    PROVED, the same with σ₋(N + 1) REFUTED at a point."""
+    d = tomllib.loads(LAW43.read_text())
+    d.pop("check", None)
+    _circle_law_from(tmp_path, d)
+    good = "-k*sigma_minus(N, t1, t2)*(phi_x**2 + phi_y**2)"
+    assert _check(tmp_path, V="phi", rel="==", claimed=good) == "PROVED"
+    bad = "-k*sigma_minus(N + 1, t1, t2)*(phi_x**2 + phi_y**2)"
+    assert _check(tmp_path, V="phi", rel="==", claimed=bad) == "REFUTED"
+
+
+def test_team_sums_are_the_sums_the_team_law_uses() -> None:
+    """The sums a claim names are those inside the team's rates: with 3 robots, each one's
+    N is the sum over the two others, and robot 1's rate is its field term at that N."""
+    law = load_scenario(LAW43).user_law()
+    sums = team_sums(law, 3)
+    _, rates, _ = team_law(law, 3)
+    P = np.array([[30.0, 2.0], [33.0, 4.0], [29.0, 6.5]])
+    env = {sp.Symbol(f"{a}_{i + 1}", real=True): float(P[i, k])
+           for i in range(3) for k, a in enumerate("xy")}  # fmt: skip
+    env.update({s: v for s, (_, v) in zip(law.param_symbols.values(), law.params, strict=True)})
+    env[sp.Symbol("r", positive=True)] = 2.0
+    f = law.function(2)
+    for i in range(3):
+        others = [j for j in range(3) if j != i]
+        N = float(sums[i]["N"].xreplace(env).evalf(30))
+        d = np.hypot(*(P[others] - P[i]).T) - 4.0
+        below = [float(law.model.phi.subs({X: P[j, 0], Y: P[j, 1]})) < float(
+            law.model.phi.subs({X: P[i, 0], Y: P[i, 1]})) for j in others]  # fmt: skip
+        assert N == pytest.approx(sum(-1 / dd**2 for dd, b in zip(d, below, strict=True) if b))
+        u = f(P[i], [0, 0], P[others, 0], P[others, 1], [1.0, 1.0], [0.0, 0.0], [2.0, 2.0],
+              *_NOGRAPH, 2.0, _Z, law.parameter_vector())  # fmt: skip
+        got = [float(rates[2 * i + k].xreplace(env).evalf(30)) for k in range(2)]
+        assert np.allclose(np.asarray(u).ravel(), got, rtol=1e-10)
 
 
 @needs_arm
