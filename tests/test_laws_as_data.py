@@ -126,3 +126,24 @@ def test_the_data_forms_c_kernels_compute_the_built_in_laws_u(name: str) -> None
         assert np.allclose(u1, u2, rtol=1e-9, atol=1e-12), (k, q, u1, u2)
         checked += 1
     assert checked >= 50
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
+@pytest.mark.parametrize("name", ["fig4_8", "fig4_8_seam", "fig4_10", "fig4_14"])
+def test_first_order_data_forms_run_the_keyed_team_entry(name: str) -> None:
+    """A first-order user law gets the team integrator's keyed entry, as the built-in
+    laws do: each robot's φ and θ key once per RK4 stage in a record that its neighbours'
+    sum and pair kernels read (sums_k, pair_k), instead of recomputing them per neighbour
+    slot.  The C backend's trajectories of the data form equal the built-in law's (to
+    1e-12; bit for bit for fig4_8 and fig4_14 here).  Second-order laws and graph terms
+    keep the neighbour structs."""
+    from shapeverify.codegen.emit import kernels_for
+
+    sc = load_scenario(resolve_scenario(name))
+    data = as_data(sc)
+    assert kernels_for(data).keyed
+    a = simulate(sc, t_final=100, backend="c")
+    b = simulate(data, t_final=100, backend="c")
+    assert a.traj.shape == b.traj.shape
+    assert float(np.abs(a.traj - b.traj).max()) <= 1e-12
+    assert not kernels_for(as_data(load_scenario(resolve_scenario("fig5_3_iv")))).keyed

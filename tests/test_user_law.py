@@ -415,7 +415,8 @@ def test_eq_4_3_as_data_generates_the_built_in_controllers_c(tmp_path):
     text = (tmp_path / "user" / f"{g.name}.c").read_text()
     assert "_k_sums(" in text and "S_N += s_N;" in text and "S_T += s_T;" in text
     # its pair term is 0: no pair kernel and no second loop over the neighbours
-    assert "_k_pair" not in text and text.count("for (k = 0; k < n; ++k)") == 2  # + finite check
+    robot_part = text.split("#ifdef SEED_LAW_43_TEAM_KEYED")[0]  # not the team's keyed entry
+    assert "_k_pair" not in text and robot_part.count("for (k = 0; k < n; ++k)") == 2
     seed = load_scenario(resolve_scenario("fig4_8"))
     K = 8
     ref_seed = kernels_for(seed).reference(K)

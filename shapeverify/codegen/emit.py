@@ -201,6 +201,8 @@ def kernels_for(sc: Scenario) -> KernelSet:
 TEAM_KERNEL_DOCS = {
     "robot": "phi, the theta key, grad phi and curl psi of one robot (Eq. (4.2), Sec. 4.2.2): "
     "the team integrator's per-robot, per-stage pass, one projection for all six",
+    "sums_k": "the sums kernel with the neighbour's phi and theta key from its record",
+    "pair_k": "the pair kernel with the neighbour's phi and theta key from its record",
 }
 
 
@@ -304,6 +306,7 @@ def generate(
         "user_switch": bool(ks.options.get("user_switch")),
         "user_sums2": list(ks.options.get("user_sums2") or []),  # type: ignore[call-overload]
         "switching": ks.switching,
+        "keyed_entry": ks.keyed,
         "saturated": bool(ks.options.get("saturated")),
         "math": math,
         "bits_type": bits[0],

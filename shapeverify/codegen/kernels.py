@@ -111,6 +111,12 @@ class KernelSet:
     team_kernels: dict[str, ca.Function] = field(default_factory=dict)
 
     @property
+    def keyed(self) -> bool:
+        """Whether the team integrator runs the law's keyed entry (per-robot records of φ and
+        the θ key, gathered for the neighbours: :attr:`team_kernels`)."""
+        return "robot" in self.team_kernels
+
+    @property
     def switching(self) -> bool:
         """Whether the law switches once (Fig. 4.13: the built-in hybrid law, or a user law
         with a switch): its state carries the mode and the latched robot."""
@@ -852,6 +858,42 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         docs["sums"] = "one sensed neighbour's share of each neighbour sum: " + ", ".join(
             f"{n} += {t}" for n, t in law.sums
         )
+    team: dict[str, ca.Function] = {}
+    if law.order == 1 and not has_graph:
+        # the team integrator's keyed form (never in a robot's build): φ and the θ key of
+        # every robot once per RK4 stage (robot), and the sum and pair kernels taking the
+        # neighbour's from its record instead of recomputing them (sums_k, pair_k); the
+        # same expressions, so the same values as the sums and pair kernels
+        phii_in, keyi_in, phij_in, keyj_in = _syms("phii keyi phij keyj")
+        zero = ca.SX(0)
+        team["robot"] = _fn(
+            "robot", [x, y],
+            [to_casadi(m.phi, {X: pxi, Y: pyi}), theta_key(m, pxi, pyi), zero, zero, zero, zero],
+            "x y", "phi key gx gy cx cy",
+        )  # fmt: skip
+        kv = {  # the robot's own φ and key come from its record too
+            **values,
+            "phi": phii_in,
+            "phi_j": phij_in,
+            "below_j": ca.if_else(phij_in < phii_in, 1, 0),
+            "above_j": ca.if_else(phij_in > phii_in, 1, 0),
+            "ahead_j": ca.if_else(keyi_in < keyj_in, 1, 0),
+        }
+        rec_in = [phii_in, keyi_in, phij_in, keyj_in]
+        if has_pair:
+            team["pair_k"] = _fn(
+                "pair_k", [*own, xj, yj, rj, imj, *rec_in, *P.values(), *sp_in],
+                translate(ppar, {**kv, **S, **W}),
+                f"x y vx vy radius xj yj rj imj phii keyi phij keyj {pnames} {sp_names}",
+                "px py",
+            )  # fmt: skip
+        if sn:
+            team["sums_k"] = _fn(
+                "sums_k", [*own, xj, yj, rj, imj, *rec_in, *P.values()],
+                translate(spar, kv),
+                f"x y vx vy radius xj yj rj imj phii keyi phij keyj {pnames}",
+                " ".join(f"s_{n}" for n in sn),
+            )  # fmt: skip
     sn2 = [n for n, _ in law.switched_sums]
     if law.has_switch:  # Fig. 4.13: the law after the switch, about the latched robot
         fpar2, spar2 = law.switched_parsed()
@@ -916,6 +958,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
             "user_sums2": sn2,
         },
         extra_state=4 if law.has_switch else 0,
+        team_kernels=team,
     )
 
 

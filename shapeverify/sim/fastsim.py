@@ -96,11 +96,6 @@ def c_supports(sc: Scenario) -> bool:
     return sc.controller.law in SUPPORTED
 
 
-#: laws whose team integrator computes each robot's φ and θ key once per RK4 stage and
-#: gathers them for the neighbours (the controller's keyed entry, -D…_TEAM_KEYED)
-KEYED_LAWS = ("4.3", "4.8")
-
-
 def cache_dir() -> Path:
     """The compiled-library cache: ``$SHAPEVERIFY_CACHE/fastsim`` (default
     ``~/.cache/shapeverify/fastsim``), private to the user (mode 0700, refused when others
@@ -177,7 +172,8 @@ def _verified_library(entry: Path) -> Path | None:
 
 TEAM_NAME = "team_law"
 #: the preprocessor definitions the team library is built with (the controller's keyed
-#: entry for KEYED_LAWS)
+#: entry, for the laws whose kernels have one: KernelSet.keyed — each robot's φ and θ key
+#: computed once per RK4 stage and gathered for its neighbours)
 TEAM_DEFINES = (f"-D{TEAM_NAME.upper()}_TEAM_KEYED",)
 
 
@@ -200,7 +196,7 @@ def write_team_sources(sc: Scenario, K: int, out: Path) -> Any:
             law=g.kernelset.law,
             switching=g.kernelset.switching,
             has_radius=any(p.name == "radius" for p in g.kernelset.params),
-            keyed=g.kernelset.law in KEYED_LAWS,
+            keyed=g.kernelset.keyed,
         )
     )
     (out / "team.c").write_text(text)
