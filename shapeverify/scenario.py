@@ -326,8 +326,14 @@ class UserLawSpec(_Strict):
 
     @property
     def has_graph_pair(self) -> bool:
-        """Whether the law has a graph pair term (not the default 0, 0)."""
-        return tuple(t.strip() for t in self.graph_pair) != ("0", "0")
+        """Whether the law's graph pair term is not identically 0 (as parsed: the same test
+        as :attr:`shapeverify.user_law.UserLaw.has_graph_pair`)."""
+        from .user_law_syntax import parse_law
+
+        terms = parse_law(
+            self.field, self.pair, self.sums, list(self.params), self.order, self.graph_pair
+        )
+        return any(e != 0 for e in terms[3])
 
 
 class ControllerSpec(_Strict):

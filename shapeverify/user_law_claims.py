@@ -38,20 +38,27 @@ def _at_pair(e: sp.Matrix, n: int, i: int, j: int, fixed: set[int]) -> sp.Matrix
     )  # fmt: skip
 
 
+def _shares(law: UserLaw, n: int, fixed: set[int]) -> list[dict[int, sp.Matrix]]:
+    """Per robot i, each other robot j's share s(q_i, q_j) of the law's neighbour sums
+    (indicators as Piecewise)."""
+    Sm = law.sum_terms().xreplace(law.indicators())
+    return [{j: _at_pair(Sm, n, i, j, fixed) for j in range(n) if j != i} for i in range(n)]
+
+
+def _summed(share: dict[int, sp.Matrix], over: Sequence[int], k: int) -> sp.Expr:
+    """Σ over the robots ``over`` of their shares of sum k."""
+    return sum((share[j][k] for j in over), sp.Integer(0))
+
+
 def team_sums(law: UserLaw, n: int, immobile: Sequence[int] = ()) -> list[dict[str, sp.Expr]]:
     """Each robot's neighbour sums written out over the other robots of the claim's team
     (n robots that all sense each other; indicators as Piecewise; immobile_j 1 for the
-    robots of ``immobile``): ``[{sum name: Σ_{j ≠ i} s(q_i, q_j)}, …]``."""
-    Sm = law.sum_terms().xreplace(law.indicators())
-    fixed = {int(k) for k in immobile}
-    out = []
-    for i in range(n):
-        acc = [sp.Integer(0) for _ in law.sum_names]
-        for j in (j for j in range(n) if j != i):
-            sh = _at_pair(Sm, n, i, j, fixed)
-            acc = [a + sh[k] for k, a in enumerate(acc)]
-        out.append(dict(zip(law.sum_names, acc, strict=True)))
-    return out
+    robots of ``immobile``): ``[{sum name: Σ_{j ≠ i} s(q_i, q_j)}, …]`` — the sums inside
+    :func:`team_law`'s rates."""
+    shares = _shares(law, n, {int(k) for k in immobile})
+    return [
+        {name: _summed(sh, list(sh), k) for k, name in enumerate(law.sum_names)} for sh in shares
+    ]
 
 
 def team_law(
@@ -69,9 +76,9 @@ def team_law(
     have failed: their rates are 0 and immobile_j is 1 for them.  The graph pair term
     sums over the edges of ``graph`` (0-based; default the path 0–1–…–(n−1)).  A law with
     a switch (Fig. 4.13) is written as before any switch."""
-    F, Pm, Sm, Gm = law.field(), law.pair(), law.sum_terms(), law.graph_pair()
+    F, Pm, Gm = law.field(), law.pair(), law.graph_pair()
     ind = law.indicators()
-    Pm, Sm, Gm = Pm.xreplace(ind), Sm.xreplace(ind), Gm.xreplace(ind)
+    Pm, Gm = Pm.xreplace(ind), Gm.xreplace(ind)
     edges = [(k, k + 1) for k in range(n - 1)] if graph is None else list(graph)
     linked = {i: sorted({b for a, b in edges if a == i} | {a for a, b in edges if b == i})
               for i in range(n)}  # fmt: skip
@@ -81,6 +88,7 @@ def team_law(
     syms = list(law.sum_symbols.values())
     wsyms = list(law.without_symbols.values())
     fixed = {int(k) for k in immobile}
+    shares = _shares(law, n, fixed)
     us, sats = [], []
     for i in range(n):
         own = {X: qs[i][0], Y: qs[i][1], VX: vs[i][0], VY: vs[i][1], RI: r}
@@ -93,16 +101,13 @@ def team_law(
             sats.append(sp.Integer(1))
             continue
         others = [j for j in range(n) if j != i]
-        share = {j: at(Sm, j) for j in others}
-        S = [sum((share[j][k] for j in others), sp.Integer(0)) for k in range(len(syms))]
-        sums = dict(zip(syms, S, strict=True))
+        share = shares[i]
+        sums = {s: _summed(share, others, k) for k, s in enumerate(syms)}
         u = F.xreplace({**own, **sums})
         for j in others:
-            W = [
-                sum((share[m][k] for m in others if m != j), sp.Integer(0))
-                for k in range(len(syms))
-            ]
-            u = u + at(Pm, j).xreplace({**sums, **dict(zip(wsyms, W, strict=True))})
+            but_j = [m for m in others if m != j]
+            W = {s: _summed(share, but_j, k) for k, s in enumerate(wsyms)}
+            u = u + at(Pm, j).xreplace({**sums, **W})
         if law.has_graph_pair:
             for j in linked[i]:
                 u = u + at(Gm, j)

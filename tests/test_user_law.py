@@ -709,6 +709,10 @@ def test_a_graph_pair_term_needs_a_desired_graph() -> None:
     d["controller"]["graph"] = "none"
     with pytest.raises(ScenarioError, match="graph_pair sums over the desired graph"):
         scenario_from_dict(d)
+    zero = copy.deepcopy(d)  # a term that parses to 0 is no graph term, for both readers
+    zero["controller"]["user"]["graph_pair"] = ["0*x_j", "0"]
+    sc0 = scenario_from_dict(zero)
+    assert not sc0.controller.user.has_graph_pair and not sc0.user_law().has_graph_pair
     d["controller"]["graph"] = [[0, 1], [1, 2]]  # an edge list is a desired graph too
     assert scenario_from_dict(d).user_law().has_graph_pair
     d["controller"]["user"]["graph_pair"] = ["N + x_j", "0"]

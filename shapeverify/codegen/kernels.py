@@ -828,22 +828,33 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     # a law whose pair term is identically 0 (the seed's Eq. (4.3): all of it in sums) gets
     # no pair kernel and no second neighbour loop
     has_pair = any(e != 0 for e in ppar)
-    if has_pair:
-        ks["pair"] = _fn(
-            "pair", [*own, xj, yj, rj, imj, *P.values(), *sp_in],
-            translate(ppar, {**values, **S, **W}),
-            f"x y vx vy radius xj yj rj imj {pnames} {sp_names}", "px py",
-        )  # fmt: skip
+
+    def pair_and_sums(
+        tag: str, vals: dict[str, ca.SX], extra: list[ca.SX], extra_names: str
+    ) -> dict[str, ca.Function]:
+        """The pair and sums kernels over the name values ``vals`` (``extra``: inputs
+        after the neighbour's flag), named pair<tag>, sums<tag>."""
+        out = {}
+        head = [*own, xj, yj, rj, imj, *extra]
+        names_in = f"x y vx vy radius xj yj rj imj {extra_names} {pnames}"
+        if has_pair:
+            out[f"pair{tag}"] = _fn(
+                f"pair{tag}", [*head, *P.values(), *sp_in],
+                translate(ppar, {**vals, **S, **W}), f"{names_in} {sp_names}", "px py",
+            )  # fmt: skip
+        if sn:
+            out[f"sums{tag}"] = _fn(
+                f"sums{tag}", [*head, *P.values()], translate(spar, vals), names_in,
+                " ".join(f"s_{n}" for n in sn),
+            )  # fmt: skip
+        return out
+
+    ks.update(pair_and_sums("", values, [], ""))
     has_graph = law.has_graph_pair
     if has_graph:  # the term of each desired-graph neighbour (linked slots, Eq. (5.3))
         ks["gpair"] = _fn(
             "gpair", [*own, xj, yj, rj, *P.values()], translate(gpar, values),
             f"x y vx vy radius xj yj rj {pnames}", "gx gy",
-        )  # fmt: skip
-    if sn:
-        ks["sums"] = _fn(
-            "sums", [*own, xj, yj, rj, imj, *P.values()], translate(spar, values),
-            f"x y vx vy radius xj yj rj imj {pnames}", " ".join(f"s_{n}" for n in sn),
         )  # fmt: skip
     params = [Param("radius", radius, "the robot's own disk radius r_i")]
     params += [Param(n, v, f"user parameter {n}") for n, v in law.params]
@@ -867,8 +878,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         phii_in, keyi_in, phij_in, keyj_in = _syms("phii keyi phij keyj")
         zero = ca.SX(0)
         team["robot"] = _fn(
-            "robot", [x, y],
-            [to_casadi(m.phi, {X: pxi, Y: pyi}), theta_key(m, pxi, pyi), zero, zero, zero, zero],
+            "robot", [x, y], [here["phi"], theta_key(m, pxi, pyi), zero, zero, zero, zero],
             "x y", "phi key gx gy cx cy",
         )  # fmt: skip
         kv = {  # the robot's own φ and key come from its record too
@@ -880,20 +890,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
             "ahead_j": ca.if_else(keyi_in < keyj_in, 1, 0),
         }
         rec_in = [phii_in, keyi_in, phij_in, keyj_in]
-        if has_pair:
-            team["pair_k"] = _fn(
-                "pair_k", [*own, xj, yj, rj, imj, *rec_in, *P.values(), *sp_in],
-                translate(ppar, {**kv, **S, **W}),
-                f"x y vx vy radius xj yj rj imj phii keyi phij keyj {pnames} {sp_names}",
-                "px py",
-            )  # fmt: skip
-        if sn:
-            team["sums_k"] = _fn(
-                "sums_k", [*own, xj, yj, rj, imj, *rec_in, *P.values()],
-                translate(spar, kv),
-                f"x y vx vy radius xj yj rj imj phii keyi phij keyj {pnames}",
-                " ".join(f"s_{n}" for n in sn),
-            )  # fmt: skip
+        team.update(pair_and_sums("_k", kv, rec_in, "phii keyi phij keyj"))
     sn2 = [n for n, _ in law.switched_sums]
     if law.has_switch:  # Fig. 4.13: the law after the switch, about the latched robot
         fpar2, spar2 = law.switched_parsed()

@@ -50,6 +50,12 @@ def _padded(P: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return Qx, Qy
 
 
+def _immobile_slots(immobile: np.ndarray | None, idx: np.ndarray, n: int) -> np.ndarray:
+    """Per neighbour slot, whether it holds a failed (immobile) robot (False if empty)."""
+    safe = np.where(idx >= 0, idx, 0)
+    return (immobile if immobile is not None else np.zeros(n, dtype=bool))[safe] & (idx >= 0)
+
+
 def _neighbour_keys(
     P: np.ndarray, idx: np.ndarray, PT: Any
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -227,7 +233,7 @@ class Team48(Team43):
             self._maps[key] = (self.f48.map(n, "thread", 2), self.pt.map(n, "thread", 2))
         F, PT = self._maps[key]
         safe, Qx, Qy, phj, thj = _neighbour_keys(P, idx, PT)
-        imm = (immobile if immobile is not None else np.zeros(n, dtype=bool))[safe] & (idx >= 0)
+        imm = _immobile_slots(immobile, idx, n)
         u = F(
             P.T,
             Qx.T,
@@ -290,7 +296,7 @@ class TeamUser:
         Qx, Qy = _padded(P, idx)
         safe = np.where(idx >= 0, idx, 0)
         rj = self.radii[safe]
-        imm = (immobile if immobile is not None else np.zeros(n, dtype=bool))[safe] & (idx >= 0)
+        imm = _immobile_slots(immobile, idx, n)
         Ax, Ay = _padded(P, self.A)
         ar = self.radii[np.where(self.A >= 0, self.A, 0)]
         z = np.c_[self.switched.astype(float), self.failed_at]
