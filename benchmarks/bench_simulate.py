@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import platform
 import statistics
 import time
@@ -279,13 +280,25 @@ def main() -> None:
         fast = Team(sc, n)
         csteps = max(2, int(400000 / n))
         rk4_c(fast, P, 1, 0.01)
-        ccpu = [cpu_and_wall(rk4_c, fast, P, csteps, 0.01) for _ in range(a.repeats)]
+        # interleaved with the same integrator on one thread where the default runs more:
+        # their ratio shows whether the cores were free (a contended host gives ~1)
+        one = Team(sc, n, threads=1) if fast.threads > 1 else None
+        ccpu, c1 = [], []
+        for _ in range(a.repeats):
+            ccpu.append(cpu_and_wall(rk4_c, fast, P, csteps, 0.01))
+            if one is not None:
+                c1.append(rk4_c(one, P, csteps, 0.01))
         cc = [w for w, _ in ccpu]
         row["c_steps"] = csteps
+        row["c_threads"] = fast.threads
+        row["loadavg_1min"] = round(os.getloadavg()[0], 2)
         row["c_robot_steps_per_s"] = round(n * csteps / statistics.median(cc))
         row["c_cpu_ns_per_robot_step"] = round(
             1e9 * statistics.median(c for _, c in ccpu) / (n * csteps), 1
         )
+        if c1:
+            row["c_one_thread_robot_steps_per_s"] = round(n * csteps / statistics.median(c1))
+            row["c_parallel_speedup"] = round(statistics.median(c1) / statistics.median(cc), 2)
         if n <= 10000:
             team = Team43(sc, sc.build_boundary(), sc.build_workspace(), K=8)
             steps = max(2, int(20000 / n))
