@@ -30,7 +30,7 @@ import sympy as sp
 from shapeverify.model import boundaries as bd
 from shapeverify.model.navigation import ShapeModel
 from shapeverify.scenario import scenario_from_dict
-from shapeverify.sim.teams import Team43, neighbour_indices
+from shapeverify.sim.teams import TeamUser, team_for
 
 
 def _scenario(n: int, R0: float):
@@ -65,10 +65,10 @@ def positions(n: int, seed: int = 0, s: float = 1.5) -> tuple[np.ndarray, float]
     return np.ascontiguousarray(P), rad * 1.05
 
 
-def rk4_casadi(team: Team43, P: np.ndarray, steps: int, h: float) -> float:
+def rk4_casadi(team: TeamUser, P: np.ndarray, steps: int, h: float) -> float:
     t0 = time.perf_counter()
     for _ in range(steps):
-        nb = neighbour_indices(P, team.R + 1.0, team.K)
+        nb = team.neighbours(P)
         k1 = team.rates(P, *nb)
         k2 = team.rates(P + 0.5 * h * k1, *nb)
         k3 = team.rates(P + 0.5 * h * k2, *nb)
@@ -300,11 +300,11 @@ def main() -> None:
             row["c_one_thread_robot_steps_per_s"] = round(n * csteps / statistics.median(c1))
             row["c_parallel_speedup"] = round(statistics.median(c1) / statistics.median(cc), 2)
         if n <= 10000:
-            team = Team43(sc, sc.build_boundary(), sc.build_workspace(), K=8)
+            team = team_for(sc, sc.build_boundary(), K=8)  # Eq. (4.3) as data, as simulate
             steps = max(2, int(20000 / n))
-            team.rates(P, *neighbour_indices(P, team.R + 1.0, 8))  # build the map once
+            team.rates(P, *team.neighbours(P))  # build the map once
             ct = [rk4_casadi(team, P, steps, 0.01) for _ in range(a.repeats)]
-            rates = make_numpy(R0, team.R, 0.5)
+            rates = make_numpy(R0, float(sc.robots.influence_range), 0.5)
             nsteps = max(1, min(steps, int(2000 / max(1, n // 100))))
             nt = [rk4_numpy(rates, P, nsteps, 0.01) for _ in range(a.repeats)]
             c_rate = n * steps / statistics.median(ct)

@@ -55,10 +55,10 @@ class BoundaryDistance:
     @staticmethod
     def for_scenario(sc: Any, boundary: Boundary, ws: Workspace) -> BoundaryDistance:
         """The distances of a scenario's run: with the hybrid controller (Fig. 4.13) also
-        to ∂Ŝ of the scenario's φ̂ (:meth:`shapeverify.controllers.HatModel.of_scenario`)."""
+        to ∂Ŝ of the scenario's φ̂ (:meth:`shapeverify.model.hat.HatModel.of_scenario`)."""
         if sc.controller.law != "hybrid":
             return BoundaryDistance(boundary, ws)
-        from .controllers import RF, XF, YF, HatModel
+        from .model.hat import RF, XF, YF, HatModel
 
         hm = HatModel.of_scenario(sc, boundary, ws)
         return BoundaryDistance(boundary, ws, hm.gamma, (XF, YF, RF))

@@ -810,9 +810,9 @@ def _hat_model(
     cons: list[sp.Expr],
     rad: float,
 ) -> Any:
-    """Controller II of Fig. 4.13 (:class:`shapeverify.controllers.HatModel`): φ̂, ψ̂ about a
+    """Controller II of Fig. 4.13 (:class:`shapeverify.model.hat.HatModel`): φ̂, ψ̂ about a
     failed robot at free (x_f, y_f) in W with the claim's robot radius."""
-    from .controllers import RF, XF, YF, HatModel
+    from .model.hat import RF, XF, YF, HatModel
 
     h = {"a": 50, "b": 0.8, "c": 21, "d": 12, "kappa": 1, **spec.hat}
     hm = HatModel(model.boundary, model.workspace, float(h["a"]), float(h["b"]),

@@ -391,6 +391,14 @@ class ControllerSpec(_Strict):
                     "[controller] graph = 'path' or an edge list [[i, j], ...] (at most 2 "
                     f"neighbours per robot), got graph = {self.graph!r}"
                 )
+        if self.law == "5.3" and self.interaction in ("5.5", "sum"):
+            if not isinstance(self.graph, list) and self.graph != "path":
+                # (read before as the path for 'none' and as no graph for 'proximity')
+                raise ValueError(
+                    f"interaction = {self.interaction!r} includes Eq. (5.5), which keeps the "
+                    "desired graph G^d's edges: set graph = 'path' or an edge list [[i, j], "
+                    f"...] (at most 2 neighbours per robot), got graph = {self.graph!r}"
+                )
         if self.law != "user" and self.user is not None:
             raise ValueError(
                 f"[controller.user] is only read with law = 'user' (this scenario has law = "
@@ -647,7 +655,7 @@ class Scenario(_Strict):
         """(switched field, switched sums, φ̂ model, reach) of a user law's switch."""
         if u.switched is None:
             return (None, (), None, 0.0)
-        from .controllers import HatModel
+        from .model.hat import HatModel
 
         b = boundary if boundary is not None else self.build_boundary()
         reach = u.switched.reach

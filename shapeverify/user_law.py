@@ -111,7 +111,7 @@ class UserLaw:
     graph_text: tuple[str, str] = ("0", "0")
     switched_text: tuple[str, str] | None = None
     switched_sums: tuple[tuple[str, str], ...] = ()
-    #: the φ̂, ψ̂ model of the switch (:class:`shapeverify.controllers.HatModel`, in X, Y
+    #: the φ̂, ψ̂ model of the switch (:class:`shapeverify.model.hat.HatModel`, in X, Y
     #: and the latched robot's x_f, y_f, r_f) and the switch's reach
     hat: Any = None
     reach: float = 0.0

@@ -10,6 +10,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
+from lawdata import DataLaw
 from typer.testing import CliRunner
 
 from shapeverify.cli import app
@@ -17,7 +18,6 @@ from shapeverify.codegen.backends.c import toolchain as tc
 from shapeverify.codegen.backends.c.printer import Precision, print_function
 from shapeverify.codegen.emit import generate, kernels_for
 from shapeverify.codegen.golden import compare, parse_output
-from shapeverify.controllers import Law43, Law48, Law53
 from shapeverify.errors import ModelError, ScenarioError
 from shapeverify.scenario import load_scenario, resolve_scenario
 
@@ -128,18 +128,19 @@ def _states(rng, R0, n, r):
 @pytest.mark.parametrize("name", ["fig4_9", "fig4_8_seam"])
 def test_kernels_43_equal_the_simulation_law(name):
     """The C path's rewrites (algebraic trig, pseudo-angle, cross-product order, chain
-    rule) leave Eq. (4.3) unchanged: compare with Law43.function() (atan2, unrolled)."""
+    rule) leave Eq. (4.3) unchanged: compare with the law the simulator runs (its data
+    form: atan2, sympy's derivatives of φ and ψ)."""
     s = sc(name)
-    b, ws, c = s.build_boundary(), s.build_workspace(), s.controller
+    ws = s.build_workspace()
     ks = kernels_for(s)
     ref = ks.reference(8)
-    law = Law43(b, ws, K=8, p1=c.p1, sigma=c.sigma, theta_order=c.theta_order).function()
+    law = DataLaw(s, K=8)
     p = [prm.default for prm in ks.params]
     r = float(s.robots.radius)
     n = 0
     for q, Q, m in _states(np.random.default_rng(3), float(ws.R0), 200, r):
         u1 = np.asarray(ref(np.r_[q, 0, 0], Q[0], Q[1], np.full(8, r), m, p)).ravel()
-        u2 = np.asarray(law(q, Q[0], Q[1], m, np.full(8, r), r, p[:3])[0]).ravel()
+        u2 = law(q, Q[0], Q[1], m)
         assert np.max(np.abs(u1 - u2)) <= 1e-10 * max(1.0, np.max(np.abs(u2)))
         n += 1
     assert n > 30
@@ -150,12 +151,10 @@ def test_kernels_48_equal_the_simulation_law(name):
     """The C kernels' composition equals the simulation's CasADi law, for the printed
     vorticity term and for the one modulated by f over the active neighbours."""
     s = sc(name)
-    b, ws, c = s.build_boundary(), s.build_workspace(), s.controller
+    ws = s.build_workspace()
     ks = kernels_for(s)
     ref = ks.reference(8)
-    law = Law48(b, ws, K=8, p1=c.p1, sigma=c.sigma, theta_order=c.theta_order,
-                beta=c.beta, nbar=c.nbar, vorticity=c.vorticity).team_function()  # fmt: skip
-    pt = Law43(b, ws).phi_theta_function()
+    law = DataLaw(s, K=8)
     p = [prm.default for prm in ks.params]
     r = float(s.robots.radius)
     rng = np.random.default_rng(5)
@@ -163,13 +162,8 @@ def test_kernels_48_equal_the_simulation_law(name):
     for q, Q, m in _states(rng, float(ws.R0), 600, r):
         imm = (rng.random(8) < 0.4).astype(float)
         flags = m + 2 * imm
-        ph, th = zip(*(pt(Q[:, k]) for k in range(8)), strict=True)
-        ph = np.array([float(v) for v in ph])
-        th = np.array([float(v) for v in th])
         u1 = np.asarray(ref(np.r_[q, 0, 0], Q[0], Q[1], np.full(8, r), flags, p)).ravel()
-        u2 = np.asarray(
-            law(q, Q[0], Q[1], ph, th, m, imm * m, np.full(8, r), r, [p[0], p[1], p[2], p[3]])
-        ).ravel()
+        u2 = law(q, Q[0], Q[1], m, imm=imm * m)
         assert np.max(np.abs(u1 - u2)) <= 1e-9 * max(1.0, np.max(np.abs(u2)))
         n += 1
     assert n > 30
@@ -179,16 +173,16 @@ def test_kernels_53_equal_the_simulation_law():
     s = sc("fig5_3_iv")
     ks = kernels_for(s)
     ref = ks.reference(4)
-    law = Law53(s.build_boundary(), KR=4, KA=4, k1=4, k2=4, repulsive=True, attractive=True)
-    f = law.function()
+    law = DataLaw(s, K=4, KA=4)
+    p = [prm.default for prm in ks.params]
     rng = np.random.default_rng(7)
     for _ in range(50):
         q, v = rng.uniform(-15, 15, 2), rng.normal(0, 1, 2)
         Q = q[:, None] + rng.uniform(-4, 4, (2, 4))
         linked = (rng.random(4) < 0.5).astype(float)
-        u1 = np.asarray(ref(np.r_[q, v], Q[0], Q[1], np.zeros(4), 1 + 4 * linked, [2.0, 10.0]))
-        u2 = np.asarray(f(q, v, Q[0], Q[1], np.ones(4), Q[0], Q[1], linked, [2.0, 10.0]))
-        assert np.allclose(u1.ravel(), u2.ravel(), rtol=1e-10, atol=1e-12)
+        u1 = np.asarray(ref(np.r_[q, v], Q[0], Q[1], np.zeros(4), 1 + 4 * linked, p))
+        u2 = law(q, Q[0], Q[1], np.ones(4), v=v, A=(Q[0], Q[1]), amask=linked)
+        assert np.allclose(u1.ravel(), u2, rtol=1e-10, atol=1e-12)
 
 
 # ----------------------------------------------------------------------------- round trips
@@ -327,17 +321,13 @@ def test_cli_codegen(tmp_path):
 
 
 def test_kernels_hybrid_equal_the_simulation_laws():
-    """Controller II's kernels (chain rule through s, β_i, β0) equal LawHat (sympy's direct
-    derivatives of φ̂, ψ̂); mode 0 equals Eq. (4.3)."""
-    from shapeverify.controllers import HatModel, LawHat
-
+    """Controller II's kernels (chain rule through s, β_i, β0) equal the simulated law's
+    switched field (sympy's direct derivatives of φ̂, ψ̂); mode 0 equals Eq. (4.3)."""
     s = sc("fig4_14")
-    b, ws, c = s.build_boundary(), s.build_workspace(), s.controller
+    ws = s.build_workspace()
     ks = kernels_for(s)
     ref = ks.reference(8)
-    hm = HatModel(b, ws, float(c.a), float(c.b), float(c.c_hat), float(c.d), float(c.kappa))
-    hat = LawHat(hm, K=8, theta_order=c.theta_order).function()
-    l43 = Law43(b, ws, K=8, theta_order=c.theta_order).function()
+    law = DataLaw(s, K=8)
     p = [prm.default for prm in ks.params]
     f = [0.0, 23.5, 2.0]
     rng = np.random.default_rng(11)
@@ -347,10 +337,9 @@ def test_kernels_hybrid_equal_the_simulation_laws():
             continue
         if np.hypot(q[0] - f[0], q[1] - f[1]) < 4.1:
             continue
-        for mode, law in ((1.0, hat), (0.0, l43)):
+        for mode in (1.0, 0.0):
             u1 = np.asarray(ref(np.r_[q, 0, 0, mode, f], Q[0], Q[1], np.full(8, 2.0), m, p)).ravel()
-            extra = (f,) if mode else ()
-            u2 = np.asarray(law(q, Q[0], Q[1], m, np.full(8, 2.0), 2.0, *extra, p[:3])[0]).ravel()
+            u2 = law(q, Q[0], Q[1], m, ri=2.0, z=[mode, *f])
             assert np.max(np.abs(u1 - u2)) <= 1e-10 * max(1.0, np.max(np.abs(u2)))
         n += 1
     assert n > 20

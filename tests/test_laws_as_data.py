@@ -147,3 +147,34 @@ def test_first_order_data_forms_run_the_keyed_team_entry(name: str) -> None:
     assert a.traj.shape == b.traj.shape
     assert float(np.abs(a.traj - b.traj).max()) <= 1e-12
     assert not kernels_for(as_data(load_scenario(resolve_scenario("fig5_3_iv")))).keyed
+
+
+@pytest.mark.parametrize("name", BUILT_IN)
+def test_the_simulator_runs_the_data_form(name: str) -> None:
+    """One evaluator for every law: a built-in law is simulated (and re-integrated by the
+    dynamic claims) as its data form — the same terms :func:`as_data` writes."""
+    from shapeverify.sim.simulate import make_team
+    from shapeverify.sim.teams import TeamUser
+
+    sc = load_scenario(resolve_scenario(name))
+    b = sc.build_boundary()
+    team = make_team(sc, b, sc.build_workspace(), 8)
+    assert isinstance(team, TeamUser)
+    u = as_data(sc).controller.user
+    assert (team.law.field_text, team.law.pair_text) == (tuple(u.field), tuple(u.pair))
+    assert team.law.sums == tuple(u.sums.items())
+
+
+@pytest.mark.parametrize("graph", ["none", "proximity"])
+def test_eq_5_5_without_a_desired_graph_is_refused(graph: str) -> None:
+    """Eq. (5.5) keeps G^d's edges: 'none' was read as the path and 'proximity' as no graph
+    at all; both are now a clear error (and the data form could not be written)."""
+    import tomllib
+
+    from shapeverify.errors import ScenarioError
+    from shapeverify.scenario import scenario_from_dict
+
+    d = tomllib.loads(Path(resolve_scenario("fig5_3_iv")).read_text())
+    d["controller"]["graph"] = graph
+    with pytest.raises(ScenarioError, match="desired graph G\\^d's edges: set graph = 'path'"):
+        scenario_from_dict(d)

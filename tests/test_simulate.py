@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
+from lawdata import DataLaw, scenario
 from typer.testing import CliRunner
 
 from shapeverify.cli import app
-from shapeverify.controllers import Law43, Law53
 from shapeverify.errors import ScenarioError
 from shapeverify.model import boundaries as bd
 from shapeverify.model.navigation import ShapeModel, sigma_minus
@@ -52,34 +52,34 @@ def _sympy_43(q, nbrs, r, t1=2, t2=2, corrected=True):
 
 
 @pytest.mark.parametrize("corrected", [True, False])
-def test_casadi_law_43_equals_sympy_model(corrected: bool) -> None:
-    f = Law43(
-        bd.star(), bd.Workspace.of(50), K=4, sigma="corrected" if corrected else "literal"
-    ).function()
+def test_simulated_law_43_equals_sympy_model(corrected: bool) -> None:
+    """Eq. (4.3) as the simulator runs it (its data form) equals the sympy model evaluated
+    directly, for the corrected and the printed σ₋."""
+    f = DataLaw(scenario("4.3", sigma="corrected" if corrected else "literal"), K=4)
     rng = np.random.default_rng(0)
     for _ in range(4):
         q = rng.uniform(-40, 40, 2).round(3)
         nb = [(q + rng.uniform(-6, 6, 2)).round(3) for _ in range(3)]
         Qx = np.array([p[0] for p in nb] + [0.0])
         Qy = np.array([p[1] for p in nb] + [0.0])
-        mask = np.array([1, 1, 1, 0.0])
-        u, _, _ = f(q, Qx, Qy, mask, np.full(4, 0.5), 0.5, [2, 2, 1])
+        u = f(q, Qx, Qy, [1, 1, 1, 0.0])
         ref = _sympy_43(
             [str(v) for v in q],
             [(str(a), str(b)) for a, b in nb],
             sp.Rational(1, 2),
             corrected=corrected,
         )
-        assert np.allclose(np.asarray(u).ravel(), ref, rtol=1e-9, atol=1e-14)
+        assert np.allclose(u, ref, rtol=1e-9, atol=1e-14)
 
 
-def test_casadi_law_53_equals_sympy_model() -> None:
+def test_simulated_law_53_equals_sympy_model() -> None:
     b = bd.star()
-    f = Law53(b, KR=2, KA=1, repulsive=True, attractive=True).function()
+    sc = scenario("5.3", interaction="sum", graph="path", c=2.0, Delta=10.0, k1=4, k2=4)
+    f = DataLaw(sc, K=2, KA=1)
     q, v = np.array([25.0, 3.0]), np.array([0.3, -0.2])
     R = np.array([[26.5, 4.0], [1e6, 1e6]])
     A = np.array([[22.0, 1.0]])
-    u = np.asarray(f(q, v, R[:, 0], R[:, 1], [1, 0], A[:, 0], A[:, 1], [1], [2.0, 10.0])).ravel()
+    u = f(q, R[:, 0], R[:, 1], [1, 0], v=v, A=(A[:, 0], A[:, 1]), amask=[1])
     X, Y = bd.X, bd.Y
     fsh = b.gamma**2
     at = {X: 25, Y: 3}
@@ -162,18 +162,6 @@ def test_cli_simulate(tmp_path: Path) -> None:
     assert (tmp_path / "fig5_3_iv.json").exists() and (tmp_path / "fig5_3_iv.png").exists()
 
 
-def test_team_function_equals_self_contained_law() -> None:
-    law = Law43(bd.star(), bd.Workspace.of(50), K=3)
-    f, ft, pt = law.function(), law.team_function(), law.phi_theta_function()
-    q = np.array([28.0, -6.0])
-    Q = np.array([[30.0, -4.0], [25.0, -9.0], [27.0, -2.0]])
-    ph = np.array([float(pt(p)[0]) for p in Q])
-    th = np.array([float(pt(p)[1]) for p in Q])
-    a = np.asarray(f(q, Q[:, 0], Q[:, 1], np.ones(3), np.full(3, 1.0), 1.0, [2, 2, 1])[0])
-    b = np.asarray(ft(q, Q[:, 0], Q[:, 1], ph, th, np.ones(3), np.full(3, 1.0), 1.0, [2, 2, 1]))
-    assert np.allclose(a, b, rtol=1e-13)
-
-
 def test_printed_theta_priority_collides_across_the_seam() -> None:
     """Prop. 4.3.1 under Eq. (4.5) as printed: θ ∈ [0, 2π) compared as numbers lets two
     robots meet across θ = 0 (a replayable counterexample); the circular order does not."""
@@ -190,17 +178,13 @@ def test_printed_theta_priority_collides_across_the_seam() -> None:
 
 
 def test_law_48_without_immobile_neighbours_is_law_43() -> None:
-    from shapeverify.controllers import Law48
-
-    b, ws = bd.star(), bd.Workspace.of(50)
-    f43 = Law43(b, ws, K=3).team_function()
-    f48 = Law48(b, ws, K=3).team_function()
-    q, Qx, Qy = [28.0, -6.0], [30.0, 25.0, 27.0], [-4.0, -9.0, -2.0]
-    ph, th, mask, rj = [0.01, 0.02, 0.005], [6.1, 5.9, 6.2], [1, 1, 1], [1, 1, 1]
-    a = np.asarray(f43(q, Qx, Qy, ph, th, mask, rj, 1.0, [2, 2, 1])).ravel()
-    b0 = np.asarray(f48(q, Qx, Qy, ph, th, mask, [0, 0, 0], rj, 1.0, [2, 2, 1, 1])).ravel()
+    f43 = DataLaw(scenario("4.3", radius=1.0), K=3)
+    f48 = DataLaw(scenario("4.8", radius=1.0), K=3)
+    q, Qx, Qy, mask = [28.0, -6.0], [30.0, 25.0, 27.0], [-4.0, -9.0, -2.0], [1, 1, 1]
+    a = f43(q, Qx, Qy, mask)
+    b0 = f48(q, Qx, Qy, mask, imm=[0, 0, 0])
     assert np.allclose(a, b0, rtol=1e-13)
-    b1 = np.asarray(f48(q, Qx, Qy, ph, th, mask, [1, 0, 0], rj, 1.0, [2, 2, 1, 1])).ravel()
+    b1 = f48(q, Qx, Qy, mask, imm=[1, 0, 0])
     assert np.all(np.isfinite(b1)) and not np.allclose(a, b1)
 
 
@@ -231,7 +215,7 @@ def test_hybrid_team_converges_to_the_boundary_it_steers_to():
     sampled ∂Ŝ lies on γ̂'s zero set, and both backends report the same convergence time
     (measured against ∂S alone the team never converged)."""
     from shapeverify.boundary_distance import BoundaryDistance
-    from shapeverify.controllers import RF, XF, YF, HatModel
+    from shapeverify.model.hat import RF, XF, YF, HatModel
 
     sc = load_scenario(resolve_scenario("fig4_14"))
     b, ws = sc.build_boundary(), sc.workspace.build()
@@ -254,21 +238,18 @@ def test_printed_psi_hat_reverses_the_circulation():
     """As printed, γ̂ of Eq. (4.11) is positive inside Ŝ (γ is negative there), so −∇×ψ̂
     turns the other way: at (30, 0) controller II with the printed ψ̂ moves clockwise,
     with −γ̂ counter-clockwise like controller I."""
-    import numpy as np
+    import tomllib
 
-    from shapeverify.controllers import HatModel, Law43, LawHat
-
-    sc = load_scenario(resolve_scenario("fig4_14"))
-    b, ws = sc.build_boundary(), sc.build_workspace()
+    d = tomllib.loads(Path(resolve_scenario("fig4_14")).read_text())
     z = np.zeros(8)
-    args = ([30.0, 0.0], z, z, z, np.ones(8), 2.0)
-    u1 = np.asarray(Law43(b, ws).function()(*args, [2, 2, 10])[0]).ravel()
     turns = {}
     for orient in ("literal", "corrected"):
-        hm = HatModel(b, ws, 50, 0.8, 21, 12, 1.0, orientation=orient)
-        u = np.asarray(LawHat(hm).function()(*args, [0, 23.5, 2], [2, 2, 10])[0]).ravel()
+        d["controller"]["psi_hat_orientation"] = orient
+        f = DataLaw(scenario_from_dict(d), K=8)
+        u1 = f([30.0, 0.0], z, z, z, ri=2.0)  # controller I (mode 0)
+        u = f([30.0, 0.0], z, z, z, ri=2.0, z=[1.0, 0.0, 23.5, 2.0])  # controller II
+        assert 30.0 * u1[1] > 0  # controller I: counter-clockwise
         turns[orient] = 30.0 * u[1] - 0.0 * u[0]  # z of q × u
-    assert 30.0 * u1[1] > 0  # controller I: counter-clockwise
     assert turns["corrected"] > 0 > turns["literal"]
 
 

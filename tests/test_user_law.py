@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
+from lawdata import DataLaw
 
 from shapeverify.codegen.backends.c import toolchain as tc
 from shapeverify.codegen.emit import generate, kernels_for
-from shapeverify.controllers import Law53
 from shapeverify.engine import verify
 from shapeverify.errors import ClaimError, ScenarioError
 from shapeverify.model.boundaries import X, Y
@@ -109,7 +109,8 @@ def test_field_names_are_the_models_expressions():
 
 def test_eq_5_3_written_as_a_user_law_is_the_seeds_law():
     """Eq. (5.3) with the repulsion of Eq. (5.4) (k1 = 4) as data: −∇f − c v with f = γ², and
-    −∇_i g_ij = 4 (q_i − q_j)/ρ⁶ per neighbour; equal to controllers.Law53 to 1e-12."""
+    −∇_i g_ij = 4 (q_i − q_j)/ρ⁶ per neighbour; equal to the built-in law = "5.3" (as the
+    simulator runs it) to 1e-12."""
     d = _with(
         order=2,
         field=["-2*gamma*gamma_x - c*vx", "-2*gamma*gamma_y - c*vy"],
@@ -120,8 +121,9 @@ def test_eq_5_3_written_as_a_user_law_is_the_seeds_law():
     law = scenario_from_dict(d).user_law()
     K = 3
     f_user = law.function(K)
-    b = load_scenario(EXAMPLE).build_boundary()
-    f_seed = Law53(b, KR=K, KA=1, k1=4, repulsive=True, attractive=False).function()
+    seed = copy.deepcopy(d)
+    seed["controller"] = {"law": "5.3", "interaction": "5.4", "k1": 4, "c": 1.5}
+    f_seed = DataLaw(scenario_from_dict(seed), K=K, KA=1)
     rng = np.random.default_rng(5)
     for _ in range(20):
         q, v = rng.uniform(-30, 30, 2), rng.uniform(-2, 2, 2)
@@ -131,8 +133,7 @@ def test_eq_5_3_written_as_a_user_law_is_the_seeds_law():
             f_user(q, v, Qx, Qy, mask, np.zeros(K), np.ones(K), *_NOGRAPH, 1.0, _Z, [1.5, 0.0])
         )
         u1 = u1.ravel()
-        far = np.array([q[0] + 1e6]), np.array([q[1]])
-        u2 = np.asarray(f_seed(q, v, Qx, Qy, mask, *far, [0.0], [1.5, 10.0])).ravel()
+        u2 = f_seed(q, Qx, Qy, mask, v=v, rj=np.ones(K), ri=1.0)
         assert np.allclose(u1, u2, rtol=1e-12, atol=1e-12)
 
 

@@ -1,9 +1,10 @@
 """The per-robot controllers split into scalar kernels, for C code with a loop over neighbours.
 
 The sums of Eqs. (4.4), (4.5), (4.8) and (5.3) run over neighbours; unrolling them K
-times (what :class:`shapeverify.controllers.Law43` does for simulation) makes code size
-grow with K.  Here each law is cut into a few scalar CasADi functions, each *translated*
-from the sympy model (:mod:`shapeverify.model.navigation`, :mod:`shapeverify.controllers`):
+times (what the CasADi function of a law's data form does for simulation,
+:meth:`shapeverify.user_law.UserLaw.function`) makes code size grow with K.  Here each law
+is cut into a few scalar CasADi functions, each *translated* from the sympy model
+(:mod:`shapeverify.model.navigation`, :mod:`shapeverify.model.hat`):
 
 * ``self``: what depends on the robot alone (φ_i, its θ-key, ∇φ_i, ∇×ψ_i, or −∇f − c v),
 * ``nbr``: what a neighbour contributes on its own (φ_j and its θ-key),

@@ -35,8 +35,11 @@ from .claims import Claim
 from .registry import Chain, Kind, Run, guard_note, register, safe
 from .verdict import Attempt, Counterexample, Result, Verdict
 
-#: tolerances of the two independent re-integrations (relative; absolute = rel · 1e-2)
-TOLERANCES = (1e-8, 1e-10)
+#: tolerances of the two independent re-integrations (relative; absolute = rel · 1e-2).
+#: After a contact the laws are steep: at rtol 1e-8 the gap of the Fig. 4.10 instance
+#: is off by 2e-4, at 1e-10 and 1e-12 the two runs agree to 1e-7, so a rounding-level
+#: change of the law (its data form, another libm) cannot move the verdict
+TOLERANCES = (1e-10, 1e-12)
 #: the violation must exceed the integration-error estimate by this factor
 FACTOR = 1000.0
 #: and be at least this deep (length units)
@@ -80,13 +83,13 @@ def integrate(claim: Trajectory, rtol: float) -> tuple[np.ndarray, np.ndarray, l
     from scipy.integrate import solve_ivp
 
     from ..scenario import scenario_from_dict
-    from ..sim.teams import Team43, Team48, neighbour_indices
+    from ..sim.teams import team_for
 
     sc = scenario_from_dict(claim.scenario, f"<claim {claim.id}>")
     if sc.controller.law not in ("4.3", "4.8"):
         raise ValueError("validated simulation covers the first-order laws 4.3 and 4.8")
-    b, ws = sc.build_boundary(), sc.build_workspace()
-    team = (Team48 if sc.controller.law == "4.8" else Team43)(sc, b, ws, 8)
+    # the law as the simulator runs it: its data form (shapeverify.laws_as_data)
+    team = team_for(sc, sc.build_boundary(), 8)
     P0 = sc.initial_positions().astype(float)
     n = len(P0)
     failed = np.zeros(n, dtype=bool)
@@ -96,17 +99,15 @@ def integrate(claim: Trajectory, rtol: float) -> tuple[np.ndarray, np.ndarray, l
         if float(f.at_time) <= 0:
             failed[f.index] = True
     radii = np.full(n, float(sc.robots.radius))
-    reach = team.R + 2 * float(sc.robots.radius)
 
     def rhs(_t: float, z: np.ndarray) -> np.ndarray:
+        if not np.all(np.isfinite(z)):
+            # a trial stage of an over-long step left the domain (a rate was NaN there):
+            # NaN rates make DOP853 reject the step and retry a shorter one
+            return np.full_like(z, np.nan)
         P = z.reshape(n, 2)
-        idx, mask = neighbour_indices(P, reach, team.K)  # recomputed at every evaluation
-        u = (
-            team.rates(P, idx, mask, failed)
-            if isinstance(team, Team48)
-            else team.rates(P, idx, mask)
-        )
-        u = np.array(u, dtype=float)
+        idx, mask = team.neighbours(P)  # recomputed at every evaluation
+        u = np.array(team.rates(P, idx, mask, failed), dtype=float)
         u[failed] = 0.0
         return u.ravel()
 
@@ -127,6 +128,8 @@ def integrate(claim: Trajectory, rtol: float) -> tuple[np.ndarray, np.ndarray, l
         g, pr = _all_pairs_gap(sol.sol(t).reshape(n, 2), radii)
         gaps.append(g)
         pairs.append(pr)
+    if not np.all(np.isfinite(gaps)):  # fail closed: no verdict from a non-finite run
+        raise ValueError("the re-integration left the finite numbers (NaN or inf gap)")
     return ts, np.array(gaps), pairs
 
 

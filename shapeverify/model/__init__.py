@@ -6,11 +6,14 @@
   Eqs. (4.11)–(4.12);
 * :mod:`.pair_terms` — d_ij, the pair term of Eqs. (4.4)–(4.5), the potentials of
   Eqs. (5.4)–(5.5), β_j of Eq. (4.8);
+* :mod:`.hat` — controller II of Fig. 4.13: φ̂, ψ̂ about a failed robot, and the switch's
+  "in close proximity of ∂S" test;
 * :mod:`.vehicles` — the unicycle's offset-point map and its saturated inverse
   (Sec. 2.1.2).
 
 Everything else is derived from these sympy expressions: the CasADi laws
-(:mod:`shapeverify.controllers`) and the C kernels (:mod:`shapeverify.codegen`) translate
-them, the ledger (:mod:`proofs`) differentiates them, the numpy helpers lambdify them.
+(:mod:`shapeverify.user_law`, which every simulated law goes through as
+data) and the C kernels (:mod:`shapeverify.codegen`) translate them, the
+ledger (:mod:`proofs`) differentiates them, the numpy helpers lambdify them.
 ``tests/test_one_model.py`` fails when a proof module retypes one.
 """

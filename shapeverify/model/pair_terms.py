@@ -6,7 +6,7 @@
   1/(Δ − r)^k), r = ‖q_i − q_j‖;
 * β_j = d_ij/√(d_ij² + β0) of Eq. (4.8), with β0 as printed (at q_i) or at q_j.
 
-The CasADi laws (:mod:`shapeverify.controllers`), the C kernels and the ledger's claims
+The user laws' CasADi functions (:mod:`shapeverify.user_law`), the C kernels and the ledger's claims
 (:mod:`proofs`) take these expressions and translate or differentiate them.
 """
 

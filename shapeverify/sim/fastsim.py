@@ -289,7 +289,7 @@ class Team:
         self.kn, self.ka = _slots(sc, K)
         self.n, self.K = n, self.kn + self.ka
         r = float(sc.robots.radius)
-        if c.law == "5.3":  # as teams.Team53
+        if c.law == "5.3":  # as its data form in teams.TeamUser (laws_as_data)
             self.range = float(sc.robots.sensing_range or float(c.delta) * 2)
         elif c.law == "user":  # as teams.TeamUser: centre to centre
             order = c.user.order if c.user is not None else 1

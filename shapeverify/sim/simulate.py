@@ -2,8 +2,10 @@
 
 The whole team is integrated with fixed-step RK4; each step the neighbours within each
 robot's influence (or sensing) range are found with :class:`scipy.spatial.cKDTree` and
-kept for the four stages; the per-robot CasADi function of
-:mod:`shapeverify.controllers` is evaluated for all robots at once (``Function.map``).
+kept for the four stages; the per-robot CasADi function of the law — a built-in law of the
+seed as its data form (:func:`shapeverify.laws_as_data.as_data`), through
+:class:`shapeverify.sim.teams.TeamUser` — is evaluated for all robots at once
+(``Function.map``).
 A contact (d_ij = ‖q_i − q_j‖ − (r_i + r_j) ≤ 0) is never integrated through: the step
 is halved (up to 12 times) and, if the contact persists, the run stops and reports a
 safety violation with its time and robots.  Results are JSON-ready dicts.
@@ -42,12 +44,9 @@ from .team import (
 )
 from .teams import (  # noqa: F401  (re-exported)
     FAR,
-    Team43,
-    Team48,
-    Team53,
-    TeamHybrid,
     TeamUser,
     neighbour_indices,
+    team_for,
 )
 from .vehicles import Carrier
 
@@ -58,18 +57,11 @@ def _have_cc() -> bool:
     return shutil.which("gcc") is not None
 
 
-def make_team(sc: Scenario, bb: Boundary, ws: Workspace, K: int) -> Any:
-    """The team evaluator of the scenario's law (CasADi functions from the model)."""
-    law = sc.controller.law
-    if law == "user":
-        return TeamUser(sc, bb, K)
-    if sc.controller.order == 2:
-        return Team53(sc, bb, K)
-    if law == "4.8":
-        return Team48(sc, bb, ws, K)
-    if law == "hybrid":
-        return TeamHybrid(sc, bb, ws, K)
-    return Team43(sc, bb, ws, K)
+def make_team(sc: Scenario, bb: Boundary, ws: Workspace, K: int) -> TeamUser:
+    """The team evaluator of the scenario's law (:func:`shapeverify.sim.teams.team_for`:
+    a built-in law runs as its data form; ``ws`` is the scenario's, kept for callers)."""
+    del ws
+    return team_for(sc, bb, K)
 
 
 def contact_event(gap: float, pair: Any, t: float, when: str | None = None) -> dict[str, Any]:
@@ -305,25 +297,17 @@ def simulate(
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         team = state["team"]
         if second:
-            if law == "user":
-                A = team.accel(P, V, nb, immobile=~live(t))
-                Vd = V.copy()
-                A[~live(t)] = Vd[~live(t)] = 0.0  # failed robots do not move
-                return Vd, A, Z
-            return V, team.accel(P, V, nb), Z
-        if law in ("4.8", "user"):
-            U = team.rates(P, *nb, immobile=~live(t))
-        else:
-            U = team.rates(P, *nb)
+            A = team.accel(P, V, nb, immobile=~live(t))
+            Vd = V.copy()
+            A[~live(t)] = Vd[~live(t)] = 0.0  # failed robots do not move
+            return Vd, A, Z
+        U = team.rates(P, *nb, immobile=~live(t))
         U[~live(t)] = 0.0  # failed robots do not move
         Pd, Zd = carrier.apply(P, Z, U, live(t), count)
         return Pd, np.zeros_like(P), Zd
 
     def neighbours(P: np.ndarray) -> Any:
-        team = state["team"]
-        if second or law == "user":
-            return team.neighbours(P)
-        return neighbour_indices(P, team.R + 2 * float(radii.max()), K)
+        return state["team"].neighbours(P)
 
     def after_step(
         P: np.ndarray,
@@ -361,7 +345,7 @@ def simulate(
         if getattr(state["team"], "switches", False):
             events.extend(state["team"].update_modes(P, *nb, live(t), t))
         if second and simcfg.get("integrator", "rk4") == "cvodes":
-            Pn, Vn = state["team"].cvodes_step(P, V, nb, h)
+            Pn, Vn = state["team"].cvodes_step(P, V, nb, h, immobile=~live(t))
             gap, pair = min_gap(Pn, radii)
             if gap <= 0 or not np.all(np.isfinite(Pn)):
                 events.append(

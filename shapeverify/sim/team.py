@@ -122,7 +122,7 @@ def graph_slots(sc: Scenario, n: int, ka: int = 2) -> np.ndarray:
     none): the path 0–1–…–(n−1) (``graph = "path"``) or an explicit edge list."""
     c = sc.controller
     A = np.full((n, ka), -1)
-    if c.graph in ("path", "none"):
+    if c.graph == "path":
         for i in range(n):
             if i > 0:
                 A[i, 0] = i - 1

@@ -1,8 +1,12 @@
-"""The team evaluators of the CasADi backend: per law, the model's CasADi function of one
-robot mapped over the team (``Function.map``), the neighbour search (cKDTree, K nearest
-within the range) and the per-step mode updates of the hybrid controller (Fig. 4.13).
-:mod:`shapeverify.sim.simulate` integrates them; :mod:`shapeverify.engine.dynamic` re-uses
-them for its independent re-integration.
+"""The team evaluator of the CasADi backend: a law's CasADi function of one robot mapped
+over the team (``Function.map``), the neighbour search (cKDTree, K nearest within the
+range) and the per-step mode updates of the switch (Fig. 4.13).
+
+Every law runs as data: a built-in law of the seed (Eqs. (4.3), (4.8), (5.3), Fig. 4.13)
+is first written as the equivalent user law by :func:`shapeverify.laws_as_data.as_data`
+(:func:`team_for`), so one evaluator, :class:`TeamUser`, integrates them all.
+:mod:`shapeverify.sim.simulate` integrates it; :mod:`shapeverify.engine.dynamic` re-uses
+it for its independent re-integration.
 """
 
 from __future__ import annotations
@@ -12,8 +16,8 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..controllers import Law43, Law53
-from ..model.boundaries import Boundary, Workspace
+from ..model.boundaries import Boundary
+from ..model.hat import near_boundary
 from ..scenario import Scenario
 from .team import (
     graph_slots,
@@ -56,60 +60,6 @@ def _immobile_slots(immobile: np.ndarray | None, idx: np.ndarray, n: int) -> np.
     return (immobile if immobile is not None else np.zeros(n, dtype=bool))[safe] & (idx >= 0)
 
 
-def _neighbour_keys(
-    P: np.ndarray, idx: np.ndarray, PT: Any
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """What Eqs. (4.3) and (4.8) feed their team function: the clamped neighbour indices,
-    the padded neighbour positions, and each slot's φ_j, θ_j — evaluated once per robot by
-    the mapped ``PT`` and gathered for its neighbours."""
-    safe = np.where(idx >= 0, idx, 0)
-    Qx, Qy = _padded(P, idx)
-    ph, th = PT(P.T)
-    ph, th = np.asarray(ph).ravel(), np.asarray(th).ravel()
-    return safe, Qx, Qy, ph[safe], th[safe]
-
-
-class Team43:
-    def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
-        c = sc.controller
-        self.law = Law43(
-            b, ws, K=K, p1=c.p1, sigma=c.sigma, clockwise=c.clockwise, theta_order=c.theta_order
-        )
-        self.f = self.law.team_function()
-        self.pt = self.law.phi_theta_function()
-        self.K = K
-        self.radii = np.full(sc.robots.count, float(sc.robots.radius))
-        R = (
-            sc.robots.influence_range
-            if sc.robots.influence_range is not None
-            else 4 * float(sc.robots.radius)
-        )
-        self.R = float(R)
-        gain = float(sc.simulation.get("gain", 1.0))
-        self.p = np.array([float(c.t1), float(c.t2), gain])
-        self._maps: dict[Any, Any] = {}
-
-    def rates(self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
-        n = len(P)
-        if n not in self._maps:
-            self._maps[n] = (self.f.map(n, "thread", 2), self.pt.map(n, "thread", 2))
-        F, PT = self._maps[n]
-        safe, Qx, Qy, phj, thj = _neighbour_keys(P, idx, PT)
-        rj = self.radii[safe]
-        u = F(
-            P.T,
-            Qx.T,
-            Qy.T,
-            phj.T,
-            thj.T,
-            mask.T,
-            rj.T,
-            self.radii[None, :],
-            np.repeat(self.p[:, None], n, axis=1),
-        )
-        return np.asarray(u).T
-
-
 def latch_failed(
     boundary: Boundary,
     P: np.ndarray,
@@ -126,8 +76,6 @@ def latch_failed(
     failed neighbour within ``reach`` of it (gap d_ij) that lies within ``reach`` of ∂S
     (first-order distance), in slot order, and switches for good (``switched`` and
     ``failed_at`` = (x_f, y_f, r_f) updated in place).  Returns the switch events."""
-    from ..controllers import near_boundary
-
     events = []
     for i in np.nonzero(live & ~switched)[0]:
         for j in idx[i][(idx[i] >= 0) & (mask[i] > 0)]:
@@ -148,105 +96,6 @@ def latch_failed(
                 )
                 break
     return events
-
-
-class TeamHybrid(Team43):
-    """The hybrid controller of Fig. 4.13: controller I (Eq. (4.3) with φ, ψ) until a robot
-    first senses an immobile neighbour in close proximity of ∂S (first-order distance
-    |γ|/‖∇γ‖ ≤ R, the influence range), then controller II (Eq. (4.3) with φ̂, ψ̂ of
-    Eqs. (4.11)–(4.12) about that robot) for good: the switch happens once."""
-
-    def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
-        super().__init__(sc, b, ws, K)
-        from ..controllers import HatModel, LawHat
-
-        c = sc.controller
-        self.boundary = b
-        hm = HatModel.of_scenario(sc, b, ws)
-        self.fhat = LawHat(hm, K=K, p1=c.p1, sigma=c.sigma, theta_order=c.theta_order).function()
-        n = sc.robots.count
-        self.switched = np.zeros(n, dtype=bool)
-        self.failed_at = np.zeros((n, 3))
-
-    #: the team latches failed neighbours (Fig. 4.13): simulate calls update_modes
-    switches = True
-
-    def update_modes(
-        self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray, live: np.ndarray, t: float
-    ) -> list[dict[str, Any]]:
-        return latch_failed(
-            self.boundary, P, idx, mask, live, t, self.switched, self.failed_at, self.radii,
-            self.R,
-        )  # fmt: skip
-
-    def rates(self, P: np.ndarray, idx: np.ndarray, mask: np.ndarray) -> np.ndarray:
-        U = super().rates(P, idx, mask)
-        sw = np.nonzero(self.switched)[0]
-        if len(sw):
-            Qx, Qy = _padded(P, idx)
-            safe = np.where(idx >= 0, idx, 0)
-            F = self.fhat.map(len(sw), "serial")
-            uh = F(
-                P[sw].T,
-                Qx[sw].T,
-                Qy[sw].T,
-                mask[sw].T,
-                self.radii[safe[sw]].T,
-                self.radii[sw][None, :],
-                self.failed_at[sw].T,
-                np.repeat(self.p[:, None], len(sw), axis=1),
-            )[0]
-            U[sw] = np.asarray(uh).T
-        return U
-
-
-class Team48(Team43):
-    def __init__(self, sc: Scenario, b: Boundary, ws: Workspace, K: int) -> None:
-        super().__init__(sc, b, ws, K)
-        c = sc.controller
-        from ..controllers import Law48
-
-        self.law48 = Law48(
-            b,
-            ws,
-            K=K,
-            p1=c.p1,
-            sigma=c.sigma,
-            theta_order=c.theta_order,
-            beta=c.beta,
-            nbar=c.nbar,
-            vorticity=c.vorticity,
-        )
-        self.f48 = self.law48.team_function()
-        self.p48 = np.array([float(c.t1), float(c.t2), self.p[2], float(c.p2)])
-
-    def rates(
-        self,
-        P: np.ndarray,
-        idx: np.ndarray,
-        mask: np.ndarray,  # type: ignore[override]
-        immobile: np.ndarray | None = None,
-    ) -> np.ndarray:
-        n = len(P)
-        key = ("48", n)
-        if key not in self._maps:
-            self._maps[key] = (self.f48.map(n, "thread", 2), self.pt.map(n, "thread", 2))
-        F, PT = self._maps[key]
-        safe, Qx, Qy, phj, thj = _neighbour_keys(P, idx, PT)
-        imm = _immobile_slots(immobile, idx, n)
-        u = F(
-            P.T,
-            Qx.T,
-            Qy.T,
-            phj.T,
-            thj.T,
-            mask.T,
-            imm.astype(float).T,
-            self.radii[safe].T,
-            self.radii[None, :],
-            np.repeat(self.p48[:, None], n, axis=1),
-        )
-        return np.asarray(u).T
 
 
 class TeamUser:
@@ -321,31 +170,14 @@ class TeamUser:
     ) -> np.ndarray:
         return self._eval(P, V, nb, immobile)
 
-
-class Team53:
-    def __init__(self, sc: Scenario, b: Boundary, K: int) -> None:
-        c = sc.controller
-        rep = c.interaction in ("5.4", "sum")
-        att = c.interaction in ("5.5", "sum")
-        self.law = Law53(b, KR=K, KA=2, k1=c.k1, k2=c.k2, repulsive=rep, attractive=att)
-        self.f = self.law.function()
-        self.K = K
-        self.R = float(sc.robots.sensing_range or float(c.delta) * 2)
-        self.p = np.array([float(c.c), float(c.Delta)])
-        n = sc.robots.count
-        self.A = graph_slots(sc, n, 2) if att else np.full((n, 2), -1)
-        self.amask = (self.A >= 0).astype(float)
-        self._maps: dict[Any, Any] = {}
-
-    def neighbours(self, P: np.ndarray) -> Any:
-        return neighbour_indices(P, self.R, self.K)
-
     def cvodes_step(
-        self, P: np.ndarray, V: np.ndarray, nb: Any, h: float
+        self, P: np.ndarray, V: np.ndarray, nb: Any, h: float, immobile: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """One macro step of length h with CVODES (adaptive BDF, rtol = atol = 1e-9) on the
-        whole team, the neighbour sets of the step's start held over it: neighbour
-        coordinates are a selection matrix times the state, so the ODE is smooth in x."""
+        """One macro step of length h of a second-order law with CVODES (Adams, rtol =
+        atol = 1e-9) on the whole team, the neighbour sets of the step's start held over
+        it: the neighbours' coordinates are a selection matrix times the state, so the
+        ODE is smooth in x; every other input (masks, radii, flags, parameters) is a
+        parameter of the step.  Failed robots (``immobile``) do not move."""
         import casadi as ca
 
         idx, mask = nb
@@ -354,24 +186,33 @@ class Team53:
         if key not in self._maps:
             F = self.f.map(n, "serial")
             x = ca.MX.sym("x", 4 * n)
-            sizes = [n * K * n, n * K, n * K, n * K, n * KA * n, n * KA, n * KA, n * KA, 2]
+            # selection matrices and offsets of the K and KA slots, then the constants
+            sizes = [n * K * n, n * K, n * K, n * KA * n, n * KA, n * KA]
+            const = {"mask": K, "imm": K, "rj": K, "amask": KA, "ar": KA, "ri": 1, "z": 4,
+                     "p": len(self.p), "live": 1}  # fmt: skip
+            sizes += [n * w for w in const.values()]
             pv = ca.MX.sym("p", sum(sizes))
             parts, o = [], 0
             for sz in sizes:
                 parts.append(pv[o : o + sz])
                 o += sz
-            Sr, ox, oy, rm, Sa, ax, ay, am, pp = parts
+            Sr, ox, oy, Sa, ax, ay = parts[:6]
+            cst = {
+                k: ca.reshape(v, w, n) for (k, w), v in zip(const.items(), parts[6:], strict=True)
+            }
             Px, Py, Vx, Vy = x[0:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n :]
             Srm, Sam = ca.reshape(Sr, n * K, n), ca.reshape(Sa, n * KA, n)
-            Rx = ca.reshape(ca.mtimes(Srm, Px) + ox, K, n)
-            Ry = ca.reshape(ca.mtimes(Srm, Py) + oy, K, n)
+            Qx = ca.reshape(ca.mtimes(Srm, Px) + ox, K, n)
+            Qy = ca.reshape(ca.mtimes(Srm, Py) + oy, K, n)
             Ax = ca.reshape(ca.mtimes(Sam, Px) + ax, KA, n)
             Ay = ca.reshape(ca.mtimes(Sam, Py) + ay, KA, n)
-            U = F(ca.vertcat(Px.T, Py.T), ca.vertcat(Vx.T, Vy.T), Rx, Ry, ca.reshape(rm, K, n),
-                  Ax, Ay, ca.reshape(am, KA, n), ca.repmat(pp, 1, n))  # fmt: skip
-            ode = ca.vertcat(Vx, Vy, U[0, :].T, U[1, :].T)
+            U = F(ca.vertcat(Px.T, Py.T), ca.vertcat(Vx.T, Vy.T), Qx, Qy, cst["mask"],
+                  cst["imm"], cst["rj"], Ax, Ay, cst["amask"], cst["ar"], cst["ri"], cst["z"],
+                  cst["p"])  # fmt: skip
+            live = cst["live"].T
+            ode = ca.vertcat(Vx * live, Vy * live, U[0, :].T * live, U[1, :].T * live)
             self._maps[key] = ca.integrator(
-                "team53", "cvodes", {"x": x, "p": pv, "ode": ode}, 0.0, h,
+                "team_cvodes", "cvodes", {"x": x, "p": pv, "ode": ode}, 0.0, h,
                 {"abstol": 1e-9, "reltol": 1e-9, "linear_multistep_method": "adams",
                  "nonlinear_solver_iteration": "functional"},
             )  # fmt: skip
@@ -388,29 +229,24 @@ class Team53:
 
         sr_, ox_, oy_ = select(idx, K)
         sa_, ax_, ay_ = select(self.A, KA)
+        safe = np.where(idx >= 0, idx, 0)
+        imm = _immobile_slots(immobile, idx, n).astype(float)
+        ar = self.radii[np.where(self.A >= 0, self.A, 0)]
+        z = np.c_[self.switched.astype(float), self.failed_at]
+        live = np.ones(n) if immobile is None else (~immobile).astype(float)
+        consts = [mask, imm, self.radii[safe], self.amask, ar, self.radii[:, None], z,
+                  np.repeat(self.p[None, :], n, axis=0), live[:, None]]  # fmt: skip
         pval = np.concatenate(
-            [sr_, ox_, oy_, mask.reshape(-1), sa_, ax_, ay_, self.amask.reshape(-1), self.p]
+            [sr_, ox_, oy_, sa_, ax_, ay_, *(np.asarray(c, float).reshape(-1) for c in consts)]
         )
         x0 = np.concatenate([P[:, 0], P[:, 1], V[:, 0], V[:, 1]])
         xf = np.asarray(self._maps[key](x0=x0, p=pval)["xf"]).ravel()
         return np.c_[xf[:n], xf[n : 2 * n]], np.c_[xf[2 * n : 3 * n], xf[3 * n :]]
 
-    def accel(self, P: np.ndarray, V: np.ndarray, nb: Any) -> np.ndarray:
-        idx, mask = nb
-        n = len(P)
-        if n not in self._maps:
-            self._maps[n] = self.f.map(n, "serial")
-        Rx, Ry = _padded(P, idx)
-        Ax, Ay = _padded(P, self.A)
-        u = self._maps[n](
-            P.T,
-            V.T,
-            Rx.T,
-            Ry.T,
-            mask.T,
-            Ax.T,
-            Ay.T,
-            self.amask.T,
-            np.repeat(self.p[:, None], n, axis=1),
-        )
-        return np.asarray(u).T
+
+def team_for(sc: Scenario, b: Boundary, K: int) -> TeamUser:
+    """The team evaluator of a scenario's law: a user law as written, a built-in law of the
+    seed as its data form (:func:`shapeverify.laws_as_data.as_data`)."""
+    from ..laws_as_data import as_data
+
+    return TeamUser(sc if sc.controller.law == "user" else as_data(sc), b, K)
