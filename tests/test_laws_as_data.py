@@ -153,12 +153,11 @@ def test_first_order_data_forms_run_the_keyed_team_entry(name: str) -> None:
 def test_the_simulator_runs_the_data_form(name: str) -> None:
     """One evaluator for every law: a built-in law is simulated (and re-integrated by the
     dynamic claims) as its data form — the same terms :func:`as_data` writes."""
-    from shapeverify.sim.simulate import make_team
-    from shapeverify.sim.teams import TeamUser
+    from shapeverify.sim.teams import TeamUser, team_for
 
     sc = load_scenario(resolve_scenario(name))
     b = sc.build_boundary()
-    team = make_team(sc, b, sc.build_workspace(), 8)
+    team = team_for(sc, b, 8)
     assert isinstance(team, TeamUser)
     u = as_data(sc).controller.user
     assert (team.law.field_text, team.law.pair_text) == (tuple(u.field), tuple(u.pair))

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..boundary_distance import BoundaryDistance
 from ..errors import ModelError, ScenarioError
-from ..model.boundaries import Boundary, Workspace
+from ..model.boundaries import Boundary
 from ..model.navigation import ShapeModel
 from ..reports.sim_plots import animate_run, plot_run, run_figure  # noqa: F401  (re-exported)
 from ..scenario import Scenario, horizon
@@ -55,13 +55,6 @@ def _have_cc() -> bool:
     import shutil
 
     return shutil.which("gcc") is not None
-
-
-def make_team(sc: Scenario, bb: Boundary, ws: Workspace, K: int) -> TeamUser:
-    """The team evaluator of the scenario's law (:func:`shapeverify.sim.teams.team_for`:
-    a built-in law runs as its data form; ``ws`` is the scenario's, kept for callers)."""
-    del ws
-    return team_for(sc, bb, K)
 
 
 def contact_event(gap: float, pair: Any, t: float, when: str | None = None) -> dict[str, Any]:
@@ -262,7 +255,7 @@ def simulate(
         model = ShapeModel(bb, ws)
         state["gamma_np"] = sp.lambdify((xs, ys), bb.gamma, "numpy")
         state["phi_np"] = sp.lambdify((xs, ys), model.phi, "numpy")
-        state["team"] = make_team(sc, bb, ws, K)
+        state["team"] = team_for(sc, bb, K)
         state["bdist"] = BoundaryDistance.for_scenario(sc, bb, ws)
 
     use_boundary(b)
