@@ -177,3 +177,32 @@ def test_eq_5_5_without_a_desired_graph_is_refused(graph: str) -> None:
     d["controller"]["graph"] = graph
     with pytest.raises(ScenarioError, match="desired graph G\\^d's edges: set graph = 'path'"):
         scenario_from_dict(d)
+
+
+def test_a_user_field_term_is_cut_like_the_built_in_laws(tmp_path) -> None:
+    """F of Eq. (4.3) as data is evaluated as the built-in law is: σ₋ of the sums first
+    (``sumf``), the fields at the robot (``own``), then u (``self``) — the same expression
+    (the golden vectors compare the composition with the law), and the team integrator's
+    keyed entry reads the fields from the robot's record instead of evaluating them again."""
+    import sympy as sp
+
+    from shapeverify.codegen.emit import generate, kernels_for
+    from shapeverify.codegen.kernels import _sum_factors
+
+    N, T, t1, t2, k, gx, cx = sp.symbols("N T t1 t2 k gx cx")
+    F = k * (-gx / (1 + sp.exp(t1 * (N + t2))) - cx * sp.exp(-T))
+    rewritten, factors = _sum_factors([F], {N, T}, {t1, t2, k})
+    assert len(factors) == 2 and not rewritten[0].free_symbols & {N, T}
+    assert sp.simplify(rewritten[0].xreplace(dict(factors)) - F) == 0
+
+    data = as_data(load_scenario(resolve_scenario("fig4_9")))
+    ks = kernels_for(data)
+    assert {"sumf", "own", "self", "sums"} <= set(ks.kernels)
+    assert ks.options["user_own"] == ["phi_x", "phi_y", "curl_x", "curl_y"]
+    assert ks.options["user_own_in_field"] and ks.options["user_factors"] == 2
+    g = generate(data, tmp_path / "c", precision="double", K=8, golden=False)
+    code = (g.out_dir / f"{g.name}.c").read_text()
+    body = code[code.index(f"int {g.name}_control(") : code.index(f"int {g.name}_control_keyed(")]
+    keyed = code[code.index(f"int {g.name}_control_keyed(") :]
+    assert body.index("_k_sumf(") < body.index("_k_own(") < body.index("_k_self(")
+    assert "_k_own(" not in keyed and "o_phi_x = field[0];" in keyed

@@ -238,7 +238,12 @@ def generate(
     math = sorted(set().union(*(used_math(k, prec) for k in kernels)))
     # the team integrator's kernels (inside #ifdef …_TEAM_KEYED: never in a robot's build)
     team_kernels = [
-        print_function(f, f"{ident}_k_{k}", prec, doc=TEAM_KERNEL_DOCS[k])
+        print_function(
+            f,
+            f"{ident}_k_{k}",
+            prec,
+            doc=str(ks.options.get(f"team_{k}_doc") or TEAM_KERNEL_DOCS[k]),
+        )
         for k, f in ks.team_kernels.items()
     ]
     gold = make_golden(sc, ks, K, precision, step, seed) if golden else Golden([], precision, seed)
@@ -299,6 +304,9 @@ def generate(
         "repulsive": bool(ks.options.get("repulsive")),
         "attractive": bool(ks.options.get("attractive")),
         "user_params": list(ks.options.get("user_params") or []),  # type: ignore[call-overload]
+        "user_own": list(ks.options.get("user_own") or []),  # type: ignore[call-overload]
+        "user_factors": int(ks.options.get("user_factors") or 0),  # type: ignore[call-overload]
+        "user_own_in_field": bool(ks.options.get("user_own_in_field")),
         "user_sums": list(ks.options.get("user_sums") or []),  # type: ignore[call-overload]
         "user_pair": bool(ks.options.get("user_pair", True)),
         "user_wj": list(ks.options.get("user_wj") or []),  # type: ignore[call-overload]

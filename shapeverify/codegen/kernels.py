@@ -755,12 +755,41 @@ def _compose_53(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
 # --------------------------------------------------------------------------- user laws
 
 
+def _sum_factors(
+    exprs: list[sp.Expr], sums: set[sp.Symbol], params: set[sp.Symbol]
+) -> tuple[list[sp.Expr], list[tuple[sp.Symbol, sp.Expr]]]:
+    """The largest subexpressions of ``exprs`` over the neighbour sums and parameters alone
+    that read a sum (σ₋(N_i, t1, t2) of Eq. (4.3)), each replaced by a fresh symbol:
+    (the rewritten expressions, [(symbol, subexpression)] in a fixed order)."""
+    found: dict[sp.Expr, None] = {}
+
+    def walk(e: sp.Expr) -> None:
+        fs = e.free_symbols
+        if not e.is_Symbol and fs & sums and fs <= sums | params:
+            found.setdefault(e)
+            return
+        for a in e.args:
+            walk(a)
+
+    for e in exprs:
+        walk(e)
+    pairs = [(sp.Symbol(f"_sumf{i}"), e) for i, e in enumerate(sorted(found, key=sp.srepr))]
+    sub = {e: g for g, e in pairs}
+    return [e.xreplace(sub) for e in exprs], pairs
+
+
 def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     """A user law (:mod:`shapeverify.user_law`): ``self`` = the field term F, ``pair`` = one
-    neighbour's term P, ``sat`` = the speed saturation.  Each documented name is mapped to
-    the model's quantity: φ, ∇φ, ∇×ψ through the chain rule of :func:`_shape_fields` at the
-    projected position (like Eq. (4.3)), γ, ∇γ, β0 at it too; the own x, y as given;
-    d_ij as max(d_ij, D_MIN) and ρ as max(ρ, R_MIN) (saturations, documented above)."""
+    neighbour's term P, ``sat`` = the speed saturation.  F is cut like the built-in laws
+    (Eq. (4.3): σ₋ of the sums, the fields at the robot, then u): ``sumf`` evaluates the
+    largest subterms over the neighbour sums and parameters alone (σ₋(N_i, t1, t2)),
+    ``own`` the names at the robot's position that F reads (∇φ_i, ∇×ψ_i, ..., one
+    projection), and ``self`` combines them — the same expression, fewer values live across
+    math calls (fig4_9 as data on the Cortex-M4F: 2,212 B / 104 B, was 2,288 / 128).
+    Each documented name is mapped to the model's quantity: φ, ∇φ, ∇×ψ through the chain
+    rule of :func:`_shape_fields` at the projected position (like Eq. (4.3)), γ, ∇γ, β0 at
+    it too; the own x, y as given; d_ij as max(d_ij, D_MIN) and ρ as max(ρ, R_MIN)
+    (saturations, documented above)."""
     m = ShapeModel(algebraic(law.boundary), law.workspace)
     fpar, ppar, spar, gpar, ph = law.parsed()
     names = [n for n, _ in law.params]
@@ -788,12 +817,35 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     own = [x, y, vx, vy, rad]
     pnames = " ".join(names)
     snames = " ".join(f"S_{n}" for n in sn)
-    ks = {
-        "self": _fn(
-            "self", [*own, *P.values(), *S.values()], translate(fpar, {**here, **S}),
-            f"x y vx vy radius {pnames} {snames}", "fx fy",
-        )
-    }  # fmt: skip
+    # the own names the field term reads, in one kernel of the position (``own``: one
+    # projection), and the field term over their values (``self``): the split the built-in
+    # laws have (field, then out), so the C compiler keeps as few values live
+    # and the factors of the sums alone (σ₋(N_i) of Eq. (4.3)) first (``sumf``): the values
+    # that live across its math calls are then the sums', not the own names'
+    fpar, factors = _sum_factors(fpar, {ph[n] for n in sn}, {ph[n] for n in names})
+    used_f = set().union(*(e.free_symbols for e in fpar))
+    own_names = [k for k in here if k not in ("x", "y", "vx", "vy", "r_i") and ph.get(k) in used_f]
+    osym = {k: ca.SX.sym(f"o_{k}") for k in own_names}
+    gsym = [ca.SX.sym(f"g{i}") for i in range(len(factors))]
+    ks = {}
+    if factors:
+        ks["sumf"] = _fn(
+            "sumf", [*P.values(), *S.values()], translate([e for _, e in factors], S),
+            f"{pnames} {snames}", " ".join(f"g{i}" for i in range(len(factors))),
+        )  # fmt: skip
+    if own_names:
+        ks["own"] = _fn(
+            "own", [x, y], [here[k] for k in own_names], "x y",
+            " ".join(f"o_{k}" for k in own_names),
+        )  # fmt: skip
+    gmap = {g: v for (g, _), v in zip(factors, gsym, strict=True)}
+    ks["self"] = _fn(
+        "self", [*own, *osym.values(), *gsym, *P.values(), *S.values()],
+        [to_casadi(e, {**gmap, **{ph[k]: v for k, v in {**here, **osym, **S, **P}.items()
+                                  if k in ph}}) for e in fpar],
+        f"x y vx vy radius {' '.join(f'o_{k}' for k in own_names)} "
+        f"{' '.join(f'g{i}' for i in range(len(factors)))} {pnames} {snames}", "fx fy",
+    )  # fmt: skip
     xj, yj, rj, imj = _syms("xj yj rj imj")
     rho, _, _, dx, dy = _rel(x, y, xj, yj)
     d = to_casadi(distance(), {XI: dx, YI: dy, XJ: 0.0, YJ: 0.0, RI: rad, RJ: rj})
@@ -878,8 +930,13 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         # same expressions, so the same values as the sums and pair kernels
         phii_in, keyi_in, phij_in, keyj_in = _syms("phii keyi phij keyj")
         zero = ca.SX(0)
+        # the robot's record also carries the own names F reads (up to the record's four
+        # field slots: ∇φ and ∇×ψ for the seed's laws), so the keyed entry does not
+        # evaluate them again (``field`` of the keyed entry, options["user_own_in_field"])
+        carried = own_names if len(own_names) <= 4 else []
+        slots = [here[k] for k in carried] + [zero] * (4 - len(carried))
         team["robot"] = _fn(
-            "robot", [x, y], [here["phi"], theta_key(m, pxi, pyi), zero, zero, zero, zero],
+            "robot", [x, y], [here["phi"], theta_key(m, pxi, pyi), *slots],
             "x y", "phi key gx gy cx cy",
         )  # fmt: skip
         kv = {  # the robot's own φ and key come from its record too
@@ -946,6 +1003,12 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         params,
         {
             "user_params": names,
+            "user_own": own_names,
+            "user_factors": len(factors),
+            "user_own_in_field": bool(team) and len(own_names) <= 4,
+            "team_robot_doc": "phi, the theta key and the own names the field term reads ("
+            + ", ".join(own_names if len(own_names) <= 4 else ["none carried"])
+            + ") of one robot: the team integrator's per-robot, per-stage pass",
             "saturated": law.max_speed is not None,
             "user_sums": sn,
             "user_pair": has_pair,
@@ -976,7 +1039,11 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
             sj = [sj] if len(sn) == 1 else list(sj)
             share.append([ca.if_else(flags[j][0], b, 0) for b in sj])
             S = [a + b for a, b in zip(S, share[-1], strict=True)]
-    fx, fy = k["self"](*own, P["radius"], *up, *S)
+    gv = k["sumf"](*up, *S) if "sumf" in k else []
+    gv = [gv] if isinstance(gv, ca.SX) else list(gv)
+    ov = k["own"](s[0], s[1]) if "own" in k else []
+    ov = [ov] if isinstance(ov, ca.SX) else list(ov)
+    fx, fy = k["self"](*own, P["radius"], *ov, *gv, *up, *S)
     u = ca.vertcat(fx, fy)
     for j in range(K if "pair" in k else 0):
         Wj = []
