@@ -197,12 +197,17 @@ def test_a_user_field_term_is_cut_like_the_built_in_laws(tmp_path) -> None:
 
     data = as_data(load_scenario(resolve_scenario("fig4_9")))
     ks = kernels_for(data)
-    assert {"sumf", "own", "self", "sums"} <= set(ks.kernels)
+    # φ and the key once for the robot and once per neighbour slot (phikey), the sums
+    # kernel taking them (sums_k), as the built-in law's phikey and pair
+    assert {"sumf", "own", "self", "sums_k", "phikey"} <= set(ks.kernels)
+    assert "sums" not in ks.kernels
     assert ks.options["user_own"] == ["phi_x", "phi_y", "curl_x", "curl_y"]
     assert ks.options["user_own_in_field"] and ks.options["user_factors"] == 2
     g = generate(data, tmp_path / "c", precision="double", K=8, golden=False)
     code = (g.out_dir / f"{g.name}.c").read_text()
     body = code[code.index(f"int {g.name}_control(") : code.index(f"int {g.name}_control_keyed(")]
     keyed = code[code.index(f"int {g.name}_control_keyed(") :]
-    assert body.index("_k_sumf(") < body.index("_k_own(") < body.index("_k_self(")
+    assert body.index("_k_phikey(s->x, s->y") < body.index("_k_phikey(nb[k].x, nb[k].y")
+    assert body.index("_k_sums_k(") < body.index("_k_sumf(") < body.index("_k_own(")
+    assert body.index("_k_own(") < body.index("_k_self(")
     assert "_k_own(" not in keyed and "o_phi_x = field[0];" in keyed

@@ -217,7 +217,8 @@ def test_user_law_c_roundtrip_double_rk4(tmp_path):
     assert res["ok"], res["failures"]
     assert res["compared"] == res["cases"] and res["worst"] <= 1e-12
     text = (tmp_path / f"{g.name}.c").read_text()
-    assert "_k_pair(" in text and "EDOMAIN" in text
+    # the pair kernel takes the robot's and the neighbour's φ and key (phikey, once each)
+    assert "_k_pair_k(" in text and "_k_phikey(nb[k].x, nb[k].y" in text and "EDOMAIN" in text
 
 
 def test_user_law_undefined_state_returns_edomain(tmp_path):
@@ -414,7 +415,7 @@ def test_eq_4_3_as_data_generates_the_built_in_controllers_c(tmp_path):
     res = tc.host_roundtrip(g)
     assert res["ok"], res["failures"]
     text = (tmp_path / "user" / f"{g.name}.c").read_text()
-    assert "_k_sums(" in text and "S_N += s_N;" in text and "S_T += s_T;" in text
+    assert "_k_sums_k(" in text and "S_N += s_N;" in text and "S_T += s_T;" in text
     # its pair term is 0: no pair kernel and no second loop over the neighbours
     robot_part = text.split("#ifdef SEED_LAW_43_TEAM_KEYED")[0]  # not the team's keyed entry
     assert "_k_pair" not in text and robot_part.count("for (k = 0; k < n; ++k)") == 2

@@ -201,8 +201,6 @@ def kernels_for(sc: Scenario) -> KernelSet:
 TEAM_KERNEL_DOCS = {
     "robot": "phi, the theta key, grad phi and curl psi of one robot (Eq. (4.2), Sec. 4.2.2): "
     "the team integrator's per-robot, per-stage pass, one projection for all six",
-    "sums_k": "the sums kernel with the neighbour's phi and theta key from its record",
-    "pair_k": "the pair kernel with the neighbour's phi and theta key from its record",
 }
 
 

@@ -785,7 +785,9 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     largest subterms over the neighbour sums and parameters alone (σ₋(N_i, t1, t2)),
     ``own`` the names at the robot's position that F reads (∇φ_i, ∇×ψ_i, ..., one
     projection), and ``self`` combines them — the same expression, fewer values live across
-    math calls (fig4_9 as data on the Cortex-M4F: 2,212 B / 104 B, was 2,288 / 128).
+    math calls (fig4_9 as data on the Cortex-M4F: 2,212 B / 104 B, was 2,288 / 128; with
+    φ and the key once per robot, below: 2,264 / 96, the built-in law's 2,212 / 96 plus
+    the 52 B of the EDOMAIN check of a user law's u).
     Each documented name is mapped to the model's quantity: φ, ∇φ, ∇×ψ through the chain
     rule of :func:`_shape_fields` at the projected position (like Eq. (4.3)), γ, ∇γ, β0 at
     it too; the own x, y as given; d_ij as max(d_ij, D_MIN) and ρ as max(ρ, R_MIN)
@@ -924,10 +926,13 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         )
     team: dict[str, ca.Function] = {}
     if law.order == 1 and not has_graph:
-        # the team integrator's keyed form (never in a robot's build): φ and the θ key of
-        # every robot once per RK4 stage (robot), and the sum and pair kernels taking the
-        # neighbour's from its record instead of recomputing them (sums_k, pair_k); the
-        # same expressions, so the same values as the sums and pair kernels
+        # φ and the θ key computed once per robot, as the built-in laws do: the sum and
+        # pair kernels take the robot's and the neighbour's (sums_k, pair_k; the same
+        # expressions, so the same values as sums and pair).  A robot's controller gets
+        # them from phikey (once for itself, once per neighbour slot: 2,264 B / 96 B for
+        # fig4_9 as data on the Cortex-M4F, against 2,212 / 104 with the projections
+        # inside every sums call); the team integrator's keyed entry from the records its
+        # per-robot pass (robot) fills once per RK4 stage
         phii_in, keyi_in, phij_in, keyj_in = _syms("phii keyi phij keyj")
         zero = ca.SX(0)
         # the robot's record also carries the own names F reads (up to the record's four
@@ -948,7 +953,16 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
             "ahead_j": ca.if_else(keyi_in < keyj_in, 1, 0),
         }
         rec_in = [phii_in, keyi_in, phij_in, keyj_in]
-        team.update(pair_and_sums("_k", kv, rec_in, "phii keyi phij keyj"))
+        keyed = pair_and_sums("_k", kv, rec_in, "phii keyi phij keyj")
+        for k in ("sums", "pair"):
+            if k in ks:
+                del ks[k]
+                ks[f"{k}_k"] = keyed[f"{k}_k"]
+                docs[f"{k}_k"] = docs.pop(k) + " (phi and the theta key given)"
+        ks["phikey"] = _fn(
+            "phikey", [x, y], [here["phi"], theta_key(m, pxi, pyi)], "x y", "phi key"
+        )
+        docs["phikey"] = "phi (Eq. (4.2)) and the theta key (a pseudo-angle) of a robot"
     sn2 = [n for n, _ in law.switched_sums]
     if law.has_switch:  # Fig. 4.13: the law after the switch, about the latched robot
         fpar2, spar2 = law.switched_parsed()
@@ -1033,9 +1047,16 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
     S = [ca.SX(0) for _ in sn]
     share: list[list[ca.SX]] = []
     imm = [ca.if_else(flags[j][1], 1, 0) for j in range(K)]
+    keyed = "phikey" in k
+    rec: list[list[ca.SX]] = [[] for _ in range(K)]
+    if keyed:
+        phi, key = k["phikey"](s[0], s[1])
+        for j in range(K):
+            rec[j] = [phi, key, *k["phikey"](Nx[j], Ny[j])]
+    sums_k, pair_k = ("sums_k", "pair_k") if keyed else ("sums", "pair")
     if sn:  # the neighbour sums first: the field and pair terms read them
         for j in range(K):
-            sj = k["sums"](*own, P["radius"], Nx[j], Ny[j], Nr[j], imm[j], *up)
+            sj = k[sums_k](*own, P["radius"], Nx[j], Ny[j], Nr[j], imm[j], *rec[j], *up)
             sj = [sj] if len(sn) == 1 else list(sj)
             share.append([ca.if_else(flags[j][0], b, 0) for b in sj])
             S = [a + b for a, b in zip(S, share[-1], strict=True)]
@@ -1045,7 +1066,7 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
     ov = [ov] if isinstance(ov, ca.SX) else list(ov)
     fx, fy = k["self"](*own, P["radius"], *ov, *gv, *up, *S)
     u = ca.vertcat(fx, fy)
-    for j in range(K if "pair" in k else 0):
+    for j in range(K if pair_k in k else 0):
         Wj = []
         for n in wj:  # the sum over the other slots, in slot order
             w: ca.SX = ca.SX(0)
@@ -1053,7 +1074,7 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
                 if m != j:
                     w = w + share[m][sn.index(n)]
             Wj.append(w)
-        a, b = k["pair"](*own, P["radius"], Nx[j], Ny[j], Nr[j], imm[j], *up, *S, *Wj)
+        a, b = k[pair_k](*own, P["radius"], Nx[j], Ny[j], Nr[j], imm[j], *rec[j], *up, *S, *Wj)
         u = u + ca.vertcat(ca.if_else(flags[j][0], a, 0), ca.if_else(flags[j][0], b, 0))
     for j in range(K if "gpair" in k else 0):  # the desired-graph neighbours (linked)
         a, b = k["gpair"](*own, P["radius"], Nx[j], Ny[j], Nr[j], *up)
