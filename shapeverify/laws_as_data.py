@@ -133,6 +133,29 @@ def as_data(sc: Scenario) -> Scenario:
     return scenario_from_dict(d)
 
 
+def data_form(sc: Scenario) -> Scenario:
+    """The law the simulators, the C code and the claims run: a user law as given, a
+    built-in law as :func:`as_data` writes it, under the scenario's own ``[meta]`` (its
+    name names the generated C symbols, files and reports, as the scenario's file does).
+
+    Parameters
+    ----------
+    sc : Scenario
+        A validated scenario.
+
+    Returns
+    -------
+    Scenario
+        ``sc`` itself for ``law = "user"``, else its data form with ``sc.meta``.
+    """
+    if sc.controller.law == "user":
+        return sc
+    # translated under a fixed name (the "_as_data" suffix could push a long, valid name
+    # past the name rule), then given the scenario's own meta back
+    plain = sc.model_copy(update={"meta": sc.meta.model_copy(update={"name": "scenario"})})
+    return as_data(plain).model_copy(update={"meta": sc.meta})
+
+
 def as_data_toml(sc: Scenario) -> str:
     """:func:`as_data` as a scenario file (TOML; the controller's fields at their defaults
     left out), headed by a comment that says where it came from."""

@@ -224,8 +224,8 @@ def test_roundtrip_detects_a_wrong_controller(tmp_path):
     g = generate(sc("fig5_3_iv"), tmp_path, precision="double")
     src = tmp_path / f"{g.name}.c"
     text = src.read_text()
-    assert "u[0] += ax;" in text
-    src.write_text(text.replace("u[0] += ax;", "u[0] -= ax;", 1))
+    assert "ux += fx;" in text  # one sensed neighbour's term of Eq. (5.3), as data
+    src.write_text(text.replace("ux += fx;", "ux -= fx;", 1))
     res = tc.host_roundtrip(g)
     assert not res["ok"] and res["failures"]
 

@@ -84,21 +84,28 @@ def test_scenario_as_data_writes_the_file(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(
     "name",
-    ["fig4_8", "fig4_8_seam", "fig4_10", "fig4_10_corrected", "fig4_14", "fig4_14_psi_literal"],
-)
+    [
+        "fig4_8", "fig4_8_seam", "fig4_9", "fig4_10", "fig4_10_corrected", "fig4_14",
+        "fig4_14_psi_literal",
+    ],
+)  # fmt: skip
 def test_the_data_forms_c_kernels_compute_the_built_in_laws_u(name: str) -> None:
     """What the generated C computes (the kernels' composed reference, saturations
-    included) is the same u for the built-in law and its data form at generic states —
-    half of them straddling θ = 0, where the printed and the circular order differ — with
-    immobile neighbours, and (hybrid) in either mode."""
+    included) for a seed law — cut from its data form — is the u of the law composed by
+    hand from the same model terms (tests/builtin_oracle.py, the per-law kernels the C
+    was generated from before) at generic states: half of them straddling θ = 0, where
+    the printed and the circular order differ, with immobile neighbours, and (hybrid) in
+    either mode."""
     import math
+
+    from builtin_oracle import oracle_kernels
 
     from shapeverify.codegen.emit import kernels_for
 
     sc = load_scenario(resolve_scenario(name))
-    data = as_data(sc)
     K = 8
-    ks1, ks2 = kernels_for(sc), kernels_for(data)
+    ks1, ks2 = oracle_kernels(sc), kernels_for(sc)
+    assert ks2.law == "user" and ks1.law == sc.controller.law
     ref1, ref2 = ks1.reference(K), ks2.reference(K)
     p1 = [prm.default for prm in ks1.params]
     p2 = [prm.default for prm in ks2.params]
@@ -211,3 +218,38 @@ def test_a_user_field_term_is_cut_like_the_built_in_laws(tmp_path) -> None:
     assert body.index("_k_sums_k(") < body.index("_k_sumf(") < body.index("_k_own(")
     assert body.index("_k_own(") < body.index("_k_self(")
     assert "_k_own(" not in keyed and "o_phi_x = field[0];" in keyed
+
+
+@pytest.mark.parametrize("name", ["fig5_3_iv", "fig5_4a"])
+def test_eq_5_3_cut_from_its_data_form_is_the_hand_composed_law(name: str) -> None:
+    """Eq. (5.3) (damping, Eq. (5.4) over sensed and Eq. (5.5) over desired-graph
+    neighbours) as the C computes it from its data form equals the hand-composed oracle
+    at states where neither the oracle's clip (|u| ≤ 1e6) nor its clamp (ρ ≤ Δ − D_MIN)
+    acts, the only places the two differ (there the data form returns EDOMAIN or the
+    large u itself)."""
+    from builtin_oracle import oracle_kernels
+
+    from shapeverify.codegen.emit import kernels_for
+
+    sc = load_scenario(resolve_scenario(name))
+    K = 6
+    ks1, ks2 = oracle_kernels(sc), kernels_for(sc)
+    ref1, ref2 = ks1.reference(K), ks2.reference(K)
+    p1 = [prm.default for prm in ks1.params]
+    p2 = [prm.default for prm in ks2.params]
+    Delta = float(sc.controller.Delta)
+    rng = np.random.default_rng(53)
+    checked = 0
+    for _ in range(80):
+        q, v = rng.uniform(-15, 15, 2), rng.normal(0, 1, 2)
+        ang = rng.uniform(0, 2 * np.pi, K)
+        dist = rng.uniform(0.6, 0.95 * Delta, K)
+        Qx, Qy = q[0] + dist * np.cos(ang), q[1] + dist * np.sin(ang)
+        flags = np.where(rng.uniform(size=K) < 0.7, 1.0, 0.0) + 4.0 * (rng.uniform(size=K) < 0.4)
+        s = [*q, *v]
+        u1 = np.asarray(ref1(s, Qx, Qy, np.zeros(K), flags, p1)).ravel()
+        u2 = np.asarray(ref2(s, Qx, Qy, np.zeros(K), flags, p2)).ravel()
+        assert np.isfinite(u2).all() and np.abs(u1).max() < 1e6
+        assert np.allclose(u1, u2, rtol=1e-9, atol=1e-12), (q, u1, u2)
+        checked += 1
+    assert checked == 80

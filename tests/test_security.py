@@ -173,7 +173,7 @@ def test_team_integrator_rejects_non_finite_state(what: str, tmp_path, monkeypat
     elif what == "huge":
         P[1] = [1e300, -1e300]  # finite: must not overflow the grid (no crash, no hang)
     else:
-        team.params.gain = math.nan
+        team.params.k = math.nan  # the gain k of Eq. (4.3) as data
     if what == "huge":
         r = team.run(P, np.zeros(4, bool), 0.01, 2)
         assert r["steps"] >= 0
@@ -230,7 +230,7 @@ int main(void) {
     if (team_law_control(&p, &s, nb, 1, u) != TEAM_LAW_ENONFINITE || u[0] != 0.0) return 15;
     s.x = 1.0; nb[0].y = INFINITY;
     if (team_law_control(&p, &s, nb, 1, u) != TEAM_LAW_ENONFINITE) return 16;
-    nb[0].y = 4.0; p.gain = NAN;
+    nb[0].y = 4.0; p.k = NAN;  /* the gain k of Eq. (4.3) as data */
     if (team_law_control(&p, &s, nb, 1, u) != TEAM_LAW_ENONFINITE) return 17;
     puts("ok");
     return 0;

@@ -378,15 +378,17 @@ def test_run_figure_marks_failed_robots_contacts_and_has_a_legend() -> None:
 
 
 def test_team_integrator_shares_each_robots_phi_and_key(tmp_path: Path) -> None:
-    """#21: for Eqs. (4.3)/(4.8) the C team integrator evaluates φ and the θ key once per
-    robot and RK4 stage (the controller's keyed entry, built only with TEAM_DEFINES: the
-    embedded controller is unchanged) and gathers them for the neighbours; the hybrid
-    controller's neighbours' φ̂ depends on the evaluating robot, so it keeps the per-slot
-    evaluation.  The c backend still agrees with CasADi (test above)."""
+    """#21: for Eqs. (4.3)/(4.8) and Fig. 4.13 (as data) the C team integrator evaluates φ
+    and the θ key once per robot and RK4 stage (the controller's keyed entry, built only
+    with TEAM_DEFINES: the embedded controller is unchanged) and gathers them for the
+    neighbours (after the hybrid law's switch, φ̂ of a neighbour depends on the evaluating
+    robot's latch and is evaluated per slot); Eq. (5.3) has no φ and no keyed entry.  The
+    c backend still agrees with CasADi (test above)."""
     from shapeverify.sim import fastsim
 
     assert fastsim.TEAM_DEFINES == (f"-D{fastsim.TEAM_NAME.upper()}_TEAM_KEYED",)
-    for name, keyed in (("fig4_9", True), ("fig4_10", True), ("fig4_14", False)):
+    cases = (("fig4_9", True), ("fig4_10", True), ("fig4_14", True), ("fig5_3_iv", False))
+    for name, keyed in cases:
         out = tmp_path / name
         out.mkdir()
         fastsim.write_team_sources(load_scenario(resolve_scenario(name)), 8, out)

@@ -432,8 +432,8 @@ def test_eq_4_3_as_data_generates_the_built_in_controllers_c(tmp_path):
         Qx, Qy = q[0] + dist * np.cos(ang), q[1] + dist * np.sin(ang)
         flags = (rng.uniform(size=K) < 0.8).astype(float)
         r = np.full(K, 2.0)
-        # built-in parameters (t1, t2, gain, radius); the data law's (radius, k, t1, t2)
-        u1 = np.asarray(ref_seed([*q, 0, 0], Qx, Qy, r, flags, [2, 2, 10, 2])).ravel()
+        # both as data: the parameters (radius, k, t1, t2)
+        u1 = np.asarray(ref_seed([*q, 0, 0], Qx, Qy, r, flags, [2, 10, 2, 2])).ravel()
         u2 = np.asarray(ref_user([*q, 0, 0], Qx, Qy, r, flags, [2, 10, 2, 2])).ravel()
         assert np.allclose(u1, u2, rtol=1e-12, atol=1e-12), (q, u1, u2)
         checked += 1

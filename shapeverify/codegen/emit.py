@@ -19,6 +19,7 @@ from jinja2 import Environment, PackageLoader, StrictUndefined
 
 from .. import __version__
 from ..errors import ScenarioError
+from ..laws_as_data import data_form
 from ..safety import c_comment, cmake_comment
 from ..scenario import Scenario
 from ..sim.vehicles import unicycle_function
@@ -28,10 +29,6 @@ from .kernels import (
     D_MIN,
     R_MIN,
     KernelSet,
-    kernels_43,
-    kernels_48,
-    kernels_53,
-    kernels_hybrid,
     kernels_user,
 )
 
@@ -144,64 +141,16 @@ def unicycle_cases(sc: Scenario, seed: int, n: int = 48) -> list[dict[str, Any]]
 
 
 def kernels_for(sc: Scenario) -> KernelSet:
-    """The kernel set of a scenario's controller (parameters defaulting to the scenario's)."""
-    c = sc.controller
-    b, ws = sc.build_boundary(), sc.build_workspace()
-    v = scenario_params(sc)
-    # what the first-order laws (4.3), (4.8) and the hybrid controller share
-    first: dict[str, Any] = {
-        "p1": c.p1,
-        "sigma": c.sigma,
-        "theta_order": c.theta_order,
-        **{k: v[k] for k in ("t1", "t2", "gain", "radius")},
-    }
-    if c.law == "4.3":
-        return kernels_43(b, ws, clockwise=c.clockwise, **first)
-    if c.law == "4.8":
-        return kernels_48(
-            b, ws, beta=c.beta, nbar=c.nbar, vorticity=c.vorticity, p2=v["p2"], **first
-        )
-    if c.law == "hybrid":
-        return kernels_hybrid(
-            b,
-            ws,
-            hat={
-                "a": float(c.a),
-                "b": float(c.b),
-                "c": float(c.c_hat),
-                "d": float(c.d),
-                "kappa": float(c.kappa),
-                "form": c.phi_hat_form,
-                "orientation": c.psi_hat_orientation,
-            },
-            clockwise=c.clockwise,
-            reach=v["reach"],
-            **first,
-        )
-    if c.law == "user":
-        return kernels_user(sc.user_law(b), radius=v["radius"])
-    if c.law == "5.3":
-        return kernels_53(
-            b,
-            ws,
-            k1=c.k1,
-            k2=c.k2,
-            repulsive=c.interaction in ("5.4", "sum"),
-            attractive=c.interaction in ("5.5", "sum"),
-            c=v["c"],
-            Delta=v["Delta"],
-        )
-    raise ScenarioError(
-        f"scenario {sc.meta.name!r}: law {c.law!r} has no C code generator; "
-        "use a scenario with law 4.3, 4.8, hybrid or 5.3"
-    )
+    """The kernel set of a scenario's controller (parameters defaulting to the scenario's).
 
-
-#: what each team-only kernel holds (KernelSet.team_kernels)
-TEAM_KERNEL_DOCS = {
-    "robot": "phi, the theta key, grad phi and curl psi of one robot (Eq. (4.2), Sec. 4.2.2): "
-    "the team integrator's per-robot, per-stage pass, one projection for all six",
-}
+    Every law is cut from its data form (:func:`shapeverify.laws_as_data.data_form`): a
+    built-in law of the seed is first written as the equivalent user law, so the C of
+    Eqs. (4.3), (4.8), (5.3) and Fig. 4.13 is generated from the same composition of model
+    terms as the simulators run and the claims are stated over.
+    """
+    data = data_form(sc)
+    b = data.build_boundary()
+    return kernels_user(data.user_law(b), radius=scenario_params(data)["radius"])
 
 
 def generate(
@@ -227,6 +176,8 @@ def generate(
     if target not in ("host", "cortex-m4f"):
         raise ScenarioError(f"--target must be 'host' or 'cortex-m4f', got {target!r}")
     ident = c_identifier(name or sc.meta.name)
+    seed_law = sc.controller.law
+    sc = data_form(sc)  # every law as data: one composition for simulators, C and claims
     ks = kernels_for(sc)
     prec = Precision(precision)
     kernels = [
@@ -240,7 +191,7 @@ def generate(
             f,
             f"{ident}_k_{k}",
             prec,
-            doc=str(ks.options.get(f"team_{k}_doc") or TEAM_KERNEL_DOCS[k]),
+            doc=str(ks.options.get(f"team_{k}_doc") or k),
         )
         for k, f in ks.team_kernels.items()
     ]
@@ -266,7 +217,8 @@ def generate(
         "scenario": sc.meta.name,
         "version": __version__,
         "law": ks.law,
-        "law_title": LAW_TITLES[ks.law],
+        "law_title": LAW_TITLES[seed_law]
+        + ("" if seed_law == "user" else ", as its data form (shapeverify.laws_as_data)"),
         "precision": precision,
         "real": prec.ctype,
         "K": K,
@@ -297,10 +249,6 @@ def generate(
         "sqrt": prec.fn("sqrt"),
         "two": prec.literal(2.0),
         "six": prec.literal(6.0),
-        "nbar_literal": ks.options.get("nbar") == "literal",
-        "vort_active": ks.options.get("vorticity") == "active",
-        "repulsive": bool(ks.options.get("repulsive")),
-        "attractive": bool(ks.options.get("attractive")),
         "user_params": list(ks.options.get("user_params") or []),  # type: ignore[call-overload]
         "user_own": list(ks.options.get("user_own") or []),  # type: ignore[call-overload]
         "user_factors": int(ks.options.get("user_factors") or 0),  # type: ignore[call-overload]
@@ -349,6 +297,7 @@ def generate(
         "scenario": sc.meta.name,
         "name": ident,
         "law": ks.law,
+        "seed_law": seed_law,
         "precision": precision,
         "K": K,
         "step": step,

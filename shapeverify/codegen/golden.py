@@ -13,11 +13,16 @@ The law itself can amplify rounding (σ₋ of Σ −1/d^{p1} near contact, φ_j 
 points on ∂S where φ's terms cancel, the centre), so each case also records its
 *sensitivity* s: the largest relative change of the double reference when every input is
 perturbed by up to one ulp of the library's precision (2^-23 or 2^-52 · max(|x|, 1), 16
-seeded draws).  A case passes when e ≤ max(tol, 10 s), tol = 1e-12 (double) or 1e-5
-(float): the C result is as close as a one-ulp change of the inputs would move the exact
-law.  Float cases with s > 1e-3 are ill-conditioned (a priority tie or the degenerate
-centre): their outputs must be finite and their return codes right, but they are not
-compared.
+seeded draws).  Where φ (or, after Fig. 4.13's switch, φ̂) of the robot or of a neighbour
+in use is within 10⁻³ of 1 — far from ∂S and from the latched robot, where φ̂ = 1 − 10⁻⁶
+is common — the law's values are evaluated, in any order of operations, with a relative
+error of about ulp/(1 − φ): its priority comparisons φ̂_j < φ̂_i tie at the library's
+precision and its fields lose digits that no input perturbation shows; s is then at least
+ulp/(1 − φ) (:func:`_evaluation_amplification`).  A case passes when e ≤ max(tol, 10 s),
+tol = 1e-12 (double) or 1e-5 (float): the C result is as close as a one-ulp change of the
+inputs (or the evaluation itself) would move the exact law.  Float cases with s > 1e-3 are
+ill-conditioned (a priority tie or the degenerate centre): their outputs must be finite
+and their return codes right, but they are not compared.
 """
 
 from __future__ import annotations
@@ -136,11 +141,12 @@ def make_golden(
     p0 = [prm.default for prm in ks.params]
     dt = float(sc.simulation.get("dt", 0.01)) / 10
     second = ks.order == 2
-    attractive = bool(ks.options.get("attractive") or ks.options.get("user_graph"))
+    attractive = bool(ks.options.get("user_graph"))
 
     def flags(kind: str) -> int:
         f = VALID
-        immobile = ks.law in ("4.8", "hybrid") or bool(ks.options.get("user_immobile"))
+        # immobile neighbours where the law reads them (Eq. (4.8)) or switches on them
+        immobile = ks.switching or bool(ks.options.get("user_immobile"))
         if immobile and rng.random() < 0.4:
             f |= IMMOBILE
         if attractive and rng.random() < 0.5:
@@ -292,6 +298,23 @@ def _sensitivity(
     return worst
 
 
+def _evaluation_amplification(ks: KernelSet, c: Case, s_eval: list[float], precision: str) -> float:
+    """ulp/(1 − φ) at the worst of the robot and its neighbours in use where some φ (φ̂ in
+    mode 1) is within 10⁻³ of 1, else 0 (see the module docstring)."""
+    ulp = 2.0**-23 if precision == "float" else 2.0**-52
+    pts = [(s_eval[0], s_eval[1])] + [(x, y) for x, y, _, f in c.nb[: max(c.n, 0)] if f & VALID]
+    if ks.switching and s_eval[4] > 0.5 and "phi_hat" in ks.probes:
+        vals = [float(ks.probes["phi_hat"](x, y, *s_eval[5:8])) for x, y in pts]
+    elif "phi" in ks.probes:
+        vals = [float(ks.probes["phi"](x, y)) for x, y in pts]
+    else:
+        return 0.0
+    gap = min((1.0 - v for v in vals if math.isfinite(v)), default=1.0)
+    if gap >= 1e-3:
+        return 0.0
+    return ulp / max(gap, ulp)
+
+
 def _evaluate(
     cases: list[Case], ks: KernelSet, K: int, precision: str, step: str | None, seed: int
 ) -> None:
@@ -334,22 +357,21 @@ def _evaluate(
             np.array([f for *_, f in pad], dtype=float),
             np.array(c.p),
         )
-        counted = VALID | LINKED if ks.law == "5.3" or ks.options.get("user_graph") else VALID
+        counted = VALID | LINKED if ks.options.get("user_graph") else VALID
         c.rc = sum(1 for *_, f in used if f & counted)
         c.u = [float(v) for v in np.asarray(ref(*args)).ravel()]
-        if ks.law == "user" and not all(math.isfinite(v) for v in c.u):
-            # a user law undefined here: the C returns EDOMAIN with u = 0 and keeps the state
+        if not all(math.isfinite(v) for v in c.u):
+            # a law undefined here: the C returns EDOMAIN with u = 0 and keeps the state
             c.rc, c.u = EDOMAIN, [0.0, 0.0]
             c.step = list(c.s[:4]) if stp is not None else []
             continue
-        if not all(math.isfinite(v) for v in c.u):
-            raise ShapeverifyError(f"golden case {c.label!r}: the reference is not finite: {c.u}")
         if stp is not None:
             c.step = [float(v) for v in np.asarray(stp(*args, c.dt)).ravel()]
-            if ks.law == "user" and not all(math.isfinite(v) for v in c.step):
+            if not all(math.isfinite(v) for v in c.step):
                 c.step, c.step_rc = list(c.s[:4]), EDOMAIN  # undefined at an inner stage
-        c.sensitivity = _sensitivity(
-            ref, stp if c.step_rc is None else None, args, c, rng, precision
+        c.sensitivity = max(
+            _sensitivity(ref, stp if c.step_rc is None else None, args, c, rng, precision),
+            _evaluation_amplification(ks, c, s_eval, precision),
         )
 
 

@@ -37,6 +37,7 @@ import sympy as sp
 
 from .. import __version__
 from ..errors import ScenarioError, ShapeverifyError
+from ..laws_as_data import data_form
 from ..safety import atomic_write_text, private_dir
 from ..scenario import Scenario
 from ..scenario import horizon as run_horizon
@@ -140,10 +141,9 @@ def _key(sc: Scenario, K: int) -> str:
 
 def _slots(sc: Scenario, K: int) -> tuple[int, int]:
     """(nearest-neighbour slots, graph slots) of a scenario's team library."""
-    c = sc.controller
-    ka = 2 if c.law == "5.3" and c.interaction in ("5.5", "sum") else 0
-    if c.law == "user" and c.user is not None and c.user.has_graph_pair:
-        ka = 2  # the desired graph's neighbours of the graph pair term
+    c = data_form(sc).controller
+    # the desired graph's neighbours of a graph pair term (Eq. (5.5) as data)
+    ka = 2 if c.user is not None and c.user.has_graph_pair else 0
     return K, ka
 
 
@@ -246,6 +246,7 @@ def build(sc: Scenario, K: int = 8) -> tuple[Any, Any, list[str]]:
             f"{sc.meta.name}: the c backend runs Eqs. (4.3), (4.8), (5.3), Fig. 4.13 and user "
             f"laws (law {sc.controller.law!r}); use --backend casadi"
         )
+    sc = data_form(sc)  # every law is compiled from its data form (laws_as_data)
     key = _key(sc, K)
     if key in _LIBS:
         return _LIBS[key]
@@ -279,6 +280,7 @@ class Team:
     """A loaded team integrator for one scenario and team size."""
 
     def __init__(self, sc: Scenario, n: int, K: int = 8, threads: int | None = None) -> None:
+        sc = data_form(sc)  # the law as compiled: its data form (laws_as_data)
         self.lib, Params, names = build(sc, K)
         self.threads = threads_for(threads) if n >= PAR_MIN else 1
         c = sc.controller
@@ -289,15 +291,10 @@ class Team:
         self.kn, self.ka = _slots(sc, K)
         self.n, self.K = n, self.kn + self.ka
         r = float(sc.robots.radius)
-        if c.law == "5.3":  # as its data form in teams.TeamUser (laws_as_data)
-            self.range = float(sc.robots.sensing_range or float(c.delta) * 2)
-        elif c.law == "user":  # as teams.TeamUser: centre to centre
-            order = c.user.order if c.user is not None else 1
-            rng = sc.robots.influence_range if order == 1 else sc.robots.sensing_range
-            self.range = float(rng if rng is not None else 4 * r)
-        else:
-            R = float(sc.robots.influence_range if sc.robots.influence_range is not None else 4 * r)
-            self.range = R + 2 * r
+        # as teams.TeamUser: centre to centre (a built-in law's data form sets its range)
+        order = c.user.order if c.user is not None else 1
+        rng = sc.robots.influence_range if order == 1 else sc.robots.sensing_range
+        self.range = float(rng if rng is not None else 4 * r)
         self.graph = (graph_slots(sc, n, self.ka) if self.ka else np.full((n, 1), -1)).astype(
             np.intc
         )
