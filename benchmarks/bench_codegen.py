@@ -259,7 +259,7 @@ def sympy_cse_ns(sc, ks, K: int, M: int, repeats: int, work: Path) -> dict:  # t
     gT = sigma_minus(T, prm["t1"], prm["t2"], corrected=corr)
     g = [at(e, *qi) for e in m.grad_phi()]
     cp_ = [at(e, *qi) for e in m.curl_psi()]
-    u = [-prm["gain"] * (g[k] * fN + cp_[k] * gT) for k in range(2)]
+    u = [-prm["k"] * (g[k] * fN + cp_[k] * gT) for k in range(2)]
     expand = create_expand_pow_optimization(6)
     repl, red = sp.cse(u)
 
@@ -331,6 +331,10 @@ def numpy_law(sc):
     return law
 
 
+#: interleaved rounds of ours and the two C anchors behind the reported ratios
+ROUNDS = 7
+
+
 def host(sc, M: int, repeats: int) -> dict:
     K = 8
     work = Path(tempfile.mkdtemp(prefix="svbench_"))
@@ -377,25 +381,35 @@ def host(sc, M: int, repeats: int) -> dict:
     )
     res.update(casadi_codegen_ns(ks, K, M, repeats, work / "casadi_codegen"))
     res.update(sympy_cse_ns(sc, ks, K, M, repeats, work / "sympy_cse"))
-    res["ratio_c_double_over_sympy_cse"] = round(res["c_double_ns"] / res["sympy_cse_ns"], 2)
-    res["ratio_c_double_over_casadi_codegen"] = round(
-        res["c_double_ns"] / res["casadi_codegen_ns"], 2
-    )
+    # the ratios from interleaved rounds of the three built programs (ours, CasADi's
+    # CodeGenerator, SymPy-cse), so that a change of the machine's load between the
+    # measurements above moves all three: the median ratio of ROUNDS rounds is reported
+    exes = {
+        "c_double": work / "double" / "bench_host",
+        "casadi_codegen": work / "casadi_codegen" / "cas_bench",
+        "sympy_cse": work / "sympy_cse" / "sym_bench",
+    }
+    rounds: dict[str, list[float]] = {k: [] for k in exes}
+    for _ in range(ROUNDS):
+        for k, exe in exes.items():
+            out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
+            rounds[k].append(statistics.median(float(v) for v in out.split()))
+    res["interleaved_rounds_ns"] = {k: [round(v, 1) for v in r] for k, r in rounds.items()}
+    for other in ("sympy_cse", "casadi_codegen"):
+        ratios = [a / b for a, b in zip(rounds["c_double"], rounds[other], strict=True)]
+        res[f"ratio_c_double_over_{other}"] = round(statistics.median(ratios), 2)
+        res[f"ratio_c_double_over_{other}_range"] = [round(min(ratios), 2), round(max(ratios), 2)]
     res["ratio_casadi_call_over_c_double"] = round(res["casadi_call_ns"] / res["c_double_ns"], 1)
     res["ratio_numpy_over_c_double"] = round(res["numpy_vectorised_ns"] / res["c_double_ns"], 1)
     return res
 
 
 def m4f(names: list[str]) -> dict:
-    """Footprints of the shipped scenarios' controllers, and of their laws written as data
-    (``<name>_as_data``: :func:`shapeverify.laws_as_data.as_data`, the same law as a user
-    law) beside them."""
-    from shapeverify.laws_as_data import as_data
-
+    """Footprints of the shipped scenarios' controllers (each cut from its law's data form,
+    :func:`shapeverify.laws_as_data.data_form`, as every generated controller is)."""
     work = Path(tempfile.mkdtemp(prefix="svbench_m4f_"))
     rows = []
     todo = [(n, load_scenario(resolve_scenario(n))) for n in names]
-    todo += [(f"{n}_as_data", as_data(sc)) for n, sc in todo]
     for name, sc in todo:
         for K in (8, 32, 64) if name == "fig4_9" else (8,):
             g = generate(sc, work / f"{name}_{K}", precision="float", K=K, seed=SEED)
@@ -425,6 +439,12 @@ def main() -> None:
     a = ap.parse_args()
     sc = load_scenario(resolve_scenario("fig4_9"))
     h = host(sc, a.batch, a.repeats)
+    # issue #21's host targets, on the median ratios of the interleaved rounds
+    h["targets"] = {"over_sympy_cse_max": 1.0, "over_casadi_codegen_max": 0.5}
+    h["meets_targets"] = {
+        "over_sympy_cse": h["ratio_c_double_over_sympy_cse"] <= 1.0,
+        "over_casadi_codegen": h["ratio_c_double_over_casadi_codegen"] <= 0.5,
+    }
     print(h, flush=True)
     out: dict = {
         "benchmark": "codegen",

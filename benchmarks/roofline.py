@@ -54,14 +54,15 @@ def op_counts(f: ca.Function) -> Counter:
 
 def per_robot_step(sc: Any, neighbours: float) -> dict[str, float]:
     """Operation counts of one robot-step of Eq. (4.3) with ``neighbours`` slots in use
-    (the keyed team integrator: φ, key, ∇φ and ∇×ψ in one ``robot`` kernel once per robot
-    and stage)."""
+    (the keyed team integrator of its data form: φ, key, ∇φ and ∇×ψ in one ``robot``
+    kernel once per robot and stage, one ``sums_k`` per neighbour, then σ₋ of the sums
+    (``sumf``) and u (``self``))."""
     from shapeverify.codegen.emit import kernels_for
 
     kset = kernels_for(sc)
     ks = {**kset.kernels, **kset.team_kernels}
     stage: Counter = Counter()
-    for name, times in (("robot", 1), ("pair", neighbours), ("sigma", 2), ("out", 1)):
+    for name, times in (("robot", 1), ("sums_k", neighbours), ("sumf", 1), ("self", 1)):
         for k, v in op_counts(ks[name]).items():
             stage[k] += v * times
     return {k: 4 * v for k, v in stage.items()}

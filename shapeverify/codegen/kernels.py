@@ -529,7 +529,6 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         hm = {"a": h.a, "b": h.b, "c": h.c, "d": h.d, "kappa": h.kappa, "form": h.form,
               "orientation": h.orientation}  # fmt: skip
         hi = _hat_fields(m, hm, pxi, pyi, fx_, fy_, fr_)
-        hj = _hat_fields(m, hm, pxj, pyj, fx_, fy_, fr_)
         hat_here = {
             "phi_hat": hi[0], "phi_hat_x": hi[1], "phi_hat_y": hi[2], "curl_hat_x": hi[3],
             "curl_hat_y": hi[4], "gamma_hat": hi[5], "x_f": fx_, "y_f": fy_, "r_f": fr_,
@@ -545,11 +544,17 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
             law.switched_text or ()
         )
         if sn2:
-            v2 = {**values, **hat_here, "phi_hat_j": hj[0],
-                  "below_hat_j": ca.if_else(hj[0] < hi[0], 1, 0)}  # fmt: skip
+            # φ̂ of the robot and of each neighbour once (phihat), as φ and the key before
+            # the switch: the sums' kernel takes them (the same expression at q_i and q_j)
+            phh_i, phh_j = _syms("phhi phhj")
+            v2 = {**values, **hat_here, "phi_hat": phh_i, "phi_hat_j": phh_j,
+                  "below_hat_j": ca.if_else(phh_j < phh_i, 1, 0)}  # fmt: skip
+            ks["phihat"] = _fn("phihat", [x, y, fx_, fy_, fr_], [hi[0]], "x y fx fy fr", "phh")
+            docs["phihat"] = "phi-hat (Eqs. (4.11)-(4.12)) of a robot about the latched one"
             ks["sums2"] = _fn(
-                "sums2", [*own, xj, yj, rj, imj, *latch, *P.values()], translate(spar2, v2),
-                f"x y vx vy radius xj yj rj imj fx fy fr {pnames}",
+                "sums2", [*own, xj, yj, rj, imj, *latch, phh_i, phh_j, *P.values()],
+                translate(spar2, v2),
+                f"x y vx vy radius xj yj rj imj fx fy fr phhi phhj {pnames}",
                 " ".join(f"s_{n}" for n in sn2),
             )  # fmt: skip
             docs["sums2"] = "one neighbour's share of each sum after the switch: " + ", ".join(
@@ -643,8 +648,11 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
         latch = [s[5], s[6], s[7]]
         sn2 = list(ks.options.get("user_sums2", []))  # type: ignore[call-overload]
         S2 = [ca.SX(0) for _ in sn2]
+        phh_i = k["phihat"](s[0], s[1], *latch) if sn2 else None
         for j in range(K if sn2 else 0):
-            sj = k["sums2"](*own, P["radius"], Nx[j], Ny[j], Nr[j], imm[j], *latch, *up)
+            phh_j = k["phihat"](Nx[j], Ny[j], *latch)
+            nbj = [Nx[j], Ny[j], Nr[j], imm[j]]
+            sj = k["sums2"](*own, P["radius"], *nbj, *latch, phh_i, phh_j, *up)
             sj = [sj] if len(sn2) == 1 else list(sj)
             S2 = [a + ca.if_else(flags[j][0], b, 0) for a, b in zip(S2, sj, strict=True)]
         f2x, f2y = k["self2"](*own, P["radius"], *latch, *up, *S2)
