@@ -3,7 +3,9 @@
 V̇ = Σ_i ∇_i φ_iᵀ u_i with u_i = −∇_i φ_i f(N_i) − ∇_i × ψ_i g(T_i).  The claim
 (4.10), V̇ = −Σ_i ‖∇_i φ_i‖² f(N_i), is checked for N = 2 and 3 robots with
 arbitrary f and g (unspecified functions with values in (0, 1)) and an arbitrary
-boundary function S(x, y); and for the seed's star with N = 3.
+boundary function S(x, y); and for the seed's star with N = 3.  u_i is not retyped: it is
+the field term of the law that runs (fig4_8's data form, :func:`law_rates`) with the
+recorded substitution k σ₋(N) ↦ f(N), k σ₋(T) ↦ g(T).
 """
 
 from __future__ import annotations
@@ -11,6 +13,8 @@ from __future__ import annotations
 import sympy as sp
 
 from shapeverify.engine import Claim, Domain, FunctionSpec, Sign, along_flow
+from shapeverify.laws_as_data import abstract_priorities
+from shapeverify.scenario import load_scenario, resolve_scenario
 
 from .common import (
     SPEC_S,
@@ -31,6 +35,29 @@ SPEC_F = FunctionSpec(f, 1, "unit")
 SPEC_G = FunctionSpec(g, 1, "unit")
 
 
+#: the field term of the law the simulators and the generated C run for Eq. (4.3) (the data
+#: form of fig4_8, :mod:`shapeverify.laws_as_data`), with the recorded substitution
+#: k σ₋(N, t1, t2) ↦ f(N), k σ₋(T, t1, t2) ↦ g(T): the claims below hold for any f and g,
+#: so for the gain and priority functions that run
+FIELD, NAMES = abstract_priorities(load_scenario(resolve_scenario("fig4_8")), {"N": f, "T": g})
+RATES_FROM = (
+    "rates: the field term of fig4_8's data form (the law the simulators and the C run) "
+    "with k σ₋(N_i) ↦ f(N_i), k σ₋(T_i) ↦ g(T_i)"
+)
+
+
+def law_rates(gphi: sp.Matrix, cpsi: sp.Matrix, Ni: sp.Symbol, Ti: sp.Symbol) -> sp.Matrix:
+    """u_i of Eq. (4.3) as the data form's field term (:data:`FIELD`) at ∇φ_i, ∇×ψ_i and the
+    robot's sums N_i, T_i."""
+    at = {NAMES["phi_x"]: gphi[0], NAMES["phi_y"]: gphi[1], NAMES["curl_x"]: cpsi[0],
+          NAMES["curl_y"]: cpsi[1], NAMES["N"]: Ni, NAMES["T"]: Ti}  # fmt: skip
+    u = sp.Matrix([e.xreplace(at) for e in FIELD])
+    left = {s for s in u.free_symbols if s in set(NAMES.values())}
+    if left:
+        raise ValueError(f"Eq. (4.3)'s data form reads names the claim does not give: {left}")
+    return u
+
+
 def _team(n: int, concrete: bool) -> tuple[sp.Expr, list[sp.Symbol], list[sp.Expr], sp.Expr]:
     V = sp.Integer(0)
     states: list[sp.Symbol] = []
@@ -44,7 +71,7 @@ def _team(n: int, concrete: bool) -> tuple[sp.Expr, list[sp.Symbol], list[sp.Exp
         else:
             phi, psi = generic_phi_psi(i)
         gphi, cpsi = grad_i(phi, i), curl_i(psi, i)
-        u = -gphi * f(Ni) - cpsi * g(Ti)
+        u = law_rates(gphi, cpsi, Ni, Ti)
         V += phi
         states += list(robot(i))
         rates += list(u)
@@ -71,6 +98,7 @@ def claims() -> list[Claim]:
                 assumptions=(
                     "f, g arbitrary with values in (0, 1)",
                     "boundary s(x, y) arbitrary (smooth)",
+                    RATES_FROM,
                 ),
             )
         )
@@ -93,6 +121,7 @@ def claims() -> list[Claim]:
             provenance=SEC,
             functions=(SPEC_F, SPEC_G),
             domain=dom,
+            assumptions=(RATES_FROM,),
         )
     )
     # V̇ ≤ 0 from (4.10): the gradient components are real numbers a_i, b_i

@@ -173,3 +173,59 @@ def as_data_toml(sc: Scenario) -> str:
         "# translates).  Edit [controller.user] to change the law.\n"
     )
     return head + body
+
+
+def abstract_priorities(
+    sc: Scenario, functions: dict[str, Any]
+) -> tuple[list[Any], dict[str, Any]]:
+    """The field term of ``sc``'s data form with the gain times each priority function of a
+    neighbour sum replaced by an arbitrary function of that sum: k σ(S, t1, t2) ↦ F_S(S)
+    for S in ``functions`` (σ = ``sigma_minus`` or ``sigma_minus_printed``, as the law
+    reads it) — the recorded substitution by which the ledger states Prop. 4.3.4 for any
+    priority functions f, g of Eq. (4.3) about the law the simulators and the C run.
+
+    Parameters
+    ----------
+    sc : Scenario
+        A scenario whose data form's field term is k times a combination of σ(S, t1, t2)
+        (Eq. (4.3), Fig. 4.13 before the switch).
+    functions : dict of str to sympy function class
+        Sum name → the arbitrary function it gets, e.g. ``{"N": f, "T": g}``.
+
+    Returns
+    -------
+    (list of sympy.Expr, dict of str to sympy.Symbol)
+        The two components of the field term over the law's placeholder names (φ_x,
+        curl_x, …, the sums) and those placeholders (:meth:`UserLaw.parsed`).
+
+    Raises
+    ------
+    ValueError
+        If the field term is not of that form (a σ of a listed sum is missing, or the
+        gain k does not cancel).
+    """
+    import sympy as sp
+
+    from .model.navigation import sigma_minus
+
+    law = data_form(sc).user_law()
+    field, _, _, _, ph = law.parsed()
+    missing = [n for n in ("k", "t1", "t2", *functions) if n not in ph]
+    if missing:
+        raise ValueError(
+            f"{sc.meta.name}: its data form has no {', '.join(missing)}: the field term is "
+            "not k times a combination of σ(S, t1, t2) of neighbour sums S (Eq. (4.3))"
+        )
+    k, t1, t2 = ph["k"], ph["t1"], ph["t2"]
+    sub: dict[Any, Any] = {}
+    for name, fn in functions.items():
+        for corrected in (True, False):
+            sig = sigma_minus(ph[name], t1, t2, corrected=corrected)
+            if any(e.has(sig) for e in field):
+                sub[sig] = fn(ph[name]) / k
+        if not any(fn(ph[name]) / k == v for v in sub.values()):
+            raise ValueError(f"{sc.meta.name}: its field term has no σ({name}, t1, t2)")
+    out = [sp.expand(e.xreplace(sub)) for e in field]
+    if any(e.has(k) for e in out):
+        raise ValueError(f"{sc.meta.name}: the gain k does not factor out of its field term")
+    return out, ph

@@ -253,3 +253,31 @@ def test_eq_5_3_cut_from_its_data_form_is_the_hand_composed_law(name: str) -> No
         assert np.allclose(u1, u2, rtol=1e-9, atol=1e-12), (q, u1, u2)
         checked += 1
     assert checked == 80
+
+
+def test_the_ledger_states_prop_4_3_4_about_the_data_form() -> None:
+    """Prop. 4.3.4's claims take u_i from fig4_8's data form (the law the simulators and the
+    C run) by the recorded substitution k σ₋(S) ↦ F_S(S): u = −∇φ f(N) − ∇×ψ g(T), the
+    form the seed prints; a law without that structure is refused, not rewritten."""
+    import sympy as sp
+
+    from proofs import ch4_stability
+    from shapeverify.laws_as_data import abstract_priorities
+
+    f, g = sp.Function("f"), sp.Function("g")
+    F, ph = abstract_priorities(load_scenario(resolve_scenario("fig4_8")), {"N": f, "T": g})
+    for k, a in enumerate("xy"):
+        want = -ph[f"phi_{a}"] * f(ph["N"]) - ph[f"curl_{a}"] * g(ph["T"])
+        assert sp.expand(F[k] - want) == 0
+    gphi, cpsi = sp.Matrix(sp.symbols("a b")), sp.Matrix(sp.symbols("c d"))
+    Ni, Ti = sp.symbols("N_1 T_1")
+    u = ch4_stability.law_rates(gphi, cpsi, Ni, Ti)
+    assert sp.expand(u - (-gphi * ch4_stability.f(Ni) - cpsi * ch4_stability.g(Ti))) == sp.zeros(
+        2, 1
+    )
+    claims = {c.id: c for c in ch4_stability.claims()}
+    assert ch4_stability.RATES_FROM in claims["4.3.4/Vdot/star/N=3"].assumptions
+    with pytest.raises(ValueError, match="not k times a combination of σ"):
+        abstract_priorities(load_scenario(resolve_scenario("fig5_3_iv")), {"N": f})
+    with pytest.raises(ValueError, match="no σ\\(A, t1, t2\\)"):  # A is a sum, not in F
+        abstract_priorities(load_scenario(resolve_scenario("fig4_10")), {"N": f, "A": g})
