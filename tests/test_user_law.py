@@ -818,17 +818,27 @@ def test_the_hybrid_as_data_generates_c_that_passes_its_round_trip(tmp_path):
     res = tc.host_roundtrip(g)
     assert res["ok"], res["failures"]
     text = (tmp_path / "user" / f"{g.name}.c").read_text()
-    assert "_update_mode(" in text and "_k_self2(" in text and "_k_sums2(" in text
+    assert "_update_mode(" in text and "_k_self2(" in text and "_k_own2(" in text
+    # its switched sums are the sums before the switch with φ̂ for φ: one sums kernel
+    assert "_k_sums2(" not in text and text.count("_k_sums_k(") >= 3
     gold = json.loads((tmp_path / "user" / "golden.json").read_text())
     assert sum(c["switched"] == 1 for c in gold["cases"]) >= 4
     assert any(c["mode"] == 1 and c["switched"] == 0 for c in gold["cases"])
+    # switched sums of their own (a steeper repulsion after the switch) keep a kernel of
+    # their own and round-trip too
+    d = tomllib.loads(LAWHY.read_text())
+    d["controller"]["user"]["switched"]["sums"]["N"] = "-below_hat_j/d_ij**3"
+    g = generate(scenario_from_dict(d), tmp_path / "own", precision="double")
+    assert "_k_sums2(" in (tmp_path / "own" / f"{g.name}.c").read_text()
+    res = tc.host_roundtrip(g)
+    assert res["ok"], res["failures"]
 
 
 @needs_arm
 def test_the_hybrid_as_data_builds_for_cortex_m4f(tmp_path):
-    """Single precision only, and within 25 % of the built-in hybrid controller's flash
-    (measured 4,172 B against fig4_14's 3,464 B: its sums are separate kernels per law, where
-    the built-in shares one pair kernel between controllers I and II)."""
+    """Single precision only, and within 10 % of the flash of the hand-composed hybrid
+    controller the C was generated from before the data forms (3,464 B; measured 3,708 B),
+    as fig4_14's own (its data form)."""
     from shapeverify.scenario import resolve_scenario
 
     fps = []
@@ -837,4 +847,4 @@ def test_the_hybrid_as_data_builds_for_cortex_m4f(tmp_path):
         assert tc.host_roundtrip(g)["ok"]
         fps.append(tc.footprint(g))
     assert fps[0]["double_calls"] == [] == fps[1]["double_calls"]
-    assert fps[0]["flash"] <= 1.25 * fps[1]["flash"], fps
+    assert fps[0]["flash"] <= 1.10 * 3464 and fps[1]["flash"] <= 1.10 * 3464, fps

@@ -259,6 +259,9 @@ def generate(
         "user_graph": bool(ks.options.get("user_graph")),
         "user_switch": bool(ks.options.get("user_switch")),
         "user_sums2": list(ks.options.get("user_sums2") or []),  # type: ignore[call-overload]
+        "user_sums2_shared": bool(ks.options.get("user_sums2_shared")),
+        "user_self2_cut": bool(ks.options.get("user_self2_cut")),
+        "user_own2": list(ks.options.get("user_own2") or []),  # type: ignore[call-overload]
         "switching": ks.switching,
         "keyed_entry": ks.keyed,
         "saturated": bool(ks.options.get("saturated")),

@@ -15,7 +15,10 @@ few scalar CasADi functions, each *translated* from the model (:func:`kernels_us
   Eq. (4.3)), the names at the robot (∇φ_i, ∇×ψ_i, γ, ...), then F itself,
 * ``pair_k``/``gpair``: one sensed neighbour's term P (Eq. (4.8)'s vorticity, −∇_i g_ij of
   Eq. (5.4)) and one desired-graph neighbour's term G (Eq. (5.5)),
-* ``self2``/``sums2``/``near``: the law after Fig. 4.13's switch and the switch's test,
+* ``phihat``/``own2``/``self2``/``near``: the law after Fig. 4.13's switch (φ̂ once per
+  robot and slot; its sums through ``sums_k`` with φ̂ for φ when they are the sums before
+  the switch, else ``sums2``; its field term from ``sumf``'s factors when they are F's)
+  and the switch's test,
 * ``sat``: the law's speed saturation, if it has one.
 
 The generated C and :meth:`KernelSet.reference` compose the *same* kernels: C with a
@@ -522,6 +525,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         docs["phikey"] = "phi (Eq. (4.2)) and the theta key (a pseudo-angle) of a robot"
     probes = {"phi": _fn("phi", [x, y], [here["phi"]], "x y", "phi")} if law.order == 1 else {}
     sn2 = [n for n, _ in law.switched_sums]
+    self2_cut, own2 = False, []  # the switched field term cut like F (below)
     if law.has_switch:  # Fig. 4.13: the law after the switch, about the latched robot
         fpar2, spar2 = law.switched_parsed()
         fx_, fy_, fr_ = _syms("fx fy fr")
@@ -535,11 +539,36 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         }  # fmt: skip
         S2 = {n: ca.SX.sym(f"S_{n}") for n in sn2}
         latch = [fx_, fy_, fr_]
-        ks["self2"] = _fn(
-            "self2", [*own, *latch, *P.values(), *S2.values()],
-            translate(fpar2, {**here, **hat_here, **S2}),
-            f"x y vx vy radius fx fy fr {pnames} {' '.join(f'S_{n}' for n in sn2)}", "fx2 fy2",
-        )  # fmt: skip
+        # the switched field term cut like F when its factors of the sums are F's (σ₋(N),
+        # σ₋(T) of Eq. (4.3) with φ̂ for φ): sumf gives them, own2 the hat names at the
+        # robot about the latch, self2 combines (fewer values live across the exp calls)
+        s2n = " ".join(f"S_{n}" for n in sn2)
+        fpar2c, factors2 = _sum_factors(fpar2, {ph[n] for n in sn2}, {ph[n] for n in names})
+        self2_cut = "sumf" in ks and sn2 == sn and factors2 == factors
+        if self2_cut:
+            used2 = set().union(*(e.free_symbols for e in fpar2c))
+            at2 = {**here, **hat_here}
+            own2 = [k for k in at2 if k not in ("x", "y", "vx", "vy", "r_i") and ph.get(k) in used2]
+            o2sym = {k: ca.SX.sym(f"o2_{k}") for k in own2}
+            ks["own2"] = _fn(
+                "own2", [x, y, *latch], [at2[k] for k in own2], "x y fx fy fr",
+                " ".join(f"o2_{k}" for k in own2),
+            )  # fmt: skip
+            docs["own2"] = "the names the switched field term reads at the robot, about the latch"
+            vals2 = {**at2, **o2sym, **S2, **P}
+            ks["self2"] = _fn(
+                "self2", [*own, *o2sym.values(), *gsym, *P.values(), *S2.values()],
+                [to_casadi(e, {**gmap, **{ph[k]: v for k, v in vals2.items() if k in ph}})
+                 for e in fpar2c],
+                f"x y vx vy radius {' '.join(f'o2_{k}' for k in own2)} "
+                f"{' '.join(f'g{i}' for i in range(len(factors)))} {pnames} {s2n}", "fx2 fy2",
+            )  # fmt: skip
+        else:
+            ks["self2"] = _fn(
+                "self2", [*own, *latch, *P.values(), *S2.values()],
+                translate(fpar2, {**here, **hat_here, **S2}),
+                f"x y vx vy radius fx fy fr {pnames} {s2n}", "fx2 fy2",
+            )  # fmt: skip
         docs["self2"] = "the field term after the switch (Fig. 4.13): " + ", ".join(
             law.switched_text or ()
         )
@@ -551,15 +580,28 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
                   "below_hat_j": ca.if_else(phh_j < phh_i, 1, 0)}  # fmt: skip
             ks["phihat"] = _fn("phihat", [x, y, fx_, fy_, fr_], [hi[0]], "x y fx fy fr", "phh")
             docs["phihat"] = "phi-hat (Eqs. (4.11)-(4.12)) of a robot about the latched one"
-            ks["sums2"] = _fn(
-                "sums2", [*own, xj, yj, rj, imj, *latch, phh_i, phh_j, *P.values()],
-                translate(spar2, v2),
-                f"x y vx vy radius xj yj rj imj fx fy fr phhi phhj {pnames}",
-                " ".join(f"s_{n}" for n in sn2),
+            # the switched sums are often the sums before the switch with φ̂ for φ (Fig. 4.13:
+            # N with below_hat_j for below_j): then sums_k itself, given φ̂ of the robot and
+            # the neighbour for its φ inputs, is their kernel (no second copy of d_ij, the
+            # order and the shares); the keys it would also read are unused by such sums
+            as_before = [e.xreplace({ph["below_hat_j"]: ph["below_j"]}) for e in spar2]
+            phi_read = {ph[n] for n in ("phi", "phi_j", "above_j", "ahead_j")}
+            shared = (
+                "sums_k" in ks and sn2 == sn and as_before == list(spar)
+                and not any(e.free_symbols & phi_read for e in spar)
             )  # fmt: skip
-            docs["sums2"] = "one neighbour's share of each sum after the switch: " + ", ".join(
-                f"{n} += {t}" for n, t in law.switched_sums
-            )
+            if not shared:
+                ks["sums2"] = _fn(
+                    "sums2", [*own, xj, yj, rj, imj, *latch, phh_i, phh_j, *P.values()],
+                    translate(spar2, v2),
+                    f"x y vx vy radius xj yj rj imj fx fy fr phhi phhj {pnames}",
+                    " ".join(f"s_{n}" for n in sn2),
+                )  # fmt: skip
+                docs["sums2"] = "one neighbour's share of each sum after the switch: " + ", ".join(
+                    f"{n} += {t}" for n, t in law.switched_sums
+                )
+            else:
+                docs["sums_k"] += "; after the switch, with phi-hat for phi (its sums are these)"
         ks["near"] = _near_kernel(m)
         docs["near"] = "1 if a point is within reach of dS (distance |gamma|/|grad gamma|)"
         probes["phi_hat"] = _fn("phi_hat", [x, y, fx_, fy_, fr_], [hi[0]], "x y fx fy fr", "phi")
@@ -595,6 +637,9 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
             "user_graph": has_graph,
             "user_switch": law.has_switch,
             "user_sums2": sn2,
+            "user_sums2_shared": bool(sn2) and "sums2" not in ks,
+            "user_self2_cut": self2_cut,
+            "user_own2": own2,
         },
         extra_state=4 if law.has_switch else 0,
         team_kernels=team,
@@ -652,10 +697,20 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
         for j in range(K if sn2 else 0):
             phh_j = k["phihat"](Nx[j], Ny[j], *latch)
             nbj = [Nx[j], Ny[j], Nr[j], imm[j]]
-            sj = k["sums2"](*own, P["radius"], *nbj, *latch, phh_i, phh_j, *up)
+            if ks.options.get("user_sums2_shared"):  # sums_k with φ̂ for φ (no keys read)
+                sj = k["sums_k"](*own, P["radius"], *nbj, phh_i, 0.0, phh_j, 0.0, *up)
+            else:
+                sj = k["sums2"](*own, P["radius"], *nbj, *latch, phh_i, phh_j, *up)
             sj = [sj] if len(sn2) == 1 else list(sj)
             S2 = [a + ca.if_else(flags[j][0], b, 0) for a, b in zip(S2, sj, strict=True)]
-        f2x, f2y = k["self2"](*own, P["radius"], *latch, *up, *S2)
+        if ks.options.get("user_self2_cut"):  # F's factors of the sums, the hat names, F2
+            g2 = k["sumf"](*up, *S2)
+            g2 = [g2] if isinstance(g2, ca.SX) else list(g2)
+            o2 = k["own2"](s[0], s[1], *latch) if "own2" in k else []
+            o2 = [o2] if isinstance(o2, ca.SX) else list(o2)
+            f2x, f2y = k["self2"](*own, P["radius"], *o2, *g2, *up, *S2)
+        else:
+            f2x, f2y = k["self2"](*own, P["radius"], *latch, *up, *S2)
         on = s[4] > 0.5
         u = ca.vertcat(ca.if_else(on, f2x, u[0]), ca.if_else(on, f2y, u[1]))
     if "sat" in k:
