@@ -4,7 +4,8 @@ The team of N second-order robots (Eq. (5.1)) under Eq. (5.3),
 u_i = −∇_i f(q_i) − c v_i − Σ_{j: A^d_ij = 1} ∇_i g_ij, with f = s², an
 arbitrary boundary function s (an unspecified S(x, y)) and arbitrary pair
 potentials g_ij(‖q_ij‖) (one unspecified function per edge of a symmetric
-desired graph G^d).
+desired graph G^d).  −∇_i f − c v_i is not retyped: it is the field term of the law that
+runs (fig5_3_iv's data form, :func:`field_rates`) at γ ↦ S(q_i).
 
 Errata found here:
 
@@ -25,12 +26,38 @@ from itertools import combinations
 import sympy as sp
 
 from shapeverify.engine import PSD, Claim, Domain, FunctionSpec, Identity, Sign, along_flow
+from shapeverify.laws_as_data import data_form
+from shapeverify.scenario import load_scenario, resolve_scenario
 
 from .ch5_potentials import g54
 from .common import SPEC_S, S, robot, velocity
 
 SEC = "Sec. 5.3"
 c = sp.Symbol("c", positive=True)
+
+#: −∇f(q_i) − c v_i, f = γ², as the law that runs writes it (the field term of fig5_3_iv's
+#: data form, :mod:`shapeverify.laws_as_data`); the claims evaluate it at γ ↦ S(q_i) (an
+#: arbitrary boundary function) and the damping c ↦ c > 0, and add the pair terms over
+#: arbitrary potentials g_ij below
+_PARSED = data_form(load_scenario(resolve_scenario("fig5_3_iv"))).user_law().parsed()
+FIELD, NAMES = _PARSED[0], _PARSED[4]
+RATES_FROM = (
+    "rates: −∇f − c v from fig5_3_iv's data form (the law the simulators and the C run) at "
+    "γ ↦ S(q_i); the pair terms −Σ∇_i g_ij over arbitrary g_ij"
+)
+
+
+def field_rates(qi: tuple[sp.Symbol, sp.Symbol], vi: tuple[sp.Symbol, sp.Symbol]) -> list[sp.Expr]:
+    """−∇_i f(q_i) − c v_i of Eq. (5.3) from the data form's field term (:data:`FIELD`)."""
+    s_i = S(*qi)
+    at = {NAMES["gamma"]: s_i, NAMES["gamma_x"]: sp.diff(s_i, qi[0]),
+          NAMES["gamma_y"]: sp.diff(s_i, qi[1]), NAMES["vx"]: vi[0], NAMES["vy"]: vi[1],
+          NAMES["c"]: c}  # fmt: skip
+    out = [e.xreplace(at) for e in FIELD]
+    left = set().union(*(e.free_symbols for e in out)) & set(NAMES.values())
+    if left:
+        raise ValueError(f"Eq. (5.3)'s data form reads names the claims do not give: {left}")
+    return out
 
 
 def _pair_functions(n: int) -> dict[tuple[int, int], sp.FunctionClass]:
@@ -53,9 +80,10 @@ def team(n: int, edges: list[tuple[int, int]] | None = None):
     u_all = {}
     for i in q:
         u = []
+        field = field_rates(q[i], v[i])
         for k in (0, 1):
             gsum = sum((sp.diff(gij[e], q[i][k]) for e in edges if i in e), sp.Integer(0))
-            u.append(-sp.diff(fi[i], q[i][k]) - c * v[i][k] - gsum)
+            u.append(field[k] - gsum)
         u_all[i] = u
         states += [q[i][0], q[i][1]]
         rates += [v[i][0], v[i][1]]
@@ -99,6 +127,7 @@ def claims() -> list[Claim]:
                 assumptions=(
                     "G^d complete and symmetric: A^d_ij = A^d_ji = 1",
                     "g_ij arbitrary functions of ‖q_ij‖, s arbitrary, f = s²",
+                    RATES_FROM,
                 ),
                 note="The double sum counts every edge twice while u_i uses ∇_i g_ij once.",
             )
@@ -117,6 +146,7 @@ def claims() -> list[Claim]:
                 domain=team_domain(n),
                 literal=False,
                 erratum_of=f"5.3.2/Edot/N={n}",
+                assumptions=(RATES_FROM,),
             )
         )
         # Lemma 5.3.1 at v = 0

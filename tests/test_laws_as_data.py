@@ -281,3 +281,19 @@ def test_the_ledger_states_prop_4_3_4_about_the_data_form() -> None:
         abstract_priorities(load_scenario(resolve_scenario("fig5_3_iv")), {"N": f})
     with pytest.raises(ValueError, match="no σ\\(A, t1, t2\\)"):  # A is a sum, not in F
         abstract_priorities(load_scenario(resolve_scenario("fig4_10")), {"N": f, "A": g})
+
+
+def test_the_ledger_states_prop_5_3_2_about_the_data_form() -> None:
+    """Sec. 5.3's claims take −∇f − c v from fig5_3_iv's data form (at γ ↦ S(q_i), f = γ²)
+    and add the pair terms over arbitrary g_ij: the field equals −∇(S²) − c v exactly."""
+    import sympy as sp
+
+    from proofs import ch5_analysis
+
+    q, v = ch5_analysis.robot(1), ch5_analysis.velocity(1)
+    u = ch5_analysis.field_rates(q, v)
+    f = ch5_analysis.S(*q) ** 2
+    for k in (0, 1):
+        assert sp.expand(u[k] - (-sp.diff(f, q[k]) - ch5_analysis.c * v[k])) == 0
+    claims = {c.id: c for c in ch5_analysis.claims()}
+    assert ch5_analysis.RATES_FROM in claims["5.3.2/Edot/N=2"].assumptions
