@@ -388,7 +388,7 @@ def kernels_hybrid(
         ),
     ]
     opts = dict(ks43.options)
-    opts.update({"hat": hat})
+    opts.update({"hat": hat, "user_switch": True})  # KernelSet.switching
     return KernelSet("hybrid", 1, ks, docs, params, opts, extra_state=4)
 
 

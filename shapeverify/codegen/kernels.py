@@ -102,8 +102,8 @@ class KernelSet:
     #: ``-D…_TEAM_KEYED``; never in a robot's controller): ``robot`` = every per-robot
     #: quantity of one RK4 stage in one call, the projection shared by its outputs
     team_kernels: dict[str, ca.Function] = field(default_factory=dict)
-    #: how the kernels compose into u (default: the composition registered for ``law``;
-    #: the tests' independent oracle of the seed's laws brings its own)
+    #: how the kernels compose into u (default: a data form's, :func:`_compose_user`; the
+    #: tests' independent oracle of the seed's laws brings its own)
     compose: Callable[..., ca.SX] | None = None
     #: functions the golden vectors evaluate to judge a case's conditioning (never printed):
     #: ``phi`` (x, y) -> φ and ``phi_hat`` (x, y, x_f, y_f, r_f) -> φ̂ (Fig. 4.13)
@@ -117,9 +117,9 @@ class KernelSet:
 
     @property
     def switching(self) -> bool:
-        """Whether the law switches once (Fig. 4.13: the built-in hybrid law, or a user law
-        with a switch): its state carries the mode and the latched robot."""
-        return self.law == "hybrid" or bool(self.options.get("user_switch"))
+        """Whether the law switches once (Fig. 4.13: a law with a switch): its state carries
+        the mode and the latched robot."""
+        return bool(self.options.get("user_switch"))
 
     @property
     def ns(self) -> int:
@@ -138,7 +138,7 @@ class KernelSet:
         p = ca.SX.sym("p", len(self.params))
         P = {prm.name: p[i] for i, prm in enumerate(self.params)}
         flags = [_flag_bits(Nf[k]) for k in range(K)]
-        u = (self.compose or _COMPOSE[self.law])(self, s, Nx, Ny, Nr, flags, P, K)
+        u = (self.compose or _compose_user)(self, s, Nx, Ny, Nr, flags, P, K)
         return ca.Function(
             "reference", [s, Nx, Ny, Nr, Nf, p], [u], ["s", "Nx", "Ny", "Nr", "Nf", "p"], ["u"]
         )
@@ -338,6 +338,10 @@ def _sum_factors(
     return [e.xreplace(sub) for e in exprs], pairs
 
 
+#: the names a kernel gets as its inputs (the robot's state and radius), not from ``own``
+_INPUT_NAMES = ("x", "y", "vx", "vy", "r_i")
+
+
 def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     """A user law (:mod:`shapeverify.user_law`): ``self`` = the field term F, ``pair`` = one
     neighbour's term P, ``sat`` = the speed saturation.  F is cut like the built-in laws
@@ -386,7 +390,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     # that live across its math calls are then the sums', not the own names'
     fpar, factors = _sum_factors(fpar, {ph[n] for n in sn}, {ph[n] for n in names})
     used_f = set().union(*(e.free_symbols for e in fpar))
-    own_names = [k for k in here if k not in ("x", "y", "vx", "vy", "r_i") and ph.get(k) in used_f]
+    own_names = [k for k in here if k not in _INPUT_NAMES and ph.get(k) in used_f]
     osym = {k: ca.SX.sym(f"o_{k}") for k in own_names}
     gsym = [ca.SX.sym(f"g{i}") for i in range(len(factors))]
     ks = {}
@@ -533,6 +537,9 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         hm = {"a": h.a, "b": h.b, "c": h.c, "d": h.d, "kappa": h.kappa, "form": h.form,
               "orientation": h.orientation}  # fmt: skip
         hi = _hat_fields(m, hm, pxi, pyi, fx_, fy_, fr_)
+        # φ̂ of a robot about the latch: the kernel of the switched sums' φ̂ inputs and the
+        # golden vectors' conditioning probe
+        phihat = _fn("phihat", [x, y, fx_, fy_, fr_], [hi[0]], "x y fx fy fr", "phh")
         hat_here = {
             "phi_hat": hi[0], "phi_hat_x": hi[1], "phi_hat_y": hi[2], "curl_hat_x": hi[3],
             "curl_hat_y": hi[4], "gamma_hat": hi[5], "x_f": fx_, "y_f": fy_, "r_f": fr_,
@@ -548,7 +555,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         if self2_cut:
             used2 = set().union(*(e.free_symbols for e in fpar2c))
             at2 = {**here, **hat_here}
-            own2 = [k for k in at2 if k not in ("x", "y", "vx", "vy", "r_i") and ph.get(k) in used2]
+            own2 = [k for k in at2 if k not in _INPUT_NAMES and ph.get(k) in used2]
             o2sym = {k: ca.SX.sym(f"o2_{k}") for k in own2}
             ks["own2"] = _fn(
                 "own2", [x, y, *latch], [at2[k] for k in own2], "x y fx fy fr",
@@ -578,7 +585,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
             phh_i, phh_j = _syms("phhi phhj")
             v2 = {**values, **hat_here, "phi_hat": phh_i, "phi_hat_j": phh_j,
                   "below_hat_j": ca.if_else(phh_j < phh_i, 1, 0)}  # fmt: skip
-            ks["phihat"] = _fn("phihat", [x, y, fx_, fy_, fr_], [hi[0]], "x y fx fy fr", "phh")
+            ks["phihat"] = phihat
             docs["phihat"] = "phi-hat (Eqs. (4.11)-(4.12)) of a robot about the latched one"
             # the switched sums are often the sums before the switch with φ̂ for φ (Fig. 4.13:
             # N with below_hat_j for below_j): then sums_k itself, given φ̂ of the robot and
@@ -604,7 +611,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
                 docs["sums_k"] += "; after the switch, with phi-hat for phi (its sums are these)"
         ks["near"] = _near_kernel(m)
         docs["near"] = "1 if a point is within reach of dS (distance |gamma|/|grad gamma|)"
-        probes["phi_hat"] = _fn("phi_hat", [x, y, fx_, fy_, fr_], [hi[0]], "x y fx fy fr", "phi")
+        probes["phi_hat"] = phihat
         params.append(
             Param("reach", law.reach, "the switch's reach: a failed neighbour this close to "
                   "the robot and to dS is latched (Fig. 4.13)")
@@ -647,6 +654,12 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     )
 
 
+def _outs(k: ca.Function, *args: object) -> list[ca.SX]:
+    """The outputs of a kernel call as a list (CasADi returns a bare value for one output)."""
+    r = k(*args)
+    return [r] if isinstance(r, ca.SX) else list(r)
+
+
 def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
     k = ks.kernels
     names = list(ks.options["user_params"])  # type: ignore[call-overload]
@@ -666,14 +679,11 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
     sums_k, pair_k = ("sums_k", "pair_k") if keyed else ("sums", "pair")
     if sn:  # the neighbour sums first: the field and pair terms read them
         for j in range(K):
-            sj = k[sums_k](*own, P["radius"], Nx[j], Ny[j], Nr[j], imm[j], *rec[j], *up)
-            sj = [sj] if len(sn) == 1 else list(sj)
+            sj = _outs(k[sums_k], *own, P["radius"], Nx[j], Ny[j], Nr[j], imm[j], *rec[j], *up)
             share.append([ca.if_else(flags[j][0], b, 0) for b in sj])
             S = [a + b for a, b in zip(S, share[-1], strict=True)]
-    gv = k["sumf"](*up, *S) if "sumf" in k else []
-    gv = [gv] if isinstance(gv, ca.SX) else list(gv)
-    ov = k["own"](s[0], s[1]) if "own" in k else []
-    ov = [ov] if isinstance(ov, ca.SX) else list(ov)
+    gv = _outs(k["sumf"], *up, *S) if "sumf" in k else []
+    ov = _outs(k["own"], s[0], s[1]) if "own" in k else []
     fx, fy = k["self"](*own, P["radius"], *ov, *gv, *up, *S)
     u = ca.vertcat(fx, fy)
     for j in range(K if pair_k in k else 0):
@@ -698,16 +708,13 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
             phh_j = k["phihat"](Nx[j], Ny[j], *latch)
             nbj = [Nx[j], Ny[j], Nr[j], imm[j]]
             if ks.options.get("user_sums2_shared"):  # sums_k with φ̂ for φ (no keys read)
-                sj = k["sums_k"](*own, P["radius"], *nbj, phh_i, 0.0, phh_j, 0.0, *up)
+                sj = _outs(k["sums_k"], *own, P["radius"], *nbj, phh_i, 0.0, phh_j, 0.0, *up)
             else:
-                sj = k["sums2"](*own, P["radius"], *nbj, *latch, phh_i, phh_j, *up)
-            sj = [sj] if len(sn2) == 1 else list(sj)
+                sj = _outs(k["sums2"], *own, P["radius"], *nbj, *latch, phh_i, phh_j, *up)
             S2 = [a + ca.if_else(flags[j][0], b, 0) for a, b in zip(S2, sj, strict=True)]
         if ks.options.get("user_self2_cut"):  # F's factors of the sums, the hat names, F2
-            g2 = k["sumf"](*up, *S2)
-            g2 = [g2] if isinstance(g2, ca.SX) else list(g2)
-            o2 = k["own2"](s[0], s[1], *latch) if "own2" in k else []
-            o2 = [o2] if isinstance(o2, ca.SX) else list(o2)
+            g2 = _outs(k["sumf"], *up, *S2)
+            o2 = _outs(k["own2"], s[0], s[1], *latch) if "own2" in k else []
             f2x, f2y = k["self2"](*own, P["radius"], *o2, *g2, *up, *S2)
         else:
             f2x, f2y = k["self2"](*own, P["radius"], *latch, *up, *S2)
@@ -717,6 +724,3 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
         sx, sy = k["sat"](u[0], u[1], P["max_speed"])
         u = ca.vertcat(sx, sy)
     return u
-
-
-_COMPOSE: dict[str, Callable[..., ca.SX]] = {"user": _compose_user}
