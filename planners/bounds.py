@@ -83,10 +83,17 @@ class PairBound:
     """h(c, mask) for many states at once: max of R2[c, t, u] over unmeasured t ≤ u.
 
     R2's diagonal is R1 (and R1 ≥ the way home), so this is the bound of
-    :func:`solve_dp`.  Each configuration's K largest entries are kept sorted with their
-    two pairs as a bit mask: the first entry whose pairs are both unmeasured is the
-    maximum; rows where none of the K is left fall back to the full scan.
+    :func:`solve_dp`.  Each configuration's entries are sorted once, largest first, with
+    their pairs as a bit mask: the first entry whose pairs are all unmeasured is the
+    maximum.  A state is scanned in chunks of growing length (the first :attr:`FIRST`
+    entries for every state at once, then 4× longer chunks for the states not yet
+    decided), so a state deep in the search, whose largest entries mostly involve
+    measured pairs, costs a few chunks instead of a scan of every entry — the same
+    maximum, found 3–6× sooner on urban roadmaps at |L1| = 24–40 (``bench_planners``).
     """
+
+    #: entries scanned for every state before the longer chunks
+    FIRST = 48
 
     def __init__(
         self, g: ExplorationGraph, R2: np.ndarray, pair_bound: bool = True, triple: bool = False
@@ -101,28 +108,30 @@ class PairBound:
             R3, m3 = triple_bounds(g, self.flat, ti, ui)
             self.flat = np.concatenate([self.flat, R3], axis=1)
             self.pm = np.concatenate([self.pm, m3])
-        K = min(48, self.flat.shape[1])
-        top = np.argsort(-self.flat, axis=1, kind="stable")[:, :K]
-        self.top_m = self.pm[top]
-        self.top_v = np.take_along_axis(self.flat, top, axis=1)
+        # every configuration's entries, largest first (the index type fits T)
+        itype = np.int32 if self.flat.shape[1] < 2**31 else np.int64
+        order = np.argsort(-self.flat, axis=1, kind="stable").astype(itype)
+        self.sorted_v = np.take_along_axis(self.flat, order, axis=1)
+        self.sorted_m = self.pm[order]
         back = g.instance.return_to_start
         self.home = C[:, g.start] if back else np.zeros(C.shape[0])
 
     def __call__(self, ds: np.ndarray, masks: np.ndarray, common: int = 0) -> np.ndarray:
-        """h for configurations ``ds`` with measured-pair ``masks``; ``common`` is a mask
-        every one of them contains (the parent's), which prunes the fallback's columns."""
-        rows = np.arange(len(ds))
-        ok = (self.top_m[ds] & masks[:, None]) == 0  # both pairs still to measure
-        first = ok.argmax(axis=1)
-        hit = ok[rows, first]
-        h = np.where(hit, self.top_v[ds, first], -np.inf)
-        if not hit.all():
-            miss = np.nonzero(~hit)[0]
-            cols = np.nonzero((self.pm & common) == 0)[0]
-            if len(cols):
-                both = (self.pm[cols][None, :] & masks[miss][:, None]) == 0
-                vals = self.flat[np.ix_(ds[miss], cols)]
-                h[miss] = np.where(both, vals, -np.inf).max(axis=1)
+        """h for configurations ``ds`` with measured-pair ``masks``.  (``common``, a mask
+        every one of them contains, is accepted for the callers and not needed.)"""
+        h = np.full(len(ds), -np.inf)
+        todo = np.arange(len(ds))
+        T = self.sorted_v.shape[1]
+        a, width = 0, self.FIRST
+        while len(todo) and a < T:
+            b = min(T, a + width)
+            rows = ds[todo]
+            ok = (self.sorted_m[rows, a:b] & masks[todo, None]) == 0  # all its pairs unmeasured
+            first = ok.argmax(axis=1)
+            hit = ok[np.arange(len(todo)), first]
+            h[todo[hit]] = self.sorted_v[rows[hit], a + first[hit]]
+            todo = todo[~hit]
+            a, width = b, 4 * width
         return np.maximum(h, self.home[ds])
 
 

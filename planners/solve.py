@@ -167,7 +167,8 @@ def solve(
 
 def best_heuristic(g: ExplorationGraph, beam_width: int | None = None) -> Plan:
     """The cheapest of the greedy rules, the two-phase method and (up to 62 pairs) a beam
-    search over the A*'s states, each polished by local search.  The beam is 50 wide up
+    search over the A*'s states, each polished by local search, the best then re-planned
+    window by window (:func:`planners.heuristics.window_polish`).  The beam is 50 wide up
     to 20 pairs (the MOUT sizes, where the A* finishes in well under a second and the
     incumbent only prunes) and 200 above, so the portfolio's plan is never worse than
     the ``beam`` method's (at |L1| = 24 the 50-wide beam left it 1.7 % above).
@@ -181,7 +182,8 @@ def best_heuristic(g: ExplorationGraph, beam_width: int | None = None) -> Plan:
             plans.append(exact.beam_search(g, beam_width))
         except PlannerError:
             pass
-    return min((heuristics.polish(g, p) for p in plans), key=lambda q: (q.cost, q.method))
+    best = min((heuristics.polish(g, p) for p in plans), key=lambda q: (q.cost, q.method))
+    return heuristics.window_polish(g, best)
 
 
 def solve_exact(

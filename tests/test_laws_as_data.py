@@ -14,8 +14,13 @@ from typer.testing import CliRunner
 from shapeverify.cli import app
 from shapeverify.codegen.backends.c import toolchain as tc
 from shapeverify.codegen.emit import generate
-from shapeverify.laws_as_data import as_data, as_data_toml
-from shapeverify.scenario import load_scenario, resolve_scenario, shipped_scenarios
+from shapeverify.laws_as_data import as_data, as_data_toml, data_form
+from shapeverify.scenario import (
+    load_scenario,
+    resolve_scenario,
+    scenario_from_dict,
+    shipped_scenarios,
+)
 from shapeverify.sim.simulate import simulate
 
 BUILT_IN = [
@@ -297,3 +302,25 @@ def test_the_ledger_states_prop_5_3_2_about_the_data_form() -> None:
         assert sp.expand(u[k] - (-sp.diff(f, q[k]) - ch5_analysis.c * v[k])) == 0
     claims = {c.id: c for c in ch5_analysis.claims()}
     assert ch5_analysis.RATES_FROM in claims["5.3.2/Edot/N=2"].assumptions
+
+
+def test_the_running_laws_pair_terms_are_minus_grad_g_and_a_wrong_one_is_refuted() -> None:
+    """#19: the claims over arbitrary g_ij reach the law that runs through identities
+    P = −∇_i g(‖q_i − q_j‖) for every shipped Eq. (5.3) scenario with pair terms (proved
+    exactly); the same construction refutes a pair term with the wrong exponent."""
+    from proofs import ch5_analysis
+    from shapeverify.engine import Verdict, verify
+
+    cl = ch5_analysis.pair_term_claims()
+    # fig5_3_iv has both terms, the other four one each; x and y components
+    assert len(cl) == 2 * (len(ch5_analysis.PAIR_SCENARIOS) + 1)
+    assert {c.id for c in cl} <= {c.id for c in ch5_analysis.claims()}
+    assert all(verify(c).verdict is Verdict.PROVED for c in cl)
+
+    d = data_form(load_scenario(resolve_scenario("fig5_3_ii"))).model_dump(
+        mode="json", exclude_none=True
+    )
+    d["controller"]["user"]["pair"] = [f"4*({a} - {a}_j)/rho**5" for a in ("x", "y")]
+    wrong = scenario_from_dict(d).user_law()
+    res = verify(ch5_analysis.pair_identities("wrong", wrong, "pair", "5.4", 4)[0])
+    assert res.verdict is Verdict.REFUTED

@@ -783,3 +783,34 @@ def test_plan_compare_cross_checks_the_optimum_with_a_second_exact_method(tmp_pa
     ex = solve(g, "exact")
     forged = dataclasses.replace(ex, cost=ex.cost - 1.0, lower_bound=ex.cost - 1.0)
     assert cross_check(g, forged, 10)[1]["verdict"] == "DISAGREE"
+
+
+def test_window_repair_is_exact_and_window_polish_never_worse() -> None:
+    """#22: the window repair's dynamic program, given the whole plan as its window
+    (from the start, every pair to measure, home when there is a return), finds the A*'s
+    optimum on small instances under every return rule; window_polish keeps a covering
+    plan, never raises its cost, and lowers the greedy plan's cost on urban n = 24."""
+    from planners.heuristics import _window_path, window_polish
+    from planners.instances import random_instance
+    from planners.tours import reduce_configs
+
+    for seed in range(6):
+        back = seed % 3 != 0
+        inst = tiny(seed, 3, back=back, n=6, pairs=4, rule="own" if seed % 3 == 2 else "set")
+        g = build(inst)
+        cand = np.array(reduce_configs(g), dtype=np.int64)
+        cov = np.array([g.cover[c] for c in cand], dtype=np.int64)
+        need = g.full & ~g.cover[g.start]
+        found = _window_path(g.cost_matrix(), cand, cov, need, g.start, g.start if back else None)
+        assert found is not None
+        opt = exact.solve_dp(g, 1e6)
+        assert opt.status == "optimal"
+        assert found[0] == pytest.approx(opt.cost, abs=1e-9)
+        assert covers_all(g, [g.start, *found[1]])
+        assert plan_cost(g, [g.start, *found[1]]) == pytest.approx(found[0], abs=1e-9)
+    g = build(random_instance("urban", 24, 3, seed=24))
+    gr = heuristics.polish(g, heuristics.greedy(g))
+    w = window_polish(g, gr)
+    assert covers_all(g, w.sequence) and w.sequence[0] == g.start
+    assert w.cost == pytest.approx(plan_cost(g, w.sequence), abs=1e-9)
+    assert w.cost < gr.cost - 1e-6 and w.details["window_moves"] >= 1
