@@ -419,8 +419,9 @@ def window_polish(g: ExplorationGraph, plan: Plan, widths: tuple[int, ...] = (2,
     :data:`WINDOW_WORK`), which may be longer or shorter than ``w``.  This is the exact
     "destroy and repair" neighbourhood of large neighbourhood search (Shaw, CP 1998) with
     the repair solved by dynamic programming; first improvement in index order, so the
-    result is deterministic.  On urban roadmaps at |L1| = 24 it took the greedy +
-    local-search plan from 17 % to within 2 % of the optimum.
+    result is deterministic.  On the benchmark's urban roadmaps it lowered the portfolio's
+    polished plan from 564.5 to 537.2 at |L1| = 24 (optimum 481.2) and from 974.1 to 949.1
+    at |L1| = 40; contiguous windows do not reach plans that reorder the whole route.
     """
     t0 = time.perf_counter()
     if not covers_all(g, plan.sequence):
