@@ -56,6 +56,10 @@ from .tours import reduce_configs
 #: dict entries, the queue's tuple and the dominance front entry; 355 B + 16 B measured
 #: on urban n = 24, 10⁶ states)
 BYTES_PER_STATE = 380
+#: wall-clock seconds a frontier truncation takes per open state, conservatively (10 s
+#: for 11·10⁶ open states measured on urban n = 40): a truncation that would overrun
+#: ``time_limit`` is not started, the search stops with ``time_limit`` instead
+TRUNCATE_SECONDS_PER_ENTRY = 1.5e-6
 #: the default memory for the A*'s store, in MiB (the issue's 4 GB envelope)
 DEFAULT_MEMORY_MB = 4096.0
 #: the default work budget, in states generated: far enough that the time limit or the
@@ -284,6 +288,15 @@ def solve_dp(
                 "time_limit",
                 lb,
                 stop=f"wall-clock limit ({time_limit:g} s; depends on the machine)",
+            )
+        if len(best) > cap and time_limit - (time.perf_counter() - t0) < (
+            TRUNCATE_SECONDS_PER_ENTRY * len(heap)
+        ):  # a truncation would overrun the wall-clock limit: stop before it
+            return result(
+                "time_limit",
+                min(heap[0][0], floor, ub),
+                stop=f"wall-clock limit ({time_limit:g} s; depends on the machine): too little "
+                "time left to truncate the frontier",
             )
         if len(best) > cap and not truncate():
             lb = min(heap[0][0] if heap else np.inf, floor, ub)

@@ -659,6 +659,27 @@ def test_a_star_memory_cap_truncates_the_frontier_and_keeps_the_bound_proven() -
         exact.solve_dp(g16, memory_mb=0)
 
 
+def test_a_star_does_not_start_a_truncation_that_would_overrun_its_time_limit(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """#22: a frontier truncation takes time proportional to the open states (10 s at 11·10⁶
+    on urban n = 40, which ran a 60 s limit to 70 s); when the time left is shorter than its
+    estimate the A* stops with ``time_limit`` and a proven bound instead.  The estimate is
+    made huge here, so the outcome does not depend on the machine."""
+    from planners import astar
+    from planners.instances import mout
+
+    g = build(mout(20))
+    opt = exact.solve_dp(g, 1e6)
+    monkeypatch.setattr(astar, "TRUNCATE_SECONDS_PER_ENTRY", 1e9)
+    inc = heuristics.greedy(g)
+    p = exact.solve_dp(g, 1e6, memory_mb=0.4, incumbent=inc)
+    assert p.status == "time_limit" and "truncate" in p.details["stop"]
+    assert "truncations" not in p.details
+    assert p.lower_bound is not None and p.lower_bound <= opt.cost + 1e-9
+    assert p.cost == pytest.approx(inc.cost) and covers_all(g, p.sequence)
+
+
 def test_cli_max_memory_names_the_stop() -> None:
     """``plan solve --max-memory`` reaches the A*; a cap too small to prove says so."""
     from typer.testing import CliRunner
