@@ -287,14 +287,6 @@ def polish(g: ExplorationGraph, plan: Plan, max_passes: int = 50) -> Plan:
     def cost(s: list[int]) -> float:
         return plan_cost(g, s)
 
-    def ors(s: list[int]) -> tuple[list[int], list[int]]:
-        pre, suf = [0] * (len(s) + 1), [0] * (len(s) + 1)
-        for i, c in enumerate(s):
-            pre[i + 1] = pre[i] | cov[c]
-        for i in range(len(s) - 1, -1, -1):
-            suf[i] = suf[i + 1] | cov[s[i]]
-        return pre, suf
-
     def nxt(s: list[int], j: int) -> int | None:
         return s[j] if j < len(s) else (g.start if back else None)
 
@@ -302,7 +294,7 @@ def polish(g: ExplorationGraph, plan: Plan, max_passes: int = 50) -> Plan:
     for _ in range(max_passes):
         improved = False
         cur = cost(seq)
-        pre, suf = ors(seq)
+        pre, suf = _prefix_suffix(cov, seq)
         # drop / replace a run of one or two configurations by at most one configuration
         for span in (1, 2):
             for i in range(1, len(seq) - span + 1):
@@ -337,19 +329,39 @@ def polish(g: ExplorationGraph, plan: Plan, max_passes: int = 50) -> Plan:
         if not improved:
             break
         moves += 1
-    if not covers_all(g, seq):  # pragma: no cover - every move keeps the cover
-        raise PlannerError("internal error: polish lost a pair")
-    out_cost = cost(seq)
-    if out_cost > plan.cost + 1e-9:  # pragma: no cover - every move lowers the cost
+    return _improved(
+        g, plan, seq, t0, "polish", {"polish_moves": moves, "polished_from": plan.cost}
+    )
+
+
+def _prefix_suffix(cov: list[int], seq: list[int]) -> tuple[list[int], list[int]]:
+    """The pairs measured by ``seq[:i]`` (``pre[i]``) and by ``seq[i:]`` (``suf[i]``)."""
+    pre, suf = [0] * (len(seq) + 1), [0] * (len(seq) + 1)
+    for i, c in enumerate(seq):
+        pre[i + 1] = pre[i] | cov[c]
+    for i in range(len(seq) - 1, -1, -1):
+        suf[i] = suf[i + 1] | cov[seq[i]]
+    return pre, suf
+
+
+def _improved(
+    g: ExplorationGraph, plan: Plan, seq: list[int], t0: float, step: str, info: dict
+) -> Plan:
+    """``seq`` as the plan a local search ``step`` made of ``plan``: checked to cover every
+    pair, and ``plan`` itself if ``seq`` were not cheaper (never: every step lowers it)."""
+    if not covers_all(g, seq):  # pragma: no cover - every step keeps the cover
+        raise PlannerError(f"internal error: {step} lost a pair")
+    out_cost = plan_cost(g, seq)
+    if out_cost > plan.cost + 1e-9:  # pragma: no cover - every step lowers the cost
         return plan
     return Plan(
-        f"{plan.method}+polish",
+        f"{plan.method}+{step}",
         seq,
         out_cost,
         "heuristic",
         None,
         plan.seconds + time.perf_counter() - t0,
-        {**plan.details, "polish_moves": moves, "polished_from": plan.cost},
+        {**plan.details, **info},
     )
 
 
@@ -438,11 +450,7 @@ def window_polish(g: ExplorationGraph, plan: Plan, widths: tuple[int, ...] = (2,
     for _ in range(200):
         improved = False
         L = len(seq)
-        pre, suf = [0] * (L + 1), [0] * (L + 1)
-        for i, c in enumerate(seq):
-            pre[i + 1] = pre[i] | cov[c]
-        for i in range(L - 1, -1, -1):
-            suf[i] = suf[i + 1] | cov[seq[i]]
+        pre, suf = _prefix_suffix(cov, seq)
         for w in widths:
             for i in range(1, L - w + 1):
                 a = seq[i - 1]
@@ -461,17 +469,6 @@ def window_polish(g: ExplorationGraph, plan: Plan, widths: tuple[int, ...] = (2,
         if not improved:
             break
         moves += 1
-    if not covers_all(g, seq):  # pragma: no cover - every repair re-covers its window
-        raise PlannerError("internal error: window_polish lost a pair")
-    out_cost = plan_cost(g, seq)
-    if out_cost > plan.cost + 1e-9:  # pragma: no cover - every repair lowers the cost
-        return plan
-    return Plan(
-        f"{plan.method}+windows",
-        seq,
-        out_cost,
-        "heuristic",
-        None,
-        plan.seconds + time.perf_counter() - t0,
-        {**plan.details, "window_moves": moves, "windows_from": plan.cost},
+    return _improved(
+        g, plan, seq, t0, "windows", {"window_moves": moves, "windows_from": plan.cost}
     )

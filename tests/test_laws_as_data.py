@@ -308,12 +308,12 @@ def test_the_running_laws_pair_terms_are_minus_grad_g_and_a_wrong_one_is_refuted
     """#19: the claims over arbitrary g_ij reach the law that runs through identities
     P = −∇_i g(‖q_i − q_j‖) for every shipped Eq. (5.3) scenario with pair terms (proved
     exactly); the same construction refutes a pair term with the wrong exponent."""
-    from proofs import ch5_analysis
+    from proofs import ch5_analysis, ch5_pair_instances
     from shapeverify.engine import Verdict, verify
 
-    cl = ch5_analysis.pair_term_claims()
+    cl = ch5_pair_instances.pair_term_claims()
     # fig5_3_iv has both terms, the other four one each; x and y components
-    assert len(cl) == 2 * (len(ch5_analysis.PAIR_SCENARIOS) + 1)
+    assert len(cl) == 2 * (len(ch5_pair_instances.PAIR_SCENARIOS) + 1)
     assert {c.id for c in cl} <= {c.id for c in ch5_analysis.claims()}
     assert all(verify(c).verdict is Verdict.PROVED for c in cl)
 
@@ -322,5 +322,5 @@ def test_the_running_laws_pair_terms_are_minus_grad_g_and_a_wrong_one_is_refuted
     )
     d["controller"]["user"]["pair"] = [f"4*({a} - {a}_j)/rho**5" for a in ("x", "y")]
     wrong = scenario_from_dict(d).user_law()
-    res = verify(ch5_analysis.pair_identities("wrong", wrong, "pair", "5.4", 4)[0])
+    res = verify(ch5_pair_instances.pair_identities("wrong", wrong, "pair", "5.4", 4)[0])
     assert res.verdict is Verdict.REFUTED
