@@ -289,22 +289,22 @@ def solve_dp(
                 lb,
                 stop=f"wall-clock limit ({time_limit:g} s; depends on the machine)",
             )
-        if len(best) > cap and time_limit - (time.perf_counter() - t0) < (
-            TRUNCATE_SECONDS_PER_ENTRY * len(heap)
-        ):  # a truncation would overrun the wall-clock limit: stop before it
-            return result(
-                "time_limit",
-                min(heap[0][0], floor, ub),
-                stop=f"wall-clock limit ({time_limit:g} s; depends on the machine): too little "
-                "time left to truncate the frontier",
-            )
-        if len(best) > cap and not truncate():
-            lb = min(heap[0][0] if heap else np.inf, floor, ub)
-            return result(
-                "memory_limit",
-                lb,
-                stop=f"memory ({memory_mb:g} MiB ≈ {cap} states; the expanded states fill it)",
-            )
+        if len(best) > cap:
+            left = time_limit - (time.perf_counter() - t0)
+            if left < TRUNCATE_SECONDS_PER_ENTRY * len(heap):  # it would overrun the limit
+                return result(
+                    "time_limit",
+                    min(heap[0][0], floor, ub),
+                    stop=f"wall-clock limit ({time_limit:g} s; depends on the machine): too "
+                    "little time left to truncate the frontier",
+                )
+            if not truncate():
+                lb = min(heap[0][0] if heap else np.inf, floor, ub)
+                return result(
+                    "memory_limit",
+                    lb,
+                    stop=f"memory ({memory_mb:g} MiB ≈ {cap} states; the expanded states fill it)",
+                )
         if not heap:
             break
         _, cst, mask, c = heapq.heappop(heap)
@@ -337,7 +337,7 @@ def solve_dp(
         sel = np.nonzero(new != mask)[0]
         ds, nm = keep[sel], new[sel]
         nc = cst + C[c, ds]
-        hs = hvec(ds, nm, mask)
+        hs = hvec(ds, nm)
         lo = nc + hs  # admissible: every plan through the child costs at least this
         fs = nc + weight * hs if not exact else lo
         live = (lo <= ub + slack()) & (lo < floor)

@@ -89,7 +89,7 @@ class PairBound:
     entries for every state at once, then 4× longer chunks for the states not yet
     decided), so a state deep in the search, whose largest entries mostly involve
     measured pairs, costs a few chunks instead of a scan of every entry — the same
-    maximum, found 3–6× sooner on urban roadmaps at |L1| = 24–40 (``bench_planners``).
+    maximum; the A* did 5.4× the expansions per second at urban |L1| = 30 (``bench_planners``).
     """
 
     #: entries scanned for every state before the longer chunks
@@ -116,9 +116,8 @@ class PairBound:
         back = g.instance.return_to_start
         self.home = C[:, g.start] if back else np.zeros(C.shape[0])
 
-    def __call__(self, ds: np.ndarray, masks: np.ndarray, common: int = 0) -> np.ndarray:
-        """h for configurations ``ds`` with measured-pair ``masks``.  (``common``, a mask
-        every one of them contains, is accepted for the callers and not needed.)"""
+    def __call__(self, ds: np.ndarray, masks: np.ndarray) -> np.ndarray:
+        """h for configurations ``ds`` with measured-pair ``masks``."""
         h = np.full(len(ds), -np.inf)
         todo = np.arange(len(ds))
         T = self.sorted_v.shape[1]

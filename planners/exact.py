@@ -457,7 +457,7 @@ def beam_search(g: ExplorationGraph, width: int = 200, time_limit: float = 600.0
             sel = np.nonzero(new != mask)[0]
             ds, nm = keep[sel], new[sel]
             nc = cst + C[c, ds]
-            fs = nc + hvec(ds, nm, mask)
+            fs = nc + hvec(ds, nm)
             order = np.argsort(fs, kind="stable")[:width]
             for j in order.tolist():
                 if fs[j] >= best_cost - 1e-12:

@@ -274,13 +274,10 @@ def polish(g: ExplorationGraph, plan: Plan, max_passes: int = 50) -> Plan:
     Deterministic: the first improving move in index order is taken.
     """
     t0 = time.perf_counter()
-    if not covers_all(g, plan.sequence):
-        raise PlannerError("polish: the plan does not measure every pair")
+    cand, cov_c = _candidates(g, plan, "polish")
     C = g.cost_matrix()
     cov = g.cover
     full = g.full
-    cand = np.array(_reduce(g), dtype=np.int64)
-    cov_c = np.array([cov[c] for c in cand], dtype=object)
     back = g.instance.return_to_start
     seq = list(plan.sequence)
 
@@ -332,6 +329,17 @@ def polish(g: ExplorationGraph, plan: Plan, max_passes: int = 50) -> Plan:
     return _improved(
         g, plan, seq, t0, "polish", {"polish_moves": moves, "polished_from": plan.cost}
     )
+
+
+def _candidates(g: ExplorationGraph, plan: Plan, step: str) -> tuple[np.ndarray, np.ndarray]:
+    """The configurations a local search ``step`` may use (:func:`planners.tours.reduce_configs`)
+    and their covered-pair masks (int64, or Python integers beyond 62 pairs), after checking
+    that ``plan`` measures every pair."""
+    if not covers_all(g, plan.sequence):
+        raise PlannerError(f"{step}: the plan does not measure every pair")
+    cand = np.array(_reduce(g), dtype=np.int64)
+    masks = [g.cover[c] for c in cand]
+    return cand, np.array(masks, dtype=np.int64 if g.full < 2**63 else object)
 
 
 def _prefix_suffix(cov: list[int], seq: list[int]) -> tuple[list[int], list[int]]:
@@ -414,11 +422,9 @@ def _window_path(
     if not np.isfinite(end[j]):
         return None
     run, m, c = [], M - 1, j
-    while c >= 0:
+    while c >= 0:  # a first move has no parent (par_c = par_m = −1)
         run.append(int(K[c]))
         m, c = int(par_m[m, c]), int(par_c[m, c])
-        if m < 0:
-            break
     return float(end[j]), run[::-1]
 
 
@@ -436,14 +442,10 @@ def window_polish(g: ExplorationGraph, plan: Plan, widths: tuple[int, ...] = (2,
     at |L1| = 40; contiguous windows do not reach plans that reorder the whole route.
     """
     t0 = time.perf_counter()
-    if not covers_all(g, plan.sequence):
-        raise PlannerError("window_polish: the plan does not measure every pair")
+    cand, cand_cov = _candidates(g, plan, "window_polish")
     C = g.cost_matrix()
     cov = g.cover
     full = g.full
-    cand = np.array(_reduce(g), dtype=np.int64)
-    # masks beyond 62 pairs do not fit an int64: Python integers then
-    cand_cov = np.array([cov[c] for c in cand], dtype=np.int64 if full < 2**63 else object)
     back = g.instance.return_to_start
     seq = list(plan.sequence)
     moves = 0
