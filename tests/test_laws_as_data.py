@@ -324,3 +324,32 @@ def test_the_running_laws_pair_terms_are_minus_grad_g_and_a_wrong_one_is_refuted
     wrong = scenario_from_dict(d).user_law()
     res = verify(ch5_pair_instances.pair_identities("wrong", wrong, "pair", "5.4", 4)[0])
     assert res.verdict is Verdict.REFUTED
+
+
+def test_the_running_vorticity_terms_keep_d_ij_and_a_radial_one_is_refuted() -> None:
+    """#19: Prop. 4.3.1's step (q_i − q_j) ⟂ ∇_i × β_j reaches the Eq. (4.8) laws that run:
+    each shipped scenario's data-form pair term is proved perpendicular to q_i − q_j; with
+    β0 as printed, and with a user pair term that has a radial part, the same claim is
+    REFUTED with a replayable point."""
+    from proofs import ch4_vorticity_instances as vi
+    from proofs import ledger
+    from shapeverify.engine import Verdict, verify
+
+    cl = vi.claims()
+    assert len(cl) == len(vi.VORTICITY_SCENARIOS) + 1
+    assert {c.id for c in cl} <= {c.id for c in ledger.all_claims()}
+    res = {c.id: verify(c) for c in cl}
+    printed = "4.3.1/fig4_10/vorticity-term-keeps-d_ij/beta-printed"
+    assert res[printed].verdict is Verdict.REFUTED
+    assert res[printed].counterexample is not None
+    assert all(r.verdict is Verdict.PROVED for i, r in res.items() if i != printed)
+
+    d = load_scenario(resolve_scenario("fig4_10")).model_dump(mode="json", exclude_none=True)
+    d = data_form(scenario_from_dict(d)).model_dump(mode="json", exclude_none=True)
+    d["controller"]["user"]["pair"] = [
+        f"{e} + immobile_j*({a} - {a}_j)/d_ij"
+        for e, a in zip(d["controller"]["user"]["pair"], ("x", "y"), strict=True)
+    ]
+    radial = vi.perpendicular_claim("radial", scenario_from_dict(d))
+    r = verify(radial)
+    assert r.verdict is Verdict.REFUTED and r.counterexample is not None
