@@ -11,9 +11,12 @@ Writes ``benchmarks/results/planners.json`` with, side by side:
 * exact TSP on the TSPLIB files by SCIP branch-and-cut and by cvxpy rounds (HiGHS), both
   reported (the published optimum counts as proven when either proves it), next to LKH
   (elkai), OR-Tools and Christofides gaps and times;
-* exact covering tour (GTSP) on the GTSPLIB files, branch-and-cut against cvxpy rounds.
+* exact covering tour (GTSP) on the GTSPLIB files, branch-and-cut against cvxpy rounds;
+* the exploration MILPs on urban, grid and geometric roadmaps of 8–12 nodes and MOUT
+  |L1| = 12–16: the multi-commodity-flow model through cvxpy (HiGHS, SCIP) next to SCIP
+  branch-and-cut, each checked against the A*'s optimum (``--limit`` per solve).
 
-Run: ``python benchmarks/bench_planners.py [--limit 60] [--only mout,random,tsp,gtsp]``;
+Run: ``python benchmarks/bench_planners.py [--limit 60] [--only mout,random,milp,tsp,gtsp]``;
 parts not run are kept from the existing results file.
 """
 
@@ -211,10 +214,47 @@ def bench_gtsp(limit: float) -> list[dict]:
     return rows
 
 
+#: the MILP rows: every kind at 8, 10 and 12 roadmap nodes (seed = n), and MOUT |L1| 12–16
+MILP_SET = [(kind, n) for kind in ("urban", "grid", "geometric") for n in (8, 10, 12)] + [
+    ("mout", L) for L in (12, 14, 16)
+]
+
+
+def bench_milp(limit: float) -> list[dict]:
+    """The exploration MILPs on small instances, each against the A*'s proven optimum: the
+    multi-commodity-flow model through cvxpy (HiGHS, then SCIP) and, as the baseline, SCIP
+    branch-and-cut on the covering tour (the MILP before the flow model)."""
+    rows = []
+    for kind, n in MILP_SET:
+        inst = mout_instance(n) if kind == "mout" else random_instance(kind, n, 3, pairs=n, seed=n)
+        g = build(inst)
+        a = exact.solve_dp(g, time_limit=600)
+        row: dict = {
+            "instance": inst.name,
+            "configurations": len(g.configs),
+            "pairs": len(g.pairs),
+            "astar_status": a.status,
+            "optimum": a.cost,
+        }
+        for tag, solver in (("flow_highs", "highs"), ("flow_scip", "scip"), ("bc", "bc")):
+            t0 = time.perf_counter()
+            p = exact.solve_milp(g, limit, solver)
+            dt = time.perf_counter() - t0
+            agrees = p.status != "optimal" or abs(p.cost - a.cost) <= 1e-6 * a.cost
+            row.update({
+                f"{tag}_status": p.status, f"{tag}_cost": p.cost,
+                f"{tag}_bound": p.lower_bound, f"{tag}_seconds": round(dt, 3),
+                f"{tag}_agrees": bool(agrees),
+            })  # fmt: skip
+        rows.append(row)
+        print("milp", row, flush=True)
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--limit", type=float, default=60.0)
-    ap.add_argument("--only", default="mout,random,tsp,gtsp")
+    ap.add_argument("--only", default="mout,random,milp,tsp,gtsp")
     ap.add_argument("--repeat", type=int, default=3, help="MOUT runs per size (median)")
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "planners.json")
     a = ap.parse_args()
@@ -226,7 +266,7 @@ def main() -> None:
         {
             "benchmark": "planners",
             "machine": platform.platform(),
-            "limit_seconds": a.limit,
+            "limit_seconds_last_run": a.limit,
             "versions": {
                 "pyscipopt": pyscipopt.__version__,
                 "scip": str(pyscipopt.Model().version()),
@@ -236,11 +276,13 @@ def main() -> None:
     for name, fn in (
         ("mout", bench_mout),
         ("random", bench_random),
+        ("milp", bench_milp),
         ("tsp", bench_tsp),
         ("gtsp", bench_gtsp),
     ):
         if name in parts:
             out[name] = fn(a.limit, a.repeat) if name == "mout" else fn(a.limit)
+            out.setdefault("limit_seconds_by_part", {})[name] = a.limit
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(out, indent=1, default=str) + "\n")
 

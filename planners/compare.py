@@ -47,8 +47,8 @@ CROSS_CHECK_S = 10.0
 
 
 def cross_check(g: Any, ex: Any, time_limit: float) -> tuple[Any, dict[str, Any]]:
-    """An independent exact method on the same instance: the covering-path MILP (SCIP
-    branch-and-cut) when the portfolio's A* decided, the A* alone when the MILP did.
+    """An independent exact method on the same instance: the flow MILP (cvxpy + HiGHS,
+    :mod:`planners.milp_flow`) when the portfolio's A* decided, the A* alone when a MILP did.
 
     Returns the plan and the verdict of the comparison: ``agree`` when both prove the
     same optimum, ``consistent`` when the second stops with a bound ≤ the first's optimum
@@ -58,7 +58,8 @@ def cross_check(g: Any, ex: Any, time_limit: float) -> tuple[Any, dict[str, Any]
 
     other = "dp" if "milp" in ex.method else "milp"
     try:
-        q = solve(g, other, time_limit=min(time_limit, CROSS_CHECK_S))
+        # the MILP side is the multi-commodity-flow model through cvxpy + HiGHS
+        q = solve(g, other, time_limit=min(time_limit, CROSS_CHECK_S), solver="highs")
     except PlannerError as exc:
         return None, {"method": other, "verdict": "not run", "why": str(exc)}
     tol = 1e-6 * max(1.0, abs(ex.cost))

@@ -320,12 +320,25 @@ def solve_milp(
 ) -> Plan:
     """Least-cost covering path (or tour, with ``return_to_start``) on G_k by the MILP.
 
-    ``solver``: ``"bc"`` (SCIP branch-and-cut, :mod:`planners.branch_cut`), or ``"highs"``
-    / ``"scip"`` (cvxpy, cuts in rounds, :func:`covering_tour_milp`).
+    ``solver``: ``"bc"`` (SCIP branch-and-cut on the covering tour over all configuration
+    pairs, :mod:`planners.branch_cut`), or ``"highs"`` / ``"scip"`` (the compact
+    multi-commodity-flow model through cvxpy, :mod:`planners.milp_flow`).  A ``warm``
+    plan cheaper than what the solver found is returned instead, with the solver's bound.
     """
     if solver not in BACKENDS:
         raise PlannerError(f"solver must be one of {', '.join(BACKENDS)}, got {solver!r}")
     t0 = time.perf_counter()
+    if solver in SOLVERS:
+        from .milp_flow import flow_milp
+
+        p = flow_milp(g, time_limit, solver)
+        if warm is not None and p.status != "optimal" and warm.cost < p.cost - 1e-9:
+            lb = None if p.lower_bound is None else min(p.lower_bound, warm.cost)
+            return Plan(
+                p.method, list(warm.sequence), warm.cost, p.status, lb,
+                time.perf_counter() - t0, {**p.details, "note": "kept warm start"},
+            )  # fmt: skip
+        return p
     if g.cover[g.start] == g.full:
         return Plan(
             "milp",

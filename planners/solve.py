@@ -8,9 +8,10 @@ Methods
                      bounds, dominance pruning and a bounded memory; beyond 62 pairs the
                      root bound and the MILP when its model fits the memory cap.
 ``dp``               the A* dynamic program alone.
-``milp``             the covering-path MILP: ``solver="bc"`` SCIP branch-and-cut with lazy
-                     connectivity cuts (PySCIPOpt), or cvxpy rounds with ``"highs"`` /
-                     ``"scip"``.
+``milp``             the exploration MILP: ``solver="bc"`` SCIP branch-and-cut on the
+                     covering tour with lazy connectivity cuts (PySCIPOpt), or the compact
+                     multi-commodity-flow model through cvxpy with ``"highs"`` / ``"scip"``
+                     (:mod:`planners.milp_flow`).
 ``greedy``           the seed's greedy rule (Sec. 3.1.2); ``greedy-weighted`` per pair.
 ``beam``             beam search (width 200) over the A*'s states, ranked by f = g + h.
 ``tsp-lkh`` / ``tsp-ortools`` / ``tsp-christofides``   k = 2 (Algorithm 1).
@@ -25,6 +26,7 @@ Methods
 
 from __future__ import annotations
 
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -35,12 +37,40 @@ from .bounds import root_bound
 from .errors import PlannerError
 from .exploration import ExplorationGraph, build
 from .instance import Instance
+from .milp_flow import lp_bound
 from .plan import STOPS, Plan
 from .tours import reduce_configs
 
 #: measured resident bytes per edge of the covering-tour MILP in SCIP (10.7 GB for the
 #: 3·10⁶ edges of urban n = 40, k = 3, 70 pairs); decides whether the model is built
 MILP_BYTES_PER_EDGE = 3600
+
+
+#: above this many configurations and pairs the exact portfolio computes the flow LP's
+#: bound beside the A* (decided by a size, not a time; below it the A* proves urban
+#: |L1| ≤ 24 in seconds, and a thread it started would outlive the proof)
+LP_CONFIGS = 600
+LP_PAIRS = 24
+
+
+class _LPBound:
+    """:func:`planners.milp_flow.lp_bound` in a daemon thread (HiGHS releases the GIL, so
+    it runs on its own core while the A* searches); ``result`` waits for it."""
+
+    def __init__(self, g: ExplorationGraph, time_limit: float) -> None:
+        self._out: tuple[float, dict] = (0.0, {"lp_status": "not finished", "seconds": 0.0})
+        self._thread = threading.Thread(target=self._run, args=(g, time_limit), daemon=True)
+        self._thread.start()
+
+    def _run(self, g: ExplorationGraph, time_limit: float) -> None:
+        try:
+            self._out = lp_bound(g, time_limit)
+        except Exception as exc:  # a failed bound is no bound (0), never a wrong one
+            self._out = (0.0, {"lp_status": f"failed: {exc}", "seconds": 0.0})
+
+    def result(self, timeout: float) -> tuple[float, dict]:
+        self._thread.join(timeout)
+        return self._out if not self._thread.is_alive() else (0.0, {"lp_status": "not finished"})
 
 
 def one_pair_per_move(g: ExplorationGraph) -> bool:
@@ -74,7 +104,7 @@ def milp_oversize(g: ExplorationGraph, memory_mb: float) -> str | None:
 REGISTRY: dict[str, str] = {
     "exact": "the exact portfolio: polished heuristics, then the A* (MILP beyond 62 pairs)",
     "dp": "the A* over (covered pairs, configuration) alone",
-    "milp": "the covering-path MILP (--solver bc | highs | scip)",
+    "milp": "the MILP: --solver bc (SCIP branch-and-cut) | highs | scip (flow model, cvxpy)",
     "greedy": "the seed's greedy rule (Sec. 3.1.2)",
     "greedy-weighted": "greedy by pairs covered per unit cost",
     "beam": "beam search (width 200) over the A*'s states",
@@ -144,7 +174,8 @@ def solve(
     if method == "dp":
         return exact.solve_dp(g, time_limit, incumbent=warm, **budget)
     if method == "milp":
-        too_big = milp_oversize(g, memory_mb or DEFAULT_MEMORY_MB)
+        # the flow model (highs, scip) has its own size guard (planners.milp_flow)
+        too_big = milp_oversize(g, memory_mb or DEFAULT_MEMORY_MB) if solver == "bc" else None
         if too_big is not None:
             raise PlannerError(
                 f"{too_big}; raise --max-memory, or use method 'exact' (best heuristic with "
@@ -200,10 +231,14 @@ def solve_exact(
        (:func:`best_heuristic`).
     2. With at most 62 pairs: when no configuration measures two pairs
        (:func:`one_pair_per_move`, the k = 2 TSP case), the MILP first with half the time
-       left, which usually proves it; then the A* over (covered pairs, configuration) with the two-
-       and three-pair bounds, pruned by the incumbent, for the rest of the budget: it
+       left, which usually proves it; then the A* over (covered pairs, configuration) with
+       the two- and three-pair bounds, pruned by the incumbent, for the rest of the budget: it
        proves optimality itself (a complete state is reached, or nothing beats the
-       incumbent), or its least open f is the reported bound.
+       incumbent), or its least open f is the reported bound.  On a G_k of more than
+       :data:`LP_CONFIGS` configurations and :data:`LP_PAIRS` pairs the flow LP's safe bound
+       (:func:`planners.milp_flow.lp_bound`) runs beside it on a second core, with the
+       same time limit: the larger bound is reported, and it proves the best plan
+       optimal when it reaches its cost.
     3. Otherwise, the one-, two- and three-pair bound at the start
        (:func:`planners.bounds.root_bound`, valid for any number of pairs), and the
        covering-path MILP with ``solver`` (default: SCIP branch-and-cut) warm-started with
@@ -236,9 +271,24 @@ def solve_exact(
             milp_bound = m.lower_bound
             if m.cost < inc.cost - 1e-9:
                 inc = m
+        # on a large G_k the flow LP's safe bound runs on a second core beside the A*
+        # (HiGHS releases the GIL); it is far above the A*'s there (urban |L1| = 40)
+        large = len(g.configs) > LP_CONFIGS and len(g.pairs) > LP_PAIRS
+        lp_job = _LPBound(g, left()) if large else None
         p = exact.solve_dp(g, left(), max_states=max_states, incumbent=inc, memory_mb=memory_mb)
         stages.append(f"A* ({p.seconds:.2f} s, {p.details.get('expanded')} expanded): {p.status}")
-        bounds = [b for b in (p.lower_bound, milp_bound) if b is not None]
+        lp = None
+        if lp_job is not None and p.status != "optimal":
+            lp, info = lp_job.result(left() + 5.0)
+            stages.append(f"LP bound {lp:.6g} ({info.get('seconds', 0):.2f} s, "
+                          f"{info.get('lp_status')}; beside the A*)")  # fmt: skip
+            best = p if p.cost < inc.cost - 1e-9 else inc
+            if lp >= best.cost - 1e-9 * max(1.0, best.cost):
+                return Plan(
+                    f"exact({best.method}, LP bound)", list(best.sequence), best.cost,
+                    "optimal", best.cost, time.perf_counter() - t0, {"stages": stages},
+                )  # fmt: skip
+        bounds = [b for b in (p.lower_bound, milp_bound, lp) if b is not None]
         bound = max(bounds) if bounds else None
     else:
         root, terms = root_bound(g)

@@ -798,7 +798,7 @@ def test_plan_compare_cross_checks_the_optimum_with_a_second_exact_method(tmp_pa
     data = compare([seed_small(2), seed_small(3)], tmp_path, time_limit=10)
     checks = [r["cross_check"] for r in data["rows"] if r.get("cross_check")]
     assert [c["verdict"] for c in checks] == ["agree", "agree"]
-    assert {c["method"] for c in checks} == {"dp", "milp-bc"}
+    assert {c["method"] for c in checks} == {"dp", "milp-flow-highs"}
     assert any("proven again with the same optimum" in x for x in data["discussion"])
     g = build(seed_small(3))
     ex = solve(g, "exact")

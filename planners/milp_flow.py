@@ -1,0 +1,475 @@
+"""The exploration problem (Sec. 3.1, Algorithms 1–3) as a compact multi-commodity-flow
+MILP, solved through cvxpy with HiGHS or SCIP.
+
+The plan is a closed walk in the configuration graph G_k: from the start through
+configurations that measure every L1 pair, and back to the start (``return_to_start``) or
+to a zero-cost *dummy* end that returns to the start (an open path).  The formulation:
+
+    min Σ_a c_a x_a                      x_a ∈ {0, 1} on the arcs of the *backbone*
+    out(v) = in(v)               ∀ v     (a closed walk: flow conservation)
+    y_v ≤ in(v),  y_start = 1            (a configuration counts only where the walk is)
+    Σ_{v ∈ K_t} y_v ≥ 1          ∀ t     (every pair t is measured: K_t = its covers)
+    f^t on x from the start to K_t ∀ t   (one unit per pair: f^t ≤ x, out − in = [v = s]
+                                          − z^t_v, Σ_{K_t} z^t_v = 1, z^t_v ≤ y_v)
+
+The commodities f^t make the LP bound the cut bound x(δ⁻(S)) ≥ 1 for every S ⊇ K_t
+without the start — the cover cuts of :mod:`planners.branch_cut` — without separating
+anything, so a plain MILP solver sees the whole relaxation at once.  Three reductions
+keep the model small, each exact:
+
+* **backbone**: an arc a → b is dropped when some configuration c has
+  C[a, c] + C[c, b] = C[a, b] (the walk may go through c for the same cost, and measures
+  at least as much); configurations may be visited more than once, so the walk on the
+  backbone costs what the plan on G_k costs;
+* **x_a ≤ 1**: a closed walk that uses an arc a → b twice, W = P a→b X a→b Q, is no
+  cheaper than P Xᴿ Q (X reversed, costs being symmetric), which visits the same
+  configurations;
+* **dominated commodities**: a pair t whose covers include another pair u's (K_u ⊆ K_t)
+  is reached whenever u is; it keeps its cover row and loses its commodity.
+
+Costs are floats: the backbone drops an arc only when the detour is within
+:data:`DETOUR_TOL` (relative) of it, and the reported bound is lowered by the most that
+many such detours can add (:func:`flow_milp`), so the bound stays a proven lower bound.
+"optimal" is reported only when the solver proves optimality with a zero gap.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass
+
+import cvxpy as cp
+import numpy as np
+import scipy.sparse as sps
+
+from .errors import PlannerError
+from .exploration import ExplorationGraph
+from .plan import Plan, covers_all, plan_cost
+from .tours import reduce_configs
+
+#: an arc is dropped from the backbone when a detour through another configuration costs
+#: at most this much more, relatively (float round-off of equal sums of shortest paths)
+DETOUR_TOL = 1e-12
+#: refuse models with more commodity-flow variables than this (memory of cvxpy + solver)
+MAX_FLOW_VARIABLES = 3_000_000
+SOLVERS = {"highs": cp.HIGHS, "scip": cp.SCIP}
+#: the LP bound's work budget: PDLP iterations (deterministic; the time limit is a guard).
+#: Urban |L1| = 40 converges in about 6,200, |L1| = 30 in about 30,000-39,000
+LP_ITERATIONS = 60_000
+
+
+def backbone(C: np.ndarray, tol: float = DETOUR_TOL) -> np.ndarray:
+    """The arcs kept: ``mask[a, b]`` is False when some c ∉ {a, b} has
+    C[a, c] + C[c, b] ≤ C[a, b] (1 + tol) (the detour through c costs the same)."""
+    n = len(C)
+    keep = ~np.eye(n, dtype=bool)
+    slack = C * (1 + tol)
+    for c in range(n):
+        via = C[:, c][:, None] + C[c, :][None, :]
+        dec = via <= slack
+        dec[c, :] = False
+        dec[:, c] = False
+        keep &= ~dec
+    return keep
+
+
+@dataclass
+class FlowModel:
+    """The MILP's data: configurations kept (indices into G_k), arcs and their costs, the
+    cover sets of the pairs left, and which of them carry a commodity."""
+
+    keep: list[int]
+    tail: np.ndarray  # arc a: tail[a] → head[a] (node indices; the dummy is len(keep))
+    head: np.ndarray
+    cost: np.ndarray
+    covers: list[list[int]]
+    commodities: list[int]  # indices into covers
+    root: int
+    dummy: int | None
+
+    @property
+    def nodes(self) -> int:
+        return len(self.keep) + (self.dummy is not None)
+
+    def size(self) -> dict[str, int]:
+        return {
+            "configurations": len(self.keep),
+            "arcs": len(self.tail),
+            "pairs_left": len(self.covers),
+            "commodities": len(self.commodities),
+            "flow_variables": len(self.tail) * len(self.commodities),
+        }
+
+
+def build_model(g: ExplorationGraph) -> FlowModel:
+    """The flow model of ``g`` (module docstring)."""
+    keep = reduce_configs(g)
+    C = g.cost_matrix()[np.ix_(keep, keep)]
+    n = len(keep)
+    root = keep.index(g.start)
+    a, b = np.nonzero(backbone(C))
+    tail, head, cost = [a], [b], [C[a, b]]
+    dummy = None
+    if not g.instance.return_to_start:  # v → dummy for every v, and dummy → start
+        dummy = n
+        tail += [np.arange(n), np.array([dummy])]
+        head += [np.full(n, dummy), np.array([root])]
+        cost += [np.zeros(n), np.zeros(1)]
+    left = g.full & ~g.cover[g.start]
+    covers = [
+        [i for i, c in enumerate(keep) if g.cover[c] >> t & 1]
+        for t in range(len(g.pairs))
+        if left >> t & 1
+    ]
+    if any(not K for K in covers):
+        raise PlannerError("a pair no configuration measures: the instance is infeasible")
+    sets = [frozenset(K) for K in covers]
+    commodities = [
+        t
+        for t, K in enumerate(sets)
+        if not any(u < K or (u == K and j < t) for j, u in enumerate(sets) if j != t)
+    ]
+    return FlowModel(
+        keep,
+        np.concatenate(tail).astype(np.int64),
+        np.concatenate(head).astype(np.int64),
+        np.concatenate(cost).astype(float),
+        covers,
+        commodities,
+        root,
+        dummy,
+    )
+
+
+@dataclass
+class LinearForm:
+    """The flow model as  min cᵀw  s.t.  lo ≤ M w ≤ hi,  lb ≤ w ≤ ub  over the stacked
+    variables w = (x, y, f, z); the first ``n_int`` (x and y) are binary in the MILP."""
+
+    c: np.ndarray
+    M: sps.csr_matrix
+    lo: np.ndarray
+    hi: np.ndarray
+    lb: np.ndarray
+    ub: np.ndarray
+    n_x: int
+    n_int: int
+
+
+def linear_form(m: FlowModel) -> LinearForm:
+    """The rows and bounds of the flow model (module docstring), one source for the cvxpy
+    MILP (:func:`_problem`) and the LP bound (:func:`lp_bound`)."""
+    N, A = m.nodes, len(m.tail)
+    arcs = np.arange(A)
+    out = sps.csr_matrix((np.ones(A), (m.tail, arcs)), shape=(N, A))
+    inn = sps.csr_matrix((np.ones(A), (m.head, arcs)), shape=(N, A))
+    cov_r = [t for t, K in enumerate(m.covers) for _ in K]
+    cov_c = [v for K in m.covers for v in K]
+    Acov = sps.csr_matrix((np.ones(len(cov_r)), (cov_r, cov_c)), shape=(len(m.covers), N))
+    # commodity q's arcs: it never uses the dummy's, never returns to the start, and stops
+    # at the first cover of its pair it reaches (any configuration the walk passes can be
+    # counted: y_v ≤ in(v) costs nothing), so no arc of it leaves K_t
+    qs, qa = [], []
+    for q, t in enumerate(m.commodities):
+        ok = ~np.isin(m.tail, m.covers[t]) & (m.head != m.root)
+        if m.dummy is not None:
+            ok &= (m.tail != m.dummy) & (m.head != m.dummy)
+        idx = np.nonzero(ok)[0]
+        qs.append(np.full(len(idx), q))
+        qa.append(idx)
+    Q = len(m.commodities)
+    fq = np.concatenate(qs) if qs else np.zeros(0, dtype=np.int64)
+    fa = np.concatenate(qa) if qa else np.zeros(0, dtype=np.int64)
+    nf = len(fa)
+    sq = np.array([q for q, t in enumerate(m.commodities) for _ in m.covers[t]], dtype=np.int64)
+    sv = np.array([v for t in m.commodities for v in m.covers[t]], dtype=np.int64)
+    ns = len(sv)
+
+    def blk(rows: int, parts: list[tuple[int, sps.spmatrix]]) -> sps.csr_matrix:
+        """A row block over (x, y, f, z): ``parts`` as (which variable group, matrix)."""
+        given = dict(parts)
+        widths = (A, N, nf, ns)
+        return sps.hstack(
+            [given.get(k, sps.csr_matrix((rows, w))) for k, w in enumerate(widths)], format="csr"
+        )
+
+    eye_f = sps.identity(nf, format="csr")
+    on_x = sps.csr_matrix((np.ones(nf), (np.arange(nf), fa)), shape=(nf, A))
+    rows = np.concatenate([fq * N + m.tail[fa], fq * N + m.head[fa]])
+    net = sps.csr_matrix(
+        (np.r_[np.ones(nf), -np.ones(nf)], (rows, np.r_[np.arange(nf), np.arange(nf)])),
+        shape=(Q * N, nf),
+    )
+    put = sps.csr_matrix((np.ones(ns), (sq * N + sv, np.arange(ns))), shape=(Q * N, ns))
+    one = sps.csr_matrix((np.ones(ns), (sq, np.arange(ns))), shape=(Q, ns))
+    at_y = sps.csr_matrix((np.ones(ns), (np.arange(ns), sv)), shape=(ns, N))
+    src = np.zeros(Q * N)
+    src[np.arange(Q) * N + m.root] = 1.0
+    inf = np.inf
+    blocks = [  # (matrix, lo, hi)
+        (blk(N, [(0, out - inn)]), np.zeros(N), np.zeros(N)),  # a closed walk
+        (blk(N, [(0, inn), (1, -sps.identity(N))]), np.zeros(N), np.full(N, inf)),  # y ≤ in
+        (blk(len(m.covers), [(1, Acov)]), np.ones(len(m.covers)), np.full(len(m.covers), inf)),
+        (blk(nf, [(0, -on_x), (2, eye_f)]), np.full(nf, -inf), np.zeros(nf)),  # f ≤ x
+        (blk(Q * N, [(2, net), (3, put)]), src, src),  # commodity conservation
+        (blk(Q, [(3, one)]), np.ones(Q), np.ones(Q)),  # one unit each
+        (blk(ns, [(1, -at_y), (3, sps.identity(ns))]), np.full(ns, -inf), np.zeros(ns)),
+    ]
+    M = sps.vstack([b[0] for b in blocks], format="csr")
+    lb = np.zeros(A + N + nf + ns)
+    ub = np.ones(A + N + nf + ns)
+    if m.dummy is not None:
+        lb[A - 1] = 1.0  # dummy → start: the walk ends there
+    lb[A + m.root] = 1.0  # the walk starts at the start
+    c = np.r_[m.cost, np.zeros(N + nf + ns)]
+    return LinearForm(
+        c, M, np.concatenate([b[1] for b in blocks]), np.concatenate([b[2] for b in blocks]),
+        lb, ub, A, A + N,
+    )  # fmt: skip
+
+
+def _problem(m: FlowModel, relax: bool = False) -> tuple[cp.Problem, cp.Variable, cp.Variable]:
+    """The cvxpy problem of the flow model (its LP relaxation with ``relax``), and its x
+    and y variables."""
+    L = linear_form(m)
+    A, N = L.n_x, L.n_int - L.n_x
+    nc = len(L.c) - L.n_int
+    if relax:
+        x = cp.Variable(A, bounds=[L.lb[:A], L.ub[:A]])
+        y = cp.Variable(N, bounds=[L.lb[A : A + N], L.ub[A : A + N]])
+    else:
+        x = cp.Variable(A, boolean=True)
+        y = cp.Variable(N, boolean=True)
+    parts = [x, y]
+    if nc:
+        parts.append(cp.Variable(nc, bounds=[L.lb[L.n_int :], L.ub[L.n_int :]]))
+    w = cp.hstack(parts)
+    eq = L.lo == L.hi
+    lo_only = ~eq & np.isfinite(L.lo)
+    hi_only = ~eq & np.isfinite(L.hi)
+    cons = [L.M[eq] @ w == L.lo[eq]]
+    if lo_only.any():
+        cons.append(L.M[lo_only] @ w >= L.lo[lo_only])
+    if hi_only.any():
+        cons.append(L.M[hi_only] @ w <= L.hi[hi_only])
+    if not relax:
+        cons += [w[: L.n_int] >= L.lb[: L.n_int]]  # the forced arc and the start
+    return cp.Problem(cp.Minimize(L.c[:A] @ x), cons), x, y
+
+
+def lp_bound(
+    g: ExplorationGraph, time_limit: float = 30.0, iterations: int = LP_ITERATIONS
+) -> tuple[float, dict[str, object]]:
+    """A proven lower bound on every plan of ``g``: the flow model's LP relaxation, solved
+    approximately (HiGHS's first-order PDLP, within ``time_limit``), made safe.
+
+    Every variable of the model is boxed, so *any* row multipliers λ give a valid bound
+    (weak duality with bounded variables, as in Neumaier & Shcherbina, "Safe bounds in
+    linear and mixed-integer programming", Math. Prog. 2004):
+
+        cᵀw ≥ Σ_i λ_i·(lo_i if λ_i > 0 else hi_i) + Σ_j min(lb_j r_j, ub_j r_j),  r = c − Mᵀλ
+
+    for every feasible w; λ is clipped where the needed side is infinite, the sum is
+    lowered by a float round-off margin and by the backbone's tolerance.  So a stopped or
+    inaccurate LP solve still gives a valid (weaker) bound, never a wrong one.
+    Returns (bound, details).
+    """
+    import highspy
+
+    t0 = time.perf_counter()
+    if g.cover[g.start] == g.full:
+        return 0.0, {"note": "nothing to move for"}
+    m = build_model(g)
+    L = linear_form(m)
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    h.setOptionValue("solver", "pdlp")
+    h.setOptionValue("time_limit", max(0.5, float(time_limit)))
+    h.setOptionValue("pdlp_iteration_limit", int(iterations))
+    inf = highspy.kHighsInf
+    csc = L.M.tocsc()
+    h.passModel(_highs_lp(highspy, L, csc, inf))
+    h.run()
+    lam = np.asarray(h.getSolution().row_dual, dtype=float)
+    if lam.shape != L.lo.shape or not np.all(np.isfinite(lam)):
+        return 0.0, {
+            "note": "the LP solver returned no usable multipliers",
+            "seconds": time.perf_counter() - t0,
+        }
+    bound = safe_bound(L, lam)
+    bound = max(0.0, bound - _slack(m, bound))
+    info = h.getInfo()
+    return bound, {
+        "seconds": time.perf_counter() - t0,
+        "lp_status": h.modelStatusToString(h.getModelStatus()),
+        "lp_objective": float(info.objective_function_value),
+        "lp_iterations": int(info.pdlp_iteration_count),
+        "safe_bound": bound,
+        **m.size(),
+    }
+
+
+def safe_bound(L: LinearForm, lam: np.ndarray) -> float:
+    """The lower bound on cᵀw over {lo ≤ M w ≤ hi, lb ≤ w ≤ ub} that row multipliers
+    ``lam`` prove, whatever they are (:func:`lp_bound`); 0 when it is negative (costs are
+    non-negative)."""
+    lam = np.where((lam > 0) & ~np.isfinite(L.lo), 0.0, lam)
+    lam = np.where((lam < 0) & ~np.isfinite(L.hi), 0.0, lam)
+    rows = np.where(
+        lam > 0,
+        lam * np.where(np.isfinite(L.lo), L.lo, 0.0),
+        lam * np.where(np.isfinite(L.hi), L.hi, 0.0),
+    )
+    r = L.c - L.M.T @ lam
+    cols = np.minimum(L.lb * r, L.ub * r)
+    raw = float(rows.sum() + cols.sum())
+    # float round-off: each term is computed to a few ulps; bound their sum generously
+    scale = np.abs(rows).sum() + np.abs(cols).sum() + np.abs(L.c).sum()
+    scale += (abs(L.M).T @ np.abs(lam)).sum()
+    return max(0.0, raw - 1e-12 * float(scale))
+
+
+def _highs_lp(highspy, L: LinearForm, csc: sps.csc_matrix, inf: float):  # type: ignore[no-untyped-def]
+    """The LP of ``L`` as a HighsLp (columns w, rows M w in [lo, hi])."""
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = csc.shape[1], csc.shape[0]
+    lp.col_cost_ = L.c
+    lp.col_lower_, lp.col_upper_ = L.lb, L.ub
+    lp.row_lower_ = np.where(np.isfinite(L.lo), L.lo, -inf)
+    lp.row_upper_ = np.where(np.isfinite(L.hi), L.hi, inf)
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = csc.indptr
+    lp.a_matrix_.index_ = csc.indices
+    lp.a_matrix_.value_ = csc.data
+    return lp
+
+
+def _walk(m: FlowModel, xv: np.ndarray) -> list[int]:
+    """The closed walk of the arcs with x = 1 (Hierholzer) as node indices from the start:
+    to the dummy, without it (an open path), or back to the start, without the return."""
+    adj: dict[int, list[int]] = {}
+    for a in np.nonzero(xv > 0.5)[0]:
+        adj.setdefault(int(m.tail[a]), []).append(int(m.head[a]))
+    # an open path's circuit runs from the dummy (its only arc out goes to the start)
+    # back to the dummy; a tour's from the start back to the start
+    first = m.dummy if m.dummy is not None else m.root
+    stack, circuit = [first], []
+    while stack:
+        v = stack[-1]
+        if adj.get(v):
+            stack.append(adj[v].pop())
+        else:
+            circuit.append(stack.pop())
+    circuit.reverse()
+    return circuit[1:-1] if m.dummy is not None else circuit[:-1]
+
+
+def _sequence(g: ExplorationGraph, m: FlowModel, walk: list[int]) -> list[int]:
+    """The plan of a walk: its configurations in order, each kept only where it measures
+    a pair not measured before (skipping the others costs no more: costs are metric)."""
+    seq = [g.start]
+    seen = g.cover[g.start]
+    for v in walk[1:]:
+        c = m.keep[v]
+        if g.cover[c] & ~seen:
+            seq.append(c)
+            seen |= g.cover[c]
+    return seq
+
+
+def _dual_bound(prob: cp.Problem, solver: str) -> float | None:
+    """The solver's proven lower bound (MIP dual bound), when cvxpy passes it on."""
+    stats = prob.solver_stats.extra_stats if prob.solver_stats is not None else None
+    try:
+        if solver == "highs" and stats is not None:  # cvxpy passes HiGHS's HighsInfo
+            return float(stats.mip_dual_bound)
+        if solver == "scip" and stats is not None:  # a dict holding the SCIP model
+            return float(stats["model"].getDualbound())
+    except (KeyError, AttributeError, TypeError):
+        return None
+    return None
+
+
+def flow_milp(
+    g: ExplorationGraph, time_limit: float = 60.0, solver: str = "highs", verbose: bool = False
+) -> Plan:
+    """Solve the exploration problem by the multi-commodity-flow MILP (module docstring).
+
+    Parameters
+    ----------
+    g : ExplorationGraph
+        G_k of the instance (Sec. 3.1.2), any return rule.
+    time_limit : float
+        The solver's time limit in seconds (wall clock: a stop at it depends on the machine).
+    solver : {"highs", "scip"}
+        The MILP solver cvxpy calls.
+
+    Returns
+    -------
+    Plan
+        ``optimal`` only when the solver proved optimality with a zero gap and the walk's
+        plan costs the objective; else ``time_limit`` with the best plan found and the
+        solver's dual bound (lowered by the backbone's float tolerance), or no bound.
+    """
+    t0 = time.perf_counter()
+    if solver not in SOLVERS:
+        raise PlannerError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
+    if solver == "scip" and "SCIP" not in cp.installed_solvers():
+        raise PlannerError("SCIP is not installed for cvxpy: pip install pyscipopt")
+    if g.cover[g.start] == g.full:
+        note = {"note": "nothing to move for"}
+        return Plan(f"milp-flow-{solver}", [g.start], 0.0, "optimal", 0.0, 0.0, note)
+    m = build_model(g)
+    size = m.size()
+    if size["flow_variables"] > MAX_FLOW_VARIABLES:
+        raise PlannerError(
+            f"the flow MILP would have {size['flow_variables']:,} flow variables (more than "
+            f"{MAX_FLOW_VARIABLES:,}); use method 'exact' or 'milp' with --solver bc"
+        )
+    prob, x, _ = _problem(m)
+    limit = max(0.5, time_limit - (time.perf_counter() - t0))
+    if solver == "highs":
+        # zero gaps: "optimal" means proven; HiGHS's presolve costs more than it saves here
+        opts: dict = {"time_limit": limit, "mip_rel_gap": 0.0, "mip_abs_gap": 0.0}
+        opts["presolve"] = "off"
+    else:
+        opts = {"scip_params": {"limits/time": limit, "limits/gap": 0.0, "limits/absgap": 0.0}}
+    try:
+        with warnings.catch_warnings():  # a time-limit stop is reported by the status below
+            warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+            prob.solve(solver=SOLVERS[solver], verbose=verbose, **opts)
+    except cp.error.SolverError as exc:
+        raise PlannerError(f"the flow MILP failed in {solver}: {exc}") from None
+    bound = _dual_bound(prob, solver)
+    details: dict[str, object] = {**size, "solver_status": prob.status, "dual_bound": bound}
+    method = f"milp-flow-{solver}"
+    if x.value is None:
+        lb = None
+        if bound is not None and np.isfinite(bound):
+            lb = max(0.0, bound - _slack(m, abs(bound)))
+        return Plan(
+            method, [g.start], float("inf"), "time_limit", lb, time.perf_counter() - t0,
+            {**details, "stop": f"no integer solution within {time_limit:g} s (wall clock)"},
+        )  # fmt: skip
+    seq = _sequence(g, m, _walk(m, np.asarray(x.value)))
+    if not covers_all(g, seq):  # pragma: no cover - defensive
+        raise PlannerError("internal error: the flow MILP's walk does not measure every pair")
+    cost = plan_cost(g, seq)
+    proven = prob.status == "optimal"
+    if bound is None or not np.isfinite(bound):
+        bound = float(prob.value) if proven else None
+    lb = None if bound is None else max(0.0, min(cost, bound - _slack(m, cost)))
+    if proven and lb is not None and cost - lb <= 1e-9 * max(1.0, cost):
+        return Plan(method, seq, cost, "optimal", lb, time.perf_counter() - t0, details)
+    return Plan(
+        method, seq, cost, "time_limit", lb, time.perf_counter() - t0,
+        {**details, "stop": f"solver status {prob.status} at {time_limit:g} s (wall clock)"},
+    )  # fmt: skip
+
+
+def _slack(m: FlowModel, scale: float) -> float:
+    """How much cheaper than the backbone model's optimum a plan on G_k can be: each arc
+    the backbone drops is replaced by a detour at most DETOUR_TOL dearer, nested at most
+    once per configuration, so by DETOUR_TOL · nodes · the plan's cost at most."""
+    return DETOUR_TOL * m.nodes * scale
