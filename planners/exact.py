@@ -250,10 +250,12 @@ def covering_tour_milp(
     while left() > 0:
         prob, x, y = build(True)
         kw: dict = dict(opts)
+        # zero gaps: a round's "optimal" is then its proven optimum, so a valid bound
+        # (HiGHS's default relative gap of 1e-4 would let "optimal" sit above it)
         if solver == "highs":
-            kw["time_limit"] = max(left(), 0.5)
+            kw.update(time_limit=max(left(), 0.5), mip_rel_gap=0.0, mip_abs_gap=0.0)
         else:
-            kw["scip_params"] = {"limits/time": max(left(), 0.5)}
+            kw["scip_params"] = {"limits/time": max(left(), 0.5), "limits/gap": 0.0}
         try:
             prob.solve(solver=SOLVERS[solver], **kw)
         except cp.error.SolverError as exc:
