@@ -161,7 +161,10 @@ def test_the_portfolio_takes_the_lp_bound_beside_a_stopped_a_star(
     g = build(random_instance("urban", 20, 3, pairs=20, seed=20))
     p = ps.solve_exact(g, GUARD_S, max_states=200)
     opt = 355.804885071429  # the A*'s proven optimum (test_the_lp_bound_is_tight_where...)
-    assert p.status == "node_limit"
+    # the safe bound sits within PDLP's tolerance (~1e-7) of the optimum: short of the
+    # 1e-9 that would prove the incumbent optimal, unless a machine's PDLP converges closer
+    assert p.status in ("node_limit", "optimal")
+    assert p.status == "node_limit" or p.cost == pytest.approx(opt, rel=1e-9)
     assert any(s.startswith("LP bound") for s in p.details["stages"])
     assert 355.80 <= p.lower_bound <= opt * (1 + 1e-12)
     alone = solve(g, "dp", max_states=200, time_limit=GUARD_S)
