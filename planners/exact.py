@@ -48,6 +48,7 @@ from .exploration import ExplorationGraph
 from .plan import Plan, covers_all, plan_cost
 from .tours import (  # noqa: F401  (re-exported: the names exact.* had before)
     TourResult,
+    cover_sets,
     nearest_neighbour,
     patch_tour,
     tour_cost,
@@ -361,11 +362,7 @@ def solve_milp(
         C2[:n, :n] = C
         C = C2
         dummy = n
-    covers = [
-        [i for i, c in enumerate(keep) if g.cover[c] >> t & 1]
-        for t in range(len(g.pairs))
-        if not (g.cover[g.start] >> t & 1)
-    ]
+    covers = cover_sets(g, keep)
     if open_path:
         covers.append([dummy])  # the dummy is always on the tour
     warm_order = None

@@ -46,7 +46,7 @@ import scipy.sparse as sps
 from .errors import PlannerError
 from .exploration import ExplorationGraph
 from .plan import Plan, covers_all, plan_cost
-from .tours import reduce_configs
+from .tours import cover_sets, reduce_configs
 
 #: an arc is dropped from the backbone when a detour through another configuration costs
 #: at most this much more, relatively (float round-off of equal sums of shortest paths)
@@ -98,6 +98,8 @@ class FlowModel:
             "arcs": len(self.tail),
             "pairs_left": len(self.covers),
             "commodities": len(self.commodities),
+            # arcs × commodities: an upper bound on the model's (:func:`linear_form`
+            # drops each commodity's arcs it can never use); the size guard reads it
             "flow_variables": len(self.tail) * len(self.commodities),
         }
 
@@ -116,12 +118,7 @@ def build_model(g: ExplorationGraph) -> FlowModel:
         tail += [np.arange(n), np.array([dummy])]
         head += [np.full(n, dummy), np.array([root])]
         cost += [np.zeros(n), np.zeros(1)]
-    left = g.full & ~g.cover[g.start]
-    covers = [
-        [i for i, c in enumerate(keep) if g.cover[c] >> t & 1]
-        for t in range(len(g.pairs))
-        if left >> t & 1
-    ]
+    covers = cover_sets(g, keep)
     if any(not K for K in covers):
         raise PlannerError("a pair no configuration measures: the instance is infeasible")
     sets = [frozenset(K) for K in covers]
@@ -287,9 +284,7 @@ def lp_bound(
     h.setOptionValue("solver", "pdlp")
     h.setOptionValue("time_limit", max(0.5, float(time_limit)))
     h.setOptionValue("pdlp_iteration_limit", int(iterations))
-    inf = highspy.kHighsInf
-    csc = L.M.tocsc()
-    h.passModel(_highs_lp(highspy, L, csc, inf))
+    h.passModel(_highs_lp(L))
     h.run()
     lam = np.asarray(h.getSolution().row_dual, dtype=float)
     if lam.shape != L.lo.shape or not np.all(np.isfinite(lam)):
@@ -330,8 +325,12 @@ def safe_bound(L: LinearForm, lam: np.ndarray) -> float:
     return max(0.0, raw - 1e-12 * float(scale))
 
 
-def _highs_lp(highspy, L: LinearForm, csc: sps.csc_matrix, inf: float):  # type: ignore[no-untyped-def]
+def _highs_lp(L: LinearForm):  # type: ignore[no-untyped-def]
     """The LP of ``L`` as a HighsLp (columns w, rows M w in [lo, hi])."""
+    import highspy
+
+    inf = highspy.kHighsInf
+    csc = L.M.tocsc()
     lp = highspy.HighsLp()
     lp.num_col_, lp.num_row_ = csc.shape[1], csc.shape[0]
     lp.col_cost_ = L.c

@@ -106,3 +106,14 @@ def reduce_configs(g: ExplorationGraph) -> list[int]:
     """Configurations worth visiting: those that measure a pair the start does not."""
     s = g.cover[g.start]
     return [c for c in range(len(g.configs)) if c == g.start or (g.cover[c] & ~s)]
+
+
+def cover_sets(g: ExplorationGraph, keep: list[int]) -> list[list[int]]:
+    """For each pair the start does not measure, in pair order, the positions in ``keep``
+    of the configurations that measure it (the cover sets of the MILPs)."""
+    left = g.full & ~g.cover[g.start]
+    return [
+        [i for i, c in enumerate(keep) if g.cover[c] >> t & 1]
+        for t in range(len(g.pairs))
+        if left >> t & 1
+    ]

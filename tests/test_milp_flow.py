@@ -140,7 +140,7 @@ def test_any_multipliers_give_a_valid_bound() -> None:
 
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
-    h.passModel(_highs_lp(highspy, L, L.M.tocsc(), highspy.kHighsInf))
+    h.passModel(_highs_lp(L))
     h.run()
     star = np.asarray(h.getSolution().row_dual)
     assert safe_bound(L, star) == pytest.approx(lp, abs=1e-3)
