@@ -34,6 +34,7 @@ from planners.branch_cut import covering_tour_bc
 from planners.exploration import build
 from planners.instances import mout as mout_instance
 from planners.instances import random_instance
+from planners.milp_flow import flow_milp
 from planners.solve import solve
 
 #: vendored TSPLIB/GTSPLIB instances (provenance and checksums: data/README.md, data/SHA256SUMS)
@@ -222,8 +223,9 @@ MILP_SET = [(kind, n) for kind in ("urban", "grid", "geometric") for n in (8, 10
 
 def bench_milp(limit: float) -> list[dict]:
     """The exploration MILPs on small instances, each against the A*'s proven optimum: the
-    multi-commodity-flow model through cvxpy (HiGHS, then SCIP) and, as the baseline, SCIP
-    branch-and-cut on the covering tour (the MILP before the flow model)."""
+    multi-commodity-flow model through cvxpy (HiGHS with and without pair flows, SCIP)
+    and, as the baseline, SCIP branch-and-cut on the covering tour (the MILP before the
+    flow model)."""
     rows = []
     for kind, n in MILP_SET:
         inst = mout_instance(n) if kind == "mout" else random_instance(kind, n, 3, pairs=n, seed=n)
@@ -236,9 +238,15 @@ def bench_milp(limit: float) -> list[dict]:
             "astar_status": a.status,
             "optimum": a.cost,
         }
-        for tag, solver in (("flow_highs", "highs"), ("flow_scip", "scip"), ("bc", "bc")):
+        runs = {  # the flow model with pair flows (the default), without, and the baseline
+            "flow_highs": lambda g=g: exact.solve_milp(g, limit, "highs"),
+            "flow_highs_plain": lambda g=g: flow_milp(g, limit, "highs", pair_flows=0),
+            "flow_scip": lambda g=g: exact.solve_milp(g, limit, "scip"),
+            "bc": lambda g=g: exact.solve_milp(g, limit, "bc"),
+        }
+        for tag, run in runs.items():
             t0 = time.perf_counter()
-            p = exact.solve_milp(g, limit, solver)
+            p = run()
             dt = time.perf_counter() - t0
             agrees = p.status != "optimal" or abs(p.cost - a.cost) <= 1e-6 * a.cost
             row.update({
@@ -246,6 +254,8 @@ def bench_milp(limit: float) -> list[dict]:
                 f"{tag}_bound": p.lower_bound, f"{tag}_seconds": round(dt, 3),
                 f"{tag}_agrees": bool(agrees),
             })  # fmt: skip
+            if "pair_flows_added" in p.details:
+                row[f"{tag}_pair_flows"] = p.details["pair_flows_added"]
         rows.append(row)
         print("milp", row, flush=True)
     return rows

@@ -27,22 +27,33 @@ keep the model small, each exact:
 * **dominated commodities**: a pair t whose covers include another pair u's (K_u ⊆ K_t)
   is reached whenever u is; it keeps its cover row and loses its commodity.
 
+On top, :func:`strengthen` adds up to two *pair flows* (:mod:`planners.milp_pairs`): for
+the pairs of pairs the root LP violates most, a layered unit of flow whose paths measure
+both pairs, which removes the root LP's split into walks that each measure half of them
+(on MOUT roadmaps that split is the whole root gap).
+
 Costs are floats: the backbone drops an arc only when the detour is within
 :data:`DETOUR_TOL` (relative) of it, and the reported bound is lowered by the most that
 many such detours can add (:func:`flow_milp`), so the bound stays a proven lower bound.
 "optimal" is reported only when the solver proves optimality with a zero gap.
+
+Size: one formulation (:class:`LinearForm`) and everything that reads it — the cvxpy
+MILP, the root LP that picks the pair flows, the safe LP bound and the walk's decoding —
+stay together so that the rows have one source; the pair flows' own rows live in
+:mod:`planners.milp_pairs`.
 """
 
 from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import cvxpy as cp
 import numpy as np
 import scipy.sparse as sps
 
+from . import milp_pairs
 from .errors import PlannerError
 from .exploration import ExplorationGraph
 from .plan import Plan, covers_all, plan_cost
@@ -87,6 +98,8 @@ class FlowModel:
     commodities: list[int]  # indices into covers
     root: int
     dummy: int | None
+    #: pairs of pairs with a layered pair flow (:mod:`planners.milp_pairs`)
+    pairs: list[tuple[int, int]] = field(default_factory=list)
 
     @property
     def nodes(self) -> int:
@@ -98,6 +111,7 @@ class FlowModel:
             "arcs": len(self.tail),
             "pairs_left": len(self.covers),
             "commodities": len(self.commodities),
+            "pair_flows": len(self.pairs),
             # arcs × commodities: an upper bound on the model's (:func:`linear_form`
             # drops each commodity's arcs it can never use); the size guard reads it
             "flow_variables": len(self.tail) * len(self.commodities),
@@ -214,16 +228,25 @@ def linear_form(m: FlowModel) -> LinearForm:
         (blk(ns, [(1, -at_y), (3, sps.identity(ns))]), np.full(ns, -inf), np.zeros(ns)),
     ]
     M = sps.vstack([b[0] for b in blocks], format="csr")
-    lb = np.zeros(A + N + nf + ns)
-    ub = np.ones(A + N + nf + ns)
+    lo = np.concatenate([b[1] for b in blocks])
+    hi = np.concatenate([b[2] for b in blocks])
+    # the pair flows (planners.milp_pairs): columns after z, rows after the rest
+    px, pg, plo, phi = milp_pairs.pair_rows(m, A)
+    ng = pg.shape[1]
+    if m.pairs:
+        width = M.shape[1]
+        M = sps.vstack([
+            sps.hstack([M, sps.csr_matrix((M.shape[0], ng))]),
+            sps.hstack([px, sps.csr_matrix((px.shape[0], width - A)), pg]),
+        ], format="csr")  # fmt: skip
+        lo, hi = np.r_[lo, plo], np.r_[hi, phi]
+    lb = np.zeros(A + N + nf + ns + ng)
+    ub = np.ones(A + N + nf + ns + ng)
     if m.dummy is not None:
         lb[A - 1] = 1.0  # dummy → start: the walk ends there
     lb[A + m.root] = 1.0  # the walk starts at the start
-    c = np.r_[m.cost, np.zeros(N + nf + ns)]
-    return LinearForm(
-        c, M, np.concatenate([b[1] for b in blocks]), np.concatenate([b[2] for b in blocks]),
-        lb, ub, A, A + N,
-    )  # fmt: skip
+    c = np.r_[m.cost, np.zeros(N + nf + ns + ng)]
+    return LinearForm(c, M, lo, hi, lb, ub, A, A + N)
 
 
 def _problem(m: FlowModel, relax: bool = False) -> tuple[cp.Problem, cp.Variable, cp.Variable]:
@@ -390,8 +413,48 @@ def _dual_bound(prob: cp.Problem, solver: str) -> float | None:
     return None
 
 
+def strengthen(
+    m: FlowModel, limit: int = milp_pairs.MAX_PAIRS, time_limit: float = 30.0
+) -> tuple[FlowModel, list[list[float]]]:
+    """``m`` with pair flows for the pairs its root LP violates most (at most ``limit``;
+    :mod:`planners.milp_pairs`), their single commodities dropped; and the pairs added as
+    [max flow at the root LP, t, u].
+
+    The root LP is solved by HiGHS's interior-point method without crossover, within
+    :data:`milp_pairs.ROOT_IPM_ITERATIONS` iterations (a work budget; ``time_limit`` is a
+    guard).  Its solution only chooses which valid rows to add, so an inexact one can
+    make the model weaker, never wrong."""
+    import highspy
+
+    if limit <= 0 or len(m.commodities) < 2:
+        return m, []
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    h.setOptionValue("solver", "ipm")
+    h.setOptionValue("run_crossover", "off")
+    h.setOptionValue("ipm_iteration_limit", milp_pairs.ROOT_IPM_ITERATIONS)
+    h.setOptionValue("time_limit", max(0.5, float(time_limit)))
+    h.passModel(_highs_lp(linear_form(m)))
+    h.run()
+    x = np.asarray(h.getSolution().col_value, dtype=float)[: len(m.tail)]
+    if x.shape != m.tail.shape or not np.all(np.isfinite(x)):
+        return m, []
+    found = milp_pairs.separate(m, x, limit)
+    if not found:
+        return m, []
+    pairs = [p for _, p in found]
+    paired = {t for p in pairs for t in p}
+    kept = [t for t in m.commodities if t not in paired]
+    added = [[round(f, 6), t, u] for f, (t, u) in found]
+    return replace(m, commodities=kept, pairs=pairs), added
+
+
 def flow_milp(
-    g: ExplorationGraph, time_limit: float = 60.0, solver: str = "highs", verbose: bool = False
+    g: ExplorationGraph,
+    time_limit: float = 60.0,
+    solver: str = "highs",
+    verbose: bool = False,
+    pair_flows: int = milp_pairs.MAX_PAIRS,
 ) -> Plan:
     """Solve the exploration problem by the multi-commodity-flow MILP (module docstring).
 
@@ -403,6 +466,9 @@ def flow_milp(
         The solver's time limit in seconds (wall clock: a stop at it depends on the machine).
     solver : {"highs", "scip"}
         The MILP solver cvxpy calls.
+    pair_flows : int
+        At most this many pair flows, chosen on the root LP (:func:`strengthen`); 0 for
+        the plain flow model.
 
     Returns
     -------
@@ -426,6 +492,7 @@ def flow_milp(
             f"the flow MILP would have {size['flow_variables']:,} flow variables (more than "
             f"{MAX_FLOW_VARIABLES:,}); use method 'exact' or 'milp' with --solver bc"
         )
+    m, added = strengthen(m, pair_flows, time_limit / 4)
     prob, x, _ = _problem(m)
     limit = max(0.5, time_limit - (time.perf_counter() - t0))
     if solver == "highs":
@@ -441,7 +508,9 @@ def flow_milp(
     except cp.error.SolverError as exc:
         raise PlannerError(f"the flow MILP failed in {solver}: {exc}") from None
     bound = _dual_bound(prob, solver)
-    details: dict[str, object] = {**size, "solver_status": prob.status, "dual_bound": bound}
+    details: dict[str, object] = {
+        **m.size(), "solver_status": prob.status, "dual_bound": bound, "pair_flows_added": added,
+    }  # fmt: skip
     method = f"milp-flow-{solver}"
     if x.value is None:
         lb = None
