@@ -125,6 +125,39 @@ def _states(rng, R0, n, r):
         yield q, Q, (rng.random(8) < 0.7).astype(float)
 
 
+def test_the_circular_order_from_the_keys_is_the_cross_product_order():
+    """ahead_by_key (the keyed kernels' ahead_ccw_j) against ahead_on_circle on random
+    points about the star's centre, on the axes, on one ray and at opposite points (where
+    both are false): p(θ + π) = p(θ) + 2 (mod 4) makes them the same predicate."""
+    from shapeverify.codegen.casadi_model import ahead_by_key, ahead_on_circle, theta_key
+    from shapeverify.model.navigation import ShapeModel
+
+    s = sc("fig4_9")
+    m = ShapeModel(s.build_boundary(), s.build_workspace())
+    c = np.asarray(m.boundary.center, dtype=float)
+    xi, yi, xj, yj = (ca.SX.sym(n) for n in ("xi", "yi", "xj", "yj"))
+    both = ca.Function(
+        "both", [xi, yi, xj, yj],
+        [ahead_by_key(theta_key(m, xi, yi), theta_key(m, xj, yj)),
+         ahead_on_circle(m, xi, yi, xj, yj)],
+    )  # fmt: skip
+    rng = np.random.default_rng(17)
+    pts = list(rng.uniform(-40, 40, size=(400, 2)))
+    pts += [np.array(v, dtype=float) * s for v in ((1, 0), (0, 1), (-1, 0), (0, -1))
+            for s in (3.0, 12.0)]  # fmt: skip
+    agree = 0
+    for a in pts:
+        for b in (*pts[:60], 2.0 * a, -a):
+            qa, qb = c + a, c + b
+            key, cross = (bool(float(v)) for v in both(*qa, *qb))
+            sin = float(a[0] * b[1] - a[1] * b[0]) / (np.linalg.norm(a) * np.linalg.norm(b))
+            if abs(sin) < 1e-9 and not np.allclose(b, 2.0 * a) and not np.allclose(b, -a):
+                continue  # a float tie of two different points: either answer is rounding
+            assert key == cross == (sin > 0), (a, b)
+            agree += 1
+    assert agree > 20000
+
+
 @pytest.mark.parametrize("name", ["fig4_9", "fig4_8_seam"])
 def test_kernels_43_equal_the_simulation_law(name):
     """The C path's rewrites (algebraic trig, pseudo-angle, cross-product order, chain

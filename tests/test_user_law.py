@@ -665,8 +665,9 @@ def test_eq_4_8_as_data_generates_c_that_passes_its_round_trip(tmp_path):
 
 @needs_arm
 def test_eq_4_8_as_data_builds_for_cortex_m4f_like_the_built_in(tmp_path):
-    """Single precision only, and within 10 % of the built-in Eq. (4.8) controller's flash
-    (measured 6,356 B against fig4_10's 5,928 B)."""
+    """Single precision only, and within 10 % of fig4_10's flash; fig4_10's own data form
+    within 1 % of the hand-composed Eq. (4.8) controller the C was generated from before
+    the data forms (5,928 B; measured 5,928 B, with ahead_ccw_j read from the θ keys)."""
     from shapeverify.scenario import resolve_scenario
 
     fps = []
@@ -676,6 +677,7 @@ def test_eq_4_8_as_data_builds_for_cortex_m4f_like_the_built_in(tmp_path):
         fps.append(tc.footprint(g))
     assert fps[0]["double_calls"] == [] == fps[1]["double_calls"]
     assert fps[0]["flash"] <= 1.1 * fps[1]["flash"]
+    assert fps[1]["flash"] <= 1.01 * 5928, fps[1]
 
 
 # ------------------------------------------------------------------ Eq. (5.5) as data
@@ -837,8 +839,8 @@ def test_the_hybrid_as_data_generates_c_that_passes_its_round_trip(tmp_path):
 @needs_arm
 def test_the_hybrid_as_data_builds_for_cortex_m4f(tmp_path):
     """Single precision only, and within 10 % of the flash of the hand-composed hybrid
-    controller the C was generated from before the data forms (3,464 B; measured 3,708 B),
-    as fig4_14's own (its data form)."""
+    controller the C was generated from before the data forms (3,464 B), as fig4_14's own
+    (its data form: within 5 %, measured 3,572 B)."""
     from shapeverify.scenario import resolve_scenario
 
     fps = []
@@ -847,4 +849,4 @@ def test_the_hybrid_as_data_builds_for_cortex_m4f(tmp_path):
         assert tc.host_roundtrip(g)["ok"]
         fps.append(tc.footprint(g))
     assert fps[0]["double_calls"] == [] == fps[1]["double_calls"]
-    assert fps[0]["flash"] <= 1.10 * 3464 and fps[1]["flash"] <= 1.10 * 3464, fps
+    assert fps[0]["flash"] <= 1.10 * 3464 and fps[1]["flash"] <= 1.05 * 3464, fps

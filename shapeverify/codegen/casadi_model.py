@@ -43,11 +43,18 @@ def project(m: ShapeModel, x: ca.SX, y: ca.SX) -> tuple[ca.SX, ca.SX]:
 
 
 def theta_key(m: ShapeModel, x: ca.SX, y: ca.SX) -> ca.SX:
-    """Pseudo-angle: strictly increasing in θ ∈ [0, 2π), values in [0, 4)."""
+    """Pseudo-angle: strictly increasing in θ ∈ [0, 2π), values in [4, 8):
+    5 − u (Δy ≥ 0) or 7 + u (Δy < 0), u = Δx/(|Δx| + |Δy|).
+
+    The offset puts every key in one binade, [4, 8): the opposite point (−Δx, −Δy) has
+    −u, so its key 7 − u rounds to exactly the key 5 − u plus 2 (rounding is invariant
+    under a shift by an even number of ulps within a binade), and the difference of two
+    keys is exact (Sterbenz), in float32 as in float64 — :func:`ahead_by_key` then has
+    the exact ties of the cross product at opposite points."""
     cx, cy = (float(c) for c in m.boundary.center)
     dx, dy = x - cx, y - cy
-    a = ca.fabs(dx) + ca.fabs(dy)
-    return ca.if_else(dy >= 0, 1 - dx / a, 3 + dx / a)
+    u = dx / (ca.fabs(dx) + ca.fabs(dy))
+    return ca.if_else(dy >= 0, 5 - u, 7 + u)
 
 
 def theta(m: ShapeModel, x: ca.SX, y: ca.SX) -> ca.SX:
@@ -61,3 +68,15 @@ def ahead_on_circle(m: ShapeModel, xi: ca.SX, yi: ca.SX, xj: ca.SX, yj: ca.SX) -
     """j ahead of i on the circle: (q_i − c) × (q_j − c) > 0."""
     cx, cy = (float(c) for c in m.boundary.center)
     return (xi - cx) * (yj - cy) - (yi - cy) * (xj - cx) > 0
+
+
+def ahead_by_key(key_i: ca.SX, key_j: ca.SX) -> ca.SX:
+    """:func:`ahead_on_circle` from the two robots' :func:`theta_key` values: the key p is
+    strictly increasing on [0, 2π) and p(θ + π) = p(θ) + 2 (mod 4) (the opposite point
+    has −Δx, −Δy), so θ_j ∈ (θ_i, θ_i + π) mod 2π ⇔ p_j − p_i ∈ (0, 2) ∪ (−4, −2), and
+    both sides are false on the boundary (sin(θ_j − θ_i) = 0 ⇔ p_j − p_i ∈ {0, ±2}).
+    In floats the keys' difference is exact and opposite points' keys differ by exactly
+    2 (:func:`theta_key`), so exact ties are ties here as in the cross product; near a
+    tie either rule's answer is rounding."""
+    d = key_j - key_i
+    return ca.logic_or(ca.logic_and(d > 0, d < 2), d < -2)

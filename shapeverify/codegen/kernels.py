@@ -30,10 +30,12 @@ Rewrites on the way to C, all exact or documented saturations:
   (the star's sin(c0 θ + d0)) are expanded into polynomials of cos θ = Δx/r,
   sin θ = Δy/r (``sympy.expand_trig``), so no sinf/cosf/atan2f is needed;
 * the printed θ comparison of Eq. (4.5) (θ ∈ [0, 2π) compared as numbers) uses the
-  pseudo-angle key 1 − Δx/(|Δx| + |Δy|) (Δy ≥ 0) or 3 + Δx/(|Δx| + |Δy|) (Δy < 0),
+  pseudo-angle key 5 − Δx/(|Δx| + |Δy|) (Δy ≥ 0) or 7 + Δx/(|Δx| + |Δy|) (Δy < 0),
   a strictly increasing function of θ on [0, 2π): the same order, no atan2;
 * the circular order (``ahead_ccw_j``) is "j ahead of i" ⇔ (q_i − c) × (q_j − c) > 0,
-  i.e. sin(θ_j − θ_i) > 0;
+  i.e. sin(θ_j − θ_i) > 0, read from the two keys where the kernels have them
+  (:func:`~shapeverify.codegen.casadi_model.ahead_by_key`: the keys' difference in
+  (0, 2) ∪ (−4, −2), exact ties kept), so no projection of q_j is computed for it;
 * saturation (so that outputs stay finite): positions are projected into the closed
   disk ‖q‖ ≤ R0 and out of the disk ‖q − c‖ < R_MIN about the star's centre (at the
   centre itself, onto c + (R_MIN, 0)) before φ, ψ and f are evaluated; d_ij is
@@ -71,7 +73,7 @@ from ..model.pair_terms import (
 )
 from ..user_law import UserLaw
 from ..user_law_syntax import WITHOUT_J
-from .casadi_model import R_MIN, ahead_on_circle, project, theta, theta_key
+from .casadi_model import R_MIN, ahead_by_key, ahead_on_circle, project, theta, theta_key
 
 #: contact saturation: d_ij is evaluated as max(d_ij, D_MIN) (workspace units)
 D_MIN = 1e-3
@@ -351,7 +353,8 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     projection), and ``self`` combines them — the same expression, fewer values live across
     math calls (fig4_9 as data on the Cortex-M4F: 2,212 B / 104 B, was 2,288 / 128; with
     φ and the key once per robot, below: 2,264 / 96, the built-in law's 2,212 / 96 plus
-    the 52 B of the EDOMAIN check of a user law's u).
+    the 52 B of the EDOMAIN check of a user law's u; 2,088 / 88 with ahead_ccw_j read
+    from the keys).
     Each documented name is mapped to the model's quantity: φ, ∇φ, ∇×ψ through the chain
     rule of :func:`_shape_fields` at the projected position (like Eq. (4.3)), γ, ∇γ, β0 at
     it too; the own x, y as given; d_ij as max(d_ij, D_MIN) and ρ as max(ρ, R_MIN)
@@ -493,10 +496,10 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         # φ and the θ key computed once per robot, as the built-in laws do: the sum and
         # pair kernels take the robot's and the neighbour's (sums_k, pair_k; the same
         # expressions, so the same values as sums and pair).  A robot's controller gets
-        # them from phikey (once for itself, once per neighbour slot: 2,264 B / 96 B for
-        # fig4_9 as data on the Cortex-M4F, against 2,212 / 104 with the projections
-        # inside every sums call); the team integrator's keyed entry from the records its
-        # per-robot pass (robot) fills once per RK4 stage
+        # them from phikey (once for itself, once per neighbour slot: 2,088 B / 88 B for
+        # fig4_9 as data on the Cortex-M4F, ahead_ccw_j read from the keys; 2,212 / 104
+        # with the projections inside every sums call); the team integrator's keyed entry
+        # from the records its per-robot pass (robot) fills once per RK4 stage
         phii_in, keyi_in, phij_in, keyj_in = _syms("phii keyi phij keyj")
         zero = ca.SX(0)
         # the robot's record also carries the own names F reads (up to the record's four
@@ -515,6 +518,8 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
             "below_j": ca.if_else(phij_in < phii_in, 1, 0),
             "above_j": ca.if_else(phij_in > phii_in, 1, 0),
             "ahead_j": ca.if_else(keyi_in < keyj_in, 1, 0),
+            # the circular order from the keys too (casadi_model.ahead_by_key: exact)
+            "ahead_ccw_j": ca.if_else(ahead_by_key(keyi_in, keyj_in), 1, 0),
         }
         rec_in = [phii_in, keyi_in, phij_in, keyj_in]
         keyed = pair_and_sums("_k", kv, rec_in, "phii keyi phij keyj")
@@ -589,8 +594,8 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
             docs["phihat"] = "phi-hat (Eqs. (4.11)-(4.12)) of a robot about the latched one"
             # the switched sums are often the sums before the switch with φ̂ for φ (Fig. 4.13:
             # N with below_hat_j for below_j): then sums_k itself, given φ̂ of the robot and
-            # the neighbour for its φ inputs, is their kernel (no second copy of d_ij, the
-            # order and the shares); the keys it would also read are unused by such sums
+            # the neighbour for its φ inputs and their θ keys (ahead_ccw_j reads them), is
+            # their kernel (no second copy of d_ij, the order and the shares)
             as_before = [e.xreplace({ph["below_hat_j"]: ph["below_j"]}) for e in spar2]
             phi_read = {ph[n] for n in ("phi", "phi_j", "above_j", "ahead_j")}
             shared = (
@@ -707,8 +712,9 @@ def _compose_user(ks: KernelSet, s, Nx, Ny, Nr, flags, P, K):
         for j in range(K if sn2 else 0):
             phh_j = k["phihat"](Nx[j], Ny[j], *latch)
             nbj = [Nx[j], Ny[j], Nr[j], imm[j]]
-            if ks.options.get("user_sums2_shared"):  # sums_k with φ̂ for φ (no keys read)
-                sj = _outs(k["sums_k"], *own, P["radius"], *nbj, phh_i, 0.0, phh_j, 0.0, *up)
+            if ks.options.get("user_sums2_shared"):  # sums_k with φ̂ for φ, the θ keys
+                ki, kj = rec[j][1], rec[j][3]
+                sj = _outs(k["sums_k"], *own, P["radius"], *nbj, phh_i, ki, phh_j, kj, *up)
             else:
                 sj = _outs(k["sums2"], *own, P["radius"], *nbj, *latch, phh_i, phh_j, *up)
             S2 = [a + ca.if_else(flags[j][0], b, 0) for a, b in zip(S2, sj, strict=True)]
