@@ -426,8 +426,9 @@ def strengthen(
     make the model weaker, never wrong."""
     import highspy
 
-    if limit <= 0 or len(m.commodities) < 2:
-        return m, []
+    q = len(m.commodities)
+    if limit <= 0 or q < 2 or q * (q - 1) // 2 > milp_pairs.MAX_CANDIDATES:
+        return m, []  # nothing to pair, or more candidates than separation may try
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
     h.setOptionValue("solver", "ipm")

@@ -62,8 +62,11 @@ def test_shell_completion_completes_commands():
                COMP_WORDS="shapeverify pl", COMP_CWORD="1")  # fmt: skip
     out = subprocess.run([exe], env=env, capture_output=True, text=True, timeout=120)
     assert out.stdout.split() == ["plan"]
+    # the shell named, not detected from the parent processes (typer detects it with
+    # shellingham otherwise, which fails when the tests run under no shell at all)
+    named = dict(os.environ, _TYPER_COMPLETE_TEST_DISABLE_SHELL_DETECTION="1")
     show = subprocess.run([exe, "--show-completion", "bash"], capture_output=True, text=True,
-                          timeout=120)  # fmt: skip
+                          timeout=120, env=named)  # fmt: skip
     assert "_shapeverify_completion" in show.stdout
 
 
