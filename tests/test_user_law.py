@@ -840,7 +840,8 @@ def test_the_hybrid_as_data_generates_c_that_passes_its_round_trip(tmp_path):
 def test_the_hybrid_as_data_builds_for_cortex_m4f(tmp_path):
     """Single precision only, and within 10 % of the flash of the hand-composed hybrid
     controller the C was generated from before the data forms (3,464 B), as fig4_14's own
-    (its data form: within 5 %, measured 3,572 B)."""
+    (its data form: no more than it, measured 3,268 B with one neighbour loop for both
+    modes)."""
     from shapeverify.scenario import resolve_scenario
 
     fps = []
@@ -849,4 +850,4 @@ def test_the_hybrid_as_data_builds_for_cortex_m4f(tmp_path):
         assert tc.host_roundtrip(g)["ok"]
         fps.append(tc.footprint(g))
     assert fps[0]["double_calls"] == [] == fps[1]["double_calls"]
-    assert fps[0]["flash"] <= 1.10 * 3464 and fps[1]["flash"] <= 1.05 * 3464, fps
+    assert fps[0]["flash"] <= 1.10 * 3464 and fps[1]["flash"] <= 3464, fps

@@ -140,6 +140,20 @@ def unicycle_cases(sc: Scenario, seed: int, n: int = 48) -> list[dict[str, Any]]
     return out
 
 
+def _merged_switch(ks: KernelSet) -> bool:
+    """Whether a robot's controller runs one neighbour loop for both modes of a switched
+    law (Fig. 4.13): its sums after the switch are its sums with φ̂ for φ (``sums_k``
+    shared), both field terms are cut alike (factors of the sums, names at the robot) and
+    it has no pair, graph or Σ-but-j terms — then the mode only picks φ or φ̂ per robot and
+    which field term follows, and the loop, the sums' call and σ₋'s call exist once."""
+    o = ks.options
+    return bool(
+        o.get("user_switch") and o.get("user_sums2_shared") and o.get("user_self2_cut")
+        and o.get("user_sums") and o.get("user_factors") and ks.keyed
+        and not o.get("user_pair", True) and not o.get("user_wj") and not o.get("user_graph")
+    )  # fmt: skip
+
+
 def kernels_for(sc: Scenario) -> KernelSet:
     """The kernel set of a scenario's controller (parameters defaulting to the scenario's).
 
@@ -262,6 +276,7 @@ def generate(
         "user_sums2_shared": bool(ks.options.get("user_sums2_shared")),
         "user_self2_cut": bool(ks.options.get("user_self2_cut")),
         "user_own2": list(ks.options.get("user_own2") or []),  # type: ignore[call-overload]
+        "merged_switch": _merged_switch(ks),
         "switching": ks.switching,
         "keyed_entry": ks.keyed,
         "saturated": bool(ks.options.get("saturated")),
