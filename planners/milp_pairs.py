@@ -64,8 +64,21 @@ class Layered:
 
 
 def layered(m: FlowModel, t: int, u: int) -> Layered:
-    """The layered graph of the pair flow for pairs ``t`` and ``u`` (indices into
-    ``m.covers``; module docstring)."""
+    """The layered graph of the pair flow for two pairs (module docstring).
+
+    Parameters
+    ----------
+    m : FlowModel
+        The flow model (:func:`planners.milp_flow.build_model`).
+    t, u : int
+        The two pairs, as indices into ``m.covers``.
+
+    Returns
+    -------
+    Layered
+        One column per (arc, layer) the flow may use: no dummy arc in any layer; in
+        layer 0 no arc out of K_t ∪ K_u and none into the start; in layer 1 (t measured)
+        none out of K_u, in layer 2 none out of K_t."""
     N = m.nodes
     in_t = np.zeros(N, dtype=bool)
     in_u = np.zeros(N, dtype=bool)
@@ -145,8 +158,23 @@ def pair_rows(
 
 
 def max_flow(m: FlowModel, x: np.ndarray, t: int, u: int) -> float:
-    """The most flow (≤ 1) a pair flow for (t, u) can carry with capacities ``x`` on the
-    arcs (1: the pair inequality holds at x; less: x violates it)."""
+    """The most flow a pair flow for (t, u) can carry under the arc capacities ``x``.
+
+    Parameters
+    ----------
+    m : FlowModel
+        The flow model.
+    x : numpy.ndarray
+        A value of the arc variables (the root LP's), one per arc of ``m``.
+    t, u : int
+        The two pairs, as indices into ``m.covers``.
+
+    Returns
+    -------
+    float
+        In [0, 1]: 1 when x satisfies the pair flow's rows, less when it violates them
+        (0.5 for two half-walks that each measure one of the pairs); 1 when the LP is not
+        solved, so that nothing is added on it."""
     lay = layered(m, t, u)
     keep = x[lay.arc] > 1e-9
     lay = Layered(lay.arc[keep], lay.layer[keep], lay.out_row[keep], lay.in_row[keep], lay.nodes)
@@ -171,9 +199,24 @@ def max_flow(m: FlowModel, x: np.ndarray, t: int, u: int) -> float:
 def separate(
     m: FlowModel, x: np.ndarray, limit: int = MAX_PAIRS, violation: float = VIOLATION
 ) -> list[tuple[float, tuple[int, int]]]:
-    """The pairs of commodities whose pair flow ``x`` violates most (max flow at most
-    ``violation``), at most ``limit`` of them, most violated first; none when the
-    commodities make more than :data:`MAX_CANDIDATES` pairs."""
+    """The pairs of commodities whose pair flows ``x`` violates most.
+
+    Parameters
+    ----------
+    m : FlowModel
+        The flow model; its commodities are the candidates, two at a time.
+    x : numpy.ndarray
+        The root LP's arc values.
+    limit : int
+        At most this many pairs are returned.
+    violation : float
+        A pair is returned only when its :func:`max_flow` is at most this.
+
+    Returns
+    -------
+    list of (float, (int, int))
+        (max flow, (t, u)), most violated first; empty when the commodities make more
+        than :data:`MAX_CANDIDATES` candidate pairs (a work bound, not a time one)."""
     q = m.commodities
     cand = [(q[i], q[j]) for i in range(len(q)) for j in range(i + 1, len(q))]
     if len(cand) > MAX_CANDIDATES or limit <= 0:
