@@ -29,7 +29,7 @@ import statistics
 import time
 from pathlib import Path
 
-from planners import exact, heuristics, tsplib
+from planners import astar, exact, heuristics, tsplib
 from planners.branch_cut import covering_tour_bc
 from planners.exploration import build
 from planners.instances import mout as mout_instance
@@ -110,6 +110,13 @@ def bench_random(limit: float) -> list[dict]:
         t0 = time.perf_counter()
         p = solve(g, "exact", time_limit=limit)
         dt = time.perf_counter() - t0
+        # the same portfolio with the A*'s numpy expansion (before the numba kernel)
+        keep_min = astar.COMPILED_MIN_CONFIGS
+        astar.COMPILED_MIN_CONFIGS = 1 << 62
+        try:
+            q = solve(g, "exact", time_limit=limit)
+        finally:
+            astar.COMPILED_MIN_CONFIGS = keep_min
         base = exact.solve_dp(g, time_limit=limit, pair_bound=False, dominance=False)
         gr = solve(g, "greedy")
         rows.append(
@@ -125,6 +132,13 @@ def bench_random(limit: float) -> list[dict]:
                 "seconds": round(dt, 3),
                 "stages": p.details.get("stages"),
                 "search": {k: p.details.get(k) for k in ("expanded", "generated", "dominated")},
+                "numpy_expansion": {
+                    "status": q.status,
+                    "cost": q.cost,
+                    "bound": q.lower_bound,
+                    "gap": q.gap,
+                    "expanded": q.details.get("expanded"),
+                },
                 "baseline": "A*, single-pair bound, no incumbent, no dominance (session 1)",
                 "baseline_status": base.status,
                 "baseline_bound": base.lower_bound,

@@ -32,6 +32,11 @@ dominance fronts are rebuilt from the stored states after each truncation, so th
 within the cap as well.
 When they alone fill the cap, the search stops with status ``memory_limit``.
 
+**Speed.**  From :data:`COMPILED_MIN_CONFIGS` configurations on, a state's children are
+generated, bounded and pruned by one numba kernel (:func:`compiled_expand`) when numba
+is installed: the same floats in the same order as the numpy path, so the same search
+(tested), at about 2.8× the expansions per second on urban |L1| = 30.
+
 **Stops** each name their cause, with the least f still open (and F) as a proven lower
 bound: ``node_limit`` (``max_states`` states generated; deterministic), ``memory_limit``
 (deterministic) and ``time_limit`` (wall clock: depends on the machine).  This is the
@@ -65,6 +70,69 @@ DEFAULT_MEMORY_MB = 4096.0
 #: the default work budget, in states generated: far enough that the time limit or the
 #: memory cap (with frontier truncation) decides first on this machine
 DEFAULT_MAX_STATES = 50_000_000
+
+
+#: the numba expansion is used from this many kept configurations on; below, the numpy
+#: path is about as fast and the JIT compilation (about 0.6 s, once per process) is not
+#: paid (urban |L1| = 20, 322 configurations: 0.61 s numpy, 0.98 s compiled with the JIT)
+COMPILED_MIN_CONFIGS = 600
+_COMPILED: list = []
+
+
+def compiled_expand():  # type: ignore[no-untyped-def]
+    """The A*'s expansion step compiled by numba, or None without numba.
+
+    ``fast(c, mask, cost, keep, cov_keep, C[c], sorted_m, sorted_v, home, ub, floor)``
+    returns the children that measure a new pair and survive pruning — (configurations,
+    masks, costs, bounds h) — and how many were pruned: per child the cost of the move,
+    h = max(the first of its configuration's sorted entries whose pairs are all
+    unmeasured, the way home) (:class:`planners.bounds.PairBound`, scanned to the first
+    hit instead of in chunks) and the test lo = cost + h ≤ ub, lo < floor; the same float
+    operations in the same order as the numpy path."""
+    if _COMPILED:
+        return _COMPILED[0]
+    try:
+        import numba
+    except ImportError:  # pragma: no cover - numba is a dev/bench dependency
+        _COMPILED.append(None)
+        return None
+
+    @numba.njit(nogil=True, cache=False)
+    def fast(c, mask, cst, keep, cov_keep, Crow, sorted_m, sorted_v, home, ub, floor):  # type: ignore[no-untyped-def]
+        n = len(keep)
+        ds = np.empty(n, np.int64)
+        nm = np.empty(n, np.int64)
+        nc = np.empty(n)
+        hs = np.empty(n)
+        k = 0
+        cut = 0
+        T = sorted_m.shape[1]
+        for i in range(n):
+            new = cov_keep[i] | mask
+            if new == mask:
+                continue
+            d = keep[i]
+            g = cst + Crow[d]
+            h = -np.inf
+            for e in range(T):
+                if (sorted_m[d, e] & new) == 0:
+                    h = sorted_v[d, e]
+                    break
+            if home[d] > h:
+                h = home[d]
+            lo = g + h
+            if lo <= ub and lo < floor:
+                ds[k] = d
+                nm[k] = new
+                nc[k] = g
+                hs[k] = h
+                k += 1
+            else:
+                cut += 1
+        return ds[:k], nm[:k], nc[:k], hs[:k], cut
+
+    _COMPILED.append(fast)
+    return fast
 
 
 class ParetoFronts:
@@ -141,6 +209,7 @@ def solve_dp(
     triple: bool | None = None,
     memory_mb: float = DEFAULT_MEMORY_MB,
     dominance: bool = True,
+    compiled: bool = True,
 ) -> Plan:
     """Exact A* over (covered pairs, configuration) with an admissible bound.
 
@@ -166,6 +235,10 @@ def solve_dp(
         (frontier truncation, see the module docstring; stop ``memory_limit``).
     dominance : bool
         Prune states dominated at the same configuration (:class:`ParetoFronts`).
+    compiled : bool
+        Expand states with the numba kernel :func:`compiled_expand` when numba is
+        installed and G_k keeps at least :data:`COMPILED_MIN_CONFIGS` configurations: the
+        same children, bounds and pruning as the numpy path (tested), so the same search.
 
     Returns
     -------
@@ -202,6 +275,7 @@ def solve_dp(
     if triple is None:
         triple = len(g.configs) * P * (P - 1) * (P - 2) // 6 <= 30_000_000
     hvec = PairBound(g, R2, pair_bound, triple)
+    fast = compiled_expand() if compiled and len(keep) >= COMPILED_MIN_CONFIGS else None
 
     NC = len(g.configs)  # states are keyed by the integer mask·NC + configuration
     DONE = 1 << P  # flag bit of a return-to-start plan's terminal state
@@ -333,18 +407,32 @@ def solve_dp(
             continue
         expanded += 1
         closed.add(key)
-        new = cov_keep | mask
-        sel = np.nonzero(new != mask)[0]
-        ds, nm = keep[sel], new[sel]
-        nc = cst + C[c, ds]
-        hs = hvec(ds, nm)
-        lo = nc + hs  # admissible: every plan through the child costs at least this
-        fs = nc + weight * hs if not exact else lo
-        live = (lo <= ub + slack()) & (lo < floor)
-        pruned += int(len(fs) - live.sum())
-        for d, m_, cc, ff in zip(
-            ds[live].tolist(), nm[live].tolist(), nc[live].tolist(), fs[live].tolist(), strict=True
-        ):
+        if fast is not None:  # the same children, bounds and pruning, compiled
+            ds, nm, nc, hs, cut = fast(
+                c, mask, cst, keep, cov_keep, C[c], hvec.sorted_m, hvec.sorted_v, hvec.home,
+                ub + slack(), floor,
+            )  # fmt: skip
+            pruned += cut
+            fs = nc + weight * hs if not exact else nc + hs
+            children = zip(ds.tolist(), nm.tolist(), nc.tolist(), fs.tolist(), strict=True)
+        else:
+            new = cov_keep | mask
+            sel = np.nonzero(new != mask)[0]
+            ds, nm = keep[sel], new[sel]
+            nc = cst + C[c, ds]
+            hs = hvec(ds, nm)
+            lo = nc + hs  # admissible: every plan through the child costs at least this
+            fs = nc + weight * hs if not exact else lo
+            live = (lo <= ub + slack()) & (lo < floor)
+            pruned += int(len(fs) - live.sum())
+            children = zip(
+                ds[live].tolist(),
+                nm[live].tolist(),
+                nc[live].tolist(),
+                fs[live].tolist(),
+                strict=True,
+            )
+        for d, m_, cc, ff in children:
             k2 = m_ * NC + d
             if cc < best.get(k2, np.inf) - 1e-12:
                 if dominance:

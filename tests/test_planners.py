@@ -771,6 +771,40 @@ def test_dominance_keeps_the_optimum_and_cuts_the_search() -> None:
         assert pruned.details["generated"] <= plain.details["generated"]
 
 
+GUARD_BEAM_S = 300.0  # a wall-clock guard far above the beam's work bound
+
+
+@pytest.mark.parametrize("weight", [1.0, 1.5])
+def test_the_compiled_expansion_is_the_same_search(weight: float) -> None:
+    """The numba expansion (planners.astar.compiled_expand) gives the same children,
+    bounds and pruning as the numpy path: the same states in the same order, so the same
+    counts, bound and plan under one work budget, with and without an incumbent, weighted
+    or not — on urban |L1| = 30 (795 configurations, above COMPILED_MIN_CONFIGS)."""
+    from planners.astar import COMPILED_MIN_CONFIGS, compiled_expand, solve_dp
+    from planners.heuristics import greedy
+    from planners.instances import random_instance
+    from planners.solve import solve
+    from planners.tours import reduce_configs
+
+    assert compiled_expand() is not None, "numba is a dev dependency: the tests install it"
+    g = build(random_instance("urban", 30, 3, pairs=30, seed=30))
+    assert len(reduce_configs(g)) >= COMPILED_MIN_CONFIGS
+    beam = solve(g, "beam", time_limit=GUARD_BEAM_S)  # bounded by work; 708.8, ~1 s
+    for inc in (None, greedy(g), beam):
+        runs = [
+            solve_dp(g, 1e6, max_states=40_000, incumbent=inc, weight=weight, compiled=flag)
+            for flag in (True, False)
+        ]
+        a, b = (r.details for r in runs)
+        assert runs[0].status == runs[1].status
+        assert runs[0].cost == runs[1].cost and runs[0].lower_bound == runs[1].lower_bound
+        assert runs[0].sequence == runs[1].sequence
+        for key in ("expanded", "generated", "states", "pruned_by_incumbent", "dominated"):
+            assert a[key] == b[key], key
+        if inc is beam:  # the incumbent's pruning is compared too, not only its absence
+            assert a["pruned_by_incumbent"] > 0
+
+
 def test_the_portfolio_is_never_worse_than_the_shipped_beam() -> None:
     """#22: on urban n = 24 (seed 1) the exact portfolio once returned 473.1 where the
     ``beam`` method finds 465.0; its incumbent now includes the same 200-wide beam, so
