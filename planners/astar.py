@@ -35,7 +35,7 @@ When they alone fill the cap, the search stops with status ``memory_limit``.
 **Speed.**  From :data:`COMPILED_MIN_CONFIGS` configurations on, a state's children are
 generated, bounded and pruned by one numba kernel (:func:`compiled_expand`) when numba
 is installed: the same floats in the same order as the numpy path, so the same search
-(tested), at about 2.8× the expansions per second on urban |L1| = 30.
+(tested), at 2.0–2.8× the expansions per second on urban |L1| = 30 (5.3× at 40).
 
 **Stops** each name their cause, with the least f still open (and F) as a proven lower
 bound: ``node_limit`` (``max_states`` states generated; deterministic), ``memory_limit``
@@ -82,7 +82,7 @@ _COMPILED: list = []
 def compiled_expand():  # type: ignore[no-untyped-def]
     """The A*'s expansion step compiled by numba, or None without numba.
 
-    ``fast(c, mask, cost, keep, cov_keep, C[c], sorted_m, sorted_v, home, ub, floor)``
+    ``fast(mask, cost, keep, cov_keep, C[c], sorted_m, sorted_v, home, ub, floor)``
     returns the children that measure a new pair and survive pruning — (configurations,
     masks, costs, bounds h) — and how many were pruned: per child the cost of the move,
     h = max(the first of its configuration's sorted entries whose pairs are all
@@ -93,12 +93,12 @@ def compiled_expand():  # type: ignore[no-untyped-def]
         return _COMPILED[0]
     try:
         import numba
-    except ImportError:  # pragma: no cover - numba is a dev/bench dependency
+    except ImportError:  # pragma: no cover - numba is a dependency; a trimmed install
         _COMPILED.append(None)
         return None
 
     @numba.njit(nogil=True, cache=False)
-    def fast(c, mask, cst, keep, cov_keep, Crow, sorted_m, sorted_v, home, ub, floor):  # type: ignore[no-untyped-def]
+    def fast(mask, cst, keep, cov_keep, Crow, sorted_m, sorted_v, home, ub, floor):  # type: ignore[no-untyped-def]
         n = len(keep)
         ds = np.empty(n, np.int64)
         nm = np.empty(n, np.int64)
@@ -409,7 +409,7 @@ def solve_dp(
         closed.add(key)
         if fast is not None:  # the same children, bounds and pruning, compiled
             ds, nm, nc, hs, cut = fast(
-                c, mask, cst, keep, cov_keep, C[c], hvec.sorted_m, hvec.sorted_v, hvec.home,
+                mask, cst, keep, cov_keep, C[c], hvec.sorted_m, hvec.sorted_v, hvec.home,
                 ub + slack(), floor,
             )  # fmt: skip
             pruned += cut
