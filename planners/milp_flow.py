@@ -295,20 +295,12 @@ def lp_bound(
     inaccurate LP solve still gives a valid (weaker) bound, never a wrong one.
     Returns (bound, details).
     """
-    import highspy
-
     t0 = time.perf_counter()
     if g.cover[g.start] == g.full:
         return 0.0, {"note": "nothing to move for"}
     m = build_model(g)
     L = linear_form(m)
-    h = highspy.Highs()
-    h.setOptionValue("output_flag", False)
-    h.setOptionValue("solver", "pdlp")
-    h.setOptionValue("time_limit", max(0.5, float(time_limit)))
-    h.setOptionValue("pdlp_iteration_limit", int(iterations))
-    h.passModel(_highs_lp(L))
-    h.run()
+    h = _run_lp(L, time_limit, solver="pdlp", pdlp_iteration_limit=int(iterations))
     lam = np.asarray(h.getSolution().row_dual, dtype=float)
     if lam.shape != L.lo.shape or not np.all(np.isfinite(lam)):
         return 0.0, {
@@ -346,6 +338,21 @@ def safe_bound(L: LinearForm, lam: np.ndarray) -> float:
     scale = np.abs(rows).sum() + np.abs(cols).sum() + np.abs(L.c).sum()
     scale += (abs(L.M).T @ np.abs(lam)).sum()
     return max(0.0, raw - 1e-12 * float(scale))
+
+
+def _run_lp(L: LinearForm, time_limit: float, **options: object):  # type: ignore[no-untyped-def]
+    """HiGHS run on the LP of ``L`` with ``options`` (the algorithm and its work budget;
+    ``time_limit`` a guard of at least 0.5 s), quietly; returns the solver."""
+    import highspy
+
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    h.setOptionValue("time_limit", max(0.5, float(time_limit)))
+    for key, value in options.items():
+        h.setOptionValue(key, value)
+    h.passModel(_highs_lp(L))
+    h.run()
+    return h
 
 
 def _highs_lp(L: LinearForm):  # type: ignore[no-untyped-def]
@@ -424,19 +431,12 @@ def strengthen(
     :data:`milp_pairs.ROOT_IPM_ITERATIONS` iterations (a work budget; ``time_limit`` is a
     guard).  Its solution only chooses which valid rows to add, so an inexact one can
     make the model weaker, never wrong."""
-    import highspy
-
-    q = len(m.commodities)
-    if limit <= 0 or q < 2 or q * (q - 1) // 2 > milp_pairs.MAX_CANDIDATES:
+    if limit <= 0 or not milp_pairs.candidates(m):
         return m, []  # nothing to pair, or more candidates than separation may try
-    h = highspy.Highs()
-    h.setOptionValue("output_flag", False)
-    h.setOptionValue("solver", "ipm")
-    h.setOptionValue("run_crossover", "off")
-    h.setOptionValue("ipm_iteration_limit", milp_pairs.ROOT_IPM_ITERATIONS)
-    h.setOptionValue("time_limit", max(0.5, float(time_limit)))
-    h.passModel(_highs_lp(linear_form(m)))
-    h.run()
+    h = _run_lp(
+        linear_form(m), time_limit, solver="ipm", run_crossover="off",
+        ipm_iteration_limit=milp_pairs.ROOT_IPM_ITERATIONS,
+    )  # fmt: skip
     x = np.asarray(h.getSolution().col_value, dtype=float)[: len(m.tail)]
     if x.shape != m.tail.shape or not np.all(np.isfinite(x)):
         return m, []

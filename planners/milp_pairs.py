@@ -52,12 +52,11 @@ _DONE = -1
 
 @dataclass
 class Layered:
-    """The columns of one pair flow: column j is arc ``arc[j]`` in layer ``layer[j]``;
-    it leaves state ``out_row[j]`` and enters ``in_row[j]`` (a state ℓ·N + v), or ends
-    the flow (``in_row[j] == -1``)."""
+    """The columns of one pair flow: column j is arc ``arc[j]`` in some layer ℓ; it
+    leaves state ``out_row[j]`` = ℓ·N + tail and enters ``in_row[j]`` (a state ℓ'·N + v),
+    or ends the flow (``in_row[j] == -1``)."""
 
     arc: np.ndarray
-    layer: np.ndarray
     out_row: np.ndarray
     in_row: np.ndarray
     nodes: int
@@ -99,18 +98,14 @@ def layered(m: FlowModel, t: int, u: int) -> Layered:
         np.where(nu, _DONE, 1),
         np.where(nt, _DONE, 2),
     )
-    arcs, layers, outs, ins = [], [], [], []
+    arcs, outs, ins = [], [], []
     for ell in range(3):
         idx = np.nonzero(allowed[ell])[0]
         to = nxt[ell][idx]
         arcs.append(idx)
-        layers.append(np.full(len(idx), ell))
         outs.append(ell * N + tail[idx])
         ins.append(np.where(to == _DONE, _DONE, to * N + head[idx]))
-    return Layered(
-        np.concatenate(arcs), np.concatenate(layers), np.concatenate(outs),
-        np.concatenate(ins), N,
-    )  # fmt: skip
+    return Layered(np.concatenate(arcs), np.concatenate(outs), np.concatenate(ins), N)
 
 
 def _conservation(lay: Layered) -> sps.csr_matrix:
@@ -121,6 +116,15 @@ def _conservation(lay: Layered) -> sps.csr_matrix:
     rows = np.r_[lay.out_row, lay.in_row[inner]]
     vals = np.r_[np.ones(n), -np.ones(int(inner.sum()))]
     return sps.csr_matrix((vals, (rows, np.r_[cols, cols[inner]])), shape=(3 * lay.nodes, n))
+
+
+def _bundles(lay: Layered) -> tuple[np.ndarray, sps.csr_matrix]:
+    """The arcs the pair flow uses, and the matrix summing its columns per arc (the left
+    side of Σ_ℓ g_{a,ℓ} ≤ x_a, one row per arc used)."""
+    used = np.unique(lay.arc)
+    n = len(lay.arc)
+    rows = np.searchsorted(used, lay.arc)
+    return used, sps.csr_matrix((np.ones(n), (rows, np.arange(n))), shape=(len(used), n))
 
 
 def pair_rows(
@@ -135,10 +139,7 @@ def pair_rows(
         cons = _conservation(lay)
         src = np.zeros(3 * lay.nodes)
         src[m.root] = 1.0  # (start, layer 0)
-        used = np.unique(lay.arc)
-        pos = np.searchsorted(used, lay.arc)
-        n = len(lay.arc)
-        cap_g = sps.csr_matrix((np.ones(n), (pos, np.arange(n))), shape=(len(used), n))
+        used, cap_g = _bundles(lay)
         cap_x = sps.csr_matrix(
             (-np.ones(len(used)), (np.arange(len(used)), used)), shape=(len(used), n_arcs)
         )
@@ -177,16 +178,14 @@ def max_flow(m: FlowModel, x: np.ndarray, t: int, u: int) -> float:
         solved, so that nothing is added on it."""
     lay = layered(m, t, u)
     keep = x[lay.arc] > 1e-9
-    lay = Layered(lay.arc[keep], lay.layer[keep], lay.out_row[keep], lay.in_row[keep], lay.nodes)
+    lay = Layered(lay.arc[keep], lay.out_row[keep], lay.in_row[keep], lay.nodes)
     n = len(lay.arc)
     if n == 0:
         return 0.0
-    cons = _conservation(lay)
     feed = sps.csr_matrix(([-1.0], ([m.root], [0])), shape=(3 * lay.nodes, 1))
-    A_eq = sps.hstack([cons, feed], format="csr")  # out − in − F·[start, 0] = 0
-    used = np.unique(lay.arc)
-    pos = np.searchsorted(used, lay.arc)
-    A_ub = sps.csr_matrix((np.ones(n), (pos, np.arange(n))), shape=(len(used), n + 1))
+    A_eq = sps.hstack([_conservation(lay), feed], format="csr")  # out − in − F·[start, 0] = 0
+    used, cap = _bundles(lay)
+    A_ub = sps.hstack([cap, sps.csr_matrix((len(used), 1))], format="csr")  # F: no capacity
     c = np.zeros(n + 1)
     c[-1] = -1.0
     res = linprog(
@@ -194,6 +193,14 @@ def max_flow(m: FlowModel, x: np.ndarray, t: int, u: int) -> float:
         b_eq=np.zeros(3 * lay.nodes), bounds=[(0, None)] * n + [(0, 1)], method="highs",
     )  # fmt: skip
     return float(-res.fun) if res.status == 0 else 1.0  # unsolved: add nothing
+
+
+def candidates(m: FlowModel) -> list[tuple[int, int]]:
+    """The pairs of commodities separation tries, or none when they are more than
+    :data:`MAX_CANDIDATES` (a work bound, not a time one)."""
+    q = m.commodities
+    cand = [(q[i], q[j]) for i in range(len(q)) for j in range(i + 1, len(q))]
+    return cand if len(cand) <= MAX_CANDIDATES else []
 
 
 def separate(
@@ -215,13 +222,11 @@ def separate(
     Returns
     -------
     list of (float, (int, int))
-        (max flow, (t, u)), most violated first; empty when the commodities make more
-        than :data:`MAX_CANDIDATES` candidate pairs (a work bound, not a time one)."""
-    q = m.commodities
-    cand = [(q[i], q[j]) for i in range(len(q)) for j in range(i + 1, len(q))]
-    if len(cand) > MAX_CANDIDATES or limit <= 0:
+        (max flow, (t, u)), most violated first, over :func:`candidates` (none when the
+        commodities make more than :data:`MAX_CANDIDATES` pairs)."""
+    if limit <= 0:
         return []
-    found = [(max_flow(m, x, t, u), (t, u)) for t, u in cand]
+    found = [(max_flow(m, x, t, u), (t, u)) for t, u in candidates(m)]
     found = [f for f in found if f[0] <= violation]
     found.sort()
     return found[:limit]
