@@ -361,13 +361,13 @@ class UserLaw:
         }  # fmt: skip
         phi_i = to_casadi(m.phi, {X: q[0], Y: q[1]})
         phi_j = to_casadi(m.phi, {X: xj, Y: yj})
-        key_i = theta_key(m, q[0], q[1])
+        key_i, key_j = theta_key(m, q[0], q[1]), theta_key(m, xj, yj)
         ind = {
             BELOW_J: ca.if_else(phi_j < phi_i, 1, 0),
             ABOVE_J: ca.if_else(phi_j > phi_i, 1, 0),
-            AHEAD_J: ca.if_else(key_i < theta_key(m, xj, yj), 1, 0),
+            AHEAD_J: ca.if_else(key_i < key_j, 1, 0),
             # from the θ keys, as the C kernels read it (the same predicate, the same ties)
-            AHEAD_CCW_J: ca.if_else(ahead_by_key(key_i, theta_key(m, xj, yj)), 1, 0),
+            AHEAD_CCW_J: ca.if_else(ahead_by_key(key_i, key_j), 1, 0),
         }
         ns = len(self.sums)
         Sin, Win = ca.SX.sym("S", ns), ca.SX.sym("W", ns)

@@ -73,7 +73,7 @@ from ..model.pair_terms import (
 )
 from ..user_law import UserLaw
 from ..user_law_syntax import WITHOUT_J
-from .casadi_model import R_MIN, ahead_by_key, ahead_on_circle, project, theta, theta_key
+from .casadi_model import R_MIN, ahead_by_key, project, theta, theta_key
 
 #: contact saturation: d_ij is evaluated as max(d_ij, D_MIN) (workspace units)
 D_MIN = 1e-3
@@ -420,6 +420,7 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
     d = to_casadi(distance(), {XI: dx, YI: dy, XJ: 0.0, YJ: 0.0, RI: rad, RJ: rj})
     pxj, pyj = project(m, xj, yj)
     phi_j = to_casadi(m.phi, {X: pxj, Y: pyj})
+    key_pi, key_pj = theta_key(m, pxi, pyi), theta_key(m, pxj, pyj)
     values = {
         **here,
         "x_j": xj,
@@ -430,8 +431,9 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
         "phi_j": phi_j,
         # the indicators of Eqs. (4.4)-(4.5) at the projected positions, as in Eq. (4.3)
         "below_j": ca.if_else(phi_j < here["phi"], 1, 0),
-        "ahead_j": ca.if_else(theta_key(m, pxi, pyi) < theta_key(m, pxj, pyj), 1, 0),
-        "ahead_ccw_j": ca.if_else(ahead_on_circle(m, pxi, pyi, pxj, pyj), 1, 0),
+        "ahead_j": ca.if_else(key_pi < key_pj, 1, 0),
+        # the circular order from the keys, as everywhere (casadi_model.ahead_by_key)
+        "ahead_ccw_j": ca.if_else(ahead_by_key(key_pi, key_pj), 1, 0),
         "above_j": ca.if_else(phi_j > here["phi"], 1, 0),
         "theta_j": theta(m, pxj, pyj),
         # a 0/1 select, not the input itself: immobile_j * P is then P where the neighbour
@@ -518,7 +520,6 @@ def kernels_user(law: UserLaw, *, radius: float = 1.0) -> KernelSet:
             "below_j": ca.if_else(phij_in < phii_in, 1, 0),
             "above_j": ca.if_else(phij_in > phii_in, 1, 0),
             "ahead_j": ca.if_else(keyi_in < keyj_in, 1, 0),
-            # the circular order from the keys too (casadi_model.ahead_by_key: exact)
             "ahead_ccw_j": ca.if_else(ahead_by_key(keyi_in, keyj_in), 1, 0),
         }
         rec_in = [phii_in, keyi_in, phij_in, keyj_in]
