@@ -46,6 +46,7 @@ frontier truncation of SMA* (Russell, "Efficient memory-bounded search methods",
 
 from __future__ import annotations
 
+import functools
 import heapq
 import time
 
@@ -76,9 +77,9 @@ DEFAULT_MAX_STATES = 50_000_000
 #: path is about as fast and the JIT compilation (about 0.6 s, once per process) is not
 #: paid (urban |L1| = 20, 322 configurations: 0.61 s numpy, 0.98 s compiled with the JIT)
 COMPILED_MIN_CONFIGS = 600
-_COMPILED: list = []
 
 
+@functools.cache
 def compiled_expand():  # type: ignore[no-untyped-def]
     """The A*'s expansion step compiled by numba, or None without numba.
 
@@ -89,12 +90,9 @@ def compiled_expand():  # type: ignore[no-untyped-def]
     unmeasured, the way home) (:class:`planners.bounds.PairBound`, scanned to the first
     hit instead of in chunks) and the test lo = cost + h ≤ ub, lo < floor; the same float
     operations in the same order as the numpy path."""
-    if _COMPILED:
-        return _COMPILED[0]
     try:
         import numba
     except ImportError:  # pragma: no cover - numba is a dependency; a trimmed install
-        _COMPILED.append(None)
         return None
 
     @numba.njit(nogil=True, cache=False)
@@ -131,7 +129,6 @@ def compiled_expand():  # type: ignore[no-untyped-def]
                 cut += 1
         return ds[:k], nm[:k], nc[:k], hs[:k], cut
 
-    _COMPILED.append(fast)
     return fast
 
 
