@@ -32,10 +32,12 @@ dominance fronts are rebuilt from the stored states after each truncation, so th
 within the cap as well.
 When they alone fill the cap, the search stops with status ``memory_limit``.
 
-**Speed.**  From :data:`COMPILED_MIN_CONFIGS` configurations on, a state's children are
-generated, bounded and pruned by one numba kernel (:func:`compiled_expand`) when numba
-is installed: the same floats in the same order as the numpy path, so the same search
-(tested), at 2.0–2.8× the expansions per second on urban |L1| = 30 (5.3× at 40).
+**Speed.**  From :data:`COMPILED_MIN_CONFIGS` configurations on, the whole loop runs
+compiled by numba over flat arrays (:mod:`planners.astar_loop`): the same search, state
+for state (tested), with each child first bounded by its parent's leading bound entries
+read at its own configuration.  Urban |L1| = 30 (seed 30) is proven in 57 s alone with
+the portfolio's incumbent, where the Python loop with a compiled expansion took 231 s
+(``benchmarks/bench_planners.py``).
 
 **Stops** each name their cause, with the least f still open (and F) as a proven lower
 bound: ``node_limit`` (``max_states`` states generated; deterministic), ``memory_limit``
@@ -46,12 +48,12 @@ frontier truncation of SMA* (Russell, "Efficient memory-bounded search methods",
 
 from __future__ import annotations
 
-import functools
 import heapq
 import time
 
 import numpy as np
 
+from . import astar_loop
 from .bounds import PairBound, pair_bounds
 from .errors import PlannerError
 from .exploration import ExplorationGraph
@@ -73,63 +75,12 @@ DEFAULT_MEMORY_MB = 4096.0
 DEFAULT_MAX_STATES = 50_000_000
 
 
-#: the numba expansion is used from this many kept configurations on; below, the numpy
-#: path is about as fast and the JIT compilation (about 0.6 s, once per process) is not
-#: paid (urban |L1| = 20, 322 configurations: 0.61 s numpy, 0.98 s compiled with the JIT)
+#: the compiled loop is used from this many kept configurations on; below, the Python
+#: loop is about as fast and numba's one-time compilation (about 3.4 s, then read from
+#: its cache) is not paid (urban |L1| = 20, 322 configurations: the A* takes 0.6 s)
 COMPILED_MIN_CONFIGS = 600
-
-
-@functools.cache
-def compiled_expand():  # type: ignore[no-untyped-def]
-    """The A*'s expansion step compiled by numba, or None without numba.
-
-    ``fast(mask, cost, keep, cov_keep, C[c], sorted_m, sorted_v, home, ub, floor)``
-    returns the children that measure a new pair and survive pruning — (configurations,
-    masks, costs, bounds h) — and how many were pruned: per child the cost of the move,
-    h = max(the first of its configuration's sorted entries whose pairs are all
-    unmeasured, the way home) (:class:`planners.bounds.PairBound`, scanned to the first
-    hit instead of in chunks) and the test lo = cost + h ≤ ub, lo < floor; the same float
-    operations in the same order as the numpy path."""
-    try:
-        import numba
-    except ImportError:  # pragma: no cover - numba is a dependency; a trimmed install
-        return None
-
-    @numba.njit(nogil=True, cache=False)
-    def fast(mask, cst, keep, cov_keep, Crow, sorted_m, sorted_v, home, ub, floor):  # type: ignore[no-untyped-def]
-        n = len(keep)
-        ds = np.empty(n, np.int64)
-        nm = np.empty(n, np.int64)
-        nc = np.empty(n)
-        hs = np.empty(n)
-        k = 0
-        cut = 0
-        T = sorted_m.shape[1]
-        for i in range(n):
-            new = cov_keep[i] | mask
-            if new == mask:
-                continue
-            d = keep[i]
-            g = cst + Crow[d]
-            h = -np.inf
-            for e in range(T):
-                if (sorted_m[d, e] & new) == 0:
-                    h = sorted_v[d, e]
-                    break
-            if home[d] > h:
-                h = home[d]
-            lo = g + h
-            if lo <= ub and lo < floor:
-                ds[k] = d
-                nm[k] = new
-                nc[k] = g
-                hs[k] = h
-                k += 1
-            else:
-                cut += 1
-        return ds[:k], nm[:k], nc[:k], hs[:k], cut
-
-    return fast
+#: queue pops of the compiled loop between two looks at the clock (about 0.1 s)
+COMPILED_POPS = 2000
 
 
 class ParetoFronts:
@@ -233,9 +184,10 @@ def solve_dp(
     dominance : bool
         Prune states dominated at the same configuration (:class:`ParetoFronts`).
     compiled : bool
-        Expand states with the numba kernel :func:`compiled_expand` when numba is
-        installed and G_k keeps at least :data:`COMPILED_MIN_CONFIGS` configurations: the
-        same children, bounds and pruning as the numpy path (tested), so the same search.
+        Run the loop compiled (:mod:`planners.astar_loop`) when numba is installed and
+        G_k keeps at least :data:`COMPILED_MIN_CONFIGS` configurations: the same states,
+        bounds, pruning, truncations and counts as the Python loop (tested), so the same
+        search.
 
     Returns
     -------
@@ -272,7 +224,7 @@ def solve_dp(
     if triple is None:
         triple = len(g.configs) * P * (P - 1) * (P - 2) // 6 <= 30_000_000
     hvec = PairBound(g, R2, pair_bound, triple)
-    fast = compiled_expand() if compiled and len(keep) >= COMPILED_MIN_CONFIGS else None
+    fast = compiled and astar_loop.AVAILABLE and len(keep) >= COMPILED_MIN_CONFIGS
 
     NC = len(g.configs)  # states are keyed by the integer mask·NC + configuration
     DONE = 1 << P  # flag bit of a return-to-start plan's terminal state
@@ -285,6 +237,7 @@ def solve_dp(
     heap: list[tuple[float, float, int, int]] = [(h0, 0.0, start[0], start[1])]
     expanded = generated = pruned = truncations = forgotten = dominated = 0
     fronts = ParetoFronts()
+    store: astar_loop.Store | None = None  # the compiled loop's arrays
     floor = np.inf  # least f of a forgotten state: every plan through one costs ≥ floor
 
     def path(key: int) -> list[int]:
@@ -299,11 +252,11 @@ def solve_dp(
         d: dict[str, object] = {
             "expanded": expanded,
             "generated": generated,
-            "states": len(best),
+            "states": len(best) if store is None else int(store.ints[astar_loop.N_LIVE]),
             "state_cap": cap,
             "pruned_by_incumbent": pruned,
             "dominated": dominated,
-            "front_entries": fronts.size(),
+            "front_entries": fronts.size() if store is None else int(store.ints[astar_loop.FRONT]),
         }
         if truncations:
             d.update(truncations=truncations, forgotten=forgotten, floor=floor)
@@ -347,35 +300,67 @@ def solve_dp(
         truncations += 1
         return len(best) <= int(0.9 * cap)
 
-    while heap:
+    budget_stop = f"state budget ({max_states} states; deterministic)"
+    clock_stop = f"wall-clock limit ({time_limit:g} s; depends on the machine)"
+    short_stop = f"{clock_stop}: too little time left to truncate the frontier"
+    memory_stop = f"memory ({memory_mb:g} MiB ≈ {cap} states; the expanded states fill it)"
+    if fast:  # the same loop over flat arrays, compiled (planners.astar_loop)
+        L = astar_loop
+        store = L.Store(NC, P)
+        store.add_start(start[0], start[1], h0)
+        store.flts[L.UB] = ub
+        static = (
+            C, keep, cov_keep, hvec.sorted_m, hvec.sorted_v, hvec.order, hvec.flat_t, hvec.pm,
+            hvec.home, full, DONE, back,
+            int(g.start), cap, max_states, dominance, float(weight), COMPILED_POPS,
+        )  # fmt: skip
+
+        def sync() -> float:
+            """Read the compiled loop's counters and incumbent; the least f still open."""
+            nonlocal expanded, generated, pruned, dominated, truncations, forgotten
+            nonlocal floor, inc_seq, ub, inc_from
+            ints = store.ints
+            expanded, generated = int(ints[L.EXPANDED]), int(ints[L.GENERATED])
+            pruned, dominated = int(ints[L.PRUNED]), int(ints[L.DOMINATED])
+            truncations, forgotten = int(ints[L.TRUNCATIONS]), int(ints[L.FORGOTTEN])
+            floor = float(store.flts[L.FLOOR])
+            if ints[L.INC_ASTAR]:
+                inc_seq, ub, inc_from = store.incumbent(), float(store.flts[L.UB]), "A*"
+            return min(store.heap_top(), floor, ub)
+
+        while True:
+            code = L.run(*store.arrays(), store.inc_path, *static)
+            lb = sync()
+            if code == L.GROW:
+                store.grow(len(keep))
+            elif code == L.NODE_LIMIT:
+                return result("node_limit", lb, stop=budget_stop)
+            elif code == L.OPTIMAL:
+                return result("optimal", ub)
+            elif code == L.EMPTY:
+                break
+            elif time.perf_counter() - t0 > time_limit:
+                return result("time_limit", lb, stop=clock_stop)
+            elif code == L.CAP:
+                left = time_limit - (time.perf_counter() - t0)
+                if left < TRUNCATE_SECONDS_PER_ENTRY * int(store.ints[L.HEAP_N]):
+                    return result("time_limit", lb, stop=short_stop)
+                fits = L.truncate(*store.arrays(), cap, DONE, dominance)
+                lb = sync()
+                if not fits:
+                    return result("memory_limit", lb, stop=memory_stop)
+    while heap and not fast:
         if generated >= max_states:
-            lb = min(heap[0][0], floor, ub)
-            return result(
-                "node_limit", lb, stop=f"state budget ({max_states} states; deterministic)"
-            )
+            return result("node_limit", min(heap[0][0], floor, ub), stop=budget_stop)
         if time.perf_counter() - t0 > time_limit:
-            lb = min(heap[0][0], floor, ub)
-            return result(
-                "time_limit",
-                lb,
-                stop=f"wall-clock limit ({time_limit:g} s; depends on the machine)",
-            )
+            return result("time_limit", min(heap[0][0], floor, ub), stop=clock_stop)
         if len(best) > cap:
             left = time_limit - (time.perf_counter() - t0)
             if left < TRUNCATE_SECONDS_PER_ENTRY * len(heap):  # it would overrun the limit
-                return result(
-                    "time_limit",
-                    min(heap[0][0], floor, ub),
-                    stop=f"wall-clock limit ({time_limit:g} s; depends on the machine): too "
-                    "little time left to truncate the frontier",
-                )
+                return result("time_limit", min(heap[0][0], floor, ub), stop=short_stop)
             if not truncate():
                 lb = min(heap[0][0] if heap else np.inf, floor, ub)
-                return result(
-                    "memory_limit",
-                    lb,
-                    stop=f"memory ({memory_mb:g} MiB ≈ {cap} states; the expanded states fill it)",
-                )
+                return result("memory_limit", lb, stop=memory_stop)
         if not heap:
             break
         _, cst, mask, c = heapq.heappop(heap)
@@ -404,31 +389,22 @@ def solve_dp(
             continue
         expanded += 1
         closed.add(key)
-        if fast is not None:  # the same children, bounds and pruning, compiled
-            ds, nm, nc, hs, cut = fast(
-                mask, cst, keep, cov_keep, C[c], hvec.sorted_m, hvec.sorted_v, hvec.home,
-                ub + slack(), floor,
-            )  # fmt: skip
-            pruned += cut
-            fs = nc + weight * hs if not exact else nc + hs
-            children = zip(ds.tolist(), nm.tolist(), nc.tolist(), fs.tolist(), strict=True)
-        else:
-            new = cov_keep | mask
-            sel = np.nonzero(new != mask)[0]
-            ds, nm = keep[sel], new[sel]
-            nc = cst + C[c, ds]
-            hs = hvec(ds, nm)
-            lo = nc + hs  # admissible: every plan through the child costs at least this
-            fs = nc + weight * hs if not exact else lo
-            live = (lo <= ub + slack()) & (lo < floor)
-            pruned += int(len(fs) - live.sum())
-            children = zip(
-                ds[live].tolist(),
-                nm[live].tolist(),
-                nc[live].tolist(),
-                fs[live].tolist(),
-                strict=True,
-            )
+        new = cov_keep | mask
+        sel = np.nonzero(new != mask)[0]
+        ds, nm = keep[sel], new[sel]
+        nc = cst + C[c, ds]
+        hs = hvec(ds, nm)
+        lo = nc + hs  # admissible: every plan through the child costs at least this
+        fs = nc + weight * hs if not exact else lo
+        live = (lo <= ub + slack()) & (lo < floor)
+        pruned += int(len(fs) - live.sum())
+        children = zip(
+            ds[live].tolist(),
+            nm[live].tolist(),
+            nc[live].tolist(),
+            fs[live].tolist(),
+            strict=True,
+        )
         for d, m_, cc, ff in children:
             k2 = m_ * NC + d
             if cc < best.get(k2, np.inf) - 1e-12:

@@ -10,6 +10,8 @@ the beam search (:mod:`planners.exact`).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .exploration import ExplorationGraph
@@ -113,8 +115,14 @@ class PairBound:
         order = np.argsort(-self.flat, axis=1, kind="stable").astype(itype)
         self.sorted_v = np.take_along_axis(self.flat, order, axis=1)
         self.sorted_m = self.pm[order]
+        self.order = order  # each sorted entry's index in ``flat``
         back = g.instance.return_to_start
         self.home = C[:, g.start] if back else np.zeros(C.shape[0])
+
+    @functools.cached_property
+    def flat_t(self) -> np.ndarray:
+        """``flat`` transposed (T, n): one entry's bound at every configuration, contiguous."""
+        return np.ascontiguousarray(self.flat.T)
 
     def __call__(self, ds: np.ndarray, masks: np.ndarray) -> np.ndarray:
         """h for configurations ``ds`` with measured-pair ``masks``."""

@@ -47,9 +47,13 @@ MILP_BYTES_PER_EDGE = 3600
 
 
 #: above this many configurations and pairs the exact portfolio computes the flow LP's
-#: bound beside the A* (decided by a size, not a time; below it the A* proves urban
-#: |L1| ≤ 24 in seconds, and a thread it started would outlive the proof)
-LP_CONFIGS = 600
+#: bound beside the A* (decided by a size, not a time).  The LP's core is not free: on
+#: this 2-core machine it slows the A* by 14 % (memory traffic).  Measured on urban
+#: k = 3, 60 s: at |L1| = 30 (about 790 configurations; seeds 1, 2, 30) the LP finished
+#: for seeds 1 and 2, whose optima the A* alone proves in 5 s and 16 s, and not for
+#: seed 30, whose proof (57 s alone) it cost; at |L1| = 40 (1,459; seed 40) it brings
+#: the gap from 2.8 % (the A* alone) to 0.7 %.  Below the threshold the A* runs alone.
+LP_CONFIGS = 1200
 LP_PAIRS = 24
 
 

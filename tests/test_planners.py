@@ -775,18 +775,19 @@ GUARD_BEAM_S = 300.0  # a wall-clock guard far above the beam's work bound
 
 
 @pytest.mark.parametrize("weight", [1.0, 1.5])
-def test_the_compiled_expansion_is_the_same_search(weight: float) -> None:
-    """The numba expansion (planners.astar.compiled_expand) gives the same children,
-    bounds and pruning as the numpy path: the same states in the same order, so the same
-    counts, bound and plan under one work budget, with and without an incumbent, weighted
-    or not — on urban |L1| = 30 (795 configurations, above COMPILED_MIN_CONFIGS)."""
-    from planners.astar import COMPILED_MIN_CONFIGS, compiled_expand, solve_dp
+def test_the_compiled_loop_is_the_same_search(weight: float) -> None:
+    """The compiled loop (planners.astar_loop) pops, bounds, prunes and stores the same
+    states as the Python loop: the same counts, bound and plan under one work budget,
+    with and without an incumbent, weighted or not — on urban |L1| = 30 (795
+    configurations, above COMPILED_MIN_CONFIGS)."""
+    from planners import astar_loop
+    from planners.astar import COMPILED_MIN_CONFIGS, solve_dp
     from planners.heuristics import greedy
     from planners.instances import random_instance
     from planners.solve import solve
     from planners.tours import reduce_configs
 
-    assert compiled_expand() is not None, "numba is a dev dependency: the tests install it"
+    assert astar_loop.AVAILABLE, "numba is a dependency: the tests install it"
     g = build(random_instance("urban", 30, 3, pairs=30, seed=30))
     assert len(reduce_configs(g)) >= COMPILED_MIN_CONFIGS
     beam = solve(g, "beam", time_limit=GUARD_BEAM_S)  # bounded by work; 708.8, ~1 s
@@ -795,14 +796,40 @@ def test_the_compiled_expansion_is_the_same_search(weight: float) -> None:
             solve_dp(g, 1e6, max_states=40_000, incumbent=inc, weight=weight, compiled=flag)
             for flag in (True, False)
         ]
-        a, b = (r.details for r in runs)
-        assert runs[0].status == runs[1].status
+        assert runs[0].status == runs[1].status == "node_limit"
         assert runs[0].cost == runs[1].cost and runs[0].lower_bound == runs[1].lower_bound
         assert runs[0].sequence == runs[1].sequence
-        for key in ("expanded", "generated", "states", "pruned_by_incumbent", "dominated"):
-            assert a[key] == b[key], key
+        assert runs[0].details == runs[1].details  # every counter
         if inc is beam:  # the incumbent's pruning is compared too, not only its absence
-            assert a["pruned_by_incumbent"] > 0
+            assert runs[0].details["pruned_by_incumbent"] > 0
+
+
+@pytest.mark.parametrize("memory_mb", [4096.0, 0.3])
+def test_the_compiled_loop_proves_the_same_optima_and_truncates_alike(
+    memory_mb: float, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Forced on small instances, the compiled loop reaches the same stop, plan, bound
+    and counters as the Python loop — to the optimum, with a return to the start (its
+    terminal states), and under a 1,000-state cap, where both truncate their frontiers
+    at the same states (the same floor and number forgotten)."""
+    from planners import astar
+    from planners.instances import random_instance
+
+    monkeypatch.setattr(astar, "COMPILED_MIN_CONFIGS", 0)
+    truncated = 0
+    for inst in (mout(16), random_instance("urban", 16, 3, seed=2, return_to_start=True),
+                 random_instance("urban", 14, 3, seed=1)):  # fmt: skip
+        g = build(inst)
+        a, b = (astar.solve_dp(g, 1e6, memory_mb=memory_mb, compiled=f) for f in (True, False))
+        assert a.status == b.status and a.sequence == b.sequence
+        assert a.cost == b.cost and a.lower_bound == b.lower_bound
+        assert a.details == b.details
+        if a.status == "optimal":
+            assert covers_all(g, a.sequence)
+            assert a.cost == pytest.approx(plan_cost(g, a.sequence), abs=1e-9)
+        truncated += int(a.details.get("truncations", 0))
+    if memory_mb < 1:  # the cap was reached: truncation itself was compared
+        assert truncated > 0
 
 
 def test_the_portfolio_is_never_worse_than_the_shipped_beam() -> None:
