@@ -309,8 +309,10 @@ def solve_dp(
         store = L.Store(NC, P)
         store.add_start(start[0], start[1], h0)
         store.flts[L.UB] = ub
+        # the scan reads half the bytes with 32-bit masks (up to 31 pairs; the same bits)
+        sorted_m = hvec.sorted_m.astype(np.int32) if P <= 31 else hvec.sorted_m
         static = (
-            C, keep, cov_keep, hvec.sorted_m, hvec.sorted_v, hvec.order, hvec.flat_t, hvec.pm,
+            C, keep, cov_keep, sorted_m, hvec.sorted_v, hvec.order, hvec.flat_t, hvec.pm,
             hvec.home, full, DONE, back,
             int(g.start), cap, max_states, dominance, float(weight), COMPILED_POPS,
         )  # fmt: skip
