@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import resource
 import statistics
 import time
 from pathlib import Path
@@ -110,7 +111,9 @@ def bench_random(limit: float) -> list[dict]:
         t0 = time.perf_counter()
         p = solve(g, "exact", time_limit=limit)
         dt = time.perf_counter() - t0
-        # the same portfolio with the A*'s numpy expansion (before the numba kernel)
+        # the process's peak so far (this run and the sizes before it): an upper bound
+        peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        # the same portfolio with the A*'s Python loop (before the compiled loop)
         keep_min = astar.COMPILED_MIN_CONFIGS
         astar.COMPILED_MIN_CONFIGS = 1 << 62
         try:
@@ -131,8 +134,9 @@ def bench_random(limit: float) -> list[dict]:
                 "gap": p.gap,
                 "seconds": round(dt, 3),
                 "stages": p.details.get("stages"),
+                "peak_rss_mib_so_far": round(peak_mib, 1),
                 "search": {k: p.details.get(k) for k in ("expanded", "generated", "dominated")},
-                "numpy_expansion": {
+                "python_loop": {
                     "status": q.status,
                     "cost": q.cost,
                     "bound": q.lower_bound,
