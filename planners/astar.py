@@ -35,8 +35,8 @@ When they alone fill the cap, the search stops with status ``memory_limit``.
 **Speed.**  From :data:`COMPILED_MIN_CONFIGS` configurations on, the whole loop runs
 compiled by numba over flat arrays (:mod:`planners.astar_loop`): the same search, state
 for state (tested), with each child first bounded by its parent's leading bound entries
-read at its own configuration.  Urban |L1| = 30 (seed 30) is proven in 57 s alone with
-the portfolio's incumbent, where the Python loop with a compiled expansion took 231 s
+read at its own configuration.  Urban |L1| = 30 (seed 30) is proven by the portfolio in
+54.9 s (53.6 s of A*), where the Python loop with a compiled expansion took 231 s
 (``benchmarks/bench_planners.py``).
 
 **Stops** each name their cause, with the least f still open (and F) as a proven lower
@@ -400,14 +400,9 @@ def solve_dp(
         fs = nc + weight * hs if not exact else lo
         live = (lo <= ub + slack()) & (lo < floor)
         pruned += int(len(fs) - live.sum())
-        children = zip(
-            ds[live].tolist(),
-            nm[live].tolist(),
-            nc[live].tolist(),
-            fs[live].tolist(),
-            strict=True,
-        )
-        for d, m_, cc, ff in children:
+        for d, m_, cc, ff in zip(
+            ds[live].tolist(), nm[live].tolist(), nc[live].tolist(), fs[live].tolist(), strict=True
+        ):
             k2 = m_ * NC + d
             if cc < best.get(k2, np.inf) - 1e-12:
                 if dominance:

@@ -206,6 +206,7 @@ def _record(s_c, s_par, sid, inc_path, ints):  # type: ignore[no-untyped-def]
 
 @_jit
 def _slack(ub):  # type: ignore[no-untyped-def]
+    """The incumbent's tolerance, as ``slack()`` in :func:`planners.astar.solve_dp`."""
     return 1e-9 * max(1.0, ub if np.isfinite(ub) else 1.0)
 
 
@@ -223,6 +224,11 @@ def run(  # type: ignore[no-untyped-def]
     Returns :data:`GROW` (an array may overflow in the next expansion: grow it and call
     again), :data:`NODE_LIMIT`, :data:`BUDGET` (check the clock and call again),
     :data:`CAP` (the store is over the cap: truncate), :data:`OPTIMAL` or :data:`EMPTY`.
+
+    One step the Python loop does not take: each child is first bounded by the first
+    :data:`PRECHECK` entries of its parent's bound that it still has to measure, read at
+    its own configuration (``flat_t``).  Each is at most its h, so a child this prunes is
+    one the full scan prunes too: the same decisions and counts.
     """
     nk = len(keep)
     T = sorted_m.shape[1]
@@ -461,10 +467,6 @@ class Store:
             self.pool_m = _grown(self.pool_m, 2 * blocks * BLOCK)
             self.pool_g = _grown(self.pool_g, 2 * blocks * BLOCK)
             self.blk, self.blk_min = _grown(self.blk, 2 * blocks), _grown(self.blk_min, 2 * blocks)
-
-    def nbytes(self) -> int:
-        """The bytes the store's arrays hold."""
-        return sum(a.nbytes for a in self.arrays()) + self.inc_path.nbytes
 
     def heap_top(self) -> float:
         return float(self.hf[0]) if self.ints[HEAP_N] else np.inf
