@@ -200,13 +200,27 @@ def solve(
     return heuristics.two_phase(g, method[len("two-phase-") :], time_limit=min(time_limit, 30.0))
 
 
+#: the weighted A* among the incumbent's candidates (:func:`best_heuristic`): its weight,
+#: its work budget in states generated (deterministic; about 350 MB of store at most) and
+#: the largest G_k it runs on.  Urban k = 3, |L1| = 30, seeds 1–4 and 30: the polished
+#: weight-2 plan is 1.2–12.5 % below the other heuristics' best (seed 30: 670.8 against
+#: 678.7, which brings the portfolio's proof from 51 s to 39 s of A*); at |L1| = 40
+#: (1,459 configurations) it spent 7 s without completing a plan, hence the size limit
+WEIGHTED_A_STAR = 2.0
+WEIGHTED_STATES = 2_000_000
+WEIGHTED_MAX_CONFIGS = LP_CONFIGS
+
+
 def best_heuristic(g: ExplorationGraph, beam_width: int | None = None) -> Plan:
     """The cheapest of the greedy rules, the two-phase method and (up to 62 pairs) a beam
-    search over the A*'s states, each polished by local search, the best then re-planned
-    window by window (:func:`planners.heuristics.window_polish`).  The beam is 50 wide up
-    to 20 pairs (the MOUT sizes, where the A* finishes in well under a second and the
-    incumbent only prunes) and 200 above, so the portfolio's plan is never worse than
-    the ``beam`` method's (at |L1| = 24 the 50-wide beam left it 1.7 % above).
+    search over the A*'s states and a weighted A* (f = g + 2h, :data:`WEIGHTED_STATES`
+    states at most, on G_k up to :data:`WEIGHTED_MAX_CONFIGS` configurations), each
+    polished by local search and re-planned window by window
+    (:func:`planners.heuristics.window_polish`).  The beam is 50 wide up to 20 pairs (the
+    MOUT sizes, where the A* finishes in well under a second and the incumbent only
+    prunes) and 200 above, so the portfolio's plan is never worse than the ``beam``
+    method's (at |L1| = 24 the 50-wide beam left it 1.7 % above).  Every part has a
+    budget of work, not of time, so the plan is the same on every machine.
     """
     if beam_width is None:
         beam_width = 50 if len(g.pairs) <= 20 else 200
@@ -217,8 +231,16 @@ def best_heuristic(g: ExplorationGraph, beam_width: int | None = None) -> Plan:
             plans.append(exact.beam_search(g, beam_width))
         except PlannerError:
             pass
-    best = min((heuristics.polish(g, p) for p in plans), key=lambda q: (q.cost, q.method))
-    return heuristics.window_polish(g, best)
+        if len(g.configs) <= WEIGHTED_MAX_CONFIGS:
+            w = exact.solve_dp(
+                g, 600.0, max_states=WEIGHTED_STATES, weight=WEIGHTED_A_STAR
+            )  # the state budget binds; the time limit is a guard
+            if w.status == "heuristic":  # a complete plan (else the budget ran out first)
+                plans.append(w)
+    # every candidate polished and re-planned by windows, the cheapest kept (a candidate
+    # that polishes worse can re-plan better: urban |L1| = 30, seed 30)
+    done = [heuristics.window_polish(g, heuristics.polish(g, p)) for p in plans]
+    return min(done, key=lambda q: (q.cost, q.method))
 
 
 def solve_exact(
