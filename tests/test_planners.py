@@ -350,6 +350,22 @@ def test_branch_and_cut_reports_time_limit_honestly() -> None:
         assert sorted(len(set(r.order) & set(K)) for K in clusters) == [1] * len(clusters)
 
 
+def test_the_incumbent_is_the_cheapest_of_its_polished_candidates() -> None:
+    """Urban |L1| = 24 (seed 24): the beam's polished plan costs 537.16, the weighted A*'s
+    504.36 once polished and re-planned by windows; the portfolio's incumbent must be the
+    latter, a valid plan, and the same on a second call (work budgets, not time)."""
+    from planners.solve import best_heuristic
+
+    g = build(random_instance("urban", 24, 3, pairs=24, seed=24))
+    b = best_heuristic(g)
+    assert covers_all(g, b.sequence) and b.cost == pytest.approx(plan_cost(g, b.sequence))
+    assert b.method.startswith("dp-w2"), b.method
+    beam = heuristics.window_polish(g, heuristics.polish(g, exact.beam_search(g, 200)))
+    assert b.cost < beam.cost - 1.0, (b.cost, beam.cost)
+    again = best_heuristic(g)
+    assert again.sequence == b.sequence and again.cost == b.cost
+
+
 def test_heuristics_never_beat_the_optimum() -> None:
     for inst in [
         seed_small(2),
