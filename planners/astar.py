@@ -36,7 +36,8 @@ When they alone fill the cap, the search stops with status ``memory_limit``.
 compiled by numba over flat arrays (:mod:`planners.astar_loop`): the same search, state
 for state (tested), with each child first bounded by its parent's leading bound entries
 read at its own configuration.  Urban |L1| = 30 (seed 30) is proven by the portfolio in
-54.9 s (53.6 s of A*), where the Python loop with a compiled expansion took 231 s
+45.8 s (42.8 s of A*, 829,115 expansions), where the Python loop with a compiled expansion
+took 231 s
 (``benchmarks/bench_planners.py``).
 
 **Stops** each name their cause, with the least f still open (and F) as a proven lower
