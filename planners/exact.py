@@ -326,15 +326,16 @@ def solve_milp(
     ``solver``: ``"bc"`` (SCIP branch-and-cut on the covering tour over all configuration
     pairs, :mod:`planners.branch_cut`), or ``"highs"`` / ``"scip"`` (the compact
     multi-commodity-flow model through cvxpy, :mod:`planners.milp_flow`).  A ``warm``
-    plan cheaper than what the solver found is returned instead, with the solver's bound.
-    """
+    plan cheaper than what the solver found is returned instead, with the solver's bound;
+    the flow model is first reduced to the walks cheaper than it
+    (:mod:`planners.milp_fixing`)."""
     if solver not in BACKENDS:
         raise PlannerError(f"solver must be one of {', '.join(BACKENDS)}, got {solver!r}")
     t0 = time.perf_counter()
     if solver in SOLVERS:
         from .milp_flow import flow_milp
 
-        p = flow_milp(g, time_limit, solver)
+        p = flow_milp(g, time_limit, solver, incumbent=warm)
         if warm is not None and p.status != "optimal" and warm.cost < p.cost - 1e-9:
             lb = None if p.lower_bound is None else min(p.lower_bound, warm.cost)
             return Plan(

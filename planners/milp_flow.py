@@ -431,23 +431,33 @@ def strengthen(
     :data:`milp_pairs.ROOT_IPM_ITERATIONS` iterations (a work budget; ``time_limit`` is a
     guard).  Its solution only chooses which valid rows to add, so an inexact one can
     make the model weaker, never wrong."""
+    out, added, _ = _strengthen(m, limit, time_limit)
+    return out, added
+
+
+def _strengthen(
+    m: FlowModel, limit: int, time_limit: float
+) -> tuple[FlowModel, list[list[float]], object | None]:
+    """:func:`strengthen`, and the root LP's HighsSolution when nothing was added (the LP
+    of the model returned, which :func:`planners.milp_fixing.fix` then need not solve)."""
     if limit <= 0 or not milp_pairs.candidates(m):
-        return m, []  # nothing to pair, or more candidates than separation may try
+        return m, [], None  # nothing to pair, or more candidates than separation may try
     h = _run_lp(
         linear_form(m), time_limit, solver="ipm", run_crossover="off",
         ipm_iteration_limit=milp_pairs.ROOT_IPM_ITERATIONS,
     )  # fmt: skip
-    x = np.asarray(h.getSolution().col_value, dtype=float)[: len(m.tail)]
+    sol = h.getSolution()
+    x = np.asarray(sol.col_value, dtype=float)[: len(m.tail)]
     if x.shape != m.tail.shape or not np.all(np.isfinite(x)):
-        return m, []
+        return m, [], None
     found = milp_pairs.separate(m, x, limit)
     if not found:
-        return m, []
+        return m, [], sol
     pairs = [p for _, p in found]
     paired = {t for p in pairs for t in p}
     kept = [t for t in m.commodities if t not in paired]
     added = [[round(f, 6), t, u] for f, (t, u) in found]
-    return replace(m, commodities=kept, pairs=pairs), added
+    return replace(m, commodities=kept, pairs=pairs), added, None
 
 
 def flow_milp(
@@ -456,6 +466,7 @@ def flow_milp(
     solver: str = "highs",
     verbose: bool = False,
     pair_flows: int = milp_pairs.MAX_PAIRS,
+    incumbent: Plan | None = None,
 ) -> Plan:
     """Solve the exploration problem by the multi-commodity-flow MILP (module docstring).
 
@@ -470,22 +481,30 @@ def flow_milp(
     pair_flows : int
         At most this many pair flows, chosen on the root LP (:func:`strengthen`); 0 for
         the plain flow model.
+    incumbent : Plan, optional
+        A known plan (a heuristic's).  The model is then reduced to the walks cheaper than
+        it, by reduced-cost fixing in rounds with set flows (:mod:`planners.milp_fixing`),
+        and the MILP solves what is left; its cost is recomputed from ``g``.
 
     Returns
     -------
     Plan
         ``optimal`` only when the solver proved optimality with a zero gap and the walk's
-        plan costs the objective; else ``time_limit`` with the best plan found and the
-        solver's dual bound (lowered by the backbone's float tolerance), or no bound.
+        plan costs the objective — or, with an incumbent, when the LP bound or the reduced
+        MILP (proven optimal, or proven to have no solution) shows that nothing is
+        cheaper; else ``time_limit`` with the best plan found and the solver's dual bound
+        (lowered by the backbone's float tolerance, and at most the incumbent's cost), or
+        no bound.
     """
     t0 = time.perf_counter()
     if solver not in SOLVERS:
         raise PlannerError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
     if solver == "scip" and "SCIP" not in cp.installed_solvers():
         raise PlannerError("SCIP is not installed for cvxpy: pip install pyscipopt")
+    method = f"milp-flow-{solver}"
     if g.cover[g.start] == g.full:
         note = {"note": "nothing to move for"}
-        return Plan(f"milp-flow-{solver}", [g.start], 0.0, "optimal", 0.0, 0.0, note)
+        return Plan(method, [g.start], 0.0, "optimal", 0.0, 0.0, note)
     m = build_model(g)
     size = m.size()
     if size["flow_variables"] > MAX_FLOW_VARIABLES:
@@ -493,7 +512,27 @@ def flow_milp(
             f"the flow MILP would have {size['flow_variables']:,} flow variables (more than "
             f"{MAX_FLOW_VARIABLES:,}); use method 'exact' or 'milp' with --solver bc"
         )
-    m, added = strengthen(m, pair_flows, time_limit / 4)
+    m, added, root_lp = _strengthen(m, pair_flows, time_limit / 4)
+    details: dict[str, object] = {"pair_flows_added": added}
+    inc_seq: list[int] | None = None
+    U = float("inf")
+    if incumbent is not None and incumbent.sequence and covers_all(g, incumbent.sequence):
+        from .milp_fixing import cost_step, fix
+
+        inc_seq, U = list(incumbent.sequence), plan_cost(g, list(incumbent.sequence))
+        step = cost_step(g.cost_matrix()[np.ix_(m.keep, m.keep)])
+        fixed = fix(m, U, step, time_limit / 4, first=root_lp)
+        details["fixing"] = {
+            "incumbent": U, "cost_step": step, "target": fixed.target, "lp_bound": fixed.bound,
+            "rounds": fixed.rounds, "arcs_before": size["arcs"],
+        }  # fmt: skip
+        if fixed.model is None:  # the LP bound alone: nothing is cheaper than the incumbent
+            details["proof"] = "the LP bound after reduced-cost fixing exceeds every cheaper plan"
+            return Plan(
+                method, inc_seq, U, "optimal", U, time.perf_counter() - t0,
+                {**m.size(), **details},
+            )  # fmt: skip
+        m = fixed.model
     prob, x, _ = _problem(m)
     limit = max(0.5, time_limit - (time.perf_counter() - t0))
     if solver == "highs":
@@ -509,16 +548,17 @@ def flow_milp(
     except cp.error.SolverError as exc:
         raise PlannerError(f"the flow MILP failed in {solver}: {exc}") from None
     bound = _dual_bound(prob, solver)
-    details: dict[str, object] = {
-        **m.size(), "solver_status": prob.status, "dual_bound": bound, "pair_flows_added": added,
-    }  # fmt: skip
-    method = f"milp-flow-{solver}"
+    details = {**m.size(), "solver_status": prob.status, "dual_bound": bound, **details}
     if x.value is None:
+        if inc_seq is not None and prob.status == cp.INFEASIBLE:
+            details["proof"] = "the reduced MILP has no solution: nothing is cheaper"
+            return Plan(method, inc_seq, U, "optimal", U, time.perf_counter() - t0, details)
         lb = None
         if bound is not None and np.isfinite(bound):
-            lb = max(0.0, bound - _slack(m, abs(bound)))
+            lb = max(0.0, min(U, bound - _slack(m, abs(bound))))
+        seq0, cost0 = (inc_seq, U) if inc_seq is not None else ([g.start], float("inf"))
         return Plan(
-            method, [g.start], float("inf"), "time_limit", lb, time.perf_counter() - t0,
+            method, seq0, cost0, "time_limit", lb, time.perf_counter() - t0,
             {**details, "stop": f"no integer solution within {time_limit:g} s (wall clock)"},
         )  # fmt: skip
     seq = _sequence(g, m, _walk(m, np.asarray(x.value)))
@@ -528,6 +568,9 @@ def flow_milp(
     proven = prob.status == "optimal"
     if bound is None or not np.isfinite(bound):
         bound = float(prob.value) if proven else None
+    if inc_seq is not None and U <= cost:  # the reduced MILP found nothing cheaper
+        seq, cost = inc_seq, U
+        details["note"] = "the incumbent: the reduced MILP found nothing cheaper"
     lb = None if bound is None else max(0.0, min(cost, bound - _slack(m, cost)))
     if proven and lb is not None and cost - lb <= 1e-9 * max(1.0, cost):
         return Plan(method, seq, cost, "optimal", lb, time.perf_counter() - t0, details)

@@ -25,16 +25,25 @@ flow implies both pairs' cut inequalities, so their single commodities are dropp
 Which pairs: the most violated ones on the root LP (:func:`separate`), each checked by
 a max-flow LP over the layered graph with capacities x*.  On MOUT |L1| = 14 one pair
 flow closes the whole root gap (LP 317.24 → 330.43, the optimum).
+
+**Sets of more pairs.**  The same construction holds for any set P of pairs: one layer
+per subset of P measured so far (2^|P| − 1 of them, the full set ends the flow), an arc
+allowed in layer σ when its tail measures nothing of P outside σ, and entering layer
+σ ∪ (the head's pairs of P).  For |P| = 2 these are the three layers above, numbered
+alike.  Triples matter where every pair of pairs is satisfied: on the geometric roadmap of
+12 nodes (seed 12) the root LP (265.64, optimum 268.96) is a mixture of walks in fifths
+whose pair flows all carry ≥ 0.8 but whose worst triples carry 0.6
+(:func:`planners.milp_flow.flow_milp` separates them in rounds).
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sps
-from scipy.optimize import linprog
 
 if TYPE_CHECKING:  # pragma: no cover
     from .milp_flow import FlowModel
@@ -52,70 +61,68 @@ _DONE = -1
 
 @dataclass
 class Layered:
-    """The columns of one pair flow: column j is arc ``arc[j]`` in some layer ℓ; it
+    """The columns of one set flow: column j is arc ``arc[j]`` in some layer ℓ; it
     leaves state ``out_row[j]`` = ℓ·N + tail and enters ``in_row[j]`` (a state ℓ'·N + v),
-    or ends the flow (``in_row[j] == -1``)."""
+    or ends the flow (``in_row[j] == -1``); ``layers`` states per node."""
 
     arc: np.ndarray
     out_row: np.ndarray
     in_row: np.ndarray
     nodes: int
+    layers: int = 3
 
 
-def layered(m: FlowModel, t: int, u: int) -> Layered:
-    """The layered graph of the pair flow for two pairs (module docstring).
+def layered(m: FlowModel, *P: int) -> Layered:
+    """The layered graph of the flow for a set of pairs (module docstring).
 
     Parameters
     ----------
     m : FlowModel
         The flow model (:func:`planners.milp_flow.build_model`).
-    t, u : int
-        The two pairs, as indices into ``m.covers``.
+    *P : int
+        Two or more pairs, as indices into ``m.covers``.
 
     Returns
     -------
     Layered
-        One column per (arc, layer) the flow may use: no dummy arc in any layer; in
-        layer 0 no arc out of K_t ∪ K_u and none into the start; in layer 1 (t measured)
-        none out of K_u, in layer 2 none out of K_t."""
+        One column per (arc, layer) the flow may use: layer σ (a bit mask over ``P``, the
+        pairs measured) allows no dummy arc, no arc out of a configuration that measures
+        a pair of P outside σ, and in layer 0 none into the start.  For two pairs (t, u):
+        in layer 0 no arc out of K_t ∪ K_u, in layer 1 (t measured) none out of K_u, in
+        layer 2 none out of K_t."""
+    if len(P) < 2 or len(set(P)) != len(P):
+        raise ValueError(f"a set flow needs two or more distinct pairs, got {P}")
     N = m.nodes
-    in_t = np.zeros(N, dtype=bool)
-    in_u = np.zeros(N, dtype=bool)
-    in_t[m.covers[t]] = True
-    in_u[m.covers[u]] = True
+    memb = np.zeros(N, dtype=np.int64)  # which pairs of P each node measures
+    for i, t in enumerate(P):
+        memb[m.covers[t]] |= 1 << i
+    full = (1 << len(P)) - 1
     tail, head = m.tail, m.head
     base = np.ones(len(tail), dtype=bool)
     if m.dummy is not None:
         base &= (tail != m.dummy) & (head != m.dummy)
-    allowed = (
-        base & ~in_t[tail] & ~in_u[tail] & (head != m.root),  # layer 0
-        base & ~in_u[tail],  # layer 1: t measured, looking for u
-        base & ~in_t[tail],  # layer 2: u measured, looking for t
-    )
-    nt, nu = in_t[head], in_u[head]
-    nxt = (
-        np.where(nt & nu, _DONE, np.where(nt, 1, np.where(nu, 2, 0))),
-        np.where(nu, _DONE, 1),
-        np.where(nt, _DONE, 2),
-    )
     arcs, outs, ins = [], [], []
-    for ell in range(3):
-        idx = np.nonzero(allowed[ell])[0]
-        to = nxt[ell][idx]
+    for ell in range(full):
+        ok = base & ((memb[tail] & ~ell) == 0)
+        if ell == 0:
+            ok &= head != m.root
+        idx = np.nonzero(ok)[0]
+        to = ell | memb[head[idx]]
         arcs.append(idx)
         outs.append(ell * N + tail[idx])
-        ins.append(np.where(to == _DONE, _DONE, to * N + head[idx]))
-    return Layered(np.concatenate(arcs), np.concatenate(outs), np.concatenate(ins), N)
+        ins.append(np.where(to == full, _DONE, to * N + head[idx]))
+    return Layered(np.concatenate(arcs), np.concatenate(outs), np.concatenate(ins), N, full)
 
 
 def _conservation(lay: Layered) -> sps.csr_matrix:
-    """out − in per state (3N rows) over the pair flow's columns."""
+    """out − in per state (layers · N rows) over the set flow's columns."""
     n = len(lay.arc)
     cols = np.arange(n)
     inner = lay.in_row != _DONE
     rows = np.r_[lay.out_row, lay.in_row[inner]]
     vals = np.r_[np.ones(n), -np.ones(int(inner.sum()))]
-    return sps.csr_matrix((vals, (rows, np.r_[cols, cols[inner]])), shape=(3 * lay.nodes, n))
+    shape = (lay.layers * lay.nodes, n)
+    return sps.csr_matrix((vals, (rows, np.r_[cols, cols[inner]])), shape=shape)
 
 
 def _bundles(lay: Layered) -> tuple[np.ndarray, sps.csr_matrix]:
@@ -134,16 +141,16 @@ def pair_rows(
     lo, hi).  Per pair: out − in = [state = (start, 0)] for every state (the unit ends
     where its column says so), and Σ_ℓ g_{a,ℓ} − x_a ≤ 0 for every arc it uses."""
     xs, gs, los, his = [], [], [], []
-    for t, u in m.pairs:
-        lay = layered(m, t, u)
+    for P in m.pairs:
+        lay = layered(m, *P)
         cons = _conservation(lay)
-        src = np.zeros(3 * lay.nodes)
+        src = np.zeros(lay.layers * lay.nodes)
         src[m.root] = 1.0  # (start, layer 0)
         used, cap_g = _bundles(lay)
         cap_x = sps.csr_matrix(
             (-np.ones(len(used)), (np.arange(len(used)), used)), shape=(len(used), n_arcs)
         )
-        xs.append(sps.vstack([sps.csr_matrix((3 * lay.nodes, n_arcs)), cap_x]))
+        xs.append(sps.vstack([sps.csr_matrix((lay.layers * lay.nodes, n_arcs)), cap_x]))
         gs.append(sps.vstack([cons, cap_g]))
         los += [src, np.full(len(used), -np.inf)]
         his += [src, np.zeros(len(used))]
@@ -158,8 +165,8 @@ def pair_rows(
     )
 
 
-def max_flow(m: FlowModel, x: np.ndarray, t: int, u: int) -> float:
-    """The most flow a pair flow for (t, u) can carry under the arc capacities ``x``.
+def max_flow(m: FlowModel, x: np.ndarray, *P: int) -> float:
+    """The most flow a set flow for the pairs ``P`` can carry under the arc capacities ``x``.
 
     Parameters
     ----------
@@ -167,8 +174,8 @@ def max_flow(m: FlowModel, x: np.ndarray, t: int, u: int) -> float:
         The flow model.
     x : numpy.ndarray
         A value of the arc variables (the root LP's), one per arc of ``m``.
-    t, u : int
-        The two pairs, as indices into ``m.covers``.
+    *P : int
+        Two or more pairs, as indices into ``m.covers``.
 
     Returns
     -------
@@ -176,57 +183,100 @@ def max_flow(m: FlowModel, x: np.ndarray, t: int, u: int) -> float:
         In [0, 1]: 1 when x satisfies the pair flow's rows, less when it violates them
         (0.5 for two half-walks that each measure one of the pairs); 1 when the LP is not
         solved, so that nothing is added on it."""
-    lay = layered(m, t, u)
+    lay = layered(m, *P)
     keep = x[lay.arc] > 1e-9
-    lay = Layered(lay.arc[keep], lay.out_row[keep], lay.in_row[keep], lay.nodes)
+    lay = Layered(lay.arc[keep], lay.out_row[keep], lay.in_row[keep], lay.nodes, lay.layers)
     n = len(lay.arc)
     if n == 0:
         return 0.0
-    feed = sps.csr_matrix(([-1.0], ([m.root], [0])), shape=(3 * lay.nodes, 1))
+    states = lay.layers * lay.nodes
+    feed = sps.csr_matrix(([-1.0], ([m.root], [0])), shape=(states, 1))
     A_eq = sps.hstack([_conservation(lay), feed], format="csr")  # out − in − F·[start, 0] = 0
     used, cap = _bundles(lay)
     A_ub = sps.hstack([cap, sps.csr_matrix((len(used), 1))], format="csr")  # F: no capacity
     c = np.zeros(n + 1)
     c[-1] = -1.0
-    res = linprog(
-        c, A_ub=A_ub, b_ub=np.clip(x[used], 0.0, None), A_eq=A_eq,
-        b_eq=np.zeros(3 * lay.nodes), bounds=[(0, None)] * n + [(0, 1)], method="highs",
-    )  # fmt: skip
-    return float(-res.fun) if res.status == 0 else 1.0  # unsolved: add nothing
+    return _max_flow_lp(c, A_eq, A_ub, np.clip(x[used], 0.0, None))
 
 
-def candidates(m: FlowModel) -> list[tuple[int, int]]:
-    """The pairs of commodities separation tries, or none when they are more than
-    :data:`MAX_CANDIDATES` (a work bound, not a time one)."""
-    q = m.commodities
-    cand = [(q[i], q[j]) for i in range(len(q)) for j in range(i + 1, len(q))]
+def _max_flow_lp(c: np.ndarray, A_eq: sps.spmatrix, A_ub: sps.spmatrix, b_ub: np.ndarray) -> float:
+    """−min cᵀg over {A_eq g = 0, A_ub g ≤ b_ub, 0 ≤ g, g_F ≤ 1} (F the last column) by
+    HiGHS's simplex through highspy (scipy's ``linprog`` wrapper cost three times the
+    solve here: separation solves hundreds of these small LPs); 1 when it is not solved."""
+    import highspy
+
+    inf = highspy.kHighsInf
+    A = sps.vstack([A_eq, A_ub], format="csc")
+    n_eq = A_eq.shape[0]
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
+    lp.col_cost_ = c
+    upper = np.full(A.shape[1], inf)
+    upper[-1] = 1.0
+    lp.col_lower_, lp.col_upper_ = np.zeros(A.shape[1]), upper
+    lp.row_lower_ = np.r_[np.zeros(n_eq), np.full(len(b_ub), -inf)]
+    lp.row_upper_ = np.r_[np.zeros(n_eq), b_ub]
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = A.indptr
+    lp.a_matrix_.index_ = A.indices
+    lp.a_matrix_.value_ = A.data
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    h.setOptionValue("time_limit", 30.0)  # a guard: these solve in milliseconds
+    h.passModel(lp)
+    h.run()
+    if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        return 1.0  # unsolved: add nothing
+    return float(-h.getInfo().objective_function_value)
+
+
+def candidates(m: FlowModel, size: int = 2) -> list[tuple[int, ...]]:
+    """The sets of ``size`` pairs separation tries — over the pairs with a commodity or a
+    set flow — or none when they are more than :data:`MAX_CANDIDATES` (a work bound, not
+    a time one); sets already in ``m.pairs`` or inside one of them are left out."""
+    have = [frozenset(P) for P in m.pairs]
+    pool = sorted(set(m.commodities).union(*have))  # a set flow's pairs lost their commodity
+    cand = [
+        P for P in itertools.combinations(pool, size) if not any(frozenset(P) <= Q for Q in have)
+    ]
     return cand if len(cand) <= MAX_CANDIDATES else []
 
 
 def separate(
-    m: FlowModel, x: np.ndarray, limit: int = MAX_PAIRS, violation: float = VIOLATION
-) -> list[tuple[float, tuple[int, int]]]:
-    """The pairs of commodities whose pair flows ``x`` violates most.
+    m: FlowModel,
+    x: np.ndarray,
+    limit: int = MAX_PAIRS,
+    violation: float = VIOLATION,
+    sizes: tuple[int, ...] = (2,),
+) -> list[tuple[float, tuple[int, ...]]]:
+    """The sets of commodities whose set flows ``x`` violates most.
 
     Parameters
     ----------
     m : FlowModel
-        The flow model; its commodities are the candidates, two at a time.
+        The flow model; its commodities are the candidates, ``sizes`` at a time.
     x : numpy.ndarray
-        The root LP's arc values.
+        The LP's arc values.
     limit : int
-        At most this many pairs are returned.
+        At most this many sets are returned.
     violation : float
-        A pair is returned only when its :func:`max_flow` is at most this.
+        A set is returned only when its :func:`max_flow` is at most this.
+    sizes : tuple of int
+        The set sizes tried (2: pairs of pairs, 3: triples).
 
     Returns
     -------
-    list of (float, (int, int))
-        (max flow, (t, u)), most violated first, over :func:`candidates` (none when the
-        commodities make more than :data:`MAX_CANDIDATES` pairs)."""
+    list of (float, tuple of int)
+        (max flow, pairs), most violated first, over :func:`candidates` (none of a size
+        whose candidates are more than :data:`MAX_CANDIDATES`); ties in the order of the
+        candidates, so the choice is deterministic."""
     if limit <= 0:
         return []
-    found = [(max_flow(m, x, t, u), (t, u)) for t, u in candidates(m)]
-    found = [f for f in found if f[0] <= violation]
-    found.sort()
+    found = []
+    for size in sizes:
+        for P in candidates(m, size):
+            f = max_flow(m, x, *P)
+            if f <= violation:
+                found.append((f, P))
+    found.sort(key=lambda fp: fp[0])  # stable: ties keep the candidates' order
     return found[:limit]

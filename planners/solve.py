@@ -185,7 +185,7 @@ def solve(
                 f"{too_big}; raise --max-memory, or use method 'exact' (best heuristic with "
                 "a proven bound)"
             )
-        start = heuristics.greedy(g)
+        start = best_heuristic(g)  # the flow model is reduced to plans cheaper than it
         if warm is not None and warm.cost < start.cost:
             start = warm
         return exact.solve_milp(g, time_limit, solver, warm=start)
