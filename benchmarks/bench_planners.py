@@ -241,9 +241,9 @@ MILP_SET = [(kind, n) for kind in ("urban", "grid", "geometric") for n in (8, 10
 
 def bench_milp(limit: float) -> list[dict]:
     """The exploration MILPs on small instances, each against the A*'s proven optimum: the
-    multi-commodity-flow model through cvxpy (HiGHS with and without pair flows, SCIP)
-    and, as the baseline, SCIP branch-and-cut on the covering tour (the MILP before the
-    flow model)."""
+    multi-commodity-flow model through cvxpy (HiGHS and SCIP from the portfolio's
+    incumbent, HiGHS without an incumbent and without pair flows) and, as the baseline,
+    SCIP branch-and-cut on the covering tour (the MILP before the flow model)."""
     rows = []
     for kind, n in MILP_SET:
         inst = mout_instance(n) if kind == "mout" else random_instance(kind, n, 3, pairs=n, seed=n)
@@ -256,10 +256,15 @@ def bench_milp(limit: float) -> list[dict]:
             "astar_status": a.status,
             "optimum": a.cost,
         }
-        runs = {  # the flow model with pair flows (the default), without, and the baseline
-            "flow_highs": lambda g=g: exact.solve_milp(g, limit, "highs"),
+        # the default (`plan solve --method milp`): the portfolio's incumbent, then the
+        # flow model reduced to cheaper walks (planners/milp_fixing.py); the incumbent's
+        # time is counted in the MILP's.  Beside it: the same model without an incumbent
+        # (last session's default), without pair flows, and the covering-tour baseline
+        runs = {
+            "flow_highs": lambda g=g: solve(g, "milp", time_limit=limit, solver="highs"),
+            "flow_highs_no_incumbent": lambda g=g: exact.solve_milp(g, limit, "highs"),
             "flow_highs_plain": lambda g=g: flow_milp(g, limit, "highs", pair_flows=0),
-            "flow_scip": lambda g=g: exact.solve_milp(g, limit, "scip"),
+            "flow_scip": lambda g=g: solve(g, "milp", time_limit=limit, solver="scip"),
             "bc": lambda g=g: exact.solve_milp(g, limit, "bc"),
         }
         for tag, run in runs.items():
@@ -274,6 +279,13 @@ def bench_milp(limit: float) -> list[dict]:
             })  # fmt: skip
             if "pair_flows_added" in p.details:
                 row[f"{tag}_pair_flows"] = p.details["pair_flows_added"]
+            if "fixing" in p.details:
+                fx = p.details["fixing"]
+                row[f"{tag}_fixing"] = {
+                    "incumbent": fx["incumbent"], "lp_bound": fx["lp_bound"],
+                    "arcs": [fx["arcs_before"], p.details.get("arcs")],
+                    "rounds": len(fx["rounds"]), "proof": p.details.get("proof"),
+                }  # fmt: skip
         rows.append(row)
         print("milp", row, flush=True)
     return rows

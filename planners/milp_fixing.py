@@ -21,8 +21,8 @@ fixing"; Concorde's edge elimination is the same argument on the TSP).  Here:
 * **set flows** (:mod:`planners.milp_pairs`): the fixing is repeated after adding, in
   rounds, the flows for the pairs and triples of pairs the LP violates most; each round
   raises B, so more is removed.  On the geometric roadmap of 12 nodes (seed 12) three
-  rounds lift the LP from 265.64 to the optimum, 268.96, and the MILP left has 45 arcs of
-  825.
+  rounds (six triple flows) lift the LP from 265.64 to the optimum, 268.96, and the MILP
+  left has 38 arcs of 825.
 
 When B > T no cheaper plan exists: the incumbent is optimal (and the LP's multipliers are
 the certificate).  Otherwise the reduced model holds every plan cheaper than U, so its

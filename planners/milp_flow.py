@@ -32,6 +32,9 @@ the pairs of pairs the root LP violates most, a layered unit of flow whose paths
 both pairs, which removes the root LP's split into walks that each measure half of them
 (on MOUT roadmaps that split is the whole root gap).
 
+Given an incumbent (a heuristic's plan), the model is first reduced to the walks cheaper
+than it by reduced-cost fixing, in rounds with set flows (:mod:`planners.milp_fixing`).
+
 Costs are floats: the backbone drops an arc only when the detour is within
 :data:`DETOUR_TOL` (relative) of it, and the reported bound is lowered by the most that
 many such detours can add (:func:`flow_milp`), so the bound stays a proven lower bound.
