@@ -2,7 +2,7 @@
 
 Given a plan of cost U (the incumbent), the flow MILP of :mod:`planners.milp_flow` only has
 to look for walks that cost less.  Any row multipliers λ of its LP relaxation prove, for
-every feasible w (weak duality over boxed variables, :func:`planners.milp_flow.safe_bound`),
+every feasible w (weak duality over boxed variables, :func:`planners.milp_lp.safe_bound`),
 
     cᵀw ≥ B + Σ_j r_j w_j − Σ_j min(lb_j r_j, ub_j r_j),      r = c − Mᵀλ,
 
@@ -36,11 +36,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from math import gcd
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import milp_pairs
-from .milp_flow import DETOUR_TOL, FlowModel, _run_lp, linear_form, safe_bound
+from .milp_lp import linear_form, run_lp, safe_bound
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .milp_flow import FlowModel
 
 #: at most this many LP solves, each followed by fixing and (but the last) separation
 ROUNDS = 4
@@ -94,7 +98,12 @@ def _remove(m: FlowModel, arcs: np.ndarray, nodes: np.ndarray) -> FlowModel | No
 
 
 def fix(
-    m: FlowModel, incumbent: float, step: float, time_limit: float, first: object | None = None
+    m: FlowModel,
+    incumbent: float,
+    step: float,
+    time_limit: float,
+    first: object | None = None,
+    tol: float = 1e-12,
 ) -> Fixed:
     """Reduced-cost fixing of ``m`` against a plan of cost ``incumbent``, in rounds with
     set flows (module docstring).
@@ -112,6 +121,8 @@ def fix(
     first : highspy.HighsSolution, optional
         A solution of ``m``'s LP already at hand (the root LP of
         :func:`planners.milp_flow.strengthen`), used for the first round.
+    tol : float
+        The backbone's detour tolerance δ (:data:`planners.milp_flow.DETOUR_TOL`).
 
     Returns
     -------
@@ -119,7 +130,7 @@ def fix(
         The reduced model — the arcs and configurations left, with ``m``'s own pair flows
         and commodities — or None when no plan can be cheaper than the incumbent."""
     U = float(incumbent)
-    target = (U - step if step > 0 else U) * (1 + DETOUR_TOL * m.nodes)
+    target = (U - step if step > 0 else U) * (1 + tol * m.nodes)
     out = Fixed(m, 0.0, target, step)
     given = (m.pairs, m.commodities)  # the MILP gets these back: see the end
     for rnd in range(ROUNDS):
@@ -127,7 +138,7 @@ def fix(
         if rnd == 0 and first is not None:
             sol = first
         else:
-            sol = _run_lp(
+            sol = run_lp(
                 L, time_limit, solver="ipm", run_crossover="off",
                 ipm_iteration_limit=IPM_ITERATIONS,
             ).getSolution()  # fmt: skip

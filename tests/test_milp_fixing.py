@@ -18,7 +18,8 @@ from planners import exact, heuristics
 from planners.exploration import build
 from planners.instances import random_instance
 from planners.milp_fixing import cost_step
-from planners.milp_flow import build_model, flow_milp, linear_form
+from planners.milp_flow import build_model, flow_milp
+from planners.milp_lp import linear_form
 from planners.milp_pairs import layered, max_flow
 from planners.plan import Plan, covers_all, plan_cost
 

@@ -12,7 +12,8 @@ from planners.check import check_plan
 from planners.errors import PlannerError
 from planners.exploration import build
 from planners.instances import mout, random_instance
-from planners.milp_flow import backbone, build_model, flow_milp, linear_form, lp_bound, safe_bound
+from planners.milp_flow import backbone, build_model, flow_milp, lp_bound
+from planners.milp_lp import linear_form, safe_bound
 from planners.solve import solve
 
 #: a wall-clock guard far above what these instances take (≤ 1 s here), so the outcome
@@ -136,11 +137,11 @@ def test_any_multipliers_give_a_valid_bound() -> None:
     # the LP's own multipliers, perturbed: the bound degrades, never overshoots
     import highspy
 
-    from planners.milp_flow import _highs_lp
+    from planners.milp_lp import highs_lp
 
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
-    h.passModel(_highs_lp(L))
+    h.passModel(highs_lp(L))
     h.run()
     star = np.asarray(h.getSolution().row_dual)
     assert safe_bound(L, star) == pytest.approx(lp, abs=1e-3)

@@ -14,14 +14,8 @@ from test_planners import brute_force, own_rule_optimum, tiny
 
 from planners.exploration import build
 from planners.instances import mout
-from planners.milp_flow import (
-    LinearForm,
-    _highs_lp,
-    build_model,
-    flow_milp,
-    linear_form,
-    strengthen,
-)
+from planners.milp_flow import build_model, flow_milp, strengthen
+from planners.milp_lp import LinearForm, highs_lp, linear_form
 from planners.milp_pairs import max_flow
 from planners.solve import solve
 
@@ -30,7 +24,7 @@ GUARD_S = 120.0  # a wall-clock guard far above what these take
 
 def _solve(L: LinearForm, integer: bool) -> tuple[float, np.ndarray]:
     """min cᵀw over L by HiGHS directly (simplex, or its MILP with zero gap)."""
-    lp = _highs_lp(L)
+    lp = highs_lp(L)
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
     h.setOptionValue("time_limit", GUARD_S)
