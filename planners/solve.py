@@ -11,7 +11,8 @@ Methods
 ``milp``             the exploration MILP: ``solver="bc"`` SCIP branch-and-cut on the
                      covering tour with lazy connectivity cuts (PySCIPOpt), or the compact
                      multi-commodity-flow model through cvxpy with ``"highs"`` / ``"scip"``
-                     (:mod:`planners.milp_flow`).
+                     (:mod:`planners.milp_flow`), reduced first to the walks cheaper than
+                     the portfolio's incumbent (:mod:`planners.milp_fixing`).
 ``greedy``           the seed's greedy rule (Sec. 3.1.2); ``greedy-weighted`` per pair.
 ``beam``             beam search (width 200) over the A*'s states, ranked by f = g + h.
 ``tsp-lkh`` / ``tsp-ortools`` / ``tsp-christofides``   k = 2 (Algorithm 1).
@@ -108,7 +109,8 @@ def milp_oversize(g: ExplorationGraph, memory_mb: float) -> str | None:
 REGISTRY: dict[str, str] = {
     "exact": "the exact portfolio: polished heuristics, then the A* (MILP beyond 62 pairs)",
     "dp": "the A* over (covered pairs, configuration) alone",
-    "milp": "the MILP: --solver bc (SCIP branch-and-cut) | highs | scip (flow model, cvxpy)",
+    "milp": "the MILP from the best heuristic's plan: --solver bc (SCIP branch-and-cut) "
+    "| highs | scip (flow model reduced to cheaper walks, cvxpy)",
     "greedy": "the seed's greedy rule (Sec. 3.1.2)",
     "greedy-weighted": "greedy by pairs covered per unit cost",
     "beam": "beam search (width 200) over the A*'s states",
