@@ -135,13 +135,15 @@ def fix(
     given = (m.pairs, m.commodities)  # the MILP gets these back: see the end
     for rnd in range(ROUNDS):
         L = linear_form(m)
+        status = "the root LP of strengthen"
         if rnd == 0 and first is not None:
             sol = first
         else:
-            sol = run_lp(
+            h = run_lp(
                 L, time_limit, solver="ipm", run_crossover="off",
                 ipm_iteration_limit=IPM_ITERATIONS,
-            ).getSolution()  # fmt: skip
+            )  # fmt: skip
+            sol, status = h.getSolution(), h.modelStatusToString(h.getModelStatus())
         lam = np.asarray(sol.row_dual, dtype=float)
         w = np.asarray(sol.col_value, dtype=float)
         if lam.shape != L.lo.shape or not np.all(np.isfinite(lam)) or w.shape != L.c.shape:
@@ -153,7 +155,7 @@ def fix(
         # the round-off of each r_j, on top of the margin safe_bound took for B
         err = 1e-12 * (np.abs(L.c) + abs(L.M).T @ np.abs(lam)) + 1e-9 * max(1.0, U)
         A, N = L.n_x, L.n_int - L.n_x
-        row: dict[str, object] = {"round": rnd, "bound": B, "arcs": A}
+        row: dict[str, object] = {"round": rnd, "bound": B, "arcs": A, "lp_status": status}
         if B > target + 1e-9 * max(1.0, U):
             out.model = None
             out.rounds.append({**row, "proved": True})

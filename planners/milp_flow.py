@@ -372,7 +372,11 @@ def flow_milp(
 
         inc_seq, U = list(incumbent.sequence), plan_cost(g, list(incumbent.sequence))
         step = cost_step(g.cost_matrix()[np.ix_(m.keep, m.keep)])
-        fixed = fix(m, U, step, time_limit / 4, first=root_lp, tol=DETOUR_TOL)
+        # each LP's wall-clock guard is all the time left: the IPM's iteration budget is
+        # what binds, so the rounds are the same on every machine (a guard stop is
+        # recorded in the round's "lp_status")
+        left = max(0.5, time_limit - (time.perf_counter() - t0))
+        fixed = fix(m, U, step, left, first=root_lp, tol=DETOUR_TOL)
         details["fixing"] = {
             "incumbent": U, "cost_step": step, "target": fixed.target, "lp_bound": fixed.bound,
             "rounds": fixed.rounds, "arcs_before": size["arcs"],
