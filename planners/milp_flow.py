@@ -363,7 +363,8 @@ def flow_milp(
             f"the flow MILP would have {size['flow_variables']:,} flow variables (more than "
             f"{MAX_FLOW_VARIABLES:,}); use method 'exact' or 'milp' with --solver bc"
         )
-    m, added, root_lp = _strengthen(m, pair_flows, time_limit / 4)
+    # the root LP is bounded by its IPM iteration budget; the time limit is only a guard
+    m, added, root_lp = _strengthen(m, pair_flows, time_limit)
     details: dict[str, object] = {"pair_flows_added": added}
     inc_seq: list[int] | None = None
     U = float("inf")
