@@ -328,21 +328,15 @@ def solve_milp(
     multi-commodity-flow model through cvxpy, :mod:`planners.milp_flow`).  A ``warm``
     plan cheaper than what the solver found is returned instead, with the solver's bound;
     the flow model is first reduced to the walks cheaper than it
-    (:mod:`planners.milp_fixing`)."""
+    (:mod:`planners.milp_fixing`), and returns it when it finds nothing cheaper."""
     if solver not in BACKENDS:
         raise PlannerError(f"solver must be one of {', '.join(BACKENDS)}, got {solver!r}")
     t0 = time.perf_counter()
     if solver in SOLVERS:
         from .milp_flow import flow_milp
 
-        p = flow_milp(g, time_limit, solver, incumbent=warm)
-        if warm is not None and p.status != "optimal" and warm.cost < p.cost - 1e-9:
-            lb = None if p.lower_bound is None else min(p.lower_bound, warm.cost)
-            return Plan(
-                p.method, list(warm.sequence), warm.cost, p.status, lb,
-                time.perf_counter() - t0, {**p.details, "note": "kept warm start"},
-            )  # fmt: skip
-        return p
+        # the incumbent is flow_milp's own: it never returns a costlier plan
+        return flow_milp(g, time_limit, solver, incumbent=warm)
     if g.cover[g.start] == g.full:
         return Plan(
             "milp",

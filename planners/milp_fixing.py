@@ -2,7 +2,7 @@
 
 Given a plan of cost U (the incumbent), the flow MILP of :mod:`planners.milp_flow` only has
 to look for walks that cost less.  Any row multipliers λ of its LP relaxation prove, for
-every feasible w (weak duality over boxed variables, :func:`planners.milp_lp.safe_bound`),
+every feasible w (weak duality over boxed variables, :func:`planners.lp_form.safe_bound`),
 
     cᵀw ≥ B + Σ_j r_j w_j − Σ_j min(lb_j r_j, ub_j r_j),      r = c − Mᵀλ,
 
@@ -41,7 +41,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import milp_pairs
-from .milp_lp import linear_form, run_lp, safe_bound
+from .lp_form import run_lp, safe_bound
+from .milp_lp import linear_form
 
 if TYPE_CHECKING:  # pragma: no cover
     from .milp_flow import FlowModel
@@ -62,12 +63,12 @@ ROUND_GAP = 0.02
 @dataclass
 class Fixed:
     """What :func:`fix` did: the reduced model (None when the LP bound alone shows that
-    no plan is cheaper than the incumbent), the last LP bound, and a row per round."""
+    no plan is cheaper than the incumbent), the best LP bound, the most a cheaper plan's
+    walk may cost, and a row per round."""
 
     model: FlowModel | None
     bound: float
     target: float
-    step: float
     rounds: list[dict[str, object]] = field(default_factory=list)
 
 
@@ -85,16 +86,19 @@ def cost_step(C: np.ndarray) -> float:
     return float(d)
 
 
-def _remove(m: FlowModel, arcs: np.ndarray, nodes: np.ndarray) -> FlowModel | None:
+def _remove(
+    m: FlowModel, arcs: np.ndarray, nodes: np.ndarray
+) -> tuple[FlowModel | None, np.ndarray]:
     """``m`` without the arcs flagged in ``arcs`` and without the configurations flagged
-    in ``nodes`` (their arcs and their place in the cover sets); None when a pair is left
-    without a cover (no walk of the reduced model measures it)."""
-    drop = arcs | nodes[m.tail] | nodes[m.head]
-    keep = ~drop
+    in ``nodes`` (their arcs and their place in the cover sets), and the mask of ``m``'s
+    arcs kept; None for the model when a pair is left without a cover (no walk of the
+    reduced model measures it)."""
+    keep = ~(arcs | nodes[m.tail] | nodes[m.head])
     covers = [[v for v in K if not nodes[v]] for K in m.covers]
     if any(not K for K in covers):
-        return None
-    return replace(m, tail=m.tail[keep], head=m.head[keep], cost=m.cost[keep], covers=covers)
+        return None, keep
+    reduced = replace(m, tail=m.tail[keep], head=m.head[keep], cost=m.cost[keep], covers=covers)
+    return reduced, keep
 
 
 def fix(
@@ -131,7 +135,7 @@ def fix(
         and commodities — or None when no plan can be cheaper than the incumbent."""
     U = float(incumbent)
     target = (U - step if step > 0 else U) * (1 + tol * m.nodes)
-    out = Fixed(m, 0.0, target, step)
+    out = Fixed(m, 0.0, target)
     given = (m.pairs, m.commodities)  # the MILP gets these back: see the end
     for rnd in range(ROUNDS):
         L = linear_form(m)
@@ -165,13 +169,12 @@ def fix(
         nodes = (L.lb[A : A + N] == 0) & (r[A : A + N] - err[A : A + N] > free)
         if m.dummy is not None:
             nodes[m.dummy] = False
-        reduced = _remove(m, arcs, nodes)
+        reduced, keep = _remove(m, arcs, nodes)
         row.update(arcs_removed=int(arcs.sum()), configurations_removed=int(nodes.sum()))
         if reduced is None:
             out.model = None
             out.rounds.append({**row, "proved": True})
             return out
-        keep = ~(arcs | nodes[m.tail] | nodes[m.head])
         m = reduced
         out.model = m
         if rnd == ROUNDS - 1 or free > ROUND_GAP * max(1.0, U):

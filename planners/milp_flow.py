@@ -40,8 +40,9 @@ Costs are floats: the backbone drops an arc only when the detour is within
 many such detours can add (:func:`flow_milp`), so the bound stays a proven lower bound.
 "optimal" is reported only when the solver proves optimality with a zero gap.
 
-The rows have one source, :func:`planners.milp_lp.linear_form` (with the safe bound and
-the HiGHS runs); the pair flows' own rows live in :mod:`planners.milp_pairs`.
+The rows have one source, :func:`planners.milp_lp.linear_form` (the safe bound and the
+HiGHS runs are in :mod:`planners.lp_form`); the pair flows' own rows live in
+:mod:`planners.milp_pairs`.
 """
 
 from __future__ import annotations
@@ -56,7 +57,8 @@ import numpy as np
 from . import milp_pairs
 from .errors import PlannerError
 from .exploration import ExplorationGraph
-from .milp_lp import linear_form, run_lp, safe_bound
+from .lp_form import run_lp, safe_bound
+from .milp_lp import linear_form
 from .plan import Plan, covers_all, plan_cost
 from .tours import cover_sets, reduce_configs
 
@@ -371,7 +373,8 @@ def flow_milp(
     if incumbent is not None and incumbent.sequence and covers_all(g, incumbent.sequence):
         from .milp_fixing import cost_step, fix
 
-        inc_seq, U = list(incumbent.sequence), plan_cost(g, list(incumbent.sequence))
+        inc_seq = list(incumbent.sequence)
+        U = plan_cost(g, inc_seq)
         step = cost_step(g.cost_matrix()[np.ix_(m.keep, m.keep)])
         # each LP's wall-clock guard is all the time left: the IPM's iteration budget is
         # what binds, so the rounds are the same on every machine (a guard stop is

@@ -1,37 +1,22 @@
-"""The flow MILP's linear form and its LP solves: the rows of the multi-commodity-flow
-model of :mod:`planners.milp_flow` (with the set flows of :mod:`planners.milp_pairs`) as
-min cᵀw s.t. lo ≤ M w ≤ hi, lb ≤ w ≤ ub; the safe lower bound any row multipliers prove;
-HiGHS runs on it.  One source for the cvxpy MILP, the LP bound and the reduced-cost fixing
-(:mod:`planners.milp_fixing`), which would otherwise import each other.
+"""The flow MILP's linear form: the rows of the multi-commodity-flow model of
+:mod:`planners.milp_flow` (with the set flows of :mod:`planners.milp_pairs`) as a
+:class:`planners.lp_form.LinearForm`.  One source for the cvxpy MILP, the LP bound and
+the reduced-cost fixing (:mod:`planners.milp_fixing`), which would otherwise import each
+other.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sps
 
 from . import milp_pairs
+from .lp_form import LinearForm
 
 if TYPE_CHECKING:  # pragma: no cover
     from .milp_flow import FlowModel
-
-
-@dataclass
-class LinearForm:
-    """The flow model as  min cᵀw  s.t.  lo ≤ M w ≤ hi,  lb ≤ w ≤ ub  over the stacked
-    variables w = (x, y, f, z); the first ``n_int`` (x and y) are binary in the MILP."""
-
-    c: np.ndarray
-    M: sps.csr_matrix
-    lo: np.ndarray
-    hi: np.ndarray
-    lb: np.ndarray
-    ub: np.ndarray
-    n_x: int
-    n_int: int
 
 
 def linear_form(m: FlowModel) -> LinearForm:
@@ -114,57 +99,3 @@ def linear_form(m: FlowModel) -> LinearForm:
     lb[A + m.root] = 1.0  # the walk starts at the start
     c = np.r_[m.cost, np.zeros(N + nf + ns + ng)]
     return LinearForm(c, M, lo, hi, lb, ub, A, A + N)
-
-
-def safe_bound(L: LinearForm, lam: np.ndarray) -> float:
-    """The lower bound on cᵀw over {lo ≤ M w ≤ hi, lb ≤ w ≤ ub} that row multipliers
-    ``lam`` prove, whatever they are (:func:`lp_bound`); 0 when it is negative (costs are
-    non-negative)."""
-    lam = np.where((lam > 0) & ~np.isfinite(L.lo), 0.0, lam)
-    lam = np.where((lam < 0) & ~np.isfinite(L.hi), 0.0, lam)
-    rows = np.where(
-        lam > 0,
-        lam * np.where(np.isfinite(L.lo), L.lo, 0.0),
-        lam * np.where(np.isfinite(L.hi), L.hi, 0.0),
-    )
-    r = L.c - L.M.T @ lam
-    cols = np.minimum(L.lb * r, L.ub * r)
-    raw = float(rows.sum() + cols.sum())
-    # float round-off: each term is computed to a few ulps; bound their sum generously
-    scale = np.abs(rows).sum() + np.abs(cols).sum() + np.abs(L.c).sum()
-    scale += (abs(L.M).T @ np.abs(lam)).sum()
-    return max(0.0, raw - 1e-12 * float(scale))
-
-
-def run_lp(L: LinearForm, time_limit: float, **options: object):  # type: ignore[no-untyped-def]
-    """HiGHS run on the LP of ``L`` with ``options`` (the algorithm and its work budget;
-    ``time_limit`` a guard of at least 0.5 s), quietly; returns the solver."""
-    import highspy
-
-    h = highspy.Highs()
-    h.setOptionValue("output_flag", False)
-    h.setOptionValue("time_limit", max(0.5, float(time_limit)))
-    for key, value in options.items():
-        h.setOptionValue(key, value)
-    h.passModel(highs_lp(L))
-    h.run()
-    return h
-
-
-def highs_lp(L: LinearForm):  # type: ignore[no-untyped-def]
-    """The LP of ``L`` as a HighsLp (columns w, rows M w in [lo, hi])."""
-    import highspy
-
-    inf = highspy.kHighsInf
-    csc = L.M.tocsc()
-    lp = highspy.HighsLp()
-    lp.num_col_, lp.num_row_ = csc.shape[1], csc.shape[0]
-    lp.col_cost_ = L.c
-    lp.col_lower_, lp.col_upper_ = L.lb, L.ub
-    lp.row_lower_ = np.where(np.isfinite(L.lo), L.lo, -inf)
-    lp.row_upper_ = np.where(np.isfinite(L.hi), L.hi, inf)
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-    lp.a_matrix_.start_ = csc.indptr
-    lp.a_matrix_.index_ = csc.indices
-    lp.a_matrix_.value_ = csc.data
-    return lp

@@ -45,6 +45,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.sparse as sps
 
+from .lp_form import LinearForm, run_lp
+
 if TYPE_CHECKING:  # pragma: no cover
     from .milp_flow import FlowModel
 
@@ -126,7 +128,7 @@ def _conservation(lay: Layered) -> sps.csr_matrix:
 
 
 def _bundles(lay: Layered) -> tuple[np.ndarray, sps.csr_matrix]:
-    """The arcs the pair flow uses, and the matrix summing its columns per arc (the left
+    """The arcs the set flow uses, and the matrix summing its columns per arc (the left
     side of Σ_ℓ g_{a,ℓ} ≤ x_a, one row per arc used)."""
     used = np.unique(lay.arc)
     n = len(lay.arc)
@@ -201,30 +203,20 @@ def max_flow(m: FlowModel, x: np.ndarray, *P: int) -> float:
 
 def _max_flow_lp(c: np.ndarray, A_eq: sps.spmatrix, A_ub: sps.spmatrix, b_ub: np.ndarray) -> float:
     """−min cᵀg over {A_eq g = 0, A_ub g ≤ b_ub, 0 ≤ g, g_F ≤ 1} (F the last column) by
-    HiGHS's simplex through highspy (scipy's ``linprog`` wrapper cost three times the
-    solve here: separation solves hundreds of these small LPs); 1 when it is not solved."""
+    HiGHS's simplex through highspy (:func:`planners.lp_form.run_lp`; scipy's
+    ``linprog`` wrapper cost three times the solve here: separation solves hundreds of
+    these small LPs); 1 when it is not solved."""
     import highspy
 
-    inf = highspy.kHighsInf
-    A = sps.vstack([A_eq, A_ub], format="csc")
-    n_eq = A_eq.shape[0]
-    lp = highspy.HighsLp()
-    lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
-    lp.col_cost_ = c
-    upper = np.full(A.shape[1], inf)
+    n, n_eq = A_eq.shape[1], A_eq.shape[0]
+    upper = np.full(n, np.inf)
     upper[-1] = 1.0
-    lp.col_lower_, lp.col_upper_ = np.zeros(A.shape[1]), upper
-    lp.row_lower_ = np.r_[np.zeros(n_eq), np.full(len(b_ub), -inf)]
-    lp.row_upper_ = np.r_[np.zeros(n_eq), b_ub]
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-    lp.a_matrix_.start_ = A.indptr
-    lp.a_matrix_.index_ = A.indices
-    lp.a_matrix_.value_ = A.data
-    h = highspy.Highs()
-    h.setOptionValue("output_flag", False)
-    h.setOptionValue("time_limit", 30.0)  # a guard: these solve in milliseconds
-    h.passModel(lp)
-    h.run()
+    L = LinearForm(
+        c, sps.vstack([A_eq, A_ub], format="csr"),
+        np.r_[np.zeros(n_eq), np.full(len(b_ub), -np.inf)], np.r_[np.zeros(n_eq), b_ub],
+        np.zeros(n), upper, 0, 0,
+    )  # fmt: skip
+    h = run_lp(L, 30.0)  # a guard: these solve in milliseconds
     if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
         return 1.0  # unsolved: add nothing
     return float(-h.getInfo().objective_function_value)

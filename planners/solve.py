@@ -208,9 +208,10 @@ def solve(
 #: weight-2 plan is 1.2–12.5 % below the other heuristics' best (seed 30: 670.8 against
 #: 678.7, which brings the portfolio's proof from 51 s to 39 s of A*); at |L1| = 40
 #: (1,459 configurations) it spent 7 s without completing a plan, hence the size limit
+#: (the same number as LP_CONFIGS by measurement, not by design)
 WEIGHTED_A_STAR = 2.0
 WEIGHTED_STATES = 2_000_000
-WEIGHTED_MAX_CONFIGS = LP_CONFIGS
+WEIGHTED_MAX_CONFIGS = 1200
 
 
 def best_heuristic(g: ExplorationGraph, beam_width: int | None = None) -> Plan:

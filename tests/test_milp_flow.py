@@ -12,8 +12,9 @@ from planners.check import check_plan
 from planners.errors import PlannerError
 from planners.exploration import build
 from planners.instances import mout, random_instance
+from planners.lp_form import safe_bound
 from planners.milp_flow import backbone, build_model, flow_milp, lp_bound
-from planners.milp_lp import linear_form, safe_bound
+from planners.milp_lp import linear_form
 from planners.solve import solve
 
 #: a wall-clock guard far above what these instances take (≤ 1 s here), so the outcome
@@ -137,7 +138,7 @@ def test_any_multipliers_give_a_valid_bound() -> None:
     # the LP's own multipliers, perturbed: the bound degrades, never overshoots
     import highspy
 
-    from planners.milp_lp import highs_lp
+    from planners.lp_form import highs_lp
 
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)

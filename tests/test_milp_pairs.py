@@ -14,8 +14,9 @@ from test_planners import brute_force, own_rule_optimum, tiny
 
 from planners.exploration import build
 from planners.instances import mout
+from planners.lp_form import LinearForm, highs_lp
 from planners.milp_flow import build_model, flow_milp, strengthen
-from planners.milp_lp import LinearForm, highs_lp, linear_form
+from planners.milp_lp import linear_form
 from planners.milp_pairs import max_flow
 from planners.solve import solve
 
