@@ -16,12 +16,18 @@ waypoints.  A plan passes when
 from __future__ import annotations
 
 import math
+from collections import Counter
 from typing import Any
 
 import networkx as nx
 
 from .errors import PlannerError
 from .instance import Instance
+
+
+def _typed(v: Any) -> tuple[str, Any]:
+    """A node id with its type: node ``"1"`` is not node ``1``."""
+    return (type(v).__name__, v)
 
 
 def check_plan(plan: dict[str, Any], inst: Instance) -> dict[str, Any]:
@@ -77,7 +83,7 @@ def check_plan(plan: dict[str, Any], inst: Instance) -> dict[str, Any]:
             wrong = [r for r, v in enumerate(ends) if r < len(inst.start) and v != inst.start[r]]
             if wrong:
                 problems.append(f"robots {wrong} do not end at their own start (return_rule own)")
-        elif sorted(map(str, ends)) != sorted(map(str, inst.start)):
+        elif Counter(map(_typed, ends)) != Counter(map(_typed, inst.start)):
             problems.append("the robots do not end on the start nodes (return_rule set)")
     return {
         "ok": not problems,

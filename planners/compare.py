@@ -84,9 +84,10 @@ def compare(
     stem: str = "planners",
 ) -> dict[str, Any]:
     check_name(stem, "report name")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    fig_dir = out_dir / f"{stem}_figures"
-    fig_dir.mkdir(exist_ok=True)
+    from shapeverify.safety import ensure_out_dir, safe_mkdir
+
+    ensure_out_dir(out_dir)
+    fig_dir = safe_mkdir(out_dir / f"{stem}_figures")
     names_unique([i.name for i in instances], "instance name")
     rows: list[dict[str, Any]] = []
     t_all = time.perf_counter()

@@ -94,11 +94,15 @@ def plan_from_json(g: ExplorationGraph, data: dict[str, Any]) -> Plan:
         confs = [tuple(c) for c in d["configurations"]]
     except (KeyError, TypeError) as exc:
         raise PlannerError(f"not a plan: no 'configurations' list ({exc})") from None
-    exact = {tuple(map(str, g.label(c))): c for c in range(len(g.configs))}
-    loose = {tuple(sorted(map(str, g.label(c)))): c for c in range(len(g.configs))}
+
+    def typed(v: Any) -> tuple[str, Any]:  # node "1" is not node 1
+        return (type(v).__name__, v)
+
+    exact = {tuple(map(typed, g.label(c))): c for c in range(len(g.configs))}
+    loose = {tuple(sorted(map(typed, g.label(c)))): c for c in range(len(g.configs))}
     seq = []
     for i, conf in enumerate(confs):
-        key = tuple(map(str, conf))
+        key = tuple(map(typed, conf))
         c = exact.get(key)
         if c is None and g.instance.return_rule != "own":
             c = loose.get(tuple(sorted(key)))

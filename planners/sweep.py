@@ -189,8 +189,11 @@ def markdown(rep: dict[str, Any]) -> str:
 
 
 def write(rep: dict[str, Any], out_dir: Path, stem: str = "planner_sweep") -> list[Path]:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    pj, pm = out_dir / f"{stem}.json", out_dir / f"{stem}.md"
-    pj.write_text(json.dumps(rep, indent=1, default=str) + "\n")
-    pm.write_text(markdown(rep))
+    from shapeverify.safety import ReportSet, check_name, ensure_out_dir
+
+    check_name(stem, "report name")
+    ensure_out_dir(out_dir)
+    with ReportSet(out_dir) as rs:
+        pj = rs.add(f"{stem}.json", json.dumps(rep, indent=1, default=str) + "\n")
+        pm = rs.add(f"{stem}.md", markdown(rep))
     return [pj, pm]

@@ -115,6 +115,9 @@ from .model import boundaries as bd
 from .model.navigation import ShapeModel, curl_z, grad
 from .scenario import BoundarySpec, WorkspaceSpec
 
+#: What a claim's id may be (:attr:`ClaimSpec.id`).
+CLAIM_ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.:/=+-]{0,119}$"
+
 
 class _Strict(BaseModel):
     # unknown keys are errors, NaN/inf are not numbers, no bool-as-int
@@ -182,7 +185,9 @@ def _check_convex(poly: list[tuple[float, float]]) -> None:
 
 
 class ClaimSpec(_Strict):
-    id: str = Field(min_length=1)
+    #: printed on terminals and in reports and part of file names: letters, digits and
+    #: ``_ - . / : = +``, at most 120 characters (no control characters or spaces)
+    id: str = Field(min_length=1, max_length=120, pattern=CLAIM_ID_PATTERN)
     kind: Literal[
         "identity",
         "sign",
@@ -894,6 +899,10 @@ def _vdot(
     )
 
 
+def _claim_id(raw: object) -> object:
+    return raw.get("id", "?") if isinstance(raw, dict) else "?"
+
+
 def load_claims(path: str | Path) -> list[Claim]:
     """Read a claim file; every mistake is a :class:`ClaimError` naming file, claim, field."""
     return load_claim_file(path)[0]
@@ -910,6 +919,8 @@ def load_claim_file(path: str | Path) -> tuple[list[Claim], ShapeModel | None]:
         raise ClaimError(f"{p}: not a UTF-8 text file ({exc.__class__.__name__})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ClaimError(f"{p}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ClaimError(f"{p}: nested too deeply to be a claim file") from None
     try:
         cf = ClaimFile.model_validate(data)
     except ValidationError as exc:
@@ -919,7 +930,7 @@ def load_claim_file(path: str | Path) -> tuple[list[Claim], ShapeModel | None]:
             loc = list(err["loc"])
             where = ".".join(str(x) for x in loc)
             if loc[:1] == ["claim"] and len(loc) > 1 and isinstance(loc[1], int):
-                cid = claims_raw[loc[1]].get("id", "?") if loc[1] < len(claims_raw) else "?"
+                cid = _claim_id(claims_raw[loc[1]]) if loc[1] < len(claims_raw) else "?"
                 where = f"claim {loc[1]} (id {cid!r}), field {'.'.join(map(str, loc[2:]))}"
             msg = "unknown field" if err["type"] == "extra_forbidden" else err["msg"]
             lines.append(f"  - {where}: {msg}")

@@ -23,6 +23,7 @@ sqrt(x**2 + y**2) - 20
 from __future__ import annotations
 
 import ast
+import re
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -53,6 +54,33 @@ EVAL_MAXN = 200
 MAX_MAGNITUDE = 1e300
 
 _GROWTH = {"exp", "sinh", "cosh"}
+
+#: Largest decimal exponent a literal may carry (``1e-3000000`` is refused before any
+#: exact rational is built from it).
+MAX_DECIMAL_EXPONENT = 400
+#: Longest numeric literal, in characters.
+MAX_LITERAL_CHARS = 60
+#: Anything but the characters an expression is made of (comments ``#``, quotes, control
+#: characters, non-ASCII) is refused before parsing: Python's parser would drop a
+#: comment, whose text could then reach generated code.
+_FORBIDDEN = re.compile(r"[^A-Za-z0-9_ \t+\-*/().,]")
+_NUMBER = re.compile(r"(?<![A-Za-z_0-9.])(\d[\d_]*\.?[\d_]*|\.\d[\d_]*)([eE][+-]?\d+)?")
+
+
+class _LongNumber:
+    """A finder of literals that are too long or carry too large an exponent."""
+
+    def search(self, text: str) -> re.Match[str] | None:
+        for m in _NUMBER.finditer(text):
+            exp = m.group(2)
+            if len(m.group(0)) > MAX_LITERAL_CHARS or (
+                exp is not None and abs(int(exp[1:].lstrip("+-") or 0)) > MAX_DECIMAL_EXPONENT
+            ):
+                return m
+        return None
+
+
+_LONG_NUMBER = _LongNumber()
 
 
 def _atan2(yv: sp.Expr, xv: sp.Expr) -> sp.Expr:
@@ -356,6 +384,23 @@ def parse_expression(
             "expression must be on one line",
             token="\\n",
             column=min(i for i in (text.find("\n"), text.find("\r")) if i >= 0) + 1,
+        )
+    bad = _FORBIDDEN.search(text)
+    if bad is not None:
+        ch = bad.group(0)
+        raise ExpressionError(
+            "character not allowed in an expression (only letters, digits, spaces and "
+            "+ - * / ( ) , . are): comments, strings and control characters are refused",
+            token=ch if ch.isprintable() else f"\\x{ord(ch):02x}",
+            column=bad.start() + 1,
+        )
+    big = _LONG_NUMBER.search(text)
+    if big is not None:
+        raise ExpressionError(
+            f"numeric literal too long or its exponent beyond ±{MAX_DECIMAL_EXPONENT}; "
+            "write it with fewer digits",
+            token=big.group(0)[:20],
+            column=big.start() + 1,
         )
     try:
         tree = ast.parse(text.strip(), mode="eval")

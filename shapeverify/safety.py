@@ -22,7 +22,7 @@ from __future__ import annotations
 import os
 import re
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from .errors import ShapeverifyError
@@ -105,6 +105,7 @@ def ensure_out_dir(out_dir: str | Path, what: str = "-o/--out") -> Path:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UnsafeInputError(f"cannot create the output folder {str(p)!r}: {exc}") from None
+    register_out_dir(p)
     return p
 
 
@@ -146,18 +147,90 @@ def markdown_text(text: object) -> str:
 
 # ------------------------------------------------------------------------- atomic writes
 
+#: The output folders named by the user in this process (absolute, as written): below
+#: them no path component may be a symbolic link (:func:`check_no_links`).
+_ROOTS: list[Path] = []
 
-def atomic_write_bytes(path: str | Path, data: bytes, mode: int = 0o644) -> Path:
-    """Write ``data`` to ``path`` atomically: a unique temporary file in the same folder,
-    flushed to disk, then renamed over ``path``."""
+
+def _umask() -> int:
+    old = os.umask(0o022)
+    os.umask(old)
+    return old
+
+
+def file_mode() -> int:
+    """The mode a new file gets: ``0o666`` less the process's umask (as ``open`` does)."""
+    return 0o666 & ~_umask()
+
+
+def exec_mode() -> int:
+    """The mode of a new executable: ``0o777`` less the umask."""
+    return 0o777 & ~_umask()
+
+
+def register_out_dir(path: str | Path) -> None:
+    """Remember ``path`` as an output folder: writes below it refuse symbolic links."""
+    p = Path(os.path.abspath(path))
+    if p not in _ROOTS:
+        _ROOTS.append(p)
+
+
+def check_no_links(path: str | Path) -> Path:
+    """Refuse ``path`` when it is a symbolic link, or when a folder between an output
+    folder (:func:`register_out_dir`) and it is one: a link planted in the output tree
+    must not redirect a write.  Returns the absolute path."""
+    p = Path(os.path.abspath(path))
+    if p.is_symlink():
+        raise UnsafeInputError(
+            f"refusing to write {p}: it is a symbolic link (remove it, or choose another -o)"
+        )
+    for root in _ROOTS:
+        try:
+            rel = p.relative_to(root)
+        except ValueError:
+            continue
+        cur = root
+        for part in rel.parts[:-1]:
+            cur = cur / part
+            if cur.is_symlink():
+                raise UnsafeInputError(
+                    f"refusing to write {p}: the folder {cur} is a symbolic link inside the "
+                    f"output folder {root} (remove it, or choose another -o)"
+                )
+    return p
+
+
+def safe_mkdir(path: str | Path) -> Path:
+    """``mkdir -p`` that refuses a symbolic link anywhere below an output folder."""
     p = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+    check_no_links(p / "_")
+    if p.is_symlink():
+        raise UnsafeInputError(f"refusing to use {p}: it is a symbolic link")
+    p.mkdir(parents=True, exist_ok=True)
+    return p
+
+
+def atomic_write_bytes(path: str | Path, data: bytes, mode: int | None = None) -> Path:
+    """Write ``data`` to ``path`` atomically: a unique temporary file in the same folder,
+    flushed to disk, then renamed over ``path``.  A symbolic link at ``path`` or in the
+    output tree above it is refused; the file's mode follows the umask unless given."""
+    return atomic_save(path, lambda tmp: tmp.write_bytes(data), mode=mode)
+
+
+def atomic_save(path: str | Path, write: Callable[[Path], object], mode: int | None = None) -> Path:
+    """Call ``write(tmp)`` on a temporary path beside ``path`` (same suffix, so writers that
+    read the format off the name work), then rename it over ``path``.  Interrupted or
+    failed, nothing is left under the final name and the temporary file is removed."""
+    p = check_no_links(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=f".tmp{p.suffix}", dir=p.parent)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+        write(Path(tmp))
+        with open(tmp, "rb+") as fh:
             fh.flush()
             os.fsync(fh.fileno())
-        os.chmod(tmp, mode)
+        os.chmod(tmp, file_mode() if mode is None else mode)
+        check_no_links(p)
         os.replace(tmp, p)
     except BaseException:
         try:
@@ -165,12 +238,17 @@ def atomic_write_bytes(path: str | Path, data: bytes, mode: int = 0o644) -> Path
         except FileNotFoundError:
             pass
         raise
-    return p
+    return Path(path)
 
 
 def atomic_write_text(path: str | Path, text: str, encoding: str = "utf-8") -> Path:
     """:func:`atomic_write_bytes` of ``text`` encoded."""
     return atomic_write_bytes(path, text.encode(encoding))
+
+
+def atomic_copy(src: str | Path, dst: str | Path) -> Path:
+    """Copy the regular file ``src`` to ``dst`` atomically (no link followed at ``dst``)."""
+    return atomic_write_bytes(dst, Path(src).read_bytes())
 
 
 class ReportSet:
@@ -187,18 +265,21 @@ class ReportSet:
 
     def add(self, filename: str, data: str | bytes) -> Path:
         target = out_path(self.out_dir, filename)
+        check_no_links(target)
         raw = data.encode("utf-8") if isinstance(data, str) else data
         fd, tmp = tempfile.mkstemp(prefix=f".{filename}.", suffix=".tmp", dir=self.out_dir)
         with os.fdopen(fd, "wb") as fh:
             fh.write(raw)
             fh.flush()
             os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
+        os.chmod(tmp, file_mode())
         self._staged.append((tmp, target))
         return target
 
     def commit(self) -> list[Path]:
         done = []
+        for _, target in self._staged:
+            check_no_links(target)
         for tmp, target in self._staged:
             os.replace(tmp, target)
             done.append(target)

@@ -486,7 +486,9 @@ def campaign(
 
 
 def write_counterexamples(report: dict[str, Any], out_dir: Path) -> list[Path]:
-    out_dir.mkdir(parents=True, exist_ok=True)
+    from ..safety import ensure_out_dir
+
+    ensure_out_dir(out_dir)
     paths = []
     for c in report["counterexamples"]:
         p = out_path(out_dir, f"cex_{report['scenario']}_{c['property']}_seed{c['seed']}.json")

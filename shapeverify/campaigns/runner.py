@@ -143,11 +143,30 @@ class DaskRunner(_Ordered):
             return client, None
         import importlib.util
 
-        dash = ":0" if importlib.util.find_spec("bokeh") is not None else None
+        from distributed.security import Security
+
+        # Private by default: the scheduler and workers listen on 127.0.0.1 only and
+        # speak TLS with a certificate made for this cluster (Security.temporary), so
+        # another user of the machine cannot connect and run code in our workers; the
+        # dashboard, when bokeh is there, listens on 127.0.0.1 only.
+        dash = "127.0.0.1:0" if importlib.util.find_spec("bokeh") is not None else None
+        try:
+            security = Security.temporary()
+        except ImportError as exc:  # the temporary certificate needs `cryptography`
+            raise CampaignError(
+                "the private local Dask cluster needs the `cryptography` package "
+                "(pip install 'shapeverify[dask]'); or use --scheduler pool"
+            ) from exc
         cluster = LocalCluster(
-            n_workers=self.workers, threads_per_worker=1, processes=True, dashboard_address=dash
+            n_workers=self.workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            protocol="tls://",
+            security=security,
+            dashboard_address=dash,
         )
-        return Client(cluster), cluster
+        return Client(cluster, security=security), cluster
 
     def imap(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
         from dask.distributed import as_completed as dask_completed
@@ -314,7 +333,9 @@ def run_tasks(
         raise CampaignError("campaign tasks need distinct keys")
     done: dict[Any, dict[str, Any]] = {}
     if rows_file is not None:
-        rows_file.parent.mkdir(parents=True, exist_ok=True)
+        from ..safety import safe_mkdir
+
+        safe_mkdir(rows_file.parent)
         if resume:
             for k, r in read_rows(rows_file, key, check).items():
                 if k not in digest_of:

@@ -27,7 +27,8 @@ app.add_typer(scenario_app, name="scenario")
 plan_app = typer.Typer(no_args_is_help=True, help="Radio-map exploration planners (Sec. 3.1).")
 app.add_typer(plan_app, name="plan")
 
-console = Console(stderr=True)
+# soft_wrap: one-line errors stay one line whatever the terminal (or file) width
+console = Console(stderr=True, soft_wrap=True)
 
 
 def _version(value: bool) -> None:
@@ -111,6 +112,15 @@ def guarded(fn: Callable[..., Any]) -> Callable[..., Any]:
             return fn(*args, **kwargs)
         except (ShapeverifyError, PlannerError) as exc:
             fail(exc)
+        except KeyboardInterrupt:
+            # every file is written atomically, so an interrupt leaves the old ones whole
+            console.quiet = False
+            console.print(
+                "[yellow]interrupted:[/] stopped; no file was left half-written (the "
+                "files of a previous run are as they were)",
+                highlight=False,
+            )
+            raise typer.Exit(code=130) from None
 
     return run
 

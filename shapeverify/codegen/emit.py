@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
 from dataclasses import dataclass, field
 from math import pi as MATH_PI
 from pathlib import Path
@@ -20,7 +19,15 @@ from jinja2 import Environment, PackageLoader, StrictUndefined
 from .. import __version__
 from ..errors import ScenarioError
 from ..laws_as_data import data_form
-from ..safety import c_comment, cmake_comment
+from ..safety import (
+    atomic_copy,
+    atomic_write_text,
+    c_comment,
+    cmake_comment,
+    ensure_out_dir,
+    markdown_text,
+    safe_mkdir,
+)
 from ..scenario import Scenario
 from ..sim.vehicles import unicycle_function
 from .backends.c.printer import Precision, print_function, used_math
@@ -79,7 +86,8 @@ def c_env() -> Environment:
     )
     env.filters["c_comment"] = c_comment
     env.filters["cmake_comment"] = cmake_comment
-    env.filters["md_code"] = lambda t: c_comment(t).replace("`", "'")
+    env.filters["md_code"] = lambda t: markdown_text(c_comment(t)).replace("`", "'")
+    env.filters["md"] = markdown_text
     env.filters["shell_word"] = lambda t: shlex.quote(c_comment(t))
     return env
 
@@ -222,7 +230,8 @@ def generate(
     out = Path(out_dir).resolve()
     if out.exists() and not out.is_dir():
         raise ScenarioError(f"-o {out_dir}: is an existing file; name a folder")
-    (out / "test").mkdir(parents=True, exist_ok=True)
+    ensure_out_dir(out)
+    safe_mkdir(out / "test")
     env = c_env()
     bits = ("uint32_t", 8) if precision == "float" else ("uint64_t", 16)
     ctx = {
@@ -304,11 +313,11 @@ def generate(
     for rel, tpl in files.items():
         text = env.get_template(tpl).render(**ctx)
         path = out / rel
-        path.write_text(text)
+        atomic_write_text(path, text)
         written.append(path)
-    (out / "target").mkdir(exist_ok=True)
+    safe_mkdir(out / "target")
     for fname in ("startup_mps2.c", "mps2_an386.ld", "toolchain-cortex-m4f.cmake"):
-        shutil.copyfile(_TEMPLATES / fname, out / "target" / fname)
+        atomic_copy(_TEMPLATES / fname, out / "target" / fname)
         written.append(out / "target" / fname)
     meta = {
         "generator": f"shapeverify {__version__}",
@@ -326,8 +335,9 @@ def generate(
         "saturation": {"D_MIN": D_MIN, "R_MIN": R_MIN},
     }
     if golden:
-        (out / "golden.json").write_text(
-            json.dumps({"meta": meta, **gold.to_json(), "unicycle": uni_cases}, indent=1)
+        atomic_write_text(
+            out / "golden.json",
+            json.dumps({"meta": meta, **gold.to_json(), "unicycle": uni_cases}, indent=1),
         )
         written.append(out / "golden.json")
     return Generated(out, ident, precision, K, step, target, ks, gold, written, math, uni_cases)

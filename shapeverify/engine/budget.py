@@ -26,7 +26,24 @@ class Outcome:
     seconds: float = 0.0
 
 
+def die_with_parent() -> None:
+    """In a forked child: be killed (SIGKILL) when the parent dies, and leave Ctrl-C to
+    the parent, which stops its children itself (Linux ``prctl``; elsewhere only the
+    second part).  So an interrupted or killed run leaves no strategy process behind."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        pass
+
+
 def _child(conn: Any, fn: Callable[..., Any], args: tuple[Any, ...]) -> None:
+    die_with_parent()
     try:
         conn.send(("ok", fn(*args)))
     except BaseException as exc:

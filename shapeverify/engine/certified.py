@@ -72,9 +72,9 @@ class Certificate:
         }
 
     def save(self, path: Path) -> Path:
-        from ..safety import atomic_write_text
+        from ..safety import atomic_write_text, safe_mkdir
 
-        path.parent.mkdir(parents=True, exist_ok=True)
+        safe_mkdir(path.parent)
         return atomic_write_text(path, json.dumps(self.to_json()) + "\n")
 
 

@@ -149,6 +149,10 @@ def _newton_candidates(claim: CriticalSet, seed: int) -> list[np.ndarray]:
     x, y = claim.variables
     gx, gy = claim.gradient()
     H = sp.Matrix([[sp.diff(gx, x), sp.diff(gx, y)], [sp.diff(gy, x), sp.diff(gy, y)]])
+    # The derivative of sign/Abs carries DiracDelta, zero off a null set: these Newton
+    # steps only *propose* candidates (each is then certified or dropped), so reading it
+    # as 0 is safe here, and numpy has no DiracDelta to call.
+    H = H.replace(sp.DiracDelta, lambda *a: sp.S.Zero)
     fg = sp.lambdify((x, y), [gx, gy], "numpy")
     fH = sp.lambdify((x, y), H, "numpy")
     fc = [sp.lambdify((x, y), sp.S(g), "numpy") for g in claim.constraints]

@@ -22,17 +22,21 @@ claim of the ledger comes near it.
 from __future__ import annotations
 
 import logging
+import os
+import time
 import zlib
 from collections.abc import Sequence
+from typing import Any
 
 import sympy as sp
 
+from .budget import die_with_parent
 from .certified import RegionSign
 from .chain import run_chain
 from .claims import Claim
 from .composed import compose
 from .dynamic import Trajectory
-from .verdict import Result
+from .verdict import Attempt, Result, Verdict
 
 log = logging.getLogger(__name__)
 
@@ -57,8 +61,31 @@ def claim_seed(seed: int, claim: Claim) -> int:
 
 
 def _verify_task(args: tuple[Claim, float | None, int]) -> Result:
+    """One claim's verdict; an error of the engine on this claim is this claim's UNKNOWN
+    (named in its record), never the end of the run."""
     claim, budget, seed = args
-    return verify(claim, budget, seed)
+    t0 = time.perf_counter()
+    try:
+        return verify(claim, budget, seed)
+    except Exception as exc:  # a bug met on this claim: it must not take the others down
+        log.warning("the engine failed on %s: %s: %s", claim.id, type(exc).__name__, exc)
+        return failed_result(claim, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
+
+
+def failed_result(claim: Claim, error: str, seconds: float = 0.0) -> Result:
+    """The UNKNOWN of a claim the engine could not finish (an error, a killed worker)."""
+    error = " ".join(error.split())[:300]
+    return Result(
+        claim,
+        Verdict.UNKNOWN,
+        f"the engine could not finish this claim ({error}); nothing was decided",
+        attempts=[Attempt("engine", "error", seconds, error)],
+        seconds=seconds,
+    )
+
+
+def _worker_init() -> None:
+    die_with_parent()
 
 
 #: the claims of a parallel :func:`verify_all`, inherited by the forked workers: sympy
@@ -85,10 +112,60 @@ def _weight(c: Claim) -> int:
     return w * (4 if isinstance(c, RegionSign) else 1)
 
 
+def _pool_round(
+    todo: list[int],
+    jobs: int,
+    tasks: list[tuple[Claim, float | None, int]],
+    results: list[Result | None],
+    broken: dict[int, int],
+    bar: Any,
+    task: Any,
+) -> list[int]:
+    """Verify ``todo`` in a pool of forked workers; returns the claims to run again.
+
+    A worker that dies (killed, out of memory) breaks the pool: the claims it left
+    unfinished go to a fresh pool, and a claim that was running at two such deaths is
+    this claim's UNKNOWN ("worker process died").  On Ctrl-C the workers are killed at
+    once (their strategy processes die with them) and the interrupt goes on."""
+    import multiprocessing as mp
+    import signal
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    ctx = mp.get_context("fork")
+    ex = ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_worker_init)
+    again: list[int] = []
+    try:
+        futs = {ex.submit(_verify_shared, i): i for i in todo}
+        for fut in as_completed(futs):
+            i = futs[fut]
+            try:
+                r = fut.result()
+            except BrokenProcessPool:
+                broken[i] = broken.get(i, 0) + 1
+                if broken[i] >= 2:
+                    r = failed_result(tasks[i][0], "worker process died (killed or out of memory)")
+                else:
+                    again.append(i)
+                    continue
+            r.claim = tasks[i][0]
+            results[i] = r
+            if bar is not None:
+                bar.advance(task)
+    except BaseException:
+        for p in list(getattr(ex, "_processes", {}).values()):
+            try:
+                os.kill(p.pid, signal.SIGKILL)
+            except (OSError, AttributeError):
+                pass
+        ex.shutdown(wait=False, cancel_futures=True)
+        raise
+    ex.shutdown(wait=True)
+    return sorted(again, key=todo.index)
+
+
 def default_jobs() -> int:
     """All the cores this process may use."""
-    import os
-
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
@@ -137,23 +214,13 @@ def verify_all(
                 if bar is not None:
                     bar.advance(task)
         else:
-            import multiprocessing as mp
-            from concurrent.futures import ProcessPoolExecutor, as_completed
-
             _SHARED[:] = tasks
             try:
-                ctx = mp.get_context("fork")
-                with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as ex:
-                    # longest first (by the size of the claim), so the tail is short
-                    order = sorted(range(len(tasks)), key=lambda i: -_weight(tasks[i][0]))
-                    futs = {ex.submit(_verify_shared, i): i for i in order}
-                    for fut in as_completed(futs):
-                        i = futs[fut]
-                        r = fut.result()
-                        r.claim = tasks[i][0]
-                        results[i] = r
-                        if bar is not None:
-                            bar.advance(task)
+                # longest first (by the size of the claim), so the tail is short
+                todo = sorted(range(len(tasks)), key=lambda i: -_weight(tasks[i][0]))
+                broken: dict[int, int] = {}
+                while todo:
+                    todo = _pool_round(todo, jobs, tasks, results, broken, bar, task)
             finally:
                 _SHARED.clear()
     finally:

@@ -16,7 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from .. import __version__
-from ..safety import ReportSet, ensure_out_dir, out_path
+from ..safety import ReportSet, atomic_save, ensure_out_dir, out_path
+from ..safety import markdown_text as md
 from ..scenario import load_scenario, resolve_scenario, shipped_scenarios
 from .figure_checks import evaluate
 
@@ -62,7 +63,7 @@ def gallery(out_dir: Path, names: list[str] | None = None, t_scale: float = 1.0)
         res = simulate(sc, t_final=T, backend="auto", record_every=10)
         fig = run_figure(res, sc)
         png = out_path(figs, f"{sc.meta.name}.png")
-        fig.savefig(png, dpi=70)
+        atomic_save(png, lambda tmp, fig=fig: fig.savefig(tmp, dpi=70))
         plt.close(fig)
         rows.append(
             {
@@ -112,24 +113,26 @@ def _markdown(d: dict[str, Any]) -> str:
         checks = "; ".join(f"{c['kind']}: {c['verdict']}" for c in r["checks"])
         conv = f"{r['converged_at']:.4g}" if r["converged_at"] is not None else "—"
         lines.append(
-            f"| {r['figure']} | `{r['scenario']}` | {checks} | {conv} | "
+            f"| {md(r['figure'])} | `{r['scenario']}` | {md(checks)} | {conv} | "
             f"{r['min_separation']:.3g} | {len(r['contacts'])} |"
         )
     for r in d["figures"]:
         lines += [
             "",
-            f"## {r['figure']} — `{r['scenario']}`",
+            f"## {md(r['figure'])} — `{r['scenario']}`",
             "",
             f"![{r['scenario']}]({r['image']})",
             "",
         ]
         if r.get("seed_caption"):
-            lines += [f"> *The seed's caption:* {r['seed_caption']}", ""]
-        lines.append(f"Ours: {r['caption'] or ''}")
+            lines += [f"> *The seed's caption:* {md(r['seed_caption'])}", ""]
+        lines.append(f"Ours: {md(r['caption'] or '')}")
         for c in r["checks"]:
-            lines.append(f"- **{c['verdict']}** {c['kind']}: {c['caption'] or ''} ({c['value']})")
+            lines.append(
+                f"- **{c['verdict']}** {c['kind']}: {md(c['caption'] or '')} ({md(c['value'])})"
+            )
         for k in r["known"]:
-            lines.append(f"- known: {k}")
+            lines.append(f"- known: {md(k)}")
     return "\n".join(lines) + "\n"
 
 

@@ -22,7 +22,7 @@ from typing import Any, Literal
 from jinja2 import Environment, PackageLoader, select_autoescape
 
 from ..engine.verdict import Result
-from ..safety import ReportSet, atomic_write_text, check_name
+from ..safety import ReportSet, atomic_write_text, check_name, ensure_out_dir, safe_mkdir
 
 
 def versions() -> dict[str, str]:
@@ -157,7 +157,7 @@ def save_certificates(
         d = r.derivation
         if d is not None and d.strategy == "packing":  # the centres of the circle packing
             p = certificate_path(out_dir, r.claim.id, taken)
-            p.parent.mkdir(parents=True, exist_ok=True)
+            safe_mkdir(p.parent)
             body = {"claim": r.claim.id, "kind": "packing", **d.replay}
             atomic_write_text(p, json.dumps(body) + "\n")
             by_id[r.claim.id]["certificate"] = {
@@ -170,7 +170,7 @@ def save_certificates(
             continue
         cert = d.replay["certificate"]
         p = certificate_path(out_dir, r.claim.id, taken)
-        p.parent.mkdir(parents=True, exist_ok=True)
+        safe_mkdir(p.parent)
         atomic_write_text(p, json.dumps(cert) + "\n")
         by_id[r.claim.id]["certificate"] = {
             "file": str(p.relative_to(out_dir)),
@@ -192,6 +192,26 @@ def save_certificates(
     for (cid, _), png in zip(drawings, done, strict=True):
         pics[cid] = base64.b64encode(png.read_bytes()).decode()
     return pics
+
+
+def _md_escape(value: object) -> object:
+    """Every value a Markdown report prints, with ``& < >`` escaped: a Markdown viewer
+    that renders raw HTML never sees a tag from a claim's text."""
+    if value is None or isinstance(value, bool | int | float):
+        return value
+    s = str(value)
+    return s.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def _md_env() -> Environment:
+    return Environment(
+        loader=PackageLoader("shapeverify.reports", "templates"),
+        autoescape=False,
+        finalize=_md_escape,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+    )
 
 
 def _env() -> Environment:
@@ -223,7 +243,7 @@ def write_reports(
     """Write ``<stem>.json``, ``<stem>.md`` and ``<stem>.html`` into ``out_dir``, atomically
     as a set (a kill leaves the previous set whole)."""
     check_name(stem, "report name")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    ensure_out_dir(out_dir)
     el = elapsed if elapsed is not None else sum(r.seconds for r in results)
     data = report_dict(results, title=title, seed=seed, elapsed=el, generated_by=generated_by)
     pictures = save_certificates(results, out_dir, data, draw=figures, jobs=jobs)
@@ -231,7 +251,7 @@ def write_reports(
     # title), or None (no figure)
     fig_args = (None, None, None) if figure == "seed" or figure is None else figure
     env = _env()
-    md = env.get_template("report.md.j2").render(d=data)
+    md = _md_env().get_template("report.md.j2").render(d=data)
     mathml = {r.claim.id: r.claim.mathml() for r in results}
     page = env.get_template("report.html.j2").render(
         d=data,

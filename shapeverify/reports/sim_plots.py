@@ -295,8 +295,11 @@ def animate_run(res: SimResult, sc: Scenario, out: Path, frames: int = 120, fps:
             return [*disks, *trails, *stars, title]
 
         anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        anim.save(out, writer=PillowWriter(fps=fps))
+        from ..safety import atomic_save, safe_mkdir
+
+        safe_mkdir(out.parent)
+        # written beside its final name and renamed when whole: an interrupt leaves no GIF
+        atomic_save(out, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=fps)))
     plt.close(fig)
     return out
 

@@ -64,9 +64,11 @@ def save(fig: Any, out: Path, dpi: int | None = None) -> Path:
     ``out``."""
     import matplotlib.pyplot as plt
 
-    out.parent.mkdir(parents=True, exist_ok=True)
+    from ..safety import atomic_save, safe_mkdir
+
+    safe_mkdir(out.parent)
     with matplotlib.rc_context(STYLE):
-        fig.savefig(out, dpi=dpi or STYLE["savefig.dpi"])
+        atomic_save(out, lambda tmp: fig.savefig(tmp, dpi=dpi or STYLE["savefig.dpi"]))
     plt.close(fig)
     return out
 

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..safety import ReportSet, ensure_out_dir
 from ..scenario import load_scenario, resolve_scenario
 from ..sim.simulate import SimResult, plot_run, simulate
 
@@ -144,8 +145,8 @@ def markdown(rep: dict[str, Any]) -> str:
 
 
 def write(rep: dict[str, Any], out_dir: Path) -> list[Path]:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    pj, pm = out_dir / "simulation.json", out_dir / "simulation.md"
-    pj.write_text(json.dumps(rep, indent=1, default=str) + "\n")
-    pm.write_text(markdown(rep))
+    ensure_out_dir(out_dir)
+    with ReportSet(out_dir) as rs:
+        pj = rs.add("simulation.json", json.dumps(rep, indent=1, default=str) + "\n")
+        pm = rs.add("simulation.md", markdown(rep))
     return [pj, pm]

@@ -199,7 +199,7 @@ def write_team_sources(sc: Scenario, K: int, out: Path) -> Any:
             keyed=g.kernelset.keyed,
         )
     )
-    (out / "team.c").write_text(text)
+    atomic_write_text(out / "team.c", text)
     return g
 
 

@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ....errors import ModelError
+from ....safety import c_comment
 
 _UNARY_FN = {
     ca.OP_SQRT: "sqrt",
@@ -412,5 +413,6 @@ def print_function(
     unused = [f.name_in(i) for i in range(f.n_in()) if i not in used_inputs]
     body = [f"    (void){n};" for n in unused] + lines
     head = f"{storage} void {c_name}({', '.join(params)})".strip()
-    comment = f"/* {doc} */\n" if doc else ""
+    # the description may carry a user's text (a law's term): escaped for a C comment
+    comment = f"/* {c_comment(doc)} */\n" if doc else ""
     return comment + head + "\n{\n" + "\n".join(body) + "\n}\n"

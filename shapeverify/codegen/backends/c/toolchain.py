@@ -12,14 +12,17 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from ....errors import ShapeverifyError
+from ....safety import atomic_copy, exec_mode
 from ...emit import Generated
 from ...golden import compare, parse_output
 
@@ -63,6 +66,40 @@ def _run(cmd: list[str], cwd: Path, timeout: float = 300) -> subprocess.Complete
     return res
 
 
+def _staged(g: Generated) -> Path:
+    """A fresh private folder (mode 0700) holding copies of exactly the files
+    :func:`~shapeverify.codegen.emit.generate` wrote, where every compile runs: the include
+    paths ``-I.``/``-Itest`` then name folders we created, so a header planted in the
+    output folder (a ``stdint.h``) is never compiled in, and no symbolic link there is
+    followed.  Build products are copied back into the output folder atomically."""
+    d = Path(tempfile.mkdtemp(prefix=f"sv-build-{g.name}-"))
+    for f in g.files:
+        src = Path(f)
+        rel = src.relative_to(g.out_dir)
+        if src.is_symlink() or not src.is_file():
+            raise ShapeverifyError(
+                f"{src}: is not the regular file codegen wrote (a symbolic link or something "
+                "else was put in its place); generate the code again into a fresh -o folder"
+            )
+        dst = d / rel
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src, dst)
+    return d
+
+
+def _built(g: Generated, cmd: list[str], product: str) -> Path:
+    """Run the compile ``cmd`` in a staged copy of the sources; the product goes back into
+    the output folder (atomically, executable) and the staged folder is removed."""
+    d = _staged(g)
+    try:
+        _run(cmd, d)
+        out = atomic_copy(d / product, g.out_dir / product)
+        os.chmod(out, exec_mode())
+    finally:
+        shutil.rmtree(d, ignore_errors=True)
+    return out
+
+
 def _sources(g: Generated) -> list[str]:
     n = g.name
     return [f"{n}.c", f"test/{n}_harness.c", f"test/{n}_vectors.c"]
@@ -74,8 +111,7 @@ def host_build(g: Generated, *, sanitize: bool = False, opt: str = "-O2", cc: st
     flags = STRICT + [opt, "-I.", "-Itest"]
     if sanitize:
         flags += ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g"]
-    _run([cc, *flags, *_sources(g), "-lm", "-o", exe.name], g.out_dir)
-    return exe
+    return _built(g, [cc, *flags, *_sources(g), "-lm", "-o", exe.name], exe.name)
 
 
 def host_roundtrip(g: Generated, *, sanitize: bool = False) -> dict[str, Any]:
@@ -102,7 +138,7 @@ def unicycle_roundtrip(g: Generated, *, sanitize: bool = False) -> dict[str, Any
     if sanitize:
         flags += ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g"]
     src = [f"{g.name}.c", f"test/{g.name}_unicycle_test.c"]
-    _run(["gcc", *flags, *src, "-lm", "-o", exe.name], g.out_dir)
+    _built(g, ["gcc", *flags, *src, "-lm", "-o", exe.name], exe.name)
     lines = [ln.split() for ln in _run([str(exe)], g.out_dir).stdout.splitlines()]
     worst, bad = 0.0, []
     for k, (case, tok) in enumerate(zip(g.unicycle, lines, strict=True)):
@@ -127,7 +163,8 @@ def unicycle_roundtrip(g: Generated, *, sanitize: bool = False) -> dict[str, Any
 
 
 def _arm(g: Generated, args: list[str], out: str) -> Path:
-    _run(
+    return _built(
+        g,
         [
             ARM_GCC,
             *STRICT,
@@ -142,9 +179,8 @@ def _arm(g: Generated, args: list[str], out: str) -> Path:
             "-o",
             out,
         ],
-        g.out_dir,
+        out,
     )
-    return g.out_dir / out
 
 
 def arm_size(elf: Path) -> dict[str, int]:
