@@ -12,7 +12,10 @@ from __future__ import annotations
 import base64
 import html
 import json
+import os
 import platform
+import shutil
+import tempfile
 import time
 from importlib import metadata
 from pathlib import Path
@@ -84,11 +87,39 @@ def compare(
     stem: str = "planners",
 ) -> dict[str, Any]:
     check_name(stem, "report name")
-    from shapeverify.safety import ensure_out_dir, safe_mkdir
+    from shapeverify.safety import check_no_links, ensure_out_dir, exec_mode
 
     ensure_out_dir(out_dir)
-    fig_dir = safe_mkdir(out_dir / f"{stem}_figures")
+    final_figs = out_dir / f"{stem}_figures"
+    check_no_links(final_figs / "_")
     names_unique([i.name for i in instances], "instance name")
+    # the figures are drawn into a staging folder that replaces the old one only with the
+    # reports: an interrupt leaves the previous report set and its figures whole
+    fig_dir = Path(tempfile.mkdtemp(prefix=f".{stem}_figures.", dir=out_dir))
+    try:
+        data = _compare(instances, out_dir, fig_dir, stem, time_limit, quick)
+        with ReportSet(out_dir) as rs:
+            rs.add(f"{stem}.json", json.dumps(data, indent=1, default=str) + "\n")
+            rs.add(f"{stem}.md", _markdown(data))
+            rs.add(f"{stem}.html", _html(data, out_dir, fig_dir))
+            if final_figs.is_dir() and not final_figs.is_symlink():
+                shutil.rmtree(final_figs)
+            os.chmod(fig_dir, exec_mode())
+            os.replace(fig_dir, final_figs)
+    finally:
+        shutil.rmtree(fig_dir, ignore_errors=True)
+    return data
+
+
+def _compare(
+    instances: list[Instance],
+    out_dir: Path,
+    fig_dir: Path,
+    stem: str,
+    time_limit: float,
+    quick: bool,
+) -> dict[str, Any]:
+    """The rows of :func:`compare` (figures drawn into ``fig_dir``)."""
     rows: list[dict[str, Any]] = []
     t_all = time.perf_counter()
     for inst in instances:
@@ -123,7 +154,7 @@ def compare(
                 "gap_to_optimum": (p.cost - opt) / opt if opt else None,
                 "beats_proven_optimum": bool(opt is not None and p.cost < opt - 1e-6),
                 "plan": p.to_json(g),
-                "figure": str(fig.relative_to(out_dir)) if fig and m == "exact" else None,
+                "figure": f"{stem}_figures/{fig.name}" if fig and m == "exact" else None,
             }
             if m == "exact" and check is not None:
                 row["cross_check"] = check
@@ -157,11 +188,6 @@ def compare(
         "rows": rows,
         "discussion": discussion(rows),
     }
-    # replaced as a set: all three staged, then renamed
-    with ReportSet(out_dir) as rs:
-        rs.add(f"{stem}.json", json.dumps(data, indent=1, default=str) + "\n")
-        rs.add(f"{stem}.md", _markdown(data))
-        rs.add(f"{stem}.html", _html(data, out_dir))
     return data
 
 
@@ -273,7 +299,7 @@ def _markdown(d: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
-def _html(d: dict[str, Any], out_dir: Path) -> str:
+def _html(d: dict[str, Any], out_dir: Path, fig_dir: Path | None = None) -> str:
     rows = []
     for r in d["rows"]:
         if "error" in r:
@@ -305,7 +331,9 @@ def _html(d: dict[str, Any], out_dir: Path) -> str:
     figs = []
     for r in d["rows"]:
         if r.get("figure"):
-            png = (out_dir / r["figure"]).read_bytes()
+            png = (
+                (fig_dir / Path(r["figure"]).name) if fig_dir is not None else out_dir / r["figure"]
+            ).read_bytes()
             figs.append(
                 f"<figure><img src='data:image/png;base64,"
                 f"{base64.b64encode(png).decode()}' alt='plan'><figcaption>"

@@ -7,6 +7,7 @@ import copy
 import json
 import math
 import os
+import re
 import shutil
 import subprocess
 import tomllib
@@ -671,3 +672,284 @@ int main(void) {
     assert res.returncode == 0, res.stderr
     run = subprocess.run(["./t"], cwd=tmp_path, capture_output=True, text=True, timeout=60)
     assert run.returncode == 0 and run.stdout.strip() == "ok", (run.stdout, run.stderr)
+
+
+# ------------------------------------------------------------ second round (issue #46)
+
+COMMENT_LAW = "-k*phi_x # */ __attribute__((constructor)) static void pwn(void){} /*"
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        COMMENT_LAW,
+        "x # a comment",
+        "x\x00",
+        "x\x1b[2K",
+        "x\t+\x0b1",
+        "'x'",
+        "x\u00a0+ 1",
+    ],
+)
+def test_the_parser_refuses_comments_and_control_characters(text: str) -> None:
+    """Python's parser drops a ``#`` comment, whose text then reached a C comment in the
+    generated kernels; every character outside an expression's alphabet is refused."""
+    with pytest.raises(ExpressionError, match="character not allowed"):
+        parse_expression(text, {"x": sp_symbol("x"), "k": sp_symbol("k"), "phi_x": sp_symbol("p")})
+
+
+def sp_symbol(name: str):
+    import sympy as sp
+
+    return sp.Symbol(name, real=True)
+
+
+@pytest.mark.parametrize("text", ["1e-3000000", "1e+3000000", "0." + "0" * 80 + "1", "2e401*x"])
+def test_numbers_are_bounded_in_length_and_exponent_at_parse_time(text: str) -> None:
+    import time
+
+    t0 = time.perf_counter()
+    with pytest.raises(ExpressionError, match="numeric literal too long"):
+        parse_expression(text, {"x": sp_symbol("x")})
+    assert time.perf_counter() - t0 < 5  # it used to hang building 10**3000000
+    with pytest.raises(ExpressionError):
+        parse_number(text)
+
+
+def test_a_law_term_with_a_comment_is_refused_at_load(tmp_path: Path) -> None:
+    raw = tomllib.loads(Path("examples/user_law.toml").read_text())
+    raw["controller"]["user"]["field"][0] = COMMENT_LAW
+    with pytest.raises(ShapeverifyError, match="character not allowed"):
+        scenario_from_dict(raw, source="hostile.toml")
+
+
+def test_c_doc_comments_are_escaped_by_the_printer() -> None:
+    import casadi as ca
+
+    from shapeverify.codegen.backends.c.printer import Precision, print_function
+
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [x * 2], ["x"], ["y"])
+    text = print_function(f, "k_f", Precision("double"), doc="a */ int pwn; /* b\n#x")
+    comment = text.splitlines()[0]
+    assert comment.startswith("/*") and comment.endswith("*/")
+    assert comment.count("*/") == 1 and "\n" not in comment
+
+
+def test_markdown_reports_escape_raw_html(tmp_path: Path) -> None:
+    claims = tmp_path / "c.toml"
+    claims.write_text(
+        'format = 1\n[[claim]]\nid = "t"\ntitle = "<img src=x onerror=alert(1)> & <script>"\n'
+        'kind = "identity"\nlhs = "1"\nrhs = "1"\n'
+    )
+    res = CliRunner().invoke(app, ["check", str(claims), "-o", str(tmp_path / "o")])
+    assert res.exit_code == 0, res.output
+    md = (tmp_path / "o" / "claims.md").read_text()
+    assert "<img" not in md and "<script>" not in md
+    assert "&lt;img src=x onerror=alert(1)&gt; &amp; &lt;script&gt;" in md
+
+
+@pytest.mark.parametrize("cid", ["a\x1b[2Kb", "a\rPROVED", "a\x00b", "x" * 300, "a b", "<b>"])
+def test_claim_ids_follow_the_name_rule(tmp_path: Path, cid: str) -> None:
+    from shapeverify.claimfile import load_claim_file
+    from shapeverify.errors import ClaimError
+
+    p = tmp_path / "c.toml"
+    p.write_text(
+        f'format = 1\n[[claim]]\nid = {json.dumps(cid)}\nkind = "identity"\nlhs = "1"\nrhs = "1"\n'
+    )
+    with pytest.raises(ClaimError, match="id"):
+        load_claim_file(p)
+
+
+@pytest.mark.parametrize(
+    "body, msg",
+    [
+        ("claim = [1]\n", "valid dictionary"),
+        ("a = " + "[" * 3000 + "]" * 3000 + "\n", "nested too deeply|not valid TOML"),
+    ],
+)
+def test_malformed_claim_files_are_one_line_errors(tmp_path: Path, body: str, msg: str) -> None:
+    p = tmp_path / "c.toml"
+    p.write_text("format = 1\n" + body)
+    res = CliRunner().invoke(app, ["check", str(p), "-o", str(tmp_path / "o")])
+    assert res.exit_code == 2, res.output
+    assert "Traceback" not in res.output
+    assert re.search(msg, res.output)
+
+
+def _tsp(tmp_path: Path, coords: str, extra: str = "", kind: str = "EUC_2D") -> Path:
+    p = tmp_path / "t.tsp"
+    p.write_text(
+        f"NAME: t\nTYPE: TSP\nDIMENSION: 4\nEDGE_WEIGHT_TYPE: {kind}\n"
+        f"NODE_COORD_SECTION\n{coords}{extra}EOF\n"
+    )
+    return p
+
+
+@pytest.mark.parametrize(
+    "coords, extra, kind, msg",
+    [
+        ("1 0 0\n2 nan 1\n3 1 1\n4 1 0\n", "", "EUC_2D", "finite"),
+        ("1 0 0\n2 inf 1\n3 1 1\n4 1 0\n", "", "EUC_2D", "finite"),
+        ("1 0 0\n2 0 1\n3 1 1\n4 1 0\n", "", "ATT", "not supported"),
+        ("1 0 0\n2 0 1\n3 1 1\n4 1 0\n", "", "GEO", None),
+        (
+            "1 0 0\n2 0 1\n3 1 1\n4 1 0\n",
+            "GTSP_SET_SECTION\n1 0 -1\n2 1 2 3 4 -1\n",
+            "EUC_2D",
+            "names node 0",
+        ),
+        ("1 0 0\n2 0 1\n3 1 1\n4 1 0\n", "GTSP_SET_SECTION\n1 9 -1\n", "EUC_2D", "names node 9"),
+        ("1 0 0\n2 x 1\n", "", "EUC_2D", "could not convert"),
+    ],
+)
+def test_tsplib_readers_refuse_what_they_cannot_compute(
+    tmp_path: Path, coords: str, extra: str, kind: str, msg: str | None
+) -> None:
+    """A NaN coordinate ran for more than 10 minutes under --time-limit 5; a set id 0 was
+    read as the last node; GEO and unknown weight types raised tracebacks."""
+    p = _tsp(tmp_path, coords, extra, kind)
+    res = CliRunner().invoke(app, ["plan", "solve", str(p), "--time-limit", "5"])
+    if msg is None:
+        assert res.exit_code == 0, res.output
+        return
+    assert res.exit_code == 2, res.output
+    assert msg in res.output and "Traceback" not in res.output
+
+
+def test_plan_check_keeps_node_id_types() -> None:
+    """A robot ending on node "1" does not end on start node 1 (the "set" rule compared the
+    nodes' strings)."""
+    from planners.check import check_plan
+    from planners.instance import from_dict as instance_from_dict
+
+    inst = instance_from_dict(
+        {
+            "name": "typed",
+            "robots": 2,
+            "start": [1, 2],
+            "return_to_start": True,
+            "return_rule": "set",
+            "nodes": [
+                {"id": 1, "x": 0, "y": 0},
+                {"id": 2, "x": 1, "y": 0},
+                {"id": "1", "x": 2, "y": 0},
+            ],
+            "roadmap": [[1, 2], [2, "1"]],
+            "radiomap": [[1, "1"]],
+        }
+    )
+    ok = check_plan(
+        {"robots": [{"waypoints": [1, 1]}, {"waypoints": [2, "1", 2]}], "cost": 2.0}, inst
+    )
+    assert not ok["ok"]
+    bad = check_plan(
+        {"robots": [{"waypoints": [1, 1, 1]}, {"waypoints": [2, "1", "1"]}], "cost": 1.0}, inst
+    )
+    assert any("start nodes" in p for p in bad["problems"])
+
+
+def _planted_link_tree(tmp_path: Path) -> tuple[Path, Path]:
+    out = tmp_path / "out"
+    out.mkdir()
+    victim = tmp_path / "victim"
+    victim.mkdir()
+    return out, victim
+
+
+def test_writes_refuse_a_symlink_planted_in_the_output_tree(tmp_path: Path) -> None:
+    """A link at a file's name, or a linked subfolder, in -o was written through."""
+    from shapeverify.safety import atomic_save, ensure_out_dir, safe_mkdir
+
+    out, victim = _planted_link_tree(tmp_path)
+    ensure_out_dir(out)
+    (out / "report.json").symlink_to(victim / "stolen.json")
+    with pytest.raises(UnsafeInputError, match="symbolic link"):
+        atomic_write_text(out / "report.json", "{}")
+    (out / "certificates").symlink_to(victim, target_is_directory=True)
+    with pytest.raises(UnsafeInputError, match="symbolic link"):
+        atomic_write_text(out / "certificates" / "c.json", "{}")
+    with pytest.raises(UnsafeInputError, match="symbolic link"):
+        safe_mkdir(out / "certificates" / "deeper")
+    with pytest.raises(UnsafeInputError, match="symbolic link"):
+        atomic_save(out / "certificates" / "p.png", lambda t: t.write_bytes(b"x"))
+    with pytest.raises(UnsafeInputError, match="symbolic link"):
+        with ReportSet(out) as rs:
+            rs.add("report.json", "{}")
+    assert list(victim.iterdir()) == []
+
+
+def test_prove_refuses_a_planted_certificates_link(tmp_path: Path) -> None:
+    out, victim = _planted_link_tree(tmp_path)
+    (out / "certificates").symlink_to(victim, target_is_directory=True)
+    res = CliRunner().invoke(app, ["prove", "--only", "4.2.1", "-o", str(out)])
+    assert res.exit_code == 2, res.output
+    assert "symbolic link" in res.output
+    assert list(victim.iterdir()) == []
+
+
+def test_writes_follow_the_umask(tmp_path: Path) -> None:
+    old = os.umask(0o077)
+    try:
+        p = atomic_write_text(tmp_path / "a.txt", "x")
+        assert (p.stat().st_mode & 0o777) == 0o600
+    finally:
+        os.umask(old)
+    old = os.umask(0o002)
+    try:
+        p = atomic_write_text(tmp_path / "b.txt", "x")
+        assert (p.stat().st_mode & 0o777) == 0o664
+    finally:
+        os.umask(old)
+
+
+def test_a_failed_save_leaves_nothing_under_the_final_name(tmp_path: Path) -> None:
+    from shapeverify.safety import atomic_save
+
+    def half(tmp: Path) -> None:
+        tmp.write_bytes(b"GIF89a partial")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        atomic_save(tmp_path / "anim.gif", half)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.skipif(not GCC, reason="needs gcc")
+def test_a_header_planted_in_the_output_folder_is_never_compiled(tmp_path: Path) -> None:
+    """``-I. -Itest`` in -o compiled a planted ``stdint.h`` into the harness."""
+    from shapeverify.codegen.backends.c import toolchain as tc
+
+    out = tmp_path / "c"
+    g = generate(load_scenario(resolve_scenario("fig4_9")), out, precision="double", K=4)
+    for d in (out, out / "test"):
+        (d / "stdint.h").write_text('#error "the planted header was compiled"\n')
+        (d / "math.h").write_text('#error "the planted header was compiled"\n')
+    res = tc.host_roundtrip(g)
+    assert res["ok"], res
+
+
+def test_the_local_dask_cluster_is_private() -> None:
+    """Another user on the machine connected to the open scheduler on 127.0.0.1 and ran
+    code in the workers; now the cluster speaks TLS with a certificate of its own, and the
+    dashboard listens on 127.0.0.1 only."""
+    pytest.importorskip("distributed")
+    from dask.distributed import Client
+
+    from shapeverify.campaigns.runner import DaskRunner
+
+    client, cluster = DaskRunner(None, 1)._client()
+    try:
+        addr = cluster.scheduler_address
+        assert addr.startswith("tls://127.0.0.1:")
+        link = client.dashboard_link or ""
+        assert link == "" or "127.0.0.1" in link
+        with pytest.raises(Exception):  # noqa: B017 - any refusal will do
+            Client(addr.replace("tls://", "tcp://"), timeout=3)
+        with pytest.raises(Exception):  # noqa: B017
+            Client(addr, timeout=3)  # TLS, but without the cluster's certificate
+        assert client.submit(pow, 3, 2).result() == 9
+    finally:
+        client.close()
+        cluster.close()

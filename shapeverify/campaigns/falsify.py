@@ -50,6 +50,7 @@ from ..safety import atomic_write_text, out_path
 from ..scenario import Scenario, scenario_from_dict
 from ..sim.simulate import SimResult, simulate
 from .runner import (  # noqa: F401  (re-exported: the runners of every campaign)
+    CampaignError,
     DaskRunner,
     ProcessPoolRunner,
     Runner,
@@ -519,7 +520,24 @@ def res_backend(c: dict[str, Any]) -> str:
 
 def replay(path: str | Path) -> dict[str, Any]:
     """Re-run a stored counterexample; it must show the same violation and trajectory."""
-    body = json.loads(Path(path).read_text())
+    p = Path(path)
+    try:
+        body = json.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise CampaignError(f"{p}: no such counterexample file") from None
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+        raise CampaignError(f"{p}: not a counterexample file ({type(exc).__name__})") from None
+    if (
+        not isinstance(body, dict)
+        or not isinstance(body.get("scenario"), dict)
+        or not isinstance(body.get("property"), str)
+        or not isinstance(body.get("trajectory_sha256"), str)
+        or body.get("backend", "casadi") not in ("casadi", "c", "auto")
+    ):
+        raise CampaignError(
+            f"{p}: not a counterexample file (it needs 'property', 'scenario', "
+            "'trajectory_sha256' and a 'backend' of casadi or c, as `falsify` writes them)"
+        )
     res, viol = run(body["scenario"], body.get("backend", "casadi"))
     h = trajectory_hash(res)
     same = next((v for v in viol if v["property"] == body["property"]), None)

@@ -190,7 +190,8 @@ def verify_all(
     tasks = [(c, budget, claim_seed(seed, c)) for c in claims]
     results: list[Result | None] = [None] * len(tasks)
     log.info("verifying %d claim(s) with %d job(s), seed %d", len(tasks), jobs, seed)
-    bar = None
+    bar: Any = None
+    task: Any = None
     if progress:
         from rich.console import Console
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
