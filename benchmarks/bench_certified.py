@@ -19,8 +19,8 @@ import time
 from fractions import Fraction
 from pathlib import Path
 
-from proofs import regions
 from shapeverify.engine.certified import RegionSign, branch_and_bound, check_certificate
+from shapeverify.proofs import regions
 
 
 def _smallest(node: dict) -> Fraction:

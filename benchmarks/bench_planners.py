@@ -30,13 +30,13 @@ import statistics
 import time
 from pathlib import Path
 
-from planners import astar, exact, heuristics, tsplib
-from planners.branch_cut import covering_tour_bc
-from planners.exploration import build
-from planners.instances import mout as mout_instance
-from planners.instances import random_instance
-from planners.milp_flow import flow_milp
-from planners.solve import solve
+from shapeverify.planners import astar, exact, heuristics, tsplib
+from shapeverify.planners.branch_cut import covering_tour_bc
+from shapeverify.planners.exploration import build
+from shapeverify.planners.instances import mout as mout_instance
+from shapeverify.planners.instances import random_instance
+from shapeverify.planners.milp_flow import flow_milp
+from shapeverify.planners.solve import solve
 
 #: vendored TSPLIB/GTSPLIB instances (provenance and checksums: data/README.md, data/SHA256SUMS)
 DATA = Path(__file__).resolve().parents[1] / "data"

@@ -29,10 +29,10 @@ from pathlib import Path
 
 import sympy as sp
 
-from proofs import ledger
 from shapeverify.engine import Identity, verify_all
 from shapeverify.engine.budget import run_with_budget
 from shapeverify.engine.rewrite import apply
+from shapeverify.proofs import ledger
 
 
 def _pipeline(e: sp.Expr) -> bool:

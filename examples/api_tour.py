@@ -6,8 +6,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from planners.instances import seed_small
 from shapeverify import api
+from shapeverify.planners.instances import seed_small
 
 
 def main(out: Path) -> None:

@@ -2,7 +2,7 @@
 
 A state is the set of L1 pairs measured so far (a bit mask) and the configuration of
 G_k the team stands in; a move goes to a configuration that measures a new pair and
-costs the assignment cost of the move.  h(c, mask) is :class:`planners.bounds.PairBound`
+costs the assignment cost of the move.  h(c, mask) is :class:`shapeverify.planners.bounds.PairBound`
 (the largest of the one-, two- and three-pair bounds over the unmeasured pairs), which
 is admissible because costs are metric, so the first complete state taken from the
 queue is optimal.
@@ -33,7 +33,7 @@ within the cap as well.
 When they alone fill the cap, the search stops with status ``memory_limit``.
 
 **Speed.**  From :data:`COMPILED_MIN_CONFIGS` configurations on, the whole loop runs
-compiled by numba over flat arrays (:mod:`planners.astar_loop`): the same search, state
+compiled by numba over flat arrays (:mod:`shapeverify.planners.astar_loop`): the same search, state
 for state (tested), with each child first bounded by its parent's leading bound entries
 read at its own configuration.  Urban |L1| = 30 (seed 30) is proven by the portfolio in
 45.8 s (42.8 s of A*, 829,115 expansions), where the Python loop with a compiled expansion
@@ -175,7 +175,7 @@ def solve_dp(
         cheaper exists it is returned as proven optimal.
     pair_bound, triple : bool
         Use the two-pair bound (default) and the three-pair bound (by default when its
-        table has at most 3·10⁷ entries), :mod:`planners.bounds`.
+        table has at most 3·10⁷ entries), :mod:`shapeverify.planners.bounds`.
     weight : float
         > 1 runs weighted A* (f = g + w·h): a plan within a factor w of the optimum,
         reported as a heuristic, without a bound.
@@ -185,7 +185,7 @@ def solve_dp(
     dominance : bool
         Prune states dominated at the same configuration (:class:`ParetoFronts`).
     compiled : bool
-        Run the loop compiled (:mod:`planners.astar_loop`) when numba is installed and
+        Run the loop compiled (:mod:`shapeverify.planners.astar_loop`) when numba is installed and
         G_k keeps at least :data:`COMPILED_MIN_CONFIGS` configurations: the same states,
         bounds, pruning, truncations and counts as the Python loop (tested), so the same
         search.

@@ -1,5 +1,5 @@
 """The A*'s whole search loop compiled by numba: the same search as the Python loop of
-:func:`planners.astar.solve_dp`, state for state.
+:func:`shapeverify.planners.astar.solve_dp`, state for state.
 
 The Python loop keeps its store in dicts (cost and parent per state), a ``heapq`` list
 and per-configuration numpy fronts; at urban |L1| = 30 two thirds of its time went to
@@ -16,9 +16,9 @@ compiled expansion.  Here the same data live in flat arrays:
 
 :func:`run` performs the Python loop's steps exactly (the same float operations in the
 same order, the same tolerances) for at most ``budget`` queue pops and returns a code;
-the driver (:func:`planners.astar.solve_dp`) checks the clock, grows the arrays
+the driver (:func:`shapeverify.planners.astar.solve_dp`) checks the clock, grows the arrays
 (:class:`Store`), truncates the frontier (:func:`truncate`, the module docstring of
-:mod:`planners.astar`) and reads the result.  The state cap is the Python store's
+:mod:`shapeverify.planners.astar`) and reads the result.  The state cap is the Python store's
 (``BYTES_PER_STATE``), so both loops truncate at the same states; these arrays hold
 about half of those bytes (174 B per stored state, growth slack included, on urban
 |L1| = 30), so ``memory_mb`` is respected with room to spare.  Tested against the
@@ -206,7 +206,7 @@ def _record(s_c, s_par, sid, inc_path, ints):  # type: ignore[no-untyped-def]
 
 @_jit
 def _slack(ub):  # type: ignore[no-untyped-def]
-    """The incumbent's tolerance, as ``slack()`` in :func:`planners.astar.solve_dp`."""
+    """The incumbent's tolerance, as ``slack()`` in :func:`shapeverify.planners.astar.solve_dp`."""
     return 1e-9 * max(1.0, ub if np.isfinite(ub) else 1.0)
 
 
@@ -219,7 +219,7 @@ def run(  # type: ignore[no-untyped-def]
     C, keep, cov_keep, sorted_m, sorted_v, order, flat_t, pm, home,
     full, done, back, start, cap, max_states, dominance, weight, budget,
 ):  # fmt: skip
-    """The Python loop of :func:`planners.astar.solve_dp` for at most ``budget`` pops.
+    """The Python loop of :func:`shapeverify.planners.astar.solve_dp` for at most ``budget`` pops.
 
     Returns :data:`GROW` (an array may overflow in the next expansion: grow it and call
     again), :data:`NODE_LIMIT`, :data:`BUDGET` (check the clock and call again),

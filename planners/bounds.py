@@ -4,8 +4,8 @@ Costs are metric (assignment costs of shortest paths on the roadmap), so a lower
 on what is still to pay from a configuration is the cheapest way through covers of the
 pairs not yet measured.  :func:`pair_bounds` gives it for one and two pairs,
 :func:`triple_bounds` for three, and :class:`PairBound` evaluates the maximum over the
-unmeasured ones for many states at once.  Used by the A* (:mod:`planners.astar`) and
-the beam search (:mod:`planners.exact`).
+unmeasured ones for many states at once.  Used by the A* (:mod:`shapeverify.planners.astar`) and
+the beam search (:mod:`shapeverify.planners.exact`).
 """
 
 from __future__ import annotations

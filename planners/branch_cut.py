@@ -1,8 +1,8 @@
 """Branch-and-cut for the covering tour problem with PySCIPOpt (lazy connectivity cuts).
 
-cvxpy has no lazy-constraint callbacks, so :func:`planners.exact.covering_tour_milp`
+cvxpy has no lazy-constraint callbacks, so :func:`shapeverify.planners.exact.covering_tour_milp`
 re-solves whole MILPs in rounds.  Here the same undirected formulation (see
-:mod:`planners.exact`) is handed to SCIP once, and a constraint handler separates the
+:mod:`shapeverify.planners.exact`) is handed to SCIP once, and a constraint handler separates the
 connectivity inequalities at every node of the branch-and-bound tree:
 
 * the **source set** R is the start configuration (``root``), or, without a root, the
@@ -291,7 +291,7 @@ def covering_tour_bc(
 ):  # type: ignore[no-untyped-def]
     """Solve the covering tour problem by branch-and-cut in SCIP (module docstring).
 
-    Returns a :class:`planners.exact.TourResult`; ``status`` is ``optimal`` only when
+    Returns a :class:`shapeverify.planners.exact.TourResult`; ``status`` is ``optimal`` only when
     SCIP proved it, else ``time_limit`` (best tour kept, SCIP's dual bound reported).
     ``scip_params`` are passed to SCIP's ``setParam`` (e.g. ``{"limits/gap": 0.01}``).
     """

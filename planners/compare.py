@@ -51,7 +51,8 @@ CROSS_CHECK_S = 10.0
 
 def cross_check(g: Any, ex: Any, time_limit: float) -> tuple[Any, dict[str, Any]]:
     """An independent exact method on the same instance: the flow MILP (cvxpy + HiGHS,
-    :mod:`planners.milp_flow`) when the portfolio's A* decided, the A* alone when a MILP did.
+    :mod:`shapeverify.planners.milp_flow`) when the portfolio's A* decided, the A* alone when a
+    MILP did.
 
     Returns the plan and the verdict of the comparison: ``agree`` when both prove the
     same optimum, ``consistent`` when the second stops with a bound ≤ the first's optimum

@@ -324,11 +324,11 @@ def solve_milp(
     """Least-cost covering path (or tour, with ``return_to_start``) on G_k by the MILP.
 
     ``solver``: ``"bc"`` (SCIP branch-and-cut on the covering tour over all configuration
-    pairs, :mod:`planners.branch_cut`), or ``"highs"`` / ``"scip"`` (the compact
-    multi-commodity-flow model through cvxpy, :mod:`planners.milp_flow`).  A ``warm``
+    pairs, :mod:`shapeverify.planners.branch_cut`), or ``"highs"`` / ``"scip"`` (the compact
+    multi-commodity-flow model through cvxpy, :mod:`shapeverify.planners.milp_flow`).  A ``warm``
     plan cheaper than what the solver found is returned instead, with the solver's bound;
     the flow model is first reduced to the walks cheaper than it
-    (:mod:`planners.milp_fixing`), and returns it when it finds nothing cheaper."""
+    (:mod:`shapeverify.planners.milp_fixing`), and returns it when it finds nothing cheaper."""
     if solver not in BACKENDS:
         raise PlannerError(f"solver must be one of {', '.join(BACKENDS)}, got {solver!r}")
     t0 = time.perf_counter()

@@ -332,7 +332,8 @@ def polish(g: ExplorationGraph, plan: Plan, max_passes: int = 50) -> Plan:
 
 
 def _candidates(g: ExplorationGraph, plan: Plan, step: str) -> tuple[np.ndarray, np.ndarray]:
-    """The configurations a local search ``step`` may use (:func:`planners.tours.reduce_configs`)
+    """The configurations a local search ``step`` may use
+    (:func:`shapeverify.planners.tours.reduce_configs`)
     and their covered-pair masks (int64, or Python integers beyond 62 pairs), after checking
     that ``plan`` measures every pair."""
     if not covers_all(g, plan.sequence):

@@ -1,9 +1,10 @@
 """Linear programs in the form min cᵀw s.t. lo ≤ M w ≤ hi, lb ≤ w ≤ ub, and their HiGHS
 runs: the safe lower bound any row multipliers prove (weak duality over boxed
 variables), the HighsLp of a form, and a quiet solve with a work budget.  A leaf module:
-the flow MILP (:mod:`planners.milp_lp`, :mod:`planners.milp_flow`), its set flows'
-separation (:mod:`planners.milp_pairs`) and the reduced-cost fixing
-(:mod:`planners.milp_fixing`) all use it.
+the flow MILP (:mod:`shapeverify.planners.milp_lp`, :mod:`shapeverify.planners.milp_flow`), its
+set flows'
+separation (:mod:`shapeverify.planners.milp_pairs`) and the reduced-cost fixing
+(:mod:`shapeverify.planners.milp_fixing`) all use it.
 """
 
 from __future__ import annotations

@@ -1,8 +1,10 @@
 """Reduced-cost fixing of the flow MILP against an incumbent, with rounds of set flows.
 
-Given a plan of cost U (the incumbent), the flow MILP of :mod:`planners.milp_flow` only has
+Given a plan of cost U (the incumbent), the flow MILP of :mod:`shapeverify.planners.milp_flow`
+only has
 to look for walks that cost less.  Any row multipliers λ of its LP relaxation prove, for
-every feasible w (weak duality over boxed variables, :func:`planners.lp_form.safe_bound`),
+every feasible w (weak duality over boxed variables,
+:func:`shapeverify.planners.lp_form.safe_bound`),
 
     cᵀw ≥ B + Σ_j r_j w_j − Σ_j min(lb_j r_j, ub_j r_j),      r = c − Mᵀλ,
 
@@ -18,7 +20,7 @@ fixing"; Concorde's edge elimination is the same argument on the TSP).  Here:
 * **configurations** y_v with B + r_v > T are removed with every arc into or out of them:
   any walk through v may count v (y_v = 1 is feasible as soon as in(v) ≥ 1), so a walk
   through v costs more than T.
-* **set flows** (:mod:`planners.milp_pairs`): the fixing is repeated after adding, in
+* **set flows** (:mod:`shapeverify.planners.milp_pairs`): the fixing is repeated after adding, in
   rounds, the flows for the pairs and triples of pairs the LP violates most; each round
   raises B, so more is removed.  On the geometric roadmap of 12 nodes (seed 12) three
   rounds (six triple flows) lift the LP from 265.64 to the optimum, 268.96, and the MILP
@@ -124,9 +126,9 @@ def fix(
         A wall-clock guard for each LP; the iteration budget is the limit.
     first : highspy.HighsSolution, optional
         A solution of ``m``'s LP already at hand (the root LP of
-        :func:`planners.milp_flow.strengthen`), used for the first round.
+        :func:`shapeverify.planners.milp_flow.strengthen`), used for the first round.
     tol : float
-        The backbone's detour tolerance δ (:data:`planners.milp_flow.DETOUR_TOL`).
+        The backbone's detour tolerance δ (:data:`shapeverify.planners.milp_flow.DETOUR_TOL`).
 
     Returns
     -------

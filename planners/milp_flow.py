@@ -13,7 +13,7 @@ to a zero-cost *dummy* end that returns to the start (an open path).  The formul
                                           − z^t_v, Σ_{K_t} z^t_v = 1, z^t_v ≤ y_v)
 
 The commodities f^t make the LP bound the cut bound x(δ⁻(S)) ≥ 1 for every S ⊇ K_t
-without the start — the cover cuts of :mod:`planners.branch_cut` — without separating
+without the start — the cover cuts of :mod:`shapeverify.planners.branch_cut` — without separating
 anything, so a plain MILP solver sees the whole relaxation at once.  Three reductions
 keep the model small, each exact:
 
@@ -27,22 +27,22 @@ keep the model small, each exact:
 * **dominated commodities**: a pair t whose covers include another pair u's (K_u ⊆ K_t)
   is reached whenever u is; it keeps its cover row and loses its commodity.
 
-On top, :func:`strengthen` adds up to two *pair flows* (:mod:`planners.milp_pairs`): for
+On top, :func:`strengthen` adds up to two *pair flows* (:mod:`shapeverify.planners.milp_pairs`): for
 the pairs of pairs the root LP violates most, a layered unit of flow whose paths measure
 both pairs, which removes the root LP's split into walks that each measure half of them
 (on MOUT roadmaps that split is the whole root gap).
 
 Given an incumbent (a heuristic's plan), the model is first reduced to the walks cheaper
-than it by reduced-cost fixing, in rounds with set flows (:mod:`planners.milp_fixing`).
+than it by reduced-cost fixing, in rounds with set flows (:mod:`shapeverify.planners.milp_fixing`).
 
 Costs are floats: the backbone drops an arc only when the detour is within
 :data:`DETOUR_TOL` (relative) of it, and the reported bound is lowered by the most that
 many such detours can add (:func:`flow_milp`), so the bound stays a proven lower bound.
 "optimal" is reported only when the solver proves optimality with a zero gap.
 
-The rows have one source, :func:`planners.milp_lp.linear_form` (the safe bound and the
-HiGHS runs are in :mod:`planners.lp_form`); the pair flows' own rows live in
-:mod:`planners.milp_pairs`.
+The rows have one source, :func:`shapeverify.planners.milp_lp.linear_form` (the safe bound and the
+HiGHS runs are in :mod:`shapeverify.planners.lp_form`); the pair flows' own rows live in
+:mod:`shapeverify.planners.milp_pairs`.
 """
 
 from __future__ import annotations
@@ -101,7 +101,7 @@ class FlowModel:
     commodities: list[int]  # indices into covers
     root: int
     dummy: int | None
-    #: pairs of pairs with a layered pair flow (:mod:`planners.milp_pairs`)
+    #: pairs of pairs with a layered pair flow (:mod:`shapeverify.planners.milp_pairs`)
     pairs: list[tuple[int, int]] = field(default_factory=list)
 
     @property
@@ -277,7 +277,8 @@ def strengthen(
     m: FlowModel, limit: int = milp_pairs.MAX_PAIRS, time_limit: float = 30.0
 ) -> tuple[FlowModel, list[list[float]]]:
     """``m`` with pair flows for the pairs its root LP violates most (at most ``limit``;
-    :mod:`planners.milp_pairs`), their single commodities dropped; and the pairs added as
+    :mod:`shapeverify.planners.milp_pairs`), their single commodities dropped; and the pairs added
+    as
     [max flow at the root LP, t, u].
 
     The root LP is solved by HiGHS's interior-point method without crossover, within
@@ -292,7 +293,8 @@ def _strengthen(
     m: FlowModel, limit: int, time_limit: float
 ) -> tuple[FlowModel, list[list[float]], object | None]:
     """:func:`strengthen`, and the root LP's HighsSolution when nothing was added (the LP
-    of the model returned, which :func:`planners.milp_fixing.fix` then need not solve)."""
+    of the model returned, which :func:`shapeverify.planners.milp_fixing.fix` then need not
+    solve)."""
     if limit <= 0 or not milp_pairs.candidates(m):
         return m, [], None  # nothing to pair, or more candidates than separation may try
     h = run_lp(
@@ -336,7 +338,8 @@ def flow_milp(
         the plain flow model.
     incumbent : Plan, optional
         A known plan (a heuristic's).  The model is then reduced to the walks cheaper than
-        it, by reduced-cost fixing in rounds with set flows (:mod:`planners.milp_fixing`),
+        it, by reduced-cost fixing in rounds with set flows
+        (:mod:`shapeverify.planners.milp_fixing`),
         and the MILP solves what is left; its cost is recomputed from ``g``.
 
     Returns

@@ -1,7 +1,8 @@
 """The flow MILP's linear form: the rows of the multi-commodity-flow model of
-:mod:`planners.milp_flow` (with the set flows of :mod:`planners.milp_pairs`) as a
-:class:`planners.lp_form.LinearForm`.  One source for the cvxpy MILP, the LP bound and
-the reduced-cost fixing (:mod:`planners.milp_fixing`), which would otherwise import each
+:mod:`shapeverify.planners.milp_flow` (with the set flows of
+:mod:`shapeverify.planners.milp_pairs`) as a
+:class:`shapeverify.planners.lp_form.LinearForm`.  One source for the cvxpy MILP, the LP bound and
+the reduced-cost fixing (:mod:`shapeverify.planners.milp_fixing`), which would otherwise import each
 other.
 """
 
@@ -21,8 +22,9 @@ if TYPE_CHECKING:  # pragma: no cover
 
 def linear_form(m: FlowModel) -> LinearForm:
     """The rows and bounds of the flow model (module docstring), one source for the cvxpy
-    MILP (:func:`planners.milp_flow._problem`), the LP bound
-    (:func:`planners.milp_flow.lp_bound`) and the fixing (:mod:`planners.milp_fixing`)."""
+    MILP (:func:`shapeverify.planners.milp_flow._problem`), the LP bound
+    (:func:`shapeverify.planners.milp_flow.lp_bound`) and the fixing
+    (:mod:`shapeverify.planners.milp_fixing`)."""
     N, A = m.nodes, len(m.tail)
     arcs = np.arange(A)
     out = sps.csr_matrix((np.ones(A), (m.tail, arcs)), shape=(N, A))

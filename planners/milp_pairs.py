@@ -1,6 +1,6 @@
 """Pair flows: layered commodities that make one walk of the flow MILP measure two pairs.
 
-The flow model of :mod:`planners.milp_flow` sends one unit per pair t from the start to
+The flow model of :mod:`shapeverify.planners.milp_flow` sends one unit per pair t from the start to
 its covers K_t.  Its LP can be a convex combination of walks of which none measures every
 pair: on MOUT roadmaps (Sec. 3.1.3) the root LP is typically x = ½ on two walks, one
 through K_t and one through K_u, each carrying half of both commodities where they merge
@@ -33,7 +33,7 @@ allowed in layer σ when its tail measures nothing of P outside σ, and entering
 alike.  Triples matter where every pair of pairs is satisfied: on the geometric roadmap of
 12 nodes (seed 12) the root LP (265.64, optimum 268.96) is a mixture of walks in fifths
 whose pair flows all carry ≥ 0.8 but whose worst triples carry 0.6
-(:func:`planners.milp_flow.flow_milp` separates them in rounds).
+(:func:`shapeverify.planners.milp_flow.flow_milp` separates them in rounds).
 """
 
 from __future__ import annotations
@@ -80,7 +80,7 @@ def layered(m: FlowModel, *P: int) -> Layered:
     Parameters
     ----------
     m : FlowModel
-        The flow model (:func:`planners.milp_flow.build_model`).
+        The flow model (:func:`shapeverify.planners.milp_flow.build_model`).
     *P : int
         Two or more pairs, as indices into ``m.covers``.
 
@@ -203,7 +203,7 @@ def max_flow(m: FlowModel, x: np.ndarray, *P: int) -> float:
 
 def _max_flow_lp(c: np.ndarray, A_eq: sps.spmatrix, A_ub: sps.spmatrix, b_ub: np.ndarray) -> float:
     """−min cᵀg over {A_eq g = 0, A_ub g ≤ b_ub, 0 ≤ g, g_F ≤ 1} (F the last column) by
-    HiGHS's simplex through highspy (:func:`planners.lp_form.run_lp`; scipy's
+    HiGHS's simplex through highspy (:func:`shapeverify.planners.lp_form.run_lp`; scipy's
     ``linprog`` wrapper cost three times the solve here: separation solves hundreds of
     these small LPs); 1 when it is not solved."""
     import highspy

@@ -86,7 +86,7 @@ def plan_from_json(g: ExplorationGraph, data: dict[str, Any]) -> Plan:
     ``return_rule = "set"``, as a set).  The cost is recomputed from ``g``, never taken from
     the file; a plan that does not start at the start configuration or does not measure
     every pair is refused.  Re-check the file against the instance with
-    :func:`planners.check.check_plan` first for a full independent verification."""
+    :func:`shapeverify.planners.check.check_plan` first for a full independent verification."""
     from .errors import PlannerError
 
     d = data.get("plan", data)

@@ -11,16 +11,17 @@ Methods
 ``milp``             the exploration MILP: ``solver="bc"`` SCIP branch-and-cut on the
                      covering tour with lazy connectivity cuts (PySCIPOpt), or the compact
                      multi-commodity-flow model through cvxpy with ``"highs"`` / ``"scip"``
-                     (:mod:`planners.milp_flow`), reduced first to the walks cheaper than
-                     the portfolio's incumbent (:mod:`planners.milp_fixing`).
+                     (:mod:`shapeverify.planners.milp_flow`), reduced first to the walks cheaper
+                     than
+                     the portfolio's incumbent (:mod:`shapeverify.planners.milp_fixing`).
 ``greedy``           the seed's greedy rule (Sec. 3.1.2); ``greedy-weighted`` per pair.
 ``beam``             beam search (width 200) over the A*'s states, ranked by f = g + h.
 ``tsp-lkh`` / ``tsp-ortools`` / ``tsp-christofides``   k = 2 (Algorithm 1).
 ``two-phase-lkh`` / ``two-phase-ortools`` / ``two-phase-christofides`` / ``two-phase-nn2opt``
                      k ≥ 3: set cover, then a TSP order.
 
->>> from planners.instances import seed_small
->>> from planners.solve import solve
+>>> from shapeverify.planners.instances import seed_small
+>>> from shapeverify.planners.solve import solve
 >>> solve(seed_small(3), "exact").cost
 4.0
 """
@@ -59,7 +60,8 @@ LP_PAIRS = 24
 
 
 class _LPBound:
-    """:func:`planners.milp_flow.lp_bound` in a daemon thread (HiGHS releases the GIL, so
+    """:func:`shapeverify.planners.milp_flow.lp_bound` in a daemon thread (HiGHS releases the GIL,
+    so
     it runs on its own core while the A* searches); ``result`` waits for it."""
 
     def __init__(self, g: ExplorationGraph, time_limit: float) -> None:
@@ -152,10 +154,12 @@ def solve(
         The A*'s work budget (``exact`` and ``dp``; stop ``node_limit``): the same plan
         and bound on every machine.
     warm : Plan, optional
-        A known plan (``exact``, ``dp``, ``milp``; :func:`planners.plan.plan_from_json`),
+        A known plan (``exact``, ``dp``, ``milp``;
+        :func:`shapeverify.planners.plan.plan_from_json`),
         the incumbent when cheaper than the portfolio's own: the result is never worse.
     memory_mb : float, optional
-        The A*'s store in MiB (default :data:`planners.astar.DEFAULT_MEMORY_MB`): past it
+        The A*'s store in MiB (default :data:`shapeverify.planners.astar.DEFAULT_MEMORY_MB`): past
+        it
         the frontier is truncated with a recorded floor, so the bound stays proven (stop
         ``memory_limit``); it also decides whether the MILP model is built.
 
@@ -219,7 +223,8 @@ def best_heuristic(g: ExplorationGraph, beam_width: int | None = None) -> Plan:
     search over the A*'s states and a weighted A* (f = g + 2h, :data:`WEIGHTED_STATES`
     states at most, on G_k up to :data:`WEIGHTED_MAX_CONFIGS` configurations), each
     polished by local search and re-planned window by window
-    (:func:`planners.heuristics.window_polish`).  The beam is 50 wide up to 20 pairs (the
+    (:func:`shapeverify.planners.heuristics.window_polish`).  The beam is 50 wide up to 20 pairs
+    (the
     MOUT sizes, where the A* finishes in well under a second and the incumbent only
     prunes) and 200 above, so the portfolio's plan is never worse than the ``beam``
     method's (at |L1| = 24 the 50-wide beam left it 1.7 % above).  Every part has a
@@ -265,11 +270,11 @@ def solve_exact(
        proves optimality itself (a complete state is reached, or nothing beats the
        incumbent), or its least open f is the reported bound.  On a G_k of more than
        :data:`LP_CONFIGS` configurations and :data:`LP_PAIRS` pairs the flow LP's safe bound
-       (:func:`planners.milp_flow.lp_bound`) runs beside it on a second core, with the
+       (:func:`shapeverify.planners.milp_flow.lp_bound`) runs beside it on a second core, with the
        same time limit: the larger bound is reported, and it proves the best plan
        optimal when it reaches its cost.
     3. Otherwise, the one-, two- and three-pair bound at the start
-       (:func:`planners.bounds.root_bound`, valid for any number of pairs), and the
+       (:func:`shapeverify.planners.bounds.root_bound`, valid for any number of pairs), and the
        covering-path MILP with ``solver`` (default: SCIP branch-and-cut) warm-started with
        the incumbent when its model fits ``memory_mb`` (:func:`milp_oversize`); else the
        incumbent with the root bound, status ``memory_limit``.

@@ -1,7 +1,8 @@
 """Planner benchmark sweeps over many seeded random roadmaps, run as a campaign.
 
 One task per roadmap (family, n, k, seed): the roadmap is drawn from its seed
-(:func:`planners.instances.random_instance`), the exact portfolio runs with its time limit
+(:func:`shapeverify.planners.instances.random_instance`), the exact portfolio runs with its time
+limit
 and the heuristics run beside it; the task's row says, per method, the cost, status, proven
 bound and time, and the gap of each heuristic to the exact plan (to the optimum when it is
 proven, else to the exact method's best plan, flagged).  Tasks go through

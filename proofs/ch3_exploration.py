@@ -5,7 +5,7 @@ Instances with hop costs (integer move counts, as in Figs. 3.2–3.5) keep every
 comparison exact.  The optimum of the covering problem comes from the planners' A*
 (proved optimal by it) and, independently, from a Held–Karp dynamic program written here
 over the configurations; the two must agree exactly.  A refutation carries a plan that
-:mod:`planners.check` re-verifies from the instance alone.
+:mod:`shapeverify.planners.check` re-verifies from the instance alone.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ SEC = "Sec. 3.1"
 
 
 def _hops(inst: Any) -> Any:
-    from planners.instance import from_dict
+    from shapeverify.planners.instance import from_dict
 
     d = inst.to_json()
     d["cost"] = "hops"
@@ -28,7 +28,7 @@ def _hops(inst: Any) -> Any:
 
 
 def _k2_instances() -> list[Any]:
-    from planners.instances import random_instance, seed_small
+    from shapeverify.planners.instances import random_instance, seed_small
 
     return [seed_small(2)] + [
         _hops(random_instance("grid", 9, 2, pairs=6, seed=s)) for s in (1, 2, 3)
@@ -58,7 +58,7 @@ def _held_karp(g: Any, nodes: list[int], closed: bool = False) -> float:
 
 
 def g2_vertices() -> dict[str, Any]:
-    from planners.exploration import build
+    from shapeverify.planners.exploration import build
 
     rows = []
     for inst in _k2_instances():
@@ -75,8 +75,8 @@ def g2_vertices() -> dict[str, Any]:
 
 
 def g3_vertices() -> dict[str, Any]:
-    from planners.exploration import build
-    from planners.instances import mout, seed_small
+    from shapeverify.planners.exploration import build
+    from shapeverify.planners.instances import mout, seed_small
 
     rows = {}
     for inst in (seed_small(3), mout(16)):
@@ -99,8 +99,8 @@ def g3_vertices() -> dict[str, Any]:
 
 
 def k2_open_path() -> dict[str, Any]:
-    from planners.exploration import build
-    from planners.solve import solve
+    from shapeverify.planners.exploration import build
+    from shapeverify.planners.solve import solve
 
     rows = []
     for inst in _k2_instances():
@@ -119,9 +119,9 @@ def k2_open_path() -> dict[str, Any]:
 
 
 def g3_example() -> dict[str, Any]:
-    from planners.exploration import build
-    from planners.instances import seed_small
-    from planners.solve import solve
+    from shapeverify.planners.exploration import build
+    from shapeverify.planners.instances import seed_small
+    from shapeverify.planners.solve import solve
 
     g = build(seed_small(3))
     astar = solve(g, "dp", time_limit=60)
@@ -162,9 +162,9 @@ def g3_example() -> dict[str, Any]:
 
 
 def mout_sequence() -> dict[str, Any]:
-    from planners.exploration import build, sequence_of
-    from planners.instances import MOUT_SEED_PLAN, mout
-    from planners.plan import covers_all
+    from shapeverify.planners.exploration import build, sequence_of
+    from shapeverify.planners.instances import MOUT_SEED_PLAN, mout
+    from shapeverify.planners.plan import covers_all
 
     g = build(mout(16))
     seq = sequence_of(g, [tuple(c) for c in MOUT_SEED_PLAN])
@@ -185,9 +185,9 @@ GREEDY_MARGIN = 0.10
 
 
 def greedy_good() -> dict[str, Any]:
-    from planners.exploration import build
-    from planners.instances import mout
-    from planners.solve import solve
+    from shapeverify.planners.exploration import build
+    from shapeverify.planners.instances import mout
+    from shapeverify.planners.solve import solve
 
     inst = mout(16)
     g = build(inst)
@@ -220,8 +220,8 @@ def greedy_good() -> dict[str, Any]:
 def check_greedy_witness(w: dict[str, Any]) -> tuple[bool, str]:
     """Both plans re-verified from the instance alone (planners.check); the better one
     must cost less than the greedy plan / 1.1."""
-    from planners.check import check_plan
-    from planners.instance import from_dict
+    from shapeverify.planners.check import check_plan
+    from shapeverify.planners.instance import from_dict
 
     inst = from_dict(w["instance"])
     a, b = check_plan(w["greedy"], inst), check_plan(w["better"], inst)

@@ -1,6 +1,7 @@
 """Prop. 4.3.1: the vorticity terms of the Eq. (4.8) laws that run keep d_ij constant.
 
-:mod:`proofs.ch4_obstacle` proves the step of Prop. 4.3.1's proof about the model's β_j of
+:mod:`shapeverify.proofs.ch4_obstacle` proves the step of Prop. 4.3.1's proof about the model's
+β_j of
 Eq. (4.8): (q_i − q_j) ⟂ ∇_i × β_j once β0 is evaluated at the immobile robot.  The law
 the simulators and the C run is each scenario's data form (:mod:`shapeverify.laws_as_data`),
 which writes its pair term — the vorticity term of Eq. (4.8), −k ∇_i × β_j / d_ij^p2 times

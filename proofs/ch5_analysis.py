@@ -5,7 +5,7 @@ The team of N second-order robots (Eq. (5.1)) under Eq. (5.3), u_i = −∇_i f(
 S(x, y)) and arbitrary pair potentials g_ij(‖q_ij‖) (one per edge of a symmetric G^d).
 −∇_i f − c v_i is not retyped: it is the field term of the law that runs (fig5_3_iv's
 data form, :func:`field_rates`) at γ ↦ S(q_i); the running laws' pair terms are instances
-of the g_ij (:mod:`proofs.ch5_pair_instances`).
+of the g_ij (:mod:`shapeverify.proofs.ch5_pair_instances`).
 
 Errata found here:
 

@@ -1,6 +1,6 @@
 """Sec. 5.3: the pair terms of the laws that run are instances of the claims' g_ij.
 
-The claims of :mod:`proofs.ch5_analysis` (Prop. 5.3.2, Lemma 5.3.1, the equilibria) hold
+The claims of :mod:`shapeverify.proofs.ch5_analysis` (Prop. 5.3.2, Lemma 5.3.1, the equilibria) hold
 for arbitrary pair potentials g_ij; the laws the simulators and the C run write their pair
 terms as expressions of their own (each scenario's data form,
 :mod:`shapeverify.laws_as_data`).  The identities here tie the two, scenario by scenario.

@@ -1,5 +1,5 @@
 """Lemma 5.3.1 of the seed as a statement (issue #20), beside the steps of its proof in
-:mod:`proofs.ch5_analysis`.
+:mod:`shapeverify.proofs.ch5_analysis`.
 
 As printed: *the equilibrium points of N robots with dynamics (5.1), shape function f and
 control (5.3) satisfy the necessary condition for the shape discrepancy function φ_S to be

@@ -199,9 +199,9 @@ def plan(instance: Any, method: str = "exact", time_limit: float = 60.0) -> Any:
     Parameters
     ----------
     instance : Instance or str
-        A :class:`planners.instance.Instance` or the path of an instance JSON file.
+        A :class:`shapeverify.planners.instance.Instance` or the path of an instance JSON file.
     method : str
-        A name of :data:`planners.solve.REGISTRY` (``"exact"`` by default).
+        A name of :data:`shapeverify.planners.solve.REGISTRY` (``"exact"`` by default).
     time_limit : float
         Wall-clock limit in seconds (a stopped search says ``time_limit`` and keeps its
         proven bound).
@@ -209,10 +209,10 @@ def plan(instance: Any, method: str = "exact", time_limit: float = 60.0) -> Any:
     Returns
     -------
     planners.plan.Plan
-        The configurations, cost, status and lower bound (:func:`planners.solve.solve`).
+        The configurations, cost, status and lower bound (:func:`shapeverify.planners.solve.solve`).
     """
-    from planners.instance import load
-    from planners.solve import solve
+    from shapeverify.planners.instance import load
+    from shapeverify.planners.solve import solve
 
     inst = load(instance) if isinstance(instance, str) else instance
     return solve(inst, method, time_limit=time_limit)

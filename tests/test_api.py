@@ -47,11 +47,11 @@ def test_plotting_functions_return_figures_and_take_axes() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from planners.exploration import build
-    from planners.instance import load as load_instance
-    from planners.solve import plan_figure, solve_exact
     from shapeverify.links.mission import load_mission, run_mission
     from shapeverify.links.plots import map_figure, timeseries_figure
+    from shapeverify.planners.exploration import build
+    from shapeverify.planners.instance import load as load_instance
+    from shapeverify.planners.solve import plan_figure, solve_exact
 
     root = Path(__file__).resolve().parents[1]
     g = build(load_instance(root / "examples" / "warehouse.json"))

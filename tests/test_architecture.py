@@ -16,6 +16,8 @@ def _modules() -> dict[str, Path]:
     for pkg in PACKAGES:
         for p in (ROOT / pkg).rglob("*.py"):
             parts = p.relative_to(ROOT).with_suffix("").parts
+            if pkg != "shapeverify":  # installed as shapeverify.planners / .proofs
+                parts = ("shapeverify", *parts)
             name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
             mods[name] = p
     return mods

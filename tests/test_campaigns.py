@@ -118,7 +118,7 @@ def test_mission_checks_on_dask_equal_in_process(tmp_path: Path) -> None:
 
 
 def test_planner_sweep_on_a_pool_equals_in_process(tmp_path: Path) -> None:
-    from planners.sweep import markdown, sweep
+    from shapeverify.planners.sweep import markdown, sweep
 
     a = sweep(["grid", "urban"], [8], 3, 2, time_limit=10)
     b = sweep(["grid", "urban"], [8], 3, 2, time_limit=10, runner=ProcessPoolRunner(2),

@@ -11,10 +11,10 @@ from pathlib import Path
 import pytest
 import sympy as sp
 
-from proofs import ledger
 from shapeverify.engine import Verdict, verify
 from shapeverify.engine.certified import RegionSign, branch_and_bound, check_certificate
 from shapeverify.engine.packing import Packing, check_packing
+from shapeverify.proofs import ledger
 
 x, y = sp.symbols("x y", real=True)
 ROOT = Path(__file__).resolve().parents[1]

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import copy
 
-from proofs import ch3_exploration
 from shapeverify.engine import Verdict, verify_all
 from shapeverify.engine.computed import recheck_proof, run
+from shapeverify.proofs import ch3_exploration
 
 
 def test_chapter_3_statements_have_verdicts() -> None:

@@ -7,8 +7,8 @@ import copy
 import json
 from pathlib import Path
 
-from proofs import ch4_dynamic
 from shapeverify.engine.dynamic import revalidate
+from shapeverify.proofs import ch4_dynamic
 
 ROOT = Path(__file__).resolve().parents[1]
 

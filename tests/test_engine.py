@@ -8,7 +8,6 @@ from itertools import combinations
 import pytest
 import sympy as sp
 
-from proofs.common import SPEC_S, S, generic_phi_psi, grad_i, robot
 from shapeverify.engine import (
     PSD,
     Domain,
@@ -25,6 +24,7 @@ from shapeverify.engine import (
 from shapeverify.engine.recheck import recheck_counterexample, recheck_derivation
 from shapeverify.model import boundaries as bd
 from shapeverify.model.navigation import ShapeModel, curl_z, grad, phi_of, psi_of
+from shapeverify.proofs.common import SPEC_S, S, generic_phi_psi, grad_i, robot
 
 x, y = sp.symbols("x y", real=True)
 xp = sp.Symbol("x", positive=True)
@@ -60,7 +60,7 @@ def _vdot_claim(with_f: bool) -> Identity:
         states += list(robot(i))
         rates += list(-gp * f(Ni) - cp * gg(Ti))
         claimed += -(gp.T * gp)[0, 0] * (f(Ni) if with_f else 1)
-    from proofs.common import workspace_domain
+    from shapeverify.proofs.common import workspace_domain
 
     c = along_flow(
         "vdot",

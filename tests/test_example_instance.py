@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from planners.check import check_plan
-from planners.exploration import build
-from planners.instance import load
-from planners.solve import solve
+from shapeverify.planners.check import check_plan
+from shapeverify.planners.exploration import build
+from shapeverify.planners.instance import load
+from shapeverify.planners.solve import solve
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "warehouse.json"
 

@@ -37,12 +37,12 @@ def _check(fig) -> None:
 
 
 def _figures():
-    from planners.exploration import build
-    from planners.instance import load as load_instance
-    from planners.solve import plan_figure, solve_exact
     from shapeverify.engine.certified import certificate_figure
     from shapeverify.links.mission import load_mission, run_mission
     from shapeverify.links.plots import map_figure, timeseries_figure
+    from shapeverify.planners.exploration import build
+    from shapeverify.planners.instance import load as load_instance
+    from shapeverify.planners.solve import plan_figure, solve_exact
     from shapeverify.reports.plotting import shape_figure
     from shapeverify.reports.sim_plots import run_figure
     from shapeverify.scenario import load_scenario, resolve_scenario

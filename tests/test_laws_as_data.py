@@ -266,8 +266,8 @@ def test_the_ledger_states_prop_4_3_4_about_the_data_form() -> None:
     form the seed prints; a law without that structure is refused, not rewritten."""
     import sympy as sp
 
-    from proofs import ch4_stability
     from shapeverify.laws_as_data import abstract_priorities
+    from shapeverify.proofs import ch4_stability
 
     f, g = sp.Function("f"), sp.Function("g")
     F, ph = abstract_priorities(load_scenario(resolve_scenario("fig4_8")), {"N": f, "T": g})
@@ -293,7 +293,7 @@ def test_the_ledger_states_prop_5_3_2_about_the_data_form() -> None:
     and add the pair terms over arbitrary g_ij: the field equals −∇(S²) − c v exactly."""
     import sympy as sp
 
-    from proofs import ch5_analysis
+    from shapeverify.proofs import ch5_analysis
 
     q, v = ch5_analysis.robot(1), ch5_analysis.velocity(1)
     u = ch5_analysis.field_rates(q, v)
@@ -308,8 +308,8 @@ def test_the_running_laws_pair_terms_are_minus_grad_g_and_a_wrong_one_is_refuted
     """#19: the claims over arbitrary g_ij reach the law that runs through identities
     P = −∇_i g(‖q_i − q_j‖) for every shipped Eq. (5.3) scenario with pair terms (proved
     exactly); the same construction refutes a pair term with the wrong exponent."""
-    from proofs import ch5_analysis, ch5_pair_instances
     from shapeverify.engine import Verdict, verify
+    from shapeverify.proofs import ch5_analysis, ch5_pair_instances
 
     cl = ch5_pair_instances.pair_term_claims()
     # fig5_3_iv has both terms, the other four one each; x and y components
@@ -331,9 +331,9 @@ def test_the_running_vorticity_terms_keep_d_ij_and_a_radial_one_is_refuted() -> 
     each shipped scenario's data-form pair term is proved perpendicular to q_i − q_j; with
     β0 as printed, and with a user pair term that has a radial part, the same claim is
     REFUTED with a replayable point."""
-    from proofs import ch4_vorticity_instances as vi
-    from proofs import ledger
     from shapeverify.engine import Verdict, verify
+    from shapeverify.proofs import ch4_vorticity_instances as vi
+    from shapeverify.proofs import ledger
 
     cl = vi.claims()
     assert len(cl) == len(vi.VORTICITY_SCENARIOS) + 1

@@ -15,7 +15,10 @@ def _modules() -> dict[str, Path]:
     mods = {}
     for pkg in ("shapeverify", "planners", "proofs"):
         for f in (ROOT / pkg).rglob("*.py"):
-            name = ".".join(f.relative_to(ROOT).with_suffix("").parts)
+            parts = f.relative_to(ROOT).with_suffix("").parts
+            if pkg != "shapeverify":  # installed as shapeverify.planners / .proofs
+                parts = ("shapeverify", *parts)
+            name = ".".join(parts)
             mods[name.removesuffix(".__init__")] = f
     return mods
 

@@ -7,11 +7,11 @@ from pathlib import Path
 
 import pytest
 
-from proofs import ledger
 from shapeverify.engine import Verdict, verify_all
 from shapeverify.engine.recheck import recheck_counterexample
 from shapeverify.engine.runner import default_jobs
 from shapeverify.engine.verdict import Counterexample
+from shapeverify.proofs import ledger
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "reports" / "verification.json"

@@ -14,14 +14,14 @@ import pytest
 from test_milp_pairs import _solve
 from test_planners import brute_force, own_rule_optimum, tiny
 
-from planners import exact, heuristics
-from planners.exploration import build
-from planners.instances import random_instance
-from planners.milp_fixing import cost_step
-from planners.milp_flow import build_model, flow_milp
-from planners.milp_lp import linear_form
-from planners.milp_pairs import layered, max_flow
-from planners.plan import Plan, covers_all, plan_cost
+from shapeverify.planners import exact, heuristics
+from shapeverify.planners.exploration import build
+from shapeverify.planners.instances import random_instance
+from shapeverify.planners.milp_fixing import cost_step
+from shapeverify.planners.milp_flow import build_model, flow_milp
+from shapeverify.planners.milp_lp import linear_form
+from shapeverify.planners.milp_pairs import layered, max_flow
+from shapeverify.planners.plan import Plan, covers_all, plan_cost
 
 GUARD_S = 120.0  # a wall-clock guard far above what these take
 

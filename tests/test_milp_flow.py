@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 from test_planners import brute_force, own_rule_optimum, tiny
 
-from planners.check import check_plan
-from planners.errors import PlannerError
-from planners.exploration import build
-from planners.instances import mout, random_instance
-from planners.lp_form import safe_bound
-from planners.milp_flow import backbone, build_model, flow_milp, lp_bound
-from planners.milp_lp import linear_form
-from planners.solve import solve
+from shapeverify.planners.check import check_plan
+from shapeverify.planners.errors import PlannerError
+from shapeverify.planners.exploration import build
+from shapeverify.planners.instances import mout, random_instance
+from shapeverify.planners.lp_form import safe_bound
+from shapeverify.planners.milp_flow import backbone, build_model, flow_milp, lp_bound
+from shapeverify.planners.milp_lp import linear_form
+from shapeverify.planners.solve import solve
 
 #: a wall-clock guard far above what these instances take (≤ 1 s here), so the outcome
 #: does not depend on the machine's load
@@ -91,7 +91,7 @@ def test_the_backbone_drops_only_arcs_with_an_equal_detour() -> None:
 
 
 def test_a_model_too_large_is_refused_with_a_way_out(monkeypatch: pytest.MonkeyPatch) -> None:
-    import planners.milp_flow as mf
+    import shapeverify.planners.milp_flow as mf
 
     monkeypatch.setattr(mf, "MAX_FLOW_VARIABLES", 10)
     g = build(random_instance("urban", 8, 3, pairs=8, seed=8))
@@ -113,7 +113,7 @@ def test_the_lp_bound_never_exceeds_the_optimum(seed: int, rule: str) -> None:
 def test_the_lp_bound_is_tight_where_the_lp_is() -> None:
     """Urban |L1| = 20: the flow LP's optimum is the plan optimum (355.80); the safe bound
     from PDLP's multipliers is within PDLP's tolerance of it, far above the A*'s root bound."""
-    from planners.bounds import root_bound
+    from shapeverify.planners.bounds import root_bound
 
     g = build(random_instance("urban", 20, 3, pairs=20, seed=20))
     b, _ = lp_bound(g, GUARD_S)
@@ -138,7 +138,7 @@ def test_any_multipliers_give_a_valid_bound() -> None:
     # the LP's own multipliers, perturbed: the bound degrades, never overshoots
     import highspy
 
-    from planners.lp_form import highs_lp
+    from shapeverify.planners.lp_form import highs_lp
 
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
@@ -156,7 +156,7 @@ def test_the_portfolio_takes_the_lp_bound_beside_a_stopped_a_star(
     """The exact portfolio runs the LP bound beside the A* on large G_k (here forced on a
     small one): with the A* stopped by its state budget (deterministic), the reported
     bound is the LP's, far above the A*'s, and still below the optimum."""
-    import planners.solve as ps
+    import shapeverify.planners.solve as ps
 
     monkeypatch.setattr(ps, "LP_CONFIGS", 0)
     monkeypatch.setattr(ps, "LP_PAIRS", 0)

@@ -12,13 +12,13 @@ import numpy as np
 import pytest
 from test_planners import brute_force, own_rule_optimum, tiny
 
-from planners.exploration import build
-from planners.instances import mout
-from planners.lp_form import LinearForm, highs_lp
-from planners.milp_flow import build_model, flow_milp, strengthen
-from planners.milp_lp import linear_form
-from planners.milp_pairs import max_flow
-from planners.solve import solve
+from shapeverify.planners.exploration import build
+from shapeverify.planners.instances import mout
+from shapeverify.planners.lp_form import LinearForm, highs_lp
+from shapeverify.planners.milp_flow import build_model, flow_milp, strengthen
+from shapeverify.planners.milp_lp import linear_form
+from shapeverify.planners.milp_pairs import max_flow
+from shapeverify.planners.solve import solve
 
 GUARD_S = 120.0  # a wall-clock guard far above what these take
 

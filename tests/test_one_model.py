@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from proofs import ledger
 from shapeverify.model import boundaries as bd
 from shapeverify.model.pair_terms import beta_of, potential
+from shapeverify.proofs import ledger
 
 PROOFS = Path(__file__).resolve().parents[1] / "proofs"
 
@@ -68,7 +68,7 @@ def test_region_claims_use_the_models_star() -> None:
 
 
 def test_obstacle_and_potential_claims_use_the_controllers_model() -> None:
-    from proofs.ch5_potentials import g54, g55
+    from shapeverify.proofs.ch5_potentials import g54, g55
 
     r = sp.Symbol("r", positive=True)
     assert g54(r) == potential("5.4", 4, r) and g55(r) == potential("5.5", 4, r)

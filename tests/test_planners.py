@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 from scipy.optimize import linear_sum_assignment
 
-from planners import exact, heuristics, tsplib
-from planners.errors import PlannerError
-from planners.exploration import assignment_costs, build, robot_waypoints
-from planners.instance import Instance, from_dict, load
-from planners.instances import MOUT_SEED_PLAN, mout, random_instance, seed_small
-from planners.plan import covers_all, plan_cost
-from planners.solve import solve
+from shapeverify.planners import exact, heuristics, tsplib
+from shapeverify.planners.errors import PlannerError
+from shapeverify.planners.exploration import assignment_costs, build, robot_waypoints
+from shapeverify.planners.instance import Instance, from_dict, load
+from shapeverify.planners.instances import MOUT_SEED_PLAN, mout, random_instance, seed_small
+from shapeverify.planners.plan import covers_all, plan_cost
+from shapeverify.planners.solve import solve
 
 #: vendored TSPLIB/GTSPLIB instances (provenance and checksums: data/README.md, data/SHA256SUMS)
 DATA = Path(__file__).resolve().parents[1] / "data"
@@ -128,7 +128,7 @@ def test_own_start_return_is_optimised_and_executed_as_reported(seed: int, k: in
     """#22: with each robot back to its own start (the seed's rule, the default), the
     reported optimum is the executed routes' total, equals an independent optimum, and
     is never below the interchangeable-robot (set-return) optimum."""
-    from planners.check import check_plan
+    from shapeverify.planners.check import check_plan
 
     own = tiny(seed, k, back=True, rule="own")
     g = build(own)
@@ -149,7 +149,7 @@ def test_own_start_return_is_optimised_and_executed_as_reported(seed: int, k: in
 
 
 def test_plan_check_catches_a_wrong_plan() -> None:
-    from planners.check import check_plan
+    from shapeverify.planners.check import check_plan
 
     inst = tiny(1, 2, back=True, rule="own")
     g = build(inst)
@@ -321,7 +321,7 @@ def test_branch_and_cut_covering_tour_and_gtsp_small(seed: int) -> None:
     pts = rng.uniform(0, 100, (9, 2))
     C = np.round(np.linalg.norm(pts[:, None] - pts[None], axis=2))
     clusters = [list(range(0, 3)), list(range(3, 5)), list(range(5, 7)), list(range(7, 9))]
-    from planners.branch_cut import covering_tour_bc
+    from shapeverify.planners.branch_cut import covering_tour_bc
 
     r = covering_tour_bc(C, clusters, partition=True, time_limit=30)
     assert r.status == "optimal" and r.cost == pytest.approx(_brute_tour(C, clusters, True))
@@ -336,7 +336,7 @@ def test_branch_and_cut_reports_time_limit_honestly() -> None:
     """A budget far too small to prove 20kroA100's 9711 (12 s here): never 'optimal'
     unless the bound matches; a kept tour is feasible and no better than the optimum."""
     t = tsplib.read(DATA / "gtsplib" / "20kroA100.gtsp")
-    from planners.branch_cut import covering_tour_bc
+    from shapeverify.planners.branch_cut import covering_tour_bc
 
     C, clusters = t.matrix(), t.clusters or []
     r = covering_tour_bc(C, clusters, partition=True, time_limit=0.5)
@@ -354,7 +354,7 @@ def test_the_incumbent_is_the_cheapest_of_its_polished_candidates() -> None:
     """Urban |L1| = 24 (seed 24): the beam's polished plan costs 537.16, the weighted A*'s
     504.36 once polished and re-planned by windows; the portfolio's incumbent must be the
     latter, a valid plan, and the same on a second call (work budgets, not time)."""
-    from planners.solve import best_heuristic
+    from shapeverify.planners.solve import best_heuristic
 
     g = build(random_instance("urban", 24, 3, pairs=24, seed=24))
     b = best_heuristic(g)
@@ -552,7 +552,7 @@ def test_cli_plan_json_tsplib_check_and_method_messages(tmp_path: Path) -> None:
 def test_beam_search_is_bounded_by_work_not_the_clock() -> None:
     """The beam's plan is fixed by the instance (levels ≤ pairs); its wall-clock limit is a
     guard that fails closed (an error, never a partial plan that depends on load)."""
-    from planners.instances import mout
+    from shapeverify.planners.instances import mout
 
     g = build(mout(16))
     a, b = exact.beam_search(g, 50), exact.beam_search(g, 50, time_limit=1e6)
@@ -564,8 +564,8 @@ def test_beam_search_is_bounded_by_work_not_the_clock() -> None:
 def test_a_star_work_budget_gives_the_same_bound_everywhere() -> None:
     """--max-states stops the A* by work: the same bound and stop cause on every run (the
     wall-clock limit is set far away so it cannot decide)."""
-    from planners.instances import mout
-    from planners.solve import solve
+    from shapeverify.planners.instances import mout
+    from shapeverify.planners.solve import solve
 
     g = build(mout(16))
     a = solve(g, "dp", time_limit=1e6, max_states=2000)
@@ -583,8 +583,8 @@ def test_warm_start_reads_a_written_plan_back(tmp_path: Path) -> None:
     never returns worse; a plan of another instance or with a forged cost is refused."""
     from typer.testing import CliRunner
 
-    from planners.plan import plan_from_json
     from shapeverify.cli import app
+    from shapeverify.planners.plan import plan_from_json
 
     r = CliRunner()
     res = r.invoke(app, ["plan", "solve", "mout_L12", "--method", "greedy", "-o", str(tmp_path)])
@@ -616,7 +616,7 @@ def test_blossom_separation_cuts_the_classic_fractional_2_matching() -> None:
     degree equation and every subtour cut, but not the blossom inequality with handle
     {0, 1, 2} and the three matching edges as teeth (x(δ(H)) − 2x(T) = −3 < 1 − 3); the
     separator finds it, only on a TSP (every node its own cover set)."""
-    from planners.branch_cut import _Separator
+    from shapeverify.planners.branch_cut import _Separator
 
     n = 6
     iu, ju = np.triu_indices(n, 1)
@@ -644,9 +644,9 @@ def test_a_star_memory_cap_truncates_the_frontier_and_keeps_the_bound_proven() -
     open states of largest f and records their least f as a floor.  Below the floor it
     still proves the optimum (the same plan as without a cap); when the cap is too small
     to reach it, the stop is named ``memory_limit`` and its bound is a true lower bound."""
-    from planners.astar import BYTES_PER_STATE, state_cap
-    from planners.instances import mout, random_instance
-    from planners.solve import solve
+    from shapeverify.planners.astar import BYTES_PER_STATE, state_cap
+    from shapeverify.planners.instances import mout, random_instance
+    from shapeverify.planners.solve import solve
 
     g = build(random_instance("urban", 16, 3, seed=2, return_to_start=True))
     ref = exact.solve_dp(g, 1e6)
@@ -682,8 +682,8 @@ def test_a_star_does_not_start_a_truncation_that_would_overrun_its_time_limit(
     on urban n = 40, which ran a 60 s limit to 70 s); when the time left is shorter than its
     estimate the A* stops with ``time_limit`` and a proven bound instead.  The estimate is
     made huge here, so the outcome does not depend on the machine."""
-    from planners import astar
-    from planners.instances import mout
+    from shapeverify.planners import astar
+    from shapeverify.planners.instances import mout
 
     g = build(mout(20))
     opt = exact.solve_dp(g, 1e6)
@@ -715,8 +715,8 @@ def test_root_bound_matches_the_a_star_bound_and_holds_beyond_62_pairs() -> None
     three-pair terms), so it is the same proven bound, and it exists for > 62 pairs."""
     import numpy as np
 
-    from planners.bounds import PairBound, pair_bounds, root_bound
-    from planners.instances import mout, random_instance
+    from shapeverify.planners.bounds import PairBound, pair_bounds, root_bound
+    from shapeverify.planners.instances import mout, random_instance
 
     for inst in (mout(12), random_instance("urban", 16, 3, seed=2, return_to_start=True)):
         g = build(inst)
@@ -732,9 +732,9 @@ def test_more_than_62_pairs_gets_a_proven_bound_or_an_optimum() -> None:
     """#22: beyond the A*'s 62 pairs the portfolio reports the root bound (never SCIP's
     -1e20), runs the MILP only when its model fits the memory cap, and names the stop;
     k = 2 is the seed's TSP case, where the MILP goes first and proves the optimum."""
-    from planners.bounds import root_bound
-    from planners.instances import random_instance
-    from planners.solve import milp_memory_mb, one_pair_per_move, solve
+    from shapeverify.planners.bounds import root_bound
+    from shapeverify.planners.instances import random_instance
+    from shapeverify.planners.solve import milp_memory_mb, one_pair_per_move, solve
 
     g = build(random_instance("urban", 30, 2, pairs=63, seed=0))
     assert len(g.pairs) == 63 and one_pair_per_move(g)
@@ -752,8 +752,8 @@ def test_more_than_62_pairs_gets_a_proven_bound_or_an_optimum() -> None:
 def test_k2_portfolio_is_never_worse_than_the_milp() -> None:
     """#22: on a k = 2 instance the A* alone stalls (27 % gap after 60 s) where SCIP
     branch-and-cut proves the optimum in a second; the portfolio runs it first."""
-    from planners.instances import random_instance
-    from planners.solve import solve
+    from shapeverify.planners.instances import random_instance
+    from shapeverify.planners.solve import solve
 
     g = build(random_instance("urban", 20, 2, pairs=63, seed=0))
     m = solve(g, "milp", time_limit=60)
@@ -766,8 +766,8 @@ def test_dominance_keeps_the_optimum_and_cuts_the_search() -> None:
     """#22: a state dominated at its configuration (a strict superset of its pairs already
     reached for no more) is never expanded.  The optimum is the same with and without the
     pruning on every instance, and the search is smaller."""
-    from planners.astar import ParetoFronts, solve_dp
-    from planners.instances import mout, random_instance
+    from shapeverify.planners.astar import ParetoFronts, solve_dp
+    from shapeverify.planners.instances import mout, random_instance
 
     f = ParetoFronts()
     f.add(3, 0b0111, 10.0)
@@ -796,12 +796,12 @@ def test_the_compiled_loop_is_the_same_search(weight: float) -> None:
     states as the Python loop: the same counts, bound and plan under one work budget,
     with and without an incumbent, weighted or not — on urban |L1| = 30 (795
     configurations, above COMPILED_MIN_CONFIGS)."""
-    from planners import astar_loop
-    from planners.astar import COMPILED_MIN_CONFIGS, solve_dp
-    from planners.heuristics import greedy
-    from planners.instances import random_instance
-    from planners.solve import solve
-    from planners.tours import reduce_configs
+    from shapeverify.planners import astar_loop
+    from shapeverify.planners.astar import COMPILED_MIN_CONFIGS, solve_dp
+    from shapeverify.planners.heuristics import greedy
+    from shapeverify.planners.instances import random_instance
+    from shapeverify.planners.solve import solve
+    from shapeverify.planners.tours import reduce_configs
 
     assert astar_loop.AVAILABLE, "numba is a dependency: the tests install it"
     g = build(random_instance("urban", 30, 3, pairs=30, seed=30))
@@ -828,8 +828,8 @@ def test_the_compiled_loop_proves_the_same_optima_and_truncates_alike(
     and counters as the Python loop — to the optimum, with a return to the start (its
     terminal states), and under a 1,000-state cap, where both truncate their frontiers
     at the same states (the same floor and number forgotten)."""
-    from planners import astar
-    from planners.instances import random_instance
+    from shapeverify.planners import astar
+    from shapeverify.planners.instances import random_instance
 
     monkeypatch.setattr(astar, "COMPILED_MIN_CONFIGS", 0)
     truncated = 0
@@ -852,8 +852,8 @@ def test_the_portfolio_is_never_worse_than_the_shipped_beam() -> None:
     """#22: on urban n = 24 (seed 1) the exact portfolio once returned 473.1 where the
     ``beam`` method finds 465.0; its incumbent now includes the same 200-wide beam, so
     even when the A* is stopped at once its plan is no worse."""
-    from planners.instances import random_instance
-    from planners.solve import solve
+    from shapeverify.planners.instances import random_instance
+    from shapeverify.planners.solve import solve
 
     g = build(random_instance("urban", 24, 3, seed=1))
     beam = solve(g, "beam")
@@ -868,9 +868,9 @@ def test_plan_compare_cross_checks_the_optimum_with_a_second_exact_method(tmp_pa
     optimum below the truth is a loud DISAGREE, not a silent pass."""
     import dataclasses
 
-    from planners.compare import compare, cross_check
-    from planners.instances import seed_small
-    from planners.solve import solve
+    from shapeverify.planners.compare import compare, cross_check
+    from shapeverify.planners.instances import seed_small
+    from shapeverify.planners.solve import solve
 
     data = compare([seed_small(2), seed_small(3)], tmp_path, time_limit=10)
     checks = [r["cross_check"] for r in data["rows"] if r.get("cross_check")]
@@ -888,9 +888,9 @@ def test_window_repair_is_exact_and_window_polish_never_worse() -> None:
     (from the start, every pair to measure, home when there is a return), finds the A*'s
     optimum on small instances under every return rule; window_polish keeps a covering
     plan, never raises its cost, and lowers the greedy plan's cost on urban n = 24."""
-    from planners.heuristics import _window_path, window_polish
-    from planners.instances import random_instance
-    from planners.tours import reduce_configs
+    from shapeverify.planners.heuristics import _window_path, window_polish
+    from shapeverify.planners.instances import random_instance
+    from shapeverify.planners.tours import reduce_configs
 
     for seed in range(6):
         back = seed % 3 != 0

@@ -12,8 +12,8 @@ from typing import Any
 
 import pytest
 
-from proofs import ledger
 from shapeverify.engine import verify_all
+from shapeverify.proofs import ledger
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -103,7 +103,7 @@ def test_derivation_fingerprints_do_not_depend_on_the_hash_seed() -> None:
     import sys
 
     code = (
-        "from proofs import ledger\n"
+        "from shapeverify.proofs import ledger\n"
         "from shapeverify.engine import verify_all\n"
         "ids = ('5.2.2/grad-antisymmetric/generic/x', '5.3.3/pair-hessian/00-22')\n"
         "cl = [c for c in ledger.all_claims() if c.id in ids]\n"

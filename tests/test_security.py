@@ -415,7 +415,7 @@ def test_a_self_intersecting_boundary_is_refused() -> None:
 
 
 def _inst() -> dict:
-    from planners.instances import seed_small
+    from shapeverify.planners.instances import seed_small
 
     return seed_small(3).to_json()
 
@@ -435,8 +435,8 @@ def _inst() -> dict:
     ],
 )
 def test_planner_instances_are_read_strictly(mutate, msg: str) -> None:
-    from planners.errors import PlannerError
-    from planners.instance import from_dict
+    from shapeverify.planners.errors import PlannerError
+    from shapeverify.planners.instance import from_dict
 
     d = copy.deepcopy(_inst())
     mutate(d)
@@ -445,7 +445,7 @@ def test_planner_instances_are_read_strictly(mutate, msg: str) -> None:
 
 
 def test_graphml_keeps_return_to_start_and_a_road_that_is_also_a_radio_pair(tmp_path) -> None:
-    from planners.instance import load
+    from shapeverify.planners.instance import load
 
     g = """<?xml version="1.0" encoding="UTF-8"?>
 <graphml xmlns="http://graphml.graphdrawing.org/xmlns">
@@ -468,7 +468,7 @@ def test_graphml_keeps_return_to_start_and_a_road_that_is_also_a_radio_pair(tmp_
     assert inst.return_to_start is True and ("a", "b") in inst.radiomap
     assert len(inst.roadmap) == 2
     p.write_text(g.replace('<data key="x">0</data>', ""))
-    from planners.errors import PlannerError
+    from shapeverify.planners.errors import PlannerError
 
     with pytest.raises(PlannerError, match="no 'x'"):
         load(p)
@@ -821,8 +821,8 @@ def test_tsplib_readers_refuse_what_they_cannot_compute(
 def test_plan_check_keeps_node_id_types() -> None:
     """A robot ending on node "1" does not end on start node 1 (the "set" rule compared the
     nodes' strings)."""
-    from planners.check import check_plan
-    from planners.instance import from_dict as instance_from_dict
+    from shapeverify.planners.check import check_plan
+    from shapeverify.planners.instance import from_dict as instance_from_dict
 
     inst = instance_from_dict(
         {

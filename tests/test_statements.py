@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import copy
 
-from proofs.ch5_statements import check_equilibrium_witness, claims, lemma_as_printed
 from shapeverify.engine import verify
+from shapeverify.proofs.ch5_statements import check_equilibrium_witness, claims, lemma_as_printed
 
 
 def test_lemma_5_3_1_witness_replays_exactly():
@@ -71,8 +71,8 @@ def test_composed_claims_follow_their_steps_and_never_refute():
 
 
 def test_prop_4_3_3_is_composed_from_proved_steps():
-    from proofs import ledger
     from shapeverify.engine import verify_all
+    from shapeverify.proofs import ledger
 
     want = {"4.3.3/statement/star5"}
     claims = ledger.all_claims()
@@ -101,9 +101,9 @@ def test_prop_5_3_5_refuted_by_a_certified_stable_equilibrium() -> None:
     and a tampered box fails."""
     from fractions import Fraction
 
-    from proofs.ch5_statements import equilibrium_statements
     from shapeverify.engine import Verdict, verify
     from shapeverify.engine.recheck import recheck_counterexample
+    from shapeverify.proofs.ch5_statements import equilibrium_statements
 
     (claim,) = equilibrium_statements()
     r = verify(claim)
@@ -130,9 +130,9 @@ def test_statistical_evidence_is_recounted_and_tamper_evident(tmp_path) -> None:
     import json
     from dataclasses import replace
 
-    from proofs.ch4_dynamic import statistical_claims
     from shapeverify.engine import Verdict, verify
     from shapeverify.engine.statistical import figures, wilson
+    from shapeverify.proofs.ch4_dynamic import statistical_claims
 
     conv = statistical_claims()[0]
     f = figures(conv)
@@ -160,9 +160,9 @@ def test_algorithm_4_property_refuted_by_a_seeded_run_that_replays() -> None:
     runs that seed again; a wrong seed or a different violation fails it."""
     from dataclasses import replace
 
-    from proofs.ch3_links import claims
     from shapeverify.engine import Verdict, verify
     from shapeverify.engine.recheck import recheck_counterexample
+    from shapeverify.proofs.ch3_links import claims
 
     by_id = {c.id: c for c in claims()}
     c = by_id["3.2/algorithm-4/perimeter_rate_fig3_16/below_min_bounded"]

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from proofs import ch2_vehicles
 from shapeverify.cli import app
 from shapeverify.engine import Verdict, verify
 from shapeverify.errors import ScenarioError
 from shapeverify.links.mission import load_mission, resolve_mission, run_mission
 from shapeverify.model.vehicles import offset_inverse, offset_matrix
+from shapeverify.proofs import ch2_vehicles
 from shapeverify.scenario import load_scenario, resolve_scenario, scenario_from_dict
 from shapeverify.sim.simulate import simulate
 from shapeverify.sim.vehicles import Carrier, FixedSpeed, Unicycle

@@ -38,11 +38,19 @@ def test_wheel_installs_and_runs(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr[-3000:]
     env["PYTHONPATH"] = str(site)
     # the installed copy is the one imported, not this checkout
-    where = "import shapeverify, proofs, planners as p; print(shapeverify.__file__, " \
-        "proofs.__file__, p.__file__)"  # fmt: skip
+    where = "import shapeverify, shapeverify.proofs as q, shapeverify.planners as p; " \
+        "print(shapeverify.__file__, q.__file__, p.__file__)"  # fmt: skip
     r = _run([sys.executable, "-c", where], work, env)
     assert r.returncode == 0, r.stderr
     assert all(p.startswith(str(site)) for p in r.stdout.split()), r.stdout
+    # one top-level name: no generic `planners` or `proofs` beside other packages
+    top = sorted(p.name for p in site.iterdir()
+                 if not p.name.endswith(".dist-info") and p.name != "bin")  # fmt: skip
+    assert top == ["shapeverify"], top
+    for generic in ("planners", "proofs"):
+        r = _run([sys.executable, "-c", f"import {generic}"], work, env)
+        assert r.returncode != 0, f"{generic} is importable from the wheel"
+    assert (site / "shapeverify" / "examples" / "warehouse.json").is_file()
     # the ledger's vendored campaign and templates ship: a statistical claim and a report
     r = _run([sys.executable, "-m", "shapeverify", "-q", "prove", "--only",
               "4.3.5/statistical/converges", "-o", "rep", "-j", "1"], work, env)  # fmt: skip

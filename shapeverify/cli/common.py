@@ -104,7 +104,7 @@ def guarded(fn: Callable[..., Any]) -> Callable[..., Any]:
     and exit code 2 (never a traceback); other exceptions are left alone (they are bugs)."""
     import functools
 
-    from planners.errors import PlannerError
+    from shapeverify.planners.errors import PlannerError
 
     @functools.wraps(fn)
     def run(*args: Any, **kwargs: Any) -> Any:

@@ -18,8 +18,8 @@ from .common import (
 
 
 def _load_instance(name: str):
-    from planners import instance as pinst
-    from planners import instances as shipped
+    from shapeverify.planners import instance as pinst
+    from shapeverify.planners import instances as shipped
 
     if name == "seed_small" or name.startswith("seed_small_k"):
         return shipped.seed_small(int(name[-1]) if name[-1].isdigit() else 3)
@@ -79,9 +79,9 @@ def plan_solve(
     by SCIP branch-and-cut."""
     import json as _json
 
-    from planners.errors import PlannerError
-    from planners.exploration import build
-    from planners.solve import plot_plan, solve
+    from shapeverify.planners.errors import PlannerError
+    from shapeverify.planners.exploration import build
+    from shapeverify.planners.solve import plot_plan, solve
 
     if instance.lower().endswith((".tsp", ".gtsp")):
         _solve_tsplib(instance, time_limit, as_json, out_dir)
@@ -141,9 +141,9 @@ def _warm_plan(path: Path, inst: Any, g: Any) -> Any:
     independently against the instance (``plan check``), then mapped onto G_k."""
     import json as _json
 
-    from planners.check import check_plan
-    from planners.errors import PlannerError
-    from planners.plan import plan_from_json
+    from shapeverify.planners.check import check_plan
+    from shapeverify.planners.errors import PlannerError
+    from shapeverify.planners.plan import plan_from_json
 
     try:
         if path.stat().st_size > 50_000_000:
@@ -166,9 +166,9 @@ def _solve_tsplib(path: str, time_limit: float, as_json: bool, out_dir: Path | N
     """``plan solve FILE.tsp|.gtsp``: the exact (generalised) TSP by branch-and-cut."""
     import json as _json
 
-    from planners import tsplib
-    from planners.branch_cut import covering_tour_bc
-    from planners.errors import PlannerError
+    from shapeverify.planners import tsplib
+    from shapeverify.planners.branch_cut import covering_tour_bc
+    from shapeverify.planners.errors import PlannerError
 
     try:
         try:
@@ -187,7 +187,7 @@ def _solve_tsplib(path: str, time_limit: float, as_json: bool, out_dir: Path | N
                  "order_1_based": [int(i) + 1 for i in r.order]},
     }  # fmt: skip
     if out_dir is not None:
-        from planners.instance import safe_stem
+        from shapeverify.planners.instance import safe_stem
 
         ensure_out_dir(out_dir)
         out = out_path(out_dir, f"plan_{safe_stem(path)}.json")
@@ -209,9 +209,9 @@ def plan_check(
     """Re-verify a plan independently: coverage, moves, cost from the instance, return rule."""
     import json as _json
 
-    from planners.check import check_plan
-    from planners.errors import PlannerError
-    from planners.instance import from_dict
+    from shapeverify.planners.check import check_plan
+    from shapeverify.planners.errors import PlannerError
+    from shapeverify.planners.instance import from_dict
 
     try:
         try:
@@ -247,9 +247,9 @@ def plan_compare(
     instance: list[str] = typer.Option(None, help="instances to compare (default: shipped)"),
 ) -> None:
     """Exact versus greedy and TSP heuristics → reports/planners.{json,md,html}."""
-    from planners import instances as shipped
-    from planners.compare import compare
-    from planners.errors import PlannerError
+    from shapeverify.planners import instances as shipped
+    from shapeverify.planners.compare import compare
+    from shapeverify.planners.errors import PlannerError
 
     try:
         if instance:
@@ -291,8 +291,8 @@ def plan_sweep(
     out_dir: Path = typer.Option(Path("reports"), "-o", "--out-dir"),
 ) -> None:
     """Exact versus heuristics over many seeded random roadmaps → reports/planner_sweep.*"""
-    from planners.errors import PlannerError
-    from planners.sweep import sweep, write
+    from shapeverify.planners.errors import PlannerError
+    from shapeverify.planners.sweep import sweep, write
 
     from ..campaigns.runner import CampaignProgress, runner_for
 

@@ -31,7 +31,7 @@ def prove(
     ),
 ) -> None:
     """Run the seed's claims ledger and write the verification report."""
-    from proofs import ledger
+    from shapeverify.proofs import ledger
 
     from ..engine.runner import default_jobs, verify_all
     from ..reports.ledger import write_reports

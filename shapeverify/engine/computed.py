@@ -8,7 +8,7 @@ data.  The computation returns whether the statement holds and its evidence:
   methods that must agree, …) is recorded with its digest, and the re-check runs the
   computation again and must reproduce the same evidence exactly;
 * REFUTED only with a witness that an independent checker accepts (for a plan: the
-  re-check of :mod:`planners.check`, which shares no code with the planners);
+  re-check of :mod:`shapeverify.planners.check`, which shares no code with the planners);
 * UNKNOWN when the computation cannot decide (a solver stopped without a proof).
 
 The evidence kind is "exact computation"; the report states what was computed.

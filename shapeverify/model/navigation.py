@@ -7,7 +7,7 @@
 * γ̂ and φ̂ of Eqs. (4.11)–(4.12) for a failed robot near ∂S, in the literal
   form φ̂ = γ̂² / [γ̂^{2κ} + β0]^κ as printed and in the corrected form
   φ̂ = γ̂² / [γ̂^{2κ} + β0]^{1/κ} (the printed exponent κ breaks φ̂(∂W) = 1; see
-  the ledger in :mod:`proofs.ch4_extension`).  γ̂^{2κ} is encoded as (γ̂²)^κ so
+  the ledger in :mod:`shapeverify.proofs.ch4_extension`).  γ̂^{2κ} is encoded as (γ̂²)^κ so
   that it is real for non-integer κ.
 
 For a vector ψ = (0, 0, ψ_z) the curl is ∇×ψ = (∂ψ_z/∂y, −∂ψ_z/∂x, 0); only its
