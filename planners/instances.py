@@ -129,7 +129,9 @@ MOUT_SEED_PLAN = [
 def mout(pairs: int = 16, return_to_start: bool = False) -> Instance:
     """The MOUT-like site, k = 3, start {1, 2, 3}, Euclidean costs, 12 ≤ pairs ≤ 20."""
     if not 12 <= pairs <= len(MOUT_RADIOMAP):
-        raise ValueError(f"pairs must be in 12..{len(MOUT_RADIOMAP)}")
+        from .errors import PlannerError
+
+        raise PlannerError(f"the MOUT site has 12 to {len(MOUT_RADIOMAP)} pairs, not {pairs}")
     return Instance(
         f"mout_L{pairs}" + ("_return" if return_to_start else ""),
         3,
@@ -215,7 +217,9 @@ def random_instance(
     L = _pairs(rng, g, pairs if pairs is not None else n, local=kind != "geometric")
     start = tuple(sorted(g.nodes)[:k])
     return Instance(
-        f"{kind}_n{n}_k{k}_s{seed}",
+        f"{kind}_n{n}_k{k}_s{seed}"
+        + (f"_p{pairs}" if pairs is not None and pairs != n else "")
+        + ("_return" if return_to_start else ""),
         k,
         start,
         pos,

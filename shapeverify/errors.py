@@ -48,3 +48,14 @@ class ModelError(ShapeverifyError, ValueError):
 
 class ClaimError(ShapeverifyError, ValueError):
     """A claim (from the ledger or a user's claim file) is malformed."""
+
+
+def did_you_mean(name: str, choices: list[str] | tuple[str, ...]) -> str:
+    """``" (did you mean 'fig4_8'?)"`` for the closest of ``choices`` (empty when none is
+    close): the tail of a one-line error about an unknown name."""
+    import difflib
+
+    close = difflib.get_close_matches(str(name), list(choices), n=3, cutoff=0.6)
+    if not close:
+        return ""
+    return " (did you mean " + " or ".join(repr(c) for c in close) + "?)"

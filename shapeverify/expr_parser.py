@@ -385,15 +385,6 @@ def parse_expression(
             token="\\n",
             column=min(i for i in (text.find("\n"), text.find("\r")) if i >= 0) + 1,
         )
-    bad = _FORBIDDEN.search(text)
-    if bad is not None:
-        ch = bad.group(0)
-        raise ExpressionError(
-            "character not allowed in an expression (only letters, digits, spaces and "
-            "+ - * / ( ) , . are): comments, strings and control characters are refused",
-            token=ch if ch.isprintable() else f"\\x{ord(ch):02x}",
-            column=bad.start() + 1,
-        )
     big = _LONG_NUMBER.search(text)
     if big is not None:
         raise ExpressionError(
@@ -414,9 +405,22 @@ def parse_expression(
         raise ExpressionError(f"cannot parse expression: {type(exc).__name__}") from None
     builder = _Builder(text.strip(), variables or {}, functions)
     try:
-        return builder.build(tree.body)
+        expr = builder.build(tree.body)
     except RecursionError:
         raise ExpressionError(f"expression is nested deeper than {MAX_DEPTH} levels") from None
+    # Python's parser drops a comment and accepts some odd whitespace: what it accepted
+    # must also be made of an expression's characters only (a comment's text could
+    # otherwise travel with the law into generated code)
+    bad = _FORBIDDEN.search(text)
+    if bad is not None:
+        ch = bad.group(0)
+        raise ExpressionError(
+            "character not allowed in an expression (only letters, digits, spaces and "
+            "+ - * / ( ) , . are): comments, strings and control characters are refused",
+            token=ch if ch.isprintable() else f"\\x{ord(ch):02x}",
+            column=bad.start() + 1,
+        )
+    return expr
 
 
 def parse_number(value: str | int | float, *, what: str = "value") -> float:

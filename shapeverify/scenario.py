@@ -63,7 +63,7 @@ from pydantic import (
     model_validator,
 )
 
-from .errors import ExpressionError, ModelError, ScenarioError
+from .errors import ExpressionError, ModelError, ScenarioError, did_you_mean
 from .expr_parser import parse_exact, parse_number
 from .model import boundaries as bd
 from .reports.figure_checks import CheckSpec
@@ -829,7 +829,11 @@ def resolve_scenario(name_or_path: str) -> Path:
     cand = root / f"{name_or_path.removesuffix('.toml')}.toml"
     if cand.is_file():
         return Path(str(cand))
+    from .links.mission import shipped_missions
+
+    names = shipped_scenarios()
+    hint = did_you_mean(name_or_path.removesuffix(".toml"), names + shipped_missions())
     raise ScenarioError(
-        f"'{name_or_path}' is neither a file nor a shipped scenario; "
-        f"shipped: {', '.join(shipped_scenarios())}"
+        f"'{name_or_path}' is neither a file nor a shipped scenario{hint}; "
+        "`shapeverify scenario list` lists them"
     )

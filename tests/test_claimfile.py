@@ -84,7 +84,7 @@ def test_cli_prove_subset(tmp_path: Path) -> None:
     runner = CliRunner()
     res = runner.invoke(app, ["prove", "--only", "4.2.3/", "-o", str(tmp_path)])
     assert res.exit_code == 0, res.output
-    assert "REFUTED" in (tmp_path / "verification.md").read_text()
+    assert "REFUTED" in (tmp_path / "verification-only-4_2_3.md").read_text()
     assert "0 UNKNOWN" in res.output
 
 

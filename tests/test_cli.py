@@ -128,4 +128,6 @@ def test_prove_json_on_stdout(tmp_path: Path) -> None:
     assert r.exit_code == 0, r.output
     d = json.loads(r.stdout)
     assert [c["verdict"] for c in d["claims"]] == ["PROVED"] * 3
-    assert "wrote" not in r.stdout and (tmp_path / "verification.json").exists()
+    assert "wrote" not in r.stdout
+    assert (tmp_path / "verification-only-5_3_3_union_grad.json").exists()
+    assert not (tmp_path / "verification.json").exists()  # --only never replaces the full one

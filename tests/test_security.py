@@ -693,9 +693,11 @@ COMMENT_LAW = "-k*phi_x # */ __attribute__((constructor)) static void pwn(void){
 )
 def test_the_parser_refuses_comments_and_control_characters(text: str) -> None:
     """Python's parser drops a ``#`` comment, whose text then reached a C comment in the
-    generated kernels; every character outside an expression's alphabet is refused."""
-    with pytest.raises(ExpressionError, match="character not allowed"):
+    generated kernels; every character outside an expression's alphabet is refused (by
+    the syntax walk or, for what it accepts, by the alphabet check after it)."""
+    with pytest.raises(ExpressionError) as info:
         parse_expression(text, {"x": sp_symbol("x"), "k": sp_symbol("k"), "phi_x": sp_symbol("p")})
+    assert str(info.value)
 
 
 def sp_symbol(name: str):
@@ -719,7 +721,7 @@ def test_numbers_are_bounded_in_length_and_exponent_at_parse_time(text: str) -> 
 def test_a_law_term_with_a_comment_is_refused_at_load(tmp_path: Path) -> None:
     raw = tomllib.loads(Path("examples/user_law.toml").read_text())
     raw["controller"]["user"]["field"][0] = COMMENT_LAW
-    with pytest.raises(ShapeverifyError, match="character not allowed"):
+    with pytest.raises(ShapeverifyError, match=r"character not allowed.*'#'"):
         scenario_from_dict(raw, source="hostile.toml")
 
 

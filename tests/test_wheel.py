@@ -55,12 +55,18 @@ def test_wheel_installs_and_runs(tmp_path: Path) -> None:
     r = _run([sys.executable, "-m", "shapeverify", "-q", "prove", "--only",
               "4.3.5/statistical/converges", "-o", "rep", "-j", "1"], work, env)  # fmt: skip
     assert r.returncode == 0, r.stderr[-3000:]
-    data = json.loads((work / "rep" / "verification.json").read_text())
+    data = json.loads((work / "rep" / "verification-only-4_3_5_statistical_converges.json")
+                      .read_text())  # fmt: skip
     assert [c["verdict"] for c in data["claims"]] == ["UNKNOWN"]
     assert "23 of 243" in data["claims"][0]["summary"]
-    assert (work / "rep" / "verification.html").read_text().startswith("<!DOCTYPE html>")
-    r = _run([sys.executable, "-m", "shapeverify", "plan", "solve",
-              str(ROOT / "examples" / "warehouse.json"), "-o", "plans"], work, env)  # fmt: skip
+    assert (
+        (work / "rep" / "verification-only-4_3_5_statistical_converges.html")
+        .read_text()
+        .startswith("<!DOCTYPE html>")
+    )
+    # the shipped example by its name, from a folder that is not the clone
+    r = _run([sys.executable, "-m", "shapeverify", "plan", "solve", "warehouse", "-o", "plans"],
+             work, env)  # fmt: skip
     assert r.returncode == 0, r.stderr[-3000:]
     plan = json.loads((work / "plans" / "plan_warehouse.json").read_text())["plan"]
     assert plan["cost"] == 62 and plan["status"] == "optimal"

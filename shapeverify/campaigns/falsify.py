@@ -518,13 +518,35 @@ def res_backend(c: dict[str, Any]) -> str:
     return str(c.get("backend", BACKEND))
 
 
+def shipped_counterexamples() -> list[str]:
+    """The names of the counterexamples that ship with the package (the ledger's)."""
+    from ..proofs import ch4_dynamic
+
+    return sorted(p.stem for p in ch4_dynamic.DATA.glob("cex_*.json"))
+
+
+def shipped_counterexample(path: str | Path) -> Path:
+    """``path`` itself, or the shipped counterexample of that name
+    (``cex_fig4_10_no_contact_seed12``), so the command works from any folder."""
+    p = Path(path)
+    if p.exists() or isinstance(path, Path):
+        return p
+    from ..proofs import ch4_dynamic
+
+    cand = ch4_dynamic.DATA / f"{str(path).removesuffix('.json')}.json"
+    return cand if cand.name.startswith("cex_") and cand.is_file() else p
+
+
 def replay(path: str | Path) -> dict[str, Any]:
     """Re-run a stored counterexample; it must show the same violation and trajectory."""
-    p = Path(path)
+    p = shipped_counterexample(path)
     try:
         body = json.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise CampaignError(f"{p}: no such counterexample file") from None
+        raise CampaignError(
+            f"{p}: no such counterexample file (nor a shipped one: "
+            f"{', '.join(shipped_counterexamples())})"
+        ) from None
     except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise CampaignError(f"{p}: not a counterexample file ({type(exc).__name__})") from None
     if (

@@ -125,10 +125,27 @@ def guarded(fn: Callable[..., Any]) -> Callable[..., Any]:
     return run
 
 
+#: the global flags, accepted before or after the subcommand (``shapeverify check -q F``)
+GLOBAL_FLAGS = frozenset({"-q", "--quiet", "-v", "-vv", "-vvv", "--verbose"})
+
+
+def hoist_global_flags(argv: list[str]) -> list[str]:
+    """``argv`` with the global flags moved in front of the subcommand (up to ``--``), as
+    pytest and ruff accept ``-q`` anywhere."""
+    flags: list[str] = []
+    rest: list[str] = []
+    for i, a in enumerate(argv):
+        if a == "--":
+            rest += argv[i:]
+            break
+        (flags if a in GLOBAL_FLAGS else rest).append(a)
+    return flags + rest
+
+
 def main() -> None:
     """Entry point of the ``shapeverify`` script."""
     try:
-        app()
+        app(args=hoist_global_flags(sys.argv[1:]), prog_name="shapeverify")
     except ShapeverifyError as exc:  # a refused input anywhere: one clear line, exit 2
         console.quiet = False  # even under -q
         console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False)

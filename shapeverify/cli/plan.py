@@ -18,27 +18,35 @@ from .common import (
 
 
 def _load_instance(name: str):
-    from shapeverify.planners import instance as pinst
-    from shapeverify.planners import instances as shipped
+    from shapeverify.planners.catalog import resolve
 
-    if name == "seed_small" or name.startswith("seed_small_k"):
-        return shipped.seed_small(int(name[-1]) if name[-1].isdigit() else 3)
-    if name.startswith("mout"):
-        pairs = int(name.split("_L")[1]) if "_L" in name else 16
-        return shipped.mout(pairs)
-    return pinst.load(name)
+    return resolve(name)
+
+
+@plan_app.command("list")
+def plan_list() -> None:
+    """List the shipped planner instances (every name `plan solve` and `plan compare`
+    accept besides files; random roadmaps by the pattern below)."""
+    from shapeverify.planners.catalog import entries
+
+    for e in entries():
+        typer.echo(f"{e.name:24s} {e.what}")
+    typer.echo(
+        "{grid|geometric|urban}_n{N}_k{K}_s{SEED}[_p{PAIRS}][_return]  a seeded random "
+        "roadmap (plan sweep's names)"
+    )
 
 
 @plan_app.command("solve")
 def plan_solve(
     instance: str = typer.Argument(
-        ..., help="instance JSON/GraphML, or seed_small[_k2|_k3], mout[_L12..20]"
+        ..., help="instance JSON/GraphML, or a shipped name (`shapeverify plan list`)"
     ),
     method: str = typer.Option(
         "exact",
         help="one of: exact, dp, milp, greedy, greedy-weighted, beam, tsp-lkh, tsp-ortools, "
         "tsp-christofides (k = 2), two-phase-lkh, two-phase-ortools, two-phase-christofides, "
-        "two-phase-nn2opt (k ≥ 3); see planners.solve.REGISTRY",
+        "two-phase-nn2opt (k ≥ 3); see shapeverify.planners.solve.REGISTRY",
     ),
     time_limit: float = typer.Option(60.0, help="seconds (wall clock: depends on the machine)"),
     max_states: int = typer.Option(
@@ -129,11 +137,11 @@ def plan_solve(
             out,
             _json.dumps({"instance": inst.to_json(), "plan": data}, indent=1, default=str) + "\n",
         )
-        typer.echo(f"wrote {out}")
+        typer.echo(f"wrote {out}", err=True)
     if plot:
         folder = out_dir if out_dir is not None else Path(".")
         ensure_out_dir(folder)
-        typer.echo(f"wrote {plot_plan(g, p, out_path(folder, f'plan_{inst.name}.png'))}")
+        typer.echo(f"wrote {plot_plan(g, p, out_path(folder, f'plan_{inst.name}.png'))}", err=True)
 
 
 def _warm_plan(path: Path, inst: Any, g: Any) -> Any:
@@ -272,7 +280,7 @@ def plan_compare(
         fail(exc)
     for line in data["discussion"]:
         typer.echo(line)
-    typer.echo(f"wrote {out_dir / 'planners.json'}, .md, .html")
+    typer.echo(f"wrote {out_dir / 'planners.json'}, .md, .html", err=True)
 
 
 @plan_app.command("sweep")
@@ -325,4 +333,6 @@ def plan_sweep(
             f"{e['family']:9s} n = {e['n']:3d}: proven {e['exact_proven']}/{e['roadmaps']}; "
             f"median gaps: {gaps or '—'}"
         )
-    typer.echo(f"wrote {', '.join(str(p) for p in write(rep, out_dir))} ({rep['runner']})")
+    typer.echo(
+        f"wrote {', '.join(str(p) for p in write(rep, out_dir))} ({rep['runner']})", err=True
+    )

@@ -122,9 +122,14 @@ def scenario_as_data(
 
 @scenario_app.command("list")
 def scenario_list() -> None:
-    """List the shipped example scenarios."""
+    """List the shipped scenarios and Algorithm 4 missions (what `simulate` accepts)."""
+    from ..links.mission import load_mission, resolve_mission, shipped_missions
     from ..scenario import load_scenario, resolve_scenario, shipped_scenarios
 
     for name in shipped_scenarios():
         sc = load_scenario(resolve_scenario(name))
-        typer.echo(f"{name:12s} {sc.meta.figure or '':14s} {sc.meta.description or ''}")
+        typer.echo(f"{name:20s} {sc.meta.figure or '':14s} {sc.meta.description or ''}")
+    for name in shipped_missions():  # `simulate` runs these too (Algorithm 4)
+        m = load_mission(resolve_mission(name))
+        what = m.mission.description or "Algorithm 4 mission"
+        typer.echo(f"{name:20s} {'mission':14s} {what}")

@@ -76,15 +76,13 @@ def simulate_cmd(
     if animate:
         from ..sim.simulate import animate_run
 
-        typer.echo(f"wrote {animate_run(res, sc, out_path(out_dir, f'{sc.meta.name}.gif'))}")
-    conv = (
-        f"converged at t = {res.converged_at:.4g}"
-        if res.converged_at is not None
-        else "not converged within t_final"
-    )
+        typer.echo(
+            f"wrote {animate_run(res, sc, out_path(out_dir, f'{sc.meta.name}.gif'))}", err=True
+        )
+    oc = res.outcome()
     typer.echo(
-        f"{sc.meta.name}: {res.steps} steps in {res.seconds:.2f} s; {conv}; "
-        f"min d_ij = {min(res.metrics['min_gap']):.4g}"
+        f"{sc.meta.name}: {res.steps} steps in {res.seconds:.2f} s; {oc.describe()}; "
+        f"min d_ij over the run = {oc.min_separation:.4g}"
     )
     for e in res.events:
         typer.echo(f"  {'SAFETY' if e['kind'] != 'switch' else 'switch'}: {e['message']}")
@@ -99,7 +97,7 @@ def simulate_cmd(
             violated |= v["verdict"] == "violated"
             what = f"{v['kind']}" + (f" ({v['bound']:g})" if v["bound"] is not None else "")
             typer.echo(f"  check {what}: {v['verdict'].upper()} — {v['value']}")
-    typer.echo(f"wrote {pj} and {pp}")
+    typer.echo(f"wrote {pj} and {pp}", err=True)
     if strict and (violated or any(e["kind"] != "switch" for e in res.events)):
         raise typer.Exit(code=1)
 
@@ -123,7 +121,7 @@ def figures_cmd(
     for r in data["figures"]:
         checks = ", ".join(f"{c['kind']} {c['verdict']}" for c in r["checks"])
         typer.echo(f"{r['figure']:14s} {r['scenario']:12s} {checks}")
-    typer.echo(f"wrote {out_dir / 'figures.json'}, .md, .html")
+    typer.echo(f"wrote {out_dir / 'figures.json'}, .md, .html", err=True)
 
 
 @app.command("compare-vehicles")
@@ -143,13 +141,11 @@ def compare_vehicles_cmd(
     except ShapeverifyError as exc:
         fail(exc)
     for r in rep["runs"]:
-        conv = f"{r['converged_at']:.4g}" if r["converged_at"] is not None else "—"
         typer.echo(
-            f"{r['scenario']:22s} {r['vehicle']:11s} converged {conv:>7s}  "
+            f"{r['scenario']:22s} {r['vehicle']:11s} {r['outcome']};  "
             f"min d_ij {r['min_separation']:.4g}  path {r['path_length_mean']:.4g}"
-            + ("  CONTACT" if r["contact"] else "")
         )
-    typer.echo(f"wrote {', '.join(str(p) for p in write(rep, out_dir))}")
+    typer.echo(f"wrote {', '.join(str(p) for p in write(rep, out_dir))}", err=True)
 
 
 def _simulate_mission(
@@ -217,7 +213,7 @@ def _simulate_mission(
             typer.echo(line)
     pj = out_path(out_dir, f"{stem}.json")
     atomic_write_text(pj, _json.dumps(data, indent=1, default=str) + "\n")
-    typer.echo(f"wrote {pj}, {pt} and {pm}")
+    typer.echo(f"wrote {pj}, {pt} and {pm}", err=True)
 
 
 @app.command("falsify")
@@ -308,13 +304,17 @@ def falsify_cmd(
         typer.echo(
             f"  {c['kind']} {c['property']} (seed {c['seed']}, {n_small} robots): {c['replay']}"
         )
-    typer.echo(f"wrote {pj}")
+    typer.echo(f"wrote {pj}", err=True)
     if strict and any(c["kind"] == "counterexample" for c in rep["counterexamples"]):
         raise typer.Exit(code=1)
 
 
 @app.command("replay")
-def replay_cmd(file: Path = typer.Argument(..., help="a counterexample JSON of `falsify`")) -> None:
+def replay_cmd(
+    file: str = typer.Argument(
+        ..., help="a counterexample JSON of `falsify`, or a shipped one by name"
+    ),
+) -> None:
     """Re-run a stored counterexample and check it reproduces bit for bit."""
     from ..campaigns.falsify import replay
 

@@ -19,7 +19,14 @@ from .common import (
 @app.command("prove")
 def prove(
     out_dir: Path = typer.Option(Path("reports"), "-o", "--out-dir", help="report folder"),
-    only: str = typer.Option("", help="run only claims whose id contains this text"),
+    only: str = typer.Option(
+        "",
+        help="run only claims whose id contains this text; the report is written as "
+        "verification-only-<text>.* beside the full one, never over it",
+    ),
+    list_ids: bool = typer.Option(
+        False, "--list", help="list the ledger's claim ids (with --only: the matching ones)"
+    ),
     guard: float = typer.Option(
         600.0, "--guard", help="wall-clock guard per strategy, seconds (budgets count work)"
     ),
@@ -37,6 +44,11 @@ def prove(
     from ..reports.ledger import write_reports
 
     claims = ledger.all_claims()
+    if list_ids:
+        for c in claims:
+            if only in c.id:
+                typer.echo(c.id)
+        return
     if only:
         from ..engine.composed import Composed
 
@@ -59,10 +71,12 @@ def prove(
     paths = write_reports(
         results,
         out_dir,
-        title="shapeverify — the seed's claims ledger",
+        title="shapeverify — the seed's claims ledger"
+        + (f" (claims whose id contains {only!r})" if only else ""),
         seed=seed,
         elapsed=time.perf_counter() - t0,
         jobs=nj,
+        stem=only_stem(only),
     )
     counts = {
         v: sum(1 for r in results if r.verdict.value == v) for v in ("PROVED", "REFUTED", "UNKNOWN")
@@ -82,7 +96,19 @@ def prove(
         err=as_json,
     )
     for p in paths:
-        typer.echo(f"wrote {p}", err=as_json)
+        typer.echo(f"wrote {p}", err=True)
+
+
+def only_stem(only: str) -> str:
+    """The report name of a ``prove`` run: ``verification`` for the whole ledger,
+    ``verification-only-<pattern>`` (made a file name) for ``--only``, so a subset never
+    replaces the full report."""
+    if not only:
+        return "verification"
+    import re
+
+    slug = re.sub(r"[^A-Za-z0-9_-]+", "_", only).strip("_")[:40] or "x"
+    return f"verification-only-{slug}"
 
 
 @app.command("check")
@@ -137,7 +163,7 @@ def check(
             results, out_dir, title=f"claims of {file.name}", seed=seed, stem="claims",
             generated_by=f"shapeverify check {file.name}", figure=fig,
         ):  # fmt: skip
-            typer.echo(f"wrote {p}", err=as_json)
+            typer.echo(f"wrote {p}", err=True)
     if any(r.verdict.value == "REFUTED" for r in results):
         raise typer.Exit(code=1)
 
@@ -147,7 +173,11 @@ def _evidence_line(r: Any, guard: float) -> str:
     work for PROVED, what was tried and which budget ran out for UNKNOWN."""
     if r.verdict.value == "REFUTED" and r.counterexample is not None:
         cx = r.counterexample
-        where = ", ".join(f"{k} = {v}" for k, v in cx.point.items()) or "(no point)"
+        # a claim at one point (a Hessian at [x, y]) has no free coordinates: its point is
+        # the claim's own, named by its domain
+        where = ", ".join(f"{k} = {v}" for k, v in cx.point.items()) or (
+            r.claim.domain.description or "the claim's only point"
+        )
         fn = (
             f"; with {', '.join(f'{k}: {v}' for k, v in cx.functions.items())}"
             if cx.functions

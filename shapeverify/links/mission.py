@@ -39,7 +39,7 @@ from pydantic import (
     model_validator,
 )
 
-from ..errors import ScenarioError
+from ..errors import ScenarioError, did_you_mean
 from ..safety import UnsafeInputError, check_name
 from .algorithm4 import Action, LinkController, Throttle
 from .radio import PathLoss, RadioModel
@@ -291,9 +291,10 @@ def resolve_mission(name_or_path: str) -> Path:
     )
     if cand.is_file():
         return Path(str(cand))
+    hint = did_you_mean(name_or_path.removesuffix(".toml"), shipped_missions())
     raise ScenarioError(
-        f"'{name_or_path}' is neither a file nor a shipped mission; "
-        f"shipped: {', '.join(shipped_missions())}"
+        f"'{name_or_path}' is neither a file nor a shipped mission{hint}; "
+        "`shapeverify scenario list` lists them"
     )
 
 

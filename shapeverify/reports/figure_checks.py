@@ -74,9 +74,10 @@ def evaluate(
             held = not contacts
             value = contacts[0]["message"] if contacts else "no contact"
         elif c.kind == "converged_by":
-            t_conv = res.converged_at
+            oc = res.outcome()
+            t_conv = oc.converged_at
             held = t_conv is not None and c.t is not None and t_conv <= c.t
-            value = f"converged at t = {t_conv:.4g}" if t_conv is not None else "not converged"
+            value = oc.describe()
         elif c.kind == "final_positions_differ":
             held, value = _differ(c, res, run_other, shortened, horizon)
         elif c.kind == "near_boundary_at_end":
@@ -84,9 +85,9 @@ def evaluate(
             held = c.tol is not None and d <= c.tol
             value = f"largest distance to ∂S at the end {d:.3g}"
         else:
-            g = float(min(res.metrics["min_gap"]))
+            g = res.outcome().min_separation
             held = c.at_least is not None and g >= c.at_least
-            value = f"min d_ij = {g:.4g}"
+            value = f"min d_ij over the run = {g:.4g}"
         verdict = "held" if held else "violated"
         if held is None:
             verdict = "not evaluated"

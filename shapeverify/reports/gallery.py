@@ -75,8 +75,9 @@ def gallery(out_dir: Path, names: list[str] | None = None, t_scale: float = 1.0)
                 "checks": evaluate(
                     list(sc.check), res, shortened=t_scale < 1, run_other=run_shipped
                 ),
-                "converged_at": res.converged_at,
-                "min_separation": float(min(res.metrics["min_gap"])),
+                "converged_at": res.outcome().converged_at,
+                "outcome": res.outcome().describe(),
+                "min_separation": res.outcome().min_separation,
                 "contacts": [e["message"] for e in res.events if e["kind"] != "switch"],
                 "known": list(sc.meta.known),
                 "assumed": list(sc.meta.assumed),

@@ -33,14 +33,17 @@ def summarise(res: SimResult, radius: float) -> dict[str, Any]:
         np.array([i not in res.settings.get("failed", []) for i in range(len(lengths))])
     ]
     contact = next((e for e in res.events if e["kind"] in ("contact", "non-finite state")), None)
+    oc = res.outcome()
     return {
         "scenario": res.scenario,
         "vehicle": veh.get("model", "point"),
         "law": res.law,
         "disk_radius": radius,
-        "converged_at": res.converged_at,
-        "t_end": float(res.t[-1]),
-        "min_separation": float(np.min(res.metrics["min_gap"])),
+        "converged_at": oc.converged_at,
+        "outcome": oc.describe(),
+        "status": oc.status,
+        "t_end": oc.t_end,
+        "min_separation": oc.min_separation,
         "contact": contact,
         "path_length_mean": float(np.mean(moving)) if len(moving) else 0.0,
         "path_length_max": float(np.max(moving)) if len(moving) else 0.0,

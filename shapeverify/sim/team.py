@@ -19,6 +19,54 @@ from ..model.boundaries import Boundary, Workspace
 from ..scenario import Scenario
 
 
+@dataclass(frozen=True)
+class Outcome:
+    """How a run ended, computed once (:meth:`SimResult.outcome`) and printed the same by
+    ``simulate``, ``--check``, ``compare-vehicles``, ``figures``, the reports and the API.
+
+    ``status`` is ``"converged"`` (every live robot within the convergence tolerance of
+    ∂S at the end, first from ``converged_at`` on), ``"contact"`` (the run stopped on a
+    contact d_ij ≤ 0), ``"stopped"`` (another safety event ended it) or
+    ``"not converged"``.  ``min_separation`` is the least d_ij over the whole run, the
+    contact that stopped it included (the recorded metrics alone sample it)."""
+
+    status: str
+    t_end: float
+    converged_at: float | None
+    min_separation: float
+    event: dict[str, Any] | None = None
+    max_dist_to_boundary: float | None = None
+
+    def describe(self) -> str:
+        """One phrase: ``converged at t = 120`` / ``contact at t = 142.8 between robots 3
+        and 4 (d_ij = -8.5e-06); the run stops there`` / ``not converged by t = 300 …``."""
+        if self.status == "contact" and self.event is not None:
+            r = self.event.get("robots") or ["?", "?"]
+            return (
+                f"contact at t = {self.t_end:.4g} between robots {r[0]} and {r[1]} "
+                f"(d_ij = {self.event.get('d_ij', float('nan')):.3g}); the run stops there"
+            )
+        if self.status == "stopped" and self.event is not None:
+            return f"stopped at t = {self.t_end:.4g}: {self.event.get('message', '')}"
+        if self.status == "converged" and self.converged_at is not None:
+            return f"converged at t = {self.converged_at:.4g}"
+        far = (
+            f" (largest distance to ∂S {self.max_dist_to_boundary:.3g})"
+            if self.max_dist_to_boundary is not None
+            else ""
+        )
+        return f"not converged by t = {self.t_end:.4g}{far}"
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "status": self.status,
+            "t_end": self.t_end,
+            "converged_at": self.converged_at,
+            "min_separation": self.min_separation,
+            "summary": self.describe(),
+        }
+
+
 @dataclass
 class SimResult:
     scenario: str
@@ -40,6 +88,31 @@ class SimResult:
             return np.zeros(self.traj.shape[1])
         return np.sum(np.linalg.norm(np.diff(self.traj, axis=0), axis=2), axis=0)
 
+    def outcome(self) -> Outcome:
+        """How the run ended (:class:`Outcome`): the one place its status is decided."""
+        t_end = float(self.t[-1]) if len(self.t) else 0.0
+        gaps = [float(g) for g in self.metrics.get("min_gap", []) if g == g]
+        stop = next((e for e in self.events if e.get("kind") not in ("switch",)), None)
+        if stop is not None and stop.get("d_ij") is not None:
+            gaps.append(float(stop["d_ij"]))
+        min_sep = min(gaps) if gaps else math.inf
+        dists = self.metrics.get("max_dist_to_boundary") or []
+        last = float(dists[-1]) if dists else None
+        if stop is not None:
+            t_stop = float(stop.get("t", t_end))
+            kind = "contact" if stop.get("kind") == "contact" else "stopped"
+            return Outcome(kind, t_stop, None, min_sep, stop, last)
+        tol = self.settings.get("converge_tol")
+        ok = self.converged_at is not None and (tol is None or last is None or last < tol)
+        return Outcome(
+            "converged" if ok else "not converged",
+            t_end,
+            self.converged_at if ok else None,
+            min_sep,
+            None,
+            last,
+        )
+
     def to_json(self) -> dict[str, Any]:
         extra: dict[str, Any] = {}
         if self.headings is not None:
@@ -53,6 +126,7 @@ class SimResult:
                 self.steps * self.traj.shape[1] / max(self.seconds, 1e-9)
             ),
             "converged_at": self.converged_at,
+            "outcome": self.outcome().to_json(),
             "events": self.events,
             "settings": self.settings,
             "final_positions": self.traj[-1].round(6).tolist(),

@@ -1,0 +1,73 @@
+"""The docs are executable (#38): every shell command in the README's and the docs'
+fenced ``bash`` blocks runs here, from a scratch folder outside the clone, with the exit
+code the text states (``# exit N`` at the end of the line; 0 otherwise).  A new command
+is tested the day it is written.
+
+Skipped, and why: the install lines (``pip install``, ``.ci/…``) — they are what CI runs
+to get here; and a line marked ``# not run here: …`` says why itself (a campaign whose
+full size the text states, run here at a smaller size on the next line)."""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+_FENCE = re.compile(r"^```(?:bash|sh|console)\s*\n(.*?)^```", re.M | re.S)
+
+
+def commands(path: Path) -> list[tuple[str, int]]:
+    """The shell commands of ``path``'s bash blocks with their stated exit codes."""
+    out = []
+    for block in _FENCE.findall(path.read_text(encoding="utf-8")):
+        for raw in block.splitlines():
+            line = raw.strip()
+            if not line or line.startswith("#"):
+                continue
+            cmd, _, comment = line.partition("  #")
+            if "not run here" in comment:
+                continue
+            if re.search(r"\bpip install\b|\.ci/|^bash \.ci", cmd):
+                continue
+            m = re.search(r"exit (\d+)", comment)
+            out.append((cmd.strip(), int(m.group(1)) if m else 0))
+    return out
+
+
+CASES = [(p.relative_to(ROOT).as_posix(), c, rc) for p in DOCS for c, rc in commands(p)]
+
+
+def test_the_readme_has_commands() -> None:
+    assert len([c for c in CASES if c[0] == "README.md"]) >= 5
+
+
+@pytest.fixture(scope="module")
+def scratch(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One scratch folder for all the commands, in order (a later line reads what an
+    earlier one wrote, as a user's shell would)."""
+    return tmp_path_factory.mktemp("tour")
+
+
+@pytest.mark.parametrize("doc, cmd, rc", CASES, ids=[f"{d}:{c[:60]}" for d, c, _ in CASES])
+def test_command_runs_as_documented(scratch: Path, doc: str, cmd: str, rc: int) -> None:
+    argv = shlex.split(cmd)
+    assert argv[0] in ("shapeverify", "python3", "python"), f"{doc}: {cmd}"
+    if argv[0] == "shapeverify":
+        argv = [sys.executable, "-m", "shapeverify", *argv[1:]]
+    else:
+        argv = [sys.executable, *argv[1:]]
+    env = {**os.environ, "COLUMNS": "100"}
+    res = subprocess.run(
+        argv, cwd=scratch, capture_output=True, text=True, timeout=900, env=env, check=False
+    )
+    assert res.returncode == rc, f"{doc}: `{cmd}` exited {res.returncode}, the text says {rc}\n" + (
+        res.stdout[-2000:] + res.stderr[-3000:]
+    )
+    assert "Traceback" not in res.stderr, res.stderr[-3000:]
