@@ -1,6 +1,8 @@
-"""The Python API: build a boundary, pick a law, simulate, plot, verify a claim and plan,
-without writing TOML.  Defaults are the command line's (``backend="auto"``,
-``record_every=10``), so a run here and ``shapeverify simulate`` give the same result.
+"""The Python API: load or build a scenario, simulate, plot, verify claims, plan, check a
+plan and generate C, without the command line.  Every function takes what the command
+line takes (a shipped name, or a file as ``str`` or :class:`~pathlib.Path`) and has its
+defaults (``backend="auto"``, ``record_every=10``, the same seeds), so a call here and the
+command give the same result.
 
 >>> from shapeverify import api
 >>> b = api.star(a0=20, b0=1, c0=5)
@@ -10,10 +12,15 @@ without writing TOML.  Defaults are the command line's (``backend="auto"``,
 True
 >>> api.verify_identity("pyth", "sin(x)**2 + cos(x)**2", "1").verdict.value
 'PROVED'
+>>> api.load_scenario("fig4_8").meta.name
+'fig4_8'
+>>> api.plan("seed_small_k3").status
+'optimal'
 """
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -23,15 +30,20 @@ from .engine.claims import Identity
 from .expr_parser import parse_expression
 from .model import boundaries as bd
 from .model.boundaries import Boundary, circle, ellipse, star, superellipse
-from .scenario import Scenario, scenario_from_dict
+from .scenario import Scenario, resolve_scenario, scenario_from_dict
+from .scenario import load_scenario as _load_scenario
 from .sim.simulate import SimResult, run_figure
 from .sim.simulate import simulate as _simulate
 
 __all__ = [
     "Boundary",
     "Verdict",
+    "check_claims",
+    "check_plan",
     "circle",
+    "codegen",
     "ellipse",
+    "load_scenario",
     "plan",
     "plot",
     "scenario",
@@ -40,6 +52,26 @@ __all__ = [
     "superellipse",
     "verify_identity",
 ]
+
+#: the gain of the shipped first-order scenarios (it scales time only, Eq. (4.3))
+DEFAULT_GAIN = 10.0
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """A shipped scenario by name (``"fig4_8"``; ``shapeverify scenario list``) or a
+    scenario file, validated as ``shapeverify simulate`` validates it.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        The shipped name, or the path of a TOML file.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+    """
+    return _load_scenario(resolve_scenario(str(name_or_path)))
 
 
 def _boundary_spec(b: Boundary) -> dict[str, Any]:
@@ -115,7 +147,11 @@ def scenario(
                 "r_max": r_max if r_max is not None else 0.95 * R0,
             },
         },
-        "controller": {"law": law, **controller},
+        "controller": {
+            "law": law,
+            **({"gain": DEFAULT_GAIN} if law in ("4.3", "4.8", "hybrid") else {}),
+            **controller,
+        },
         "simulation": {"t_final": t_final, "dt": dt},
     }
     if influence_range is not None:
@@ -125,13 +161,13 @@ def scenario(
     return scenario_from_dict(data, "<api.scenario>")
 
 
-def simulate(sc: Scenario, **kw: Any) -> SimResult:
+def simulate(sc: Scenario | str | Path, **kw: Any) -> SimResult:
     """Integrate a scenario's team (:func:`shapeverify.sim.simulate.simulate`).
 
     Parameters
     ----------
-    sc : Scenario
-        From :func:`scenario` or :func:`shapeverify.scenario.load_scenario`.
+    sc : Scenario, str or Path
+        From :func:`scenario` or :func:`load_scenario`, or a shipped name or file.
     **kw
         ``t_final``, ``backend`` (``"auto"``, ``"c"``, ``"casadi"``), ``record_every``,
         ``threads``, ``progress``; the defaults are the command line's.
@@ -143,6 +179,8 @@ def simulate(sc: Scenario, **kw: Any) -> SimResult:
     """
     kw.setdefault("backend", "auto")
     kw.setdefault("record_every", 10)
+    if not isinstance(sc, Scenario):
+        sc = load_scenario(sc)
     return _simulate(sc, **kw)
 
 
@@ -194,12 +232,13 @@ def verify_identity(name: str, lhs: str, rhs: str, seed: int = 1) -> Any:
 
 
 def plan(instance: Any, method: str = "exact", time_limit: float = 60.0) -> Any:
-    """Plan a radio-map exploration (Sec. 3.1, Algorithms 1–3).
+    """Plan a radio-map exploration (Sec. 3.1, Algorithms 1–3), as ``plan solve`` does.
 
     Parameters
     ----------
-    instance : Instance or str
-        A :class:`shapeverify.planners.instance.Instance` or the path of an instance JSON file.
+    instance : Instance, str or Path
+        A :class:`shapeverify.planners.instance.Instance`, a shipped name
+        (``"mout_L16"``; ``shapeverify plan list``) or an instance file (JSON, GraphML).
     method : str
         A name of :data:`shapeverify.planners.solve.REGISTRY` (``"exact"`` by default).
     time_limit : float
@@ -208,11 +247,100 @@ def plan(instance: Any, method: str = "exact", time_limit: float = 60.0) -> Any:
 
     Returns
     -------
-    planners.plan.Plan
-        The configurations, cost, status and lower bound (:func:`shapeverify.planners.solve.solve`).
+    shapeverify.planners.plan.Plan
+        The configurations, cost, status and lower bound
+        (:func:`shapeverify.planners.solve.solve`).
     """
-    from shapeverify.planners.instance import load
-    from shapeverify.planners.solve import solve
+    from .planners.catalog import resolve
+    from .planners.solve import solve
 
-    inst = load(instance) if isinstance(instance, str) else instance
+    inst = resolve(instance) if isinstance(instance, str | Path) else instance
     return solve(inst, method, time_limit=time_limit)
+
+
+def check_plan(plan_file: str | Path, instance: Any = None) -> dict[str, Any]:
+    """Re-verify a plan file of ``plan solve -o`` (coverage, moves, cost, return rule), as
+    ``shapeverify plan check`` does.
+
+    Parameters
+    ----------
+    plan_file : str or Path
+        The plan JSON (it carries its instance).
+    instance : Instance, str or Path, optional
+        Check against this instance instead of the one in the file.
+
+    Returns
+    -------
+    dict
+        ``{"ok": bool, "problems": [...], "cost": recomputed, ...}``.
+    """
+    import json
+
+    from .planners.catalog import resolve
+    from .planners.check import check_plan as _check
+    from .planners.errors import PlannerError
+    from .planners.instance import from_dict
+
+    try:
+        data = json.loads(Path(plan_file).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise PlannerError(f"{plan_file}: not a readable plan file ({exc})") from None
+    if not isinstance(data, dict) or "plan" not in data:
+        raise PlannerError(f"{plan_file}: not a plan file of `plan solve -o`")
+    if instance is None:
+        inst = from_dict(data.get("instance"), str(plan_file))
+    else:
+        inst = resolve(instance) if isinstance(instance, str | Path) else instance
+    return _check(data["plan"], inst)
+
+
+def check_claims(path: str | Path, seed: int = 1, jobs: int = 1) -> list[Any]:
+    """Verify the claims of a claim file, as ``shapeverify check`` does (same seed).
+
+    Parameters
+    ----------
+    path : str or Path
+        The claim file (TOML; format: :mod:`shapeverify.claimfile`).
+    seed : int
+        Seed of the counterexample search (the command's default).
+    jobs : int
+        Worker processes (the verdicts are the same for every value).
+
+    Returns
+    -------
+    list of shapeverify.engine.Result
+        One result per claim, in the file's order.
+    """
+    from .claimfile import load_claim_file
+    from .engine.runner import verify_all
+
+    claims, _ = load_claim_file(path)
+    return verify_all(claims, seed=seed, jobs=jobs)
+
+
+def codegen(
+    sc: Scenario | str | Path, out_dir: str | Path, *, precision: str = "double", K: int = 8
+) -> Any:
+    """Write the C99 library of a scenario's controller (``shapeverify codegen``).
+
+    Parameters
+    ----------
+    sc : Scenario, str or Path
+        The scenario, a shipped name or a file.
+    out_dir : str or Path
+        The folder to write into (created).
+    precision : str
+        ``"double"`` or ``"float"``.
+    K : int
+        The neighbour buffer size.
+
+    Returns
+    -------
+    shapeverify.codegen.emit.Generated
+        What was written (files, golden vectors, kernels).
+    """
+    from .codegen.emit import generate
+
+    if not isinstance(sc, Scenario):
+        sc = load_scenario(sc)
+    return generate(sc, out_dir, precision=precision, K=K)

@@ -34,3 +34,25 @@ def test_sphinx_builds_the_docs_with_warnings_as_errors(tmp_path: Path) -> None:
     for name in names:
         assert f'id="{name}"' in api, name
     assert "User guide" in (out / "guide.html").read_text(encoding="utf-8")
+
+
+def test_the_benchmark_page_is_generated_from_the_results() -> None:
+    """docs/benchmarks.md is what benchmarks/tables.py renders from the committed JSON: a
+    benchmark re-run that does not regenerate the page fails here."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("tables", ROOT / "benchmarks" / "tables.py")
+    assert spec is not None and spec.loader is not None
+    tables = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tables)
+    page = (ROOT / "docs" / "benchmarks.md").read_text(encoding="utf-8")
+    assert page == tables.render(), "run `python3 benchmarks/tables.py`"
+
+
+def test_the_readme_is_short_and_names_the_thesis() -> None:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(text.splitlines()) <= 200
+    assert "Motion Control Strategies for Networked Robot Teams" in text
+    assert (ROOT / "CITATION.cff").is_file() and (ROOT / "CHANGELOG.md").is_file()
+    for link in ("docs/tour.md", "docs/manual.md", "docs/benchmarks.md"):
+        assert link in text and (ROOT / link).is_file(), link

@@ -31,13 +31,14 @@ def commands(path: Path) -> list[tuple[str, int]]:
             line = raw.strip()
             if not line or line.startswith("#"):
                 continue
-            cmd, _, comment = line.partition("  #")
+            m = re.search(r"\s#(\s|$)", line)
+            cmd, comment = (line[: m.start()], line[m.end() :]) if m else (line, "")
             if "not run here" in comment:
                 continue
             if re.search(r"\bpip install\b|\.ci/|^bash \.ci", cmd):
                 continue
-            m = re.search(r"exit (\d+)", comment)
-            out.append((cmd.strip(), int(m.group(1)) if m else 0))
+            code = re.match(r"\s*exit (\d+)", comment)
+            out.append((cmd.strip(), int(code.group(1)) if code else 0))
     return out
 
 

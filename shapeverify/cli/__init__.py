@@ -43,7 +43,7 @@ from .common import app, console, guarded, main, plan_app, scenario_app, shape_a
 
 # each command module registers its commands on the apps; imported in this order so that
 # `shapeverify --help` lists them as before (simulate … check, codegen, shape, scenario, plan)
-for _name in ("sim", "verify", "ccode", "shape", "plan"):
+for _name in ("sim", "verify", "ccode", "shape", "plan", "examples"):
     import_module(f".{_name}", __name__)
 
 for _typer in (app, shape_app, scenario_app, plan_app):
