@@ -49,9 +49,12 @@ from .errors import PlannerError
 
 NodeId = int | str
 
-#: size bounds of an instance file (an accident, not a real site, beyond these)
-MAX_NODES = 20_000
-MAX_EDGES = 200_000
+#: size bounds of an instance (an accident, not a real site, beyond these): the planners'
+#: distance tables grow with the square of the nodes (20,000 nodes took 3.3 GB and more
+#: than 300 s before any search) and G_k with the pairs
+MAX_NODES = 2_000
+MAX_EDGES = 20_000
+MAX_PAIRS = 2_000
 
 
 @dataclass
@@ -137,6 +140,16 @@ def validate(inst: Instance) -> None:
             raise PlannerError(str(exc)) from None
     if not inst.nodes:
         raise PlannerError(f"{where}: no nodes")
+    for what, n, cap in (
+        ("nodes", len(inst.nodes), MAX_NODES),
+        ("roadmap edges", len(inst.roadmap), MAX_EDGES),
+        ("radiomap pairs", len(inst.radiomap), MAX_PAIRS),
+    ):
+        if n > cap:
+            raise PlannerError(
+                f"{where}: {n} {what}, more than the {cap} an instance may have (the "
+                "planners' tables grow with their square); split the site"
+            )
     if inst.return_rule not in ("own", "set"):
         raise PlannerError(
             f"{where}: return_rule must be 'own' (each robot to its own start) or 'set' "
@@ -217,7 +230,7 @@ class _InstanceSpec(_Strict):
     return_rule: Literal["own", "set"] = "own"
     nodes: list[_NodeSpec] = Field(min_length=1, max_length=MAX_NODES)
     roadmap: list[tuple[NodeKey, NodeKey]] = Field(max_length=MAX_EDGES)
-    radiomap: list[tuple[NodeKey, NodeKey]] = Field(max_length=MAX_EDGES)
+    radiomap: list[tuple[NodeKey, NodeKey]] = Field(max_length=MAX_PAIRS)
     meta: dict[str, Any] = Field(default_factory=dict)
 
 

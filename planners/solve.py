@@ -380,6 +380,8 @@ def _plan_figure(g: ExplorationGraph, plan: Plan, ax: Any = None) -> Any:
     import matplotlib.pyplot as plt
     import networkx as nx
 
+    from shapeverify.reports.style import plain
+
     from .exploration import robot_waypoints
 
     inst = g.instance
@@ -414,10 +416,10 @@ def _plan_figure(g: ExplorationGraph, plan: Plan, ax: Any = None) -> Any:
             color=colours[r % len(colours)],
             lw=1.8,
             alpha=0.8,
-            label=f"robot {r + 1} from {wps[0]}",
+            label=plain(f"robot {r + 1} from {wps[0]}"),
         )
         ax.plot(xs[0], ys[0], "x", color=colours[r % len(colours)], ms=10, mew=2)
-    ax.set_title(f"{inst.name}: {plan.describe()}", fontsize=9)
+    ax.set_title(plain(f"{inst.name}: {plan.describe()}"), fontsize=9)
     ax.legend(fontsize=8, loc="best")
     ax.set_aspect("equal")
     ax.set_xlabel("x (roadmap coordinate unit)")

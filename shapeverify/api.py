@@ -147,12 +147,12 @@ def scenario(
                 "r_max": r_max if r_max is not None else 0.95 * R0,
             },
         },
-        "controller": {
-            "law": law,
+        "controller": {"law": law, **controller},
+        "simulation": {
+            "t_final": t_final,
+            "dt": dt,
             **({"gain": DEFAULT_GAIN} if law in ("4.3", "4.8", "hybrid") else {}),
-            **controller,
         },
-        "simulation": {"t_final": t_final, "dt": dt},
     }
     if influence_range is not None:
         data["robots"]["influence_range"] = influence_range

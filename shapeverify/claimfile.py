@@ -109,6 +109,7 @@ from pydantic import (
 )
 
 from .engine import PSD, Claim, Domain, FunctionSpec, Identity, Sign, along_flow
+from .engine.budget import GuardExpired, wall_guard
 from .errors import ClaimError, ExpressionError, ScenarioError, ShapeverifyError
 from .expr_parser import parse_expression, parse_number
 from .model import boundaries as bd
@@ -908,8 +909,14 @@ def load_claims(path: str | Path) -> list[Claim]:
     return load_claim_file(path)[0]
 
 
-def load_claim_file(path: str | Path) -> tuple[list[Claim], ShapeModel | None]:
-    """The claims of a claim file and its boundary model (``None`` without [boundary])."""
+def load_claim_file(
+    path: str | Path, guard: float | None = None
+) -> tuple[list[Claim], ShapeModel | None]:
+    """The claims of a claim file and its boundary model (``None`` without [boundary]).
+
+    ``guard``: the wall-clock guard (``--guard``) for building each claim (a determinant
+    of a large Hessian, a derivative along a law): one that takes longer is refused with
+    a one-line error naming it, never a run that hangs."""
     p = Path(path)
     if not p.exists():
         raise ClaimError(f"{p}: no such claim file")
@@ -951,7 +958,16 @@ def load_claim_file(path: str | Path) -> tuple[list[Claim], ShapeModel | None]:
             raise ClaimError(f"{p}: claim {k} (id {spec.id!r}): the id is used twice")
         seen.add(spec.id)
         try:
-            out.extend(_build(spec, model, ws_radius, str(p), p.parent))
+            with wall_guard(guard, "building it"):
+                out.extend(_build(spec, model, ws_radius, str(p), p.parent))
         except ClaimError as exc:
             raise ClaimError(f"{p}: claim {k} (id {spec.id!r}): {exc}") from None
+        except GuardExpired as exc:
+            raise ClaimError(
+                f"{p}: claim {k} (id {spec.id!r}): {exc}; simplify the claim or raise --guard"
+            ) from None
+        except (RecursionError, MemoryError) as exc:
+            raise ClaimError(
+                f"{p}: claim {k} (id {spec.id!r}): too large to build ({type(exc).__name__})"
+            ) from None
     return out, model

@@ -68,3 +68,33 @@ def test_plotting_functions_return_figures_and_take_axes() -> None:
     assert all(x.get_ylabel() for x in ts.axes) and ts.axes[-1].get_xlabel() == "t [s]"
     for f in (fig, fig2, fig3, ts):
         plt.close(f)
+
+
+def test_the_api_and_the_cli_give_the_same_results(tmp_path: Path) -> None:
+    """#39: the same input through `import shapeverify as sv` and the command line gives
+    the same run, plan and verdicts (the API has the CLI's defaults and takes its names)."""
+    import json
+
+    from typer.testing import CliRunner
+
+    import shapeverify as sv
+    from shapeverify.cli import app
+
+    cli = CliRunner()
+    r = cli.invoke(app, ["simulate", "fig4_8", "-o", str(tmp_path / "runs")])
+    assert r.exit_code == 0, r.output
+    ran = json.loads((tmp_path / "runs" / "fig4_8.json").read_text())
+    res = sv.simulate("fig4_8")
+    assert ran["final_positions"] == res.traj[-1].round(6).tolist()
+    assert ran["outcome"]["summary"] == res.outcome().describe()
+
+    r = cli.invoke(app, ["plan", "solve", "mout_L12", "-o", str(tmp_path / "plans")])
+    assert r.exit_code == 0, r.output
+    plan_file = tmp_path / "plans" / "plan_mout_L12.json"
+    assert json.loads(plan_file.read_text())["plan"]["cost"] == sv.plan("mout_L12").cost
+    assert sv.check_plan(plan_file)["ok"]
+
+    r = cli.invoke(app, ["check", "examples/kinds.toml", "--json"])
+    verdicts = {c["id"]: c["verdict"] for c in json.loads(r.stdout)["claims"]}
+    api = {x.claim.id: x.verdict.value for x in sv.check_claims(Path("examples/kinds.toml"))}
+    assert verdicts == api

@@ -955,3 +955,89 @@ def test_the_local_dask_cluster_is_private() -> None:
     finally:
         client.close()
         cluster.close()
+
+
+def test_guard_covers_building_a_claim(tmp_path: Path) -> None:
+    """``claimfile._build``'s ``H.det()`` ran 150 s under ``--guard 5``."""
+    import time
+
+    terms = "*".join(f"sin({k}*x + {k + 1}*y)" for k in range(1, 14))
+    p = tmp_path / "bomb.toml"
+    p.write_text(
+        f'format = 1\n[[claim]]\nid = "bomb"\nkind = "hessian_psd"\nexpr = "{terms}"\n'
+        "region = { box = [0, 1, 0, 1] }\n"
+    )
+    t0 = time.perf_counter()
+    res = CliRunner().invoke(app, ["check", str(p), "--guard", "2"])
+    assert res.exit_code == 2, res.output
+    assert "wall-clock guard" in res.output and "bomb" in res.output
+    assert time.perf_counter() - t0 < 60
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["check", "examples/kinds.toml"],
+        ["prove", "--only", "4.2.1"],
+        ["compare-vehicles"],
+        ["plan", "sweep", "--sizes", "8", "--count", "1", "--families", "grid",
+         "--scheduler", "serial"],
+        ["simulate", "fig4_8"],
+        ["plan", "solve", "seed_small_k2"],
+    ],
+)  # fmt: skip
+def test_an_output_file_is_refused_before_any_work(tmp_path: Path, args: list[str]) -> None:
+    f = tmp_path / "afile"
+    f.write_text("mine")
+    res = CliRunner().invoke(app, [*args, "-o", str(f)])
+    assert res.exit_code == 2, res.output
+    assert "existing file" in res.output and "Traceback" not in res.output
+    assert "PROVED" not in res.output  # nothing was verified first and then lost
+    assert f.read_text() == "mine"
+
+
+def test_instances_are_bounded_where_the_cost_is_quadratic() -> None:
+    from shapeverify.planners.errors import PlannerError
+    from shapeverify.planners.instance import MAX_PAIRS, from_dict
+
+    n = 80
+    nodes = [{"id": i, "x": float(i), "y": 0.0} for i in range(n)]
+    road = [[i, i + 1] for i in range(n - 1)]
+    pairs = [[i, j] for i in range(n) for j in range(i + 1, n)][: MAX_PAIRS + 1]
+    with pytest.raises(PlannerError, match="radiomap"):
+        from_dict({"name": "big", "robots": 2, "start": [0, 1], "nodes": nodes,
+                   "roadmap": road, "radiomap": pairs})  # fmt: skip
+
+
+def test_plot_labels_do_not_parse_mathtext(tmp_path: Path) -> None:
+    """A ``$`` in a scenario's figure text or a node id was a mathtext parse error."""
+    raw = _raw("fig4_8")
+    raw["meta"]["figure"] = r"Fig. $\frac{ 4.8"
+    sc = scenario_from_dict(raw)
+    from shapeverify.sim.simulate import plot_run, simulate
+
+    res = simulate(sc, t_final=2.0, backend="casadi", record_every=1)
+    png = plot_run(res, sc, tmp_path / "p.png")
+    assert png.stat().st_size > 0
+
+
+def test_assumption_warnings_take_linear_work_on_a_large_boundary() -> None:
+    """A valid 1.9 kB boundary (a product of many sines) took over 300 s in
+    ``assumption_warnings``: the curvature now comes from the sampled curve."""
+    import time
+
+    from shapeverify.sim.team import assumption_warnings
+
+    raw = _raw("fig4_8")
+    parts = [f"(1 + cos({k}*theta)/{40 * k * k})" for k in range(1, 33)]
+    while len(parts) > 1:  # a balanced product: shallow enough for the parser's depth
+        parts = [f"({a}*{b})" for a, b in zip(parts[::2], parts[1::2], strict=True)]
+    prod = parts[0]
+    raw["boundary"] = {"type": "expression", "expression": f"r - 20*{prod}"}
+    try:
+        sc = scenario_from_dict(raw)
+    except ShapeverifyError as exc:  # pragma: no cover - the format changed
+        pytest.skip(f"expression boundary not accepted here: {exc}")
+    t0 = time.perf_counter()
+    assumption_warnings(sc)
+    assert time.perf_counter() - t0 < 60

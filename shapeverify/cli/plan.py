@@ -306,6 +306,7 @@ def plan_sweep(
 
     rows_file = out_dir / "rows_planner_sweep.jsonl"
     try:
+        ensure_out_dir(out_dir)
         fams = [f.strip() for f in families.split(",") if f.strip()]
         try:
             ns = [int(x) for x in sizes.split(",") if x.strip()]

@@ -137,6 +137,7 @@ def compare_vehicles_cmd(
     from ..reports.vehicles import DEFAULT, compare, write
 
     try:
+        ensure_out_dir(out_dir)
         rep = compare(tuple(scenarios) if scenarios else DEFAULT, out_dir)
     except ShapeverifyError as exc:
         fail(exc)

@@ -9,6 +9,7 @@ from typing import Any
 import typer
 
 from ..errors import ShapeverifyError
+from ..safety import ensure_out_dir
 from .common import (
     app,
     console,
@@ -43,6 +44,11 @@ def prove(
     from ..engine.runner import default_jobs, verify_all
     from ..reports.ledger import write_reports
 
+    if not list_ids:
+        try:  # refused before the work, not after it (nothing computed is lost)
+            ensure_out_dir(out_dir)
+        except ShapeverifyError as exc:
+            fail(exc)
     claims = ledger.all_claims()
     if list_ids:
         for c in claims:
@@ -131,7 +137,9 @@ def check(
     from ..reports.ledger import write_reports
 
     try:
-        claims, model = load_claim_file(file)
+        if out_dir is not None:  # refused before the work, not after it
+            ensure_out_dir(out_dir)
+        claims, model = load_claim_file(file, guard=budget if budget is not None else guard)
     except ShapeverifyError as exc:
         fail(exc)
     g = budget if budget is not None else guard

@@ -12,7 +12,8 @@ from __future__ import annotations
 import multiprocessing as mp
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,6 +25,61 @@ class Outcome:
     timed_out: bool = False
     error: str = ""
     seconds: float = 0.0
+
+
+class GuardExpired(Exception):
+    """Raised inside :func:`wall_guard` when its seconds are up."""
+
+
+@contextmanager
+def wall_guard(seconds: float | None, what: str) -> Iterator[None]:
+    """Raise :class:`GuardExpired` in this (main) thread after ``seconds`` of wall clock:
+    the ``--guard`` safety net for work done in-process (building a claim), where no
+    forked strategy can be stopped instead.  A no-op without ``seconds``, off the main
+    thread, or where SIGALRM does not exist."""
+    import signal
+    import threading
+
+    if (
+        not seconds
+        or threading.current_thread() is not threading.main_thread()
+        or not hasattr(signal, "setitimer")
+    ):
+        yield
+        return
+
+    def expire(signum: int, frame: Any) -> None:
+        raise GuardExpired(f"{what} took longer than the wall-clock guard ({seconds:g} s)")
+
+    old = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, float(seconds))
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+#: the address-space cap of a strategy process, in MiB (``SHAPEVERIFY_MEMORY_MB``): an
+#: expression that explodes is that strategy's error, not the machine's swap
+MEMORY_MB = 6144
+
+
+def _cap_memory() -> None:
+    import os
+
+    try:
+        import resource
+
+        mb = int(os.environ.get("SHAPEVERIFY_MEMORY_MB", MEMORY_MB))
+        if mb > 0:
+            cap = mb * 1024 * 1024
+            _soft, hard = resource.getrlimit(resource.RLIMIT_DATA)
+            if hard != resource.RLIM_INFINITY:
+                cap = min(cap, hard)
+            resource.setrlimit(resource.RLIMIT_DATA, (cap, hard))
+    except (ImportError, ValueError, OSError):  # pragma: no cover - not POSIX
+        pass
 
 
 def die_with_parent() -> None:
@@ -44,6 +100,7 @@ def die_with_parent() -> None:
 
 def _child(conn: Any, fn: Callable[..., Any], args: tuple[Any, ...]) -> None:
     die_with_parent()
+    _cap_memory()
     try:
         conn.send(("ok", fn(*args)))
     except BaseException as exc:

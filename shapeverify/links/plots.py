@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..reports.style import save, styled
+from ..reports.style import plain, save, styled
 from .mission import MissionResult
 
 
@@ -68,7 +68,9 @@ def timeseries_figure(res: MissionResult) -> plt.Figure:
         ax[k + 3].plot(tr.t, tr.dist_goal, color="C3")
         ax[k + 3].set_ylabel("distance to\ngoal [m]")
         ax[-1].set_xlabel("t [s]")
-    fig.suptitle(f"{m.mission.name} ({m.mission.figure or ''}), seed {res.seed}", fontsize=10)
+    fig.suptitle(
+        plain(f"{m.mission.name} ({m.mission.figure or ''}), seed {res.seed}"), fontsize=10
+    )
     fig.tight_layout()
     return fig
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..model.boundaries import Boundary, Workspace
 from ..model.navigation import ShapeModel
-from .style import length_label, save, styled
+from .style import length_label, plain, save, styled
 
 
 def _grid(ws: Workspace, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -139,7 +139,7 @@ def shape_figure(
             q.set_clim(float(np.percentile(lm, 2)), float(np.percentile(lm, 98)))
         fig.colorbar(q, ax=ax, shrink=0.8, label="log10 of the magnitude")
         frame(ax, sub)
-    fig.suptitle(title or f"{boundary.name} boundary", fontsize=12)
+    fig.suptitle(plain(title or f"{boundary.name} boundary"), fontsize=12)
     fig.tight_layout()
     return fig
 

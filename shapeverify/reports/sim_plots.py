@@ -13,7 +13,7 @@ from ..sim.team import (
     SimResult,
     graph_slots,
 )
-from .style import STYLE, length_label, save, styled, time_label
+from .style import STYLE, length_label, plain, save, styled, time_label
 
 
 def plot_run(res: SimResult, sc: Scenario, out: Path) -> Path:
@@ -178,7 +178,7 @@ def run_figure(res: SimResult, sc: Scenario) -> Any:
     label = {"user": "user law", "hybrid": "hybrid (Fig. 4.13)"}.get(res.law, f"Eq. ({res.law})")
     if res.settings.get("vorticity") == "active":
         label += ", vorticity × f(N) over active neighbours"
-    fig_txt = f" ({sc.meta.figure})" if sc.meta.figure else ""
+    fig_txt = f" ({plain(sc.meta.figure)})" if sc.meta.figure else ""
     ax.set_title(f"{sc.meta.name}{fig_txt}: {label}{model}", fontsize=10)
     first = None
     for k, (key, label) in enumerate(

@@ -59,6 +59,12 @@ def styled(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
+def plain(text: object) -> str:
+    """A user's text as matplotlib draws it literally: ``$`` would start mathtext (a
+    parse error on a malformed formula, a traceback instead of a figure)."""
+    return str(text).replace("\\", "\\\\").replace("$", r"\$")
+
+
 def save(fig: Any, out: Path, dpi: int | None = None) -> Path:
     """Save ``fig`` to ``out`` in the project style (folder created), close it, return
     ``out``."""

@@ -256,6 +256,21 @@ def check_start(sc: Scenario, b: Boundary, ws: Workspace, P: np.ndarray) -> None
                     )
 
 
+def _max_curvature(c: np.ndarray) -> float:
+    """The largest curvature 1/ρ of the closed polyline ``c`` (circumradius of three
+    consecutive points)."""
+    if len(c) < 3:
+        return 0.0
+    a, b, d = np.roll(c, 1, axis=0), c, np.roll(c, -1, axis=0)
+    ab, bd, ad = b - a, d - b, d - a
+    cross = np.abs(ab[:, 0] * ad[:, 1] - ab[:, 1] * ad[:, 0])
+    den = np.hypot(*ab.T) * np.hypot(*bd.T) * np.hypot(*ad.T)
+    with np.errstate(all="ignore"):
+        k = np.where(den > 0, 2.0 * cross / den, 0.0)
+    k = k[np.isfinite(k)]
+    return float(k.max()) if len(k) else 0.0
+
+
 def assumption_warnings(sc: Scenario) -> list[str]:
     """The seed's standing assumptions of Sec. 4.2.1 that a first-order scenario breaks,
     each with its margin (numeric estimates on 4000 samples of ∂S, not proofs; the ledger
@@ -265,11 +280,9 @@ def assumption_warnings(sc: Scenario) -> list[str]:
     * Assumption 2: the influence range is below the smallest radius of curvature,
       R < |ρ_min| with κ = |γ_x²γ_yy − 2γ_xγ_yγ_xy + γ_y²γ_xx| / ‖∇γ‖³ on ∂S.
     """
-    import sympy as sp
 
     if sc.controller.law == "5.3":
         return []
-    from ..model.boundaries import X, Y
 
     b = sc.build_boundary()
     out = []
@@ -284,16 +297,10 @@ def assumption_warnings(sc: Scenario) -> list[str]:
         )
     R = sc.robots.influence_range
     if R is not None:
-        g = b.gamma
-        gx, gy = sp.diff(g, X), sp.diff(g, Y)
-        num = sp.Abs(
-            gx**2 * sp.diff(g, Y, 2) - 2 * gx * gy * sp.diff(gx, Y) + gy**2 * sp.diff(g, X, 2)
-        )
-        kap = sp.lambdify((X, Y), num / (gx**2 + gy**2) ** sp.Rational(3, 2), "numpy")
-        pts = np.vstack(curves)
-        with np.errstate(all="ignore"):
-            k = np.asarray(kap(pts[:, 0], pts[:, 1]), dtype=float)
-        kmax = float(np.nanmax(k)) if np.isfinite(k).any() else 0.0
+        # the curvature of each sampled closed curve, from the circle through every three
+        # consecutive samples: linear work whatever the size of γ's expression (its
+        # symbolic second derivatives took minutes on a product of 79 sines)
+        kmax = max((_max_curvature(c) for c in curves), default=0.0)
         if kmax > 0 and 1 / kmax <= float(R):
             out.append(
                 f"Assumption 2 (|ρ_min| > R): the smallest radius of curvature of ∂S is about "
