@@ -86,7 +86,10 @@ def compare(
     time_limit: float = 60.0,
     quick: bool = False,
     stem: str = "planners",
+    progress: Any = None,
 ) -> dict[str, Any]:
+    """Every applicable method on every instance (module docstring); ``progress(line)`` is
+    told each result as it comes (the CLI prints it on stderr)."""
     check_name(stem, "report name")
     from shapeverify.safety import check_no_links, ensure_out_dir, exec_mode
 
@@ -98,7 +101,7 @@ def compare(
     # reports: an interrupt leaves the previous report set and its figures whole
     fig_dir = Path(tempfile.mkdtemp(prefix=f".{stem}_figures.", dir=out_dir))
     try:
-        data = _compare(instances, out_dir, fig_dir, stem, time_limit, quick)
+        data = _compare(instances, out_dir, fig_dir, stem, time_limit, quick, progress)
         with ReportSet(out_dir) as rs:
             rs.add(f"{stem}.json", json.dumps(data, indent=1, default=str) + "\n")
             rs.add(f"{stem}.md", _markdown(data))
@@ -119,8 +122,10 @@ def _compare(
     stem: str,
     time_limit: float,
     quick: bool,
+    progress: Any = None,
 ) -> dict[str, Any]:
     """The rows of :func:`compare` (figures drawn into ``fig_dir``)."""
+    say = progress or (lambda line: None)
     rows: list[dict[str, Any]] = []
     t_all = time.perf_counter()
     for inst in instances:
@@ -130,8 +135,10 @@ def _compare(
             try:
                 p = solve(g, m, time_limit=time_limit)
                 plans[m] = p
+                say(f"{inst.name}: {m} cost {p.cost:.6g} ({p.status}, {p.seconds:.1f} s)")
             except Exception as exc:
                 rows.append({"instance": inst.name, "method": m, "error": str(exc)})
+                say(f"{inst.name}: {m} failed: {exc}")
         ex = plans.get("exact")
         opt = ex.cost if ex is not None and ex.status == "optimal" else None
         check = None

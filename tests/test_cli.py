@@ -131,3 +131,32 @@ def test_prove_json_on_stdout(tmp_path: Path) -> None:
     assert "wrote" not in r.stdout
     assert (tmp_path / "verification-only-5_3_3_union_grad.json").exists()
     assert not (tmp_path / "verification.json").exists()  # --only never replaces the full one
+
+
+def test_help_texts_render_as_written() -> None:
+    """#38: Rich ate ``[[check]]`` in `simulate --help`; `plan solve --help` showed raw RST;
+    help goes through click's plain layout."""
+    from typer.testing import CliRunner
+
+    from shapeverify.cli import app
+
+    r = CliRunner().invoke(app, ["simulate", "--help"])
+    assert r.exit_code == 0 and "[[check]]" in r.output
+    r = CliRunner().invoke(app, ["plan", "solve", "--help"])
+    assert r.exit_code == 0 and "``" not in r.output and "<bool>" not in r.output
+    for sub in (["prove"], ["check"], ["plan", "list"], ["examples"], ["replay"]):
+        r = CliRunner().invoke(app, [*sub, "--help"])
+        assert r.exit_code == 0 and "``" not in r.output, sub
+
+
+def test_global_flags_are_accepted_after_the_subcommand(tmp_path) -> None:
+    import subprocess
+    import sys
+
+    r = subprocess.run(
+        [sys.executable, "-m", "shapeverify", "plan", "solve", "seed_small_k2", "-q",
+         "--method", "greedy"],
+        capture_output=True, text=True, cwd=tmp_path, check=False,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "seed_small_k2" in r.stdout

@@ -15,16 +15,23 @@ from rich.markup import escape
 
 from ..errors import ShapeverifyError
 
+# rich_markup_mode=None: help texts render as written (no markup eaten, as '[[check]]'
+# was), in click's plain layout with readable metavars (INTEGER, PATH)
 app = typer.Typer(
     add_completion=True,
     no_args_is_help=True,
+    rich_markup_mode=None,
     help="Verify, simulate and ship decentralized multi-robot controllers.",
 )
-shape_app = typer.Typer(no_args_is_help=True, help="Boundaries and shape navigation functions.")
-scenario_app = typer.Typer(no_args_is_help=True, help="Scenario files.")
+shape_app = typer.Typer(
+    no_args_is_help=True, rich_markup_mode=None, help="Boundaries and shape navigation functions."
+)
+scenario_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None, help="Scenario files.")
 app.add_typer(shape_app, name="shape")
 app.add_typer(scenario_app, name="scenario")
-plan_app = typer.Typer(no_args_is_help=True, help="Radio-map exploration planners (Sec. 3.1).")
+plan_app = typer.Typer(
+    no_args_is_help=True, rich_markup_mode=None, help="Radio-map exploration planners (Sec. 3.1)."
+)
 app.add_typer(plan_app, name="plan")
 
 # soft_wrap: one-line errors stay one line whatever the terminal (or file) width
@@ -75,6 +82,12 @@ def _root(
 ) -> None:
     """Verify, simulate and ship decentralized multi-robot controllers."""
     configure_logging(verbose, quiet)
+
+
+def progress_line(text: str) -> None:
+    """One progress line on stderr (silenced by -q): what a long command is doing now."""
+    if not console.quiet:
+        console.print(text, markup=False, highlight=False)
 
 
 def interrupted(rows_file: Path, total: int, what: str) -> NoReturn:

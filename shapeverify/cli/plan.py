@@ -14,6 +14,7 @@ from .common import (
     fail,
     interrupted,
     plan_app,
+    progress_line,
 )
 
 
@@ -83,7 +84,7 @@ def plan_solve(
     ),
 ) -> None:
     """Plan an exploration: configurations, per-robot waypoints, cost, bound and status.
-    A TSPLIB ``.tsp`` or GTSPLIB ``.gtsp`` file is solved exactly as a (generalised) TSP
+    A TSPLIB .tsp or GTSPLIB .gtsp file is solved exactly as a (generalised) TSP
     by SCIP branch-and-cut."""
     import json as _json
 
@@ -275,7 +276,7 @@ def plan_compare(
                 shipped.random_instance("urban", 14, 3, pairs=12, seed=4),
                 shipped.random_instance("geometric", 14, 3, pairs=12, seed=5),
             ]
-        data = compare(insts, out_dir, time_limit=time_limit, quick=quick)
+        data = compare(insts, out_dir, time_limit=time_limit, quick=quick, progress=progress_line)
     except PlannerError as exc:
         fail(exc)
     for line in data["discussion"]:

@@ -13,6 +13,7 @@ from .common import (
     console,
     fail,
     interrupted,
+    progress_line,
 )
 
 
@@ -76,9 +77,12 @@ def simulate_cmd(
     if animate:
         from ..sim.simulate import animate_run
 
-        typer.echo(
-            f"wrote {animate_run(res, sc, out_path(out_dir, f'{sc.meta.name}.gif'))}", err=True
-        )
+        def frame(i: int, n: int) -> None:  # a line every 20 frames: GIF writing is long
+            if (i + 1) % 20 == 0 or i + 1 == n:
+                progress_line(f"writing the GIF: frame {i + 1}/{n}")
+
+        gif = animate_run(res, sc, out_path(out_dir, f"{sc.meta.name}.gif"), progress=frame)
+        typer.echo(f"wrote {gif}", err=True)
     oc = res.outcome()
     typer.echo(
         f"{sc.meta.name}: {res.steps} steps in {res.seconds:.2f} s; {oc.describe()}; "
@@ -115,7 +119,7 @@ def figures_cmd(
     try:
         if not 0 < t_scale <= 1:
             raise ShapeverifyError(f"--t-scale must be in (0, 1], got {t_scale}")
-        data = gallery(out_dir, list(only) if only else None, t_scale)
+        data = gallery(out_dir, list(only) if only else None, t_scale, progress=progress_line)
     except ShapeverifyError as exc:
         fail(exc)
     for r in data["figures"]:

@@ -112,14 +112,58 @@ def _weight(c: Claim) -> int:
     return w * (4 if isinstance(c, RegionSign) else 1)
 
 
+class _Ticker:
+    """Progress of a verification on stderr: one line per finished claim (its verdict and
+    time), and on a terminal a bar below them; stdout carries results only."""
+
+    def __init__(self, total: int, jobs: int) -> None:
+        from rich.console import Console
+
+        self.total, self.n = total, 0
+        self.console = Console(stderr=True, soft_wrap=True)
+        self.bar: Any = None
+        if self.console.is_terminal:
+            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+            self.bar = Progress(
+                TextColumn("{task.description}"),
+                BarColumn(),
+                TextColumn("{task.completed}/{task.total}"),
+                TimeElapsedColumn(),
+                transient=True,
+                console=self.console,
+            )
+            self.bar.start()
+            self.task = self.bar.add_task(f"verifying ({jobs} job(s))", total=total)
+
+    def running(self, cid: str) -> None:
+        if self.bar is not None:
+            self.bar.update(self.task, description=f"verifying {cid}")
+
+    def done(self, r: Result) -> None:
+        self.n += 1
+        width = len(str(self.total))
+        self.console.print(
+            f"[{self.n:>{width}}/{self.total}] {r.verdict.value:8s} {r.claim.id} "
+            f"({r.seconds:.1f} s)",
+            markup=False,
+            highlight=False,
+        )
+        if self.bar is not None:
+            self.bar.advance(self.task)
+
+    def stop(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+
 def _pool_round(
     todo: list[int],
     jobs: int,
     tasks: list[tuple[Claim, float | None, int]],
     results: list[Result | None],
     broken: dict[int, int],
-    bar: Any,
-    task: Any,
+    ticker: _Ticker | None,
 ) -> list[int]:
     """Verify ``todo`` in a pool of forked workers; returns the claims to run again.
 
@@ -150,8 +194,8 @@ def _pool_round(
                     continue
             r.claim = tasks[i][0]
             results[i] = r
-            if bar is not None:
-                bar.advance(task)
+            if ticker is not None:
+                ticker.done(r)
     except BaseException:
         for p in list(getattr(ex, "_processes", {}).values()):
             try:
@@ -184,36 +228,21 @@ def verify_all(
     ``jobs`` > 1 verifies claims in that many forked worker processes.  Each claim's
     verdict depends only on the claim, its seed (:func:`claim_seed`) and the work
     budgets, so the results are the same for every ``jobs`` (only the timings differ).
-    ``progress`` shows a rich progress bar."""
+    ``progress`` prints a line per finished claim on stderr (and a bar on a terminal)."""
     if jobs < 1:
         raise ValueError(f"jobs must be ≥ 1, got {jobs}")
     tasks = [(c, budget, claim_seed(seed, c)) for c in claims]
     results: list[Result | None] = [None] * len(tasks)
     log.info("verifying %d claim(s) with %d job(s), seed %d", len(tasks), jobs, seed)
-    bar: Any = None
-    task: Any = None
-    if progress:
-        from rich.console import Console
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-        bar = Progress(  # on stderr: stdout carries results only
-            TextColumn("[bold]{task.description}"),
-            BarColumn(),
-            TextColumn("{task.completed}/{task.total}"),
-            TimeElapsedColumn(),
-            transient=False,
-            console=Console(stderr=True),
-        )
-        bar.start()
-        task = bar.add_task(f"verifying ({jobs} job(s))", total=len(tasks))
+    ticker = _Ticker(len(tasks), jobs) if progress else None
     try:
         if jobs == 1 or len(tasks) <= 1:
             for i, t in enumerate(tasks):
-                if bar is not None:
-                    bar.update(task, description=f"verifying {t[0].id}")
-                results[i] = _verify_task(t)
-                if bar is not None:
-                    bar.advance(task)
+                if ticker is not None:
+                    ticker.running(t[0].id)
+                r = results[i] = _verify_task(t)
+                if ticker is not None:
+                    ticker.done(r)
         else:
             _SHARED[:] = tasks
             try:
@@ -221,13 +250,12 @@ def verify_all(
                 todo = sorted(range(len(tasks)), key=lambda i: -_weight(tasks[i][0]))
                 broken: dict[int, int] = {}
                 while todo:
-                    todo = _pool_round(todo, jobs, tasks, results, broken, bar, task)
+                    todo = _pool_round(todo, jobs, tasks, results, broken, ticker)
             finally:
                 _SHARED.clear()
     finally:
-        if bar is not None:
-            bar.update(task, description="verified")
-            bar.stop()
+        if ticker is not None:
+            ticker.stop()
     out = compose([r for r in results if r is not None])
     for r in out:
         log.debug("%s %s (%.3f s): %s", r.verdict.value, r.claim.id, r.seconds, r.summary[:120])

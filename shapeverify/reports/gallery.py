@@ -45,7 +45,12 @@ def run_shipped(name: str, t_final: float) -> Any:
                     record_every=10)  # fmt: skip
 
 
-def gallery(out_dir: Path, names: list[str] | None = None, t_scale: float = 1.0) -> dict[str, Any]:
+def gallery(
+    out_dir: Path,
+    names: list[str] | None = None,
+    t_scale: float = 1.0,
+    progress: Any = None,
+) -> dict[str, Any]:
     import matplotlib.pyplot as plt
 
     from ..sim.simulate import run_figure, simulate
@@ -61,6 +66,8 @@ def gallery(out_dir: Path, names: list[str] | None = None, t_scale: float = 1.0)
         sc = load_scenario(resolve_scenario(n))
         T = float(sc.simulation.get("t_final", 200.0)) * t_scale
         res = simulate(sc, t_final=T, backend="auto", record_every=10)
+        if progress is not None:
+            progress(f"{sc.meta.name}: {res.outcome().describe()} ({res.seconds:.1f} s)")
         fig = run_figure(res, sc)
         png = out_path(figs, f"{sc.meta.name}.png")
         atomic_save(png, lambda tmp, fig=fig: fig.savefig(tmp, dpi=70))

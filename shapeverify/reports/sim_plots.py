@@ -212,7 +212,14 @@ def run_figure(res: SimResult, sc: Scenario) -> Any:
     return fig
 
 
-def animate_run(res: SimResult, sc: Scenario, out: Path, frames: int = 120, fps: int = 15) -> Path:
+def animate_run(
+    res: SimResult,
+    sc: Scenario,
+    out: Path,
+    frames: int = 120,
+    fps: int = 15,
+    progress: Any = None,
+) -> Path:
     """An animated GIF of the run in the project style: boundary, robot disks and short
     trails; failed robots turn grey from their failure time, a robot that has switched to
     φ̂ (Fig. 4.13) turns violet, a contact is marked with a red star from its time on; a
@@ -299,7 +306,10 @@ def animate_run(res: SimResult, sc: Scenario, out: Path, frames: int = 120, fps:
 
         safe_mkdir(out.parent)
         # written beside its final name and renamed when whole: an interrupt leaves no GIF
-        atomic_save(out, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=fps)))
+        atomic_save(
+            out,
+            lambda tmp: anim.save(tmp, writer=PillowWriter(fps=fps), progress_callback=progress),
+        )
     plt.close(fig)
     return out
 
