@@ -41,6 +41,27 @@ def test_regenerated_verdicts_match_committed_report(results: list, tmp_path: Pa
     assert "<math" in paths[2].read_text()
 
 
+def test_the_committed_report_is_what_prove_writes(results: list, tmp_path: Path) -> None:
+    """#38: `prove` on a clean clone leaves `git status` clean when no verdict changed: the
+    report holds no wall times (they go to verification.timings.json, not tracked), so the
+    regenerated report equals the committed one (but for the tool versions of this
+    machine), and so does every certificate file."""
+    from shapeverify.reports.ledger import write_reports
+
+    write_reports(results, tmp_path, title="shapeverify — the seed's claims ledger",
+                  seed=SEED, figures=False)  # fmt: skip
+    new = json.loads((tmp_path / "verification.json").read_text())
+    old = json.loads(COMMITTED.read_text())
+    for d in (new, old):
+        d.pop("versions", None)
+    assert new == old, "regenerate reports/ with `shapeverify prove`"
+    for f in sorted((tmp_path / "certificates").glob("*.json")):
+        committed = ROOT / "reports" / "certificates" / f.name
+        assert committed.read_bytes() == f.read_bytes(), f.name
+    assert "elapsed_seconds" not in old and "machine" not in old
+    assert (tmp_path / "verification.timings.json").is_file()
+
+
 def test_errata_of_the_seed(results: list) -> None:
     v = {r.claim.id: r.verdict for r in results}
     refuted = [

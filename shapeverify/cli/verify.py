@@ -37,6 +37,12 @@ def prove(
     as_json: bool = typer.Option(
         False, "--json", help="print the results as JSON on stdout (and nothing else there)"
     ),
+    timings: bool = typer.Option(
+        False,
+        "--timings",
+        help="also print wall times in the reports (they are always in <report>.timings.json; "
+        "without this the reports are the same bytes on every run)",
+    ),
 ) -> None:
     """Run the seed's claims ledger and write the verification report."""
     from shapeverify.proofs import ledger
@@ -83,6 +89,7 @@ def prove(
         elapsed=time.perf_counter() - t0,
         jobs=nj,
         stem=only_stem(only),
+        timings=timings,
     )
     counts = {
         v: sum(1 for r in results if r.verdict.value == v) for v in ("PROVED", "REFUTED", "UNKNOWN")
@@ -130,6 +137,12 @@ def check(
     as_json: bool = typer.Option(
         False, "--json", help="print the results as JSON on stdout (and nothing else there)"
     ),
+    timings: bool = typer.Option(
+        False,
+        "--timings",
+        help="also print wall times in the reports (they are always in <report>.timings.json; "
+        "without this the reports are the same bytes on every run)",
+    ),
 ) -> None:
     """Verify the claims of a user's claim file (format: docs in shapeverify.claimfile)."""
     from ..claimfile import load_claim_file
@@ -169,7 +182,7 @@ def check(
             fig = (model.boundary, model.workspace, f"{what}: φ of Eq. (4.2) and its fields")
         for p in write_reports(
             results, out_dir, title=f"claims of {file.name}", seed=seed, stem="claims",
-            generated_by=f"shapeverify check {file.name}", figure=fig,
+            generated_by=f"shapeverify check {file.name}", figure=fig, timings=timings,
         ):  # fmt: skip
             typer.echo(f"wrote {p}", err=True)
     if any(r.verdict.value == "REFUTED" for r in results):

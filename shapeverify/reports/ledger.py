@@ -139,6 +139,40 @@ def _draw(task: tuple[dict[str, Any], Path, str]) -> Path:
     return draw_certificate(cert, png, title=title)
 
 
+#: the keys that hold wall-clock measurements (they differ from run to run)
+TIMING_KEYS = frozenset({"seconds", "elapsed_seconds", "wall_seconds"})
+
+
+def split_timings(data: Any) -> tuple[Any, Any]:
+    """``data`` without its timings (every :data:`TIMING_KEYS` entry and the machine), and
+    the timings alone in the same shape (lists of claims keyed by id): the report is then
+    the same bytes on every run of the same commit, and the timings live beside it in
+    ``<stem>.timings.json`` (not tracked)."""
+    if isinstance(data, dict):
+        kept: dict[str, Any] = {}
+        timed: dict[str, Any] = {}
+        for k, v in data.items():
+            if k in TIMING_KEYS or k == "machine":
+                timed[k] = v
+                continue
+            a, b = split_timings(v)
+            kept[k] = a
+            if b not in (None, {}, []):
+                timed[k] = b
+        return kept, timed
+    if isinstance(data, list):
+        pairs = [split_timings(v) for v in data]
+        kept_list = [a for a, _ in pairs]
+        if any(b not in (None, {}, []) for _, b in pairs):
+            keyed = {}
+            for i, (item, (_, b)) in enumerate(zip(data, pairs, strict=True)):
+                key = item.get("id", item.get("strategy", str(i))) if isinstance(item, dict) else i
+                keyed[str(key) if not isinstance(key, str) else key] = b
+            return kept_list, keyed
+        return kept_list, None
+    return data, None
+
+
 def save_certificates(
     results: list[Result],
     out_dir: Path,
@@ -171,7 +205,8 @@ def save_certificates(
         cert = d.replay["certificate"]
         p = certificate_path(out_dir, r.claim.id, taken)
         safe_mkdir(p.parent)
-        atomic_write_text(p, json.dumps(cert) + "\n")
+        # the file is the same bytes on every run: its time is in the report's timings
+        atomic_write_text(p, json.dumps({k: v for k, v in cert.items() if k != "seconds"}) + "\n")
         by_id[r.claim.id]["certificate"] = {
             "file": str(p.relative_to(out_dir)),
             "boxes": cert["leaves"],
@@ -239,14 +274,23 @@ def write_reports(
     jobs: int = 1,
     generated_by: str = "shapeverify prove",
     figure: tuple[Any, Any, str] | Literal["seed"] | None = "seed",
+    timings: bool = False,
 ) -> list[Path]:
     """Write ``<stem>.json``, ``<stem>.md`` and ``<stem>.html`` into ``out_dir``, atomically
-    as a set (a kill leaves the previous set whole)."""
+    as a set (a kill leaves the previous set whole).
+
+    The three are the same bytes on every run of the same input and versions: the wall
+    times (per claim, per strategy, per certificate, in all) and the machine go to
+    ``<stem>.timings.json`` beside them; with ``timings=True`` (``--timings``) they are
+    also printed in the reports, as before."""
     check_name(stem, "report name")
     ensure_out_dir(out_dir)
     el = elapsed if elapsed is not None else sum(r.seconds for r in results)
     data = report_dict(results, title=title, seed=seed, elapsed=el, generated_by=generated_by)
     pictures = save_certificates(results, out_dir, data, draw=figures, jobs=jobs)
+    stable, timed = split_timings(data)
+    if not timings:
+        data = stable
     # figure: "seed" (the seed's star, for the ledger), a user's (boundary, workspace,
     # title), or None (no figure)
     fig_args = (None, None, None) if figure == "seed" or figure is None else figure
@@ -259,7 +303,7 @@ def write_reports(
         figure=None if not figures or figure is None else _figure_png(*fig_args),
         figure_title=SEED_FIGURE_TITLE if figure == "seed" else fig_args[2],
         pictures=pictures,
-        generated=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        generated=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()) if timings else None,
         esc=html.escape,
     )
     # the three files are replaced as a set: all staged first, then renamed
@@ -268,5 +312,6 @@ def write_reports(
             rs.add(f"{stem}.json", json.dumps(data, indent=1, ensure_ascii=False) + "\n"),
             rs.add(f"{stem}.md", md),
             rs.add(f"{stem}.html", page),
+            rs.add(f"{stem}.timings.json", json.dumps(timed, indent=1, ensure_ascii=False) + "\n"),
         ]
     return paths
