@@ -55,8 +55,11 @@ def cross_check(g: Any, ex: Any, time_limit: float) -> tuple[Any, dict[str, Any]
     MILP did.
 
     Returns the plan and the verdict of the comparison: ``agree`` when both prove the
-    same optimum, ``consistent`` when the second stops with a bound ≤ the first's optimum
-    and a plan ≥ it, ``DISAGREE`` (loud, with both numbers) otherwise.
+    same optimum, ``consistent`` when the second stops with a positive bound ≤ the first's
+    optimum and a plan ≥ it, ``inconclusive`` when it stops without a bound above 0 (it
+    checked nothing), ``DISAGREE`` (loud, with both numbers) otherwise.  The time limit
+    stops the second method's search; its model building and incumbent are not counted
+    in it, so the row's wall time can be longer.
     """
     from .errors import PlannerError
 
@@ -68,13 +71,16 @@ def cross_check(g: Any, ex: Any, time_limit: float) -> tuple[Any, dict[str, Any]
         return None, {"method": other, "verdict": "not run", "why": str(exc)}
     tol = 1e-6 * max(1.0, abs(ex.cost))
     out: dict[str, Any] = {"method": q.method, "status": q.status, "cost": q.cost,
-                           "lower_bound": q.lower_bound}  # fmt: skip
+                           "lower_bound": q.lower_bound,
+                           "seconds": round(q.seconds, 3)}  # fmt: skip
     if ex.status != "optimal":
         out["verdict"] = "no optimum to check"
     elif q.status == "optimal":
         out["verdict"] = "agree" if abs(q.cost - ex.cost) <= tol else "DISAGREE"
     elif q.cost < ex.cost - tol or (q.lower_bound is not None and q.lower_bound > ex.cost + tol):
         out["verdict"] = "DISAGREE"
+    elif q.lower_bound is None or q.lower_bound <= 0:
+        out["verdict"] = "inconclusive"
     else:
         out["verdict"] = "consistent"
     return q, out
@@ -244,12 +250,16 @@ def discussion(rows: list[dict[str, Any]]) -> list[str]:
     if checks:
         bad = [(i, c) for i, c in checks if c["verdict"] == "DISAGREE"]
         agree = sum(c["verdict"] == "agree" for _, c in checks)
+        slow = max((c.get("seconds") or 0.0) for _, c in checks)
         lines.append(
             f"Independent cross-check (the MILP where the A* decided, the A* where the MILP "
-            f"did, at most {CROSS_CHECK_S:g} s): {agree} of {len(checks)} instance(s) proven "
-            f"again with the same optimum, "
-            f"{sum(c['verdict'] == 'consistent' for _, c in checks)} consistent (a bound at "
-            "or below the optimum and no cheaper plan)."
+            f"did; its search stops at {CROSS_CHECK_S:g} s, model building not counted, so "
+            f"the slowest took {slow:.1f} s in all): {agree} of {len(checks)} instance(s) "
+            f"proven again with the same optimum, "
+            f"{sum(c['verdict'] == 'consistent' for _, c in checks)} consistent (a positive "
+            "bound at or below the optimum and no cheaper plan), "
+            f"{sum(c['verdict'] == 'inconclusive' for _, c in checks)} inconclusive (stopped "
+            "before proving a bound above 0)."
             if not bad
             else f"DISAGREEMENT between two exact methods on {len(bad)} instance(s) — a bug: "
             + "; ".join(f"{i}: {c}" for i, c in bad)

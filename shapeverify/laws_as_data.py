@@ -172,6 +172,15 @@ def as_data_toml(sc: Scenario) -> str:
         "# that reproduces the built-in one (shapeverify.laws_as_data says how each option\n"
         "# translates).  Edit [controller.user] to change the law.\n"
     )
+    r0, r1 = sc.robots.influence_range, data.robots.influence_range
+    if r0 is not None and r1 is not None and float(r0) != float(r1):
+        head += (
+            f"# [robots] influence_range is {float(r1):g} here against {float(r0):g} in "
+            f"{sc.meta.name}: the built-in law\n# senses a neighbour within R = {float(r0):g} "
+            "of its surface (d_ij ≤ R), a user law by the\n# distance of centres, so the "
+            f"range grows by two radii ({float(r1) - float(r0):g}); the same neighbours "
+            "are sensed.\n"
+        )
     return head + body
 
 

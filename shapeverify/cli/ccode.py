@@ -22,7 +22,9 @@ def codegen_cmd(
     scenario: str = typer.Argument(..., help="scenario file or shipped name"),
     out: Path = typer.Option(..., "-o", "--out-dir", "--out", help="output folder"),
     precision: str = typer.Option("", help="float | double (default: float for cortex-m4f)"),
-    max_neighbors: int = typer.Option(8, "--max-neighbors", help="neighbour buffer size K"),
+    max_neighbors: int = typer.Option(
+        8, "--max-neighbors", min=1, max=4096, help="neighbour buffer size K"
+    ),
     with_step: str = typer.Option("", "--with-step", help="euler | rk4: also emit one step"),
     target: str = typer.Option("host", help="host | cortex-m4f"),
     check: bool = typer.Option(

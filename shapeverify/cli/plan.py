@@ -49,7 +49,9 @@ def plan_solve(
         "tsp-christofides (k = 2), two-phase-lkh, two-phase-ortools, two-phase-christofides, "
         "two-phase-nn2opt (k ≥ 3); see shapeverify.planners.solve.REGISTRY",
     ),
-    time_limit: float = typer.Option(60.0, help="seconds (wall clock: depends on the machine)"),
+    time_limit: float = typer.Option(
+        60.0, min=0.0, help="seconds (wall clock: depends on the machine)"
+    ),
     max_states: int = typer.Option(
         None,
         "--max-states",
@@ -251,7 +253,7 @@ def plan_check(
 @plan_app.command("compare")
 def plan_compare(
     out_dir: Path = typer.Option(Path("reports"), "-o", "--out-dir"),
-    time_limit: float = typer.Option(30.0, help="seconds per method and instance"),
+    time_limit: float = typer.Option(30.0, min=0.0, help="seconds per method and instance"),
     quick: bool = typer.Option(False, help="small set of instances and methods (for tests)"),
     instance: list[str] = typer.Option(None, help="instances to compare (default: shipped)"),
 ) -> None:
@@ -288,14 +290,14 @@ def plan_compare(
 def plan_sweep(
     families: str = typer.Option("grid,geometric,urban", help="roadmap families, comma-separated"),
     sizes: str = typer.Option("12,14", help="roadmap sizes n, comma-separated"),
-    k: int = typer.Option(3, help="robots"),
-    count: int = typer.Option(10, help="seeded roadmaps per family and size"),
+    k: int = typer.Option(3, min=2, max=5, help="robots"),
+    count: int = typer.Option(10, min=1, help="seeded roadmaps per family and size"),
     seed: int = typer.Option(0, help="first seed"),
     pairs: int = typer.Option(None, help="|L1| (default: n)"),
-    time_limit: float = typer.Option(10.0, help="seconds per method and roadmap"),
+    time_limit: float = typer.Option(10.0, min=0.0, help="seconds per method and roadmap"),
     full: bool = typer.Option(False, help="all heuristics (default: the quick set)"),
     scheduler: str = typer.Option("pool", help="serial | pool | local (Dask) | tcp://… | env"),
-    workers: int = typer.Option(2, help="workers of pool / local"),
+    workers: int = typer.Option(2, min=1, help="workers of pool / local"),
     resume: bool = typer.Option(False, help="continue an interrupted sweep"),
     out_dir: Path = typer.Option(Path("reports"), "-o", "--out-dir"),
 ) -> None:

@@ -21,19 +21,19 @@ from .common import (
 def simulate_cmd(
     scenario: str = typer.Argument(..., help="scenario file or shipped name (fig4_8, fig5_3_iv…)"),
     out_dir: Path = typer.Option(Path("runs"), "-o", "--out-dir", help="results folder"),
-    t_final: float = typer.Option(None, help="override the scenario's t_final"),
-    dt: float = typer.Option(None, help="override the scenario's step"),
+    t_final: float = typer.Option(None, min=0.0, help="override the scenario's t_final"),
+    dt: float = typer.Option(None, min=1e-9, help="override the scenario's step"),
     neighbours: int = typer.Option(8, "--max-neighbors", help="neighbour buffer K"),
     seed: int = typer.Option(None, help="missions: the run's seed (replays a counterexample)"),
     check: bool = typer.Option(
         False, help="missions: Monte-Carlo checks of Algorithm 4; scenarios: the [[check]]s"
     ),
-    runs: int = typer.Option(50, help="missions: seeded repetitions for --check"),
+    runs: int = typer.Option(50, min=1, help="missions: seeded repetitions for --check"),
     animate: bool = typer.Option(False, help="also write an animated GIF of the run"),
     scheduler: str = typer.Option(
         "serial", help="missions --check: serial | pool | local (Dask) | tcp://HOST:PORT | env"
     ),
-    workers: int = typer.Option(2, help="missions --check: workers of pool / local"),
+    workers: int = typer.Option(2, min=1, help="missions --check: workers of pool / local"),
     resume: bool = typer.Option(False, help="missions --check: continue an interrupted run"),
     backend: str = typer.Option(
         "auto", help="auto | casadi | c (generated C: Eqs. (4.3), (4.8)); auto picks c where it can"
@@ -110,7 +110,9 @@ def simulate_cmd(
 def figures_cmd(
     out_dir: Path = typer.Option(Path("reports"), "-o", "--out-dir", help="report folder"),
     only: list[str] = typer.Option(None, help="scenarios to draw (default: every figure)"),
-    t_scale: float = typer.Option(1.0, help="shorten every horizon by this factor (0, 1]"),
+    t_scale: float = typer.Option(
+        1.0, min=1e-6, max=1.0, help="shorten every horizon by this factor (0, 1]"
+    ),
 ) -> None:
     """The figure gallery: every seed figure's scenario run and drawn, with the figure's
     point as checks and the run's key figures → reports/figures.{json,md,html}."""
@@ -224,21 +226,21 @@ def _simulate_mission(
 @app.command("falsify")
 def falsify_cmd(
     scenario: str = typer.Argument(..., help="scenario file or shipped name (the base setting)"),
-    instances: int = typer.Option(100, help="seeded randomised instances"),
+    instances: int = typer.Option(100, min=1, help="seeded randomised instances"),
     seed: int = typer.Option(0, help="first seed; instance k uses seed + k"),
-    workers: int = typer.Option(2, help="worker processes (1: serial)"),
+    workers: int = typer.Option(2, min=1, help="worker processes (1: serial)"),
     scheduler: str = typer.Option(
         "pool",
         help="serial | pool (local processes) | local (Dask LocalCluster) | tcp://HOST:PORT "
         "(a Dask scheduler) | env (SHAPEVERIFY_SCHEDULER)",
     ),
     resume: bool = typer.Option(False, help="skip the seeds already in the results folder"),
-    batch: int = typer.Option(1, help="Dask: instances per task (for very short instances)"),
-    n_min: int = typer.Option(None, help="smallest team (default: the scenario's count)"),
+    batch: int = typer.Option(1, min=1, help="Dask: instances per task (for very short instances)"),
+    n_min: int = typer.Option(None, min=1, help="smallest team (default: the scenario's count)"),
     n_max: int = typer.Option(None, help="largest team"),
     failed_min: int = typer.Option(None, help="fewest failed robots (default: as scenario)"),
     failed_max: int = typer.Option(None, help="most failed robots"),
-    t_final: float = typer.Option(None, help="horizon of every instance"),
+    t_final: float = typer.Option(None, min=0.0, help="horizon of every instance"),
     shrink: bool = typer.Option(True, help="shrink counterexamples"),
     shrink_budget: int = typer.Option(
         60, "--shrink-budget", help="runs per property the shrinking may use (a work budget)"

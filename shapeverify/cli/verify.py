@@ -29,10 +29,15 @@ def prove(
         False, "--list", help="list the ledger's claim ids (with --only: the matching ones)"
     ),
     guard: float = typer.Option(
-        600.0, "--guard", help="wall-clock guard per strategy, seconds (budgets count work)"
+        600.0,
+        "--guard",
+        min=0.001,
+        help="wall-clock guard per strategy, seconds (budgets count work)",
     ),
     budget: float = typer.Option(None, hidden=True, help="old name of --guard"),
-    jobs: int = typer.Option(0, "-j", "--jobs", help="parallel claims (0: all cores)"),
+    jobs: int = typer.Option(
+        0, "-j", "--jobs", min=0, max=512, help="parallel claims (0: all cores)"
+    ),
     seed: int = typer.Option(20261212, help="seed of the counterexample search"),
     as_json: bool = typer.Option(
         False, "--json", help="print the results as JSON on stdout (and nothing else there)"
@@ -129,10 +134,15 @@ def check(
     file: Path = typer.Argument(..., help="claims TOML file"),
     out_dir: Path = typer.Option(None, "-o", "--out-dir", help="also write a report here"),
     guard: float = typer.Option(
-        600.0, "--guard", help="wall-clock guard per strategy, seconds (budgets count work)"
+        600.0,
+        "--guard",
+        min=0.001,
+        help="wall-clock guard per strategy, seconds (budgets count work)",
     ),
     budget: float = typer.Option(None, hidden=True, help="old name of --guard"),
-    jobs: int = typer.Option(0, "-j", "--jobs", help="parallel claims (0: all cores)"),
+    jobs: int = typer.Option(
+        0, "-j", "--jobs", min=0, max=512, help="parallel claims (0: all cores)"
+    ),
     seed: int = typer.Option(1, help="seed of the counterexample search"),
     as_json: bool = typer.Option(
         False, "--json", help="print the results as JSON on stdout (and nothing else there)"
