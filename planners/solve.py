@@ -420,7 +420,23 @@ def _plan_figure(g: ExplorationGraph, plan: Plan, ax: Any = None) -> Any:
         )
         ax.plot(xs[0], ys[0], "x", color=colours[r % len(colours)], ms=10, mew=2)
     ax.set_title(plain(f"{inst.name}: {plan.describe()}"), fontsize=9)
-    ax.legend(fontsize=8, loc="best")
+    from matplotlib.lines import Line2D
+
+    # every mark explained; below the roadmap, never over a node or a route
+    extra = [
+        Line2D([], [], color="0.75", lw=3, label="road (roadmap edge)"),
+        Line2D([], [], color="tab:purple", ls="--", lw=1.2, label="radiomap pair to measure"),
+        Line2D([], [], color="k", ls="", marker="x", ms=8, mew=2, label="robot's start"),
+    ]
+    handles = ax.get_legend_handles_labels()[0] + extra
+    ax.legend(
+        handles=handles,
+        fontsize=8,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.06),
+        ncol=2,
+        frameon=False,
+    )
     ax.set_aspect("equal")
     ax.set_xlabel("x (roadmap coordinate unit)")
     ax.set_ylabel("y (roadmap coordinate unit)")

@@ -91,7 +91,15 @@ def _mark_events(ax: Any, res: SimResult, sc: Scenario, r: float) -> None:
         handles.append(
             Line2D([], [], ls="", marker="D", color="darkviolet", label="switch to φ̂ (Fig. 4.13)")
         )
-    ax.legend(handles=handles, fontsize=7, loc="upper right", framealpha=0.85)
+    # below the axes, never over the robots or their trajectories
+    ax.legend(
+        handles=handles,
+        fontsize=7,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.1),
+        ncol=3,
+        frameon=False,
+    )
 
 
 def _hat_curves(res: SimResult, sc: Scenario, b: Any) -> list[np.ndarray]:
@@ -208,8 +216,31 @@ def run_figure(res: SimResult, sc: Scenario) -> Any:
     ax.set_xlabel(length_label("x", sc.meta.length_unit))
     ax.set_ylabel(length_label("y", sc.meta.length_unit))
     fig.tight_layout()
+    _room_for_legend(fig, ax)
     del plt
     return fig
+
+
+def _room_for_legend(fig: Any, ax: Any) -> None:
+    """Lift the panels until the legend below the trajectory axes fits on the canvas
+    (tight_layout leaves a legend anchored outside the axes out of its sums)."""
+    leg = ax.get_legend()
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    need = 0.0
+    if leg is not None:
+        box = leg.get_window_extent(r)
+        need = max(0.0, (fig.bbox.y0 - box.y0 + 4) / fig.bbox.height)
+    bottom, top = min(0.4, need), 1.0
+    if bottom > 0:
+        fig.tight_layout(rect=(0, bottom, 1, top))
+    for _ in range(4):  # tight_layout does not see a title pushed up by an equal aspect
+        fig.canvas.draw()
+        over = (ax.title.get_window_extent(r).y1 - fig.bbox.y1 + 4) / fig.bbox.height
+        if over <= 0:
+            break
+        top = max(0.8, top - over)
+        fig.tight_layout(rect=(0, bottom, 1, top))
 
 
 def animate_run(
