@@ -43,9 +43,9 @@ COMPARE_RANDOM = ("grid_n12_k2_s3_p10", "urban_n14_k3_s4_p12", "geometric_n14_k3
 
 def examples_dir() -> Path:
     """The folder of the example files that ship with the package."""
-    from shapeverify import examples
+    from importlib import resources
 
-    return Path(examples.__file__).resolve().parent
+    return Path(str(resources.files("shapeverify.examples")))
 
 
 @dataclass(frozen=True)

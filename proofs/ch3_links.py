@@ -8,15 +8,15 @@ runs that held (a campaign is evidence, never a proof).
 
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 
-import shapeverify
 from shapeverify.engine import Claim
 from shapeverify.links.checks import CHECKS, applicable
 from shapeverify.links.claims import MissionProperty
 from shapeverify.links.mission import load_mission
 
-MISSIONS = Path(shapeverify.__file__).resolve().parent / "missions"
+MISSIONS = Path(str(resources.files("shapeverify") / "missions"))
 #: seeded repetitions per mission and property (their seeds are 0 … RUNS − 1)
 RUNS = 8
 #: the missions in the ledger: every shipped one but the truck variant of mout_recon (the

@@ -81,10 +81,10 @@ def test_the_api_and_the_cli_give_the_same_results(tmp_path: Path) -> None:
     from shapeverify.cli import app
 
     cli = CliRunner()
-    r = cli.invoke(app, ["simulate", "fig4_8", "-o", str(tmp_path / "runs")])
+    r = cli.invoke(app, ["simulate", "fig4_8", "--t-final", "80", "-o", str(tmp_path / "runs")])
     assert r.exit_code == 0, r.output
     ran = json.loads((tmp_path / "runs" / "fig4_8.json").read_text())
-    res = sv.simulate("fig4_8")
+    res = sv.simulate("fig4_8", t_final=80.0)
     assert ran["final_positions"] == res.traj[-1].round(6).tolist()
     assert ran["outcome"]["summary"] == res.outcome().describe()
 

@@ -64,12 +64,23 @@ def _interrupt(args: list[str], cwd: Path, after: float) -> tuple[int, str, floa
 
 
 def _no_partial(folder: Path) -> None:
+    """No temporary file left, no empty or truncated file under a final name; a campaign's
+    resume log (``rows_*.jsonl``, appended a whole line at a time) holds whole lines."""
+    import json
+
     if not folder.exists():
         return
     for f in folder.rglob("*"):
         assert not f.name.startswith("."), f"a temporary file was left: {f}"
-        if f.is_file():
-            assert f.stat().st_size > 0, f"an empty file under a final name: {f}"
+        if not f.is_file():
+            continue
+        if f.suffix == ".jsonl":
+            for line in f.read_text().splitlines():
+                json.loads(line)
+            continue
+        assert f.stat().st_size > 0, f"an empty file under a final name: {f}"
+        if f.suffix == ".json":
+            json.loads(f.read_text())
 
 
 CASES = {
@@ -81,6 +92,8 @@ CASES = {
     "figures": (["figures", "-o", "{out}"], (4.0,)),
     "falsify": (["falsify", "fig4_10", "--instances", "40", "--n-min", "6", "--n-max", "8",
                  "--no-shrink", "-o", "{out}"], (4.0,)),
+    "plan-sweep": (["plan", "sweep", "--families", "grid", "--sizes", "10", "--count", "6",
+                    "-o", "{out}"], (4.0,)),
 }  # fmt: skip
 
 

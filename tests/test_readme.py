@@ -72,3 +72,26 @@ def test_command_runs_as_documented(scratch: Path, doc: str, cmd: str, rc: int) 
         res.stdout[-2000:] + res.stderr[-3000:]
     )
     assert "Traceback" not in res.stderr, res.stderr[-3000:]
+
+
+_PY = re.compile(r"^```python\s*\n(.*?)^```", re.M | re.S)
+PY_CASES = [
+    (p.relative_to(ROOT).as_posix(), k, code)
+    for p in DOCS
+    for k, code in enumerate(_PY.findall(p.read_text(encoding="utf-8")))
+]
+
+
+@pytest.mark.parametrize("doc, k, code", PY_CASES, ids=[f"{d}:python{k}" for d, k, _ in PY_CASES])
+def test_python_example_runs_as_documented(tmp_path: Path, doc: str, k: int, code: str) -> None:
+    """Every ``python`` block of the README and the docs runs, in a fresh interpreter from
+    a scratch folder, without an error."""
+    res = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True,
+        timeout=900, check=False,
+    )  # fmt: skip
+    assert res.returncode == 0, f"{doc} python block {k}:\n{res.stderr[-3000:]}"
+
+
+def test_the_readme_has_a_python_example() -> None:
+    assert any(d == "README.md" for d, _, _ in PY_CASES)

@@ -26,9 +26,15 @@ def test_wheel_installs_and_runs(tmp_path: Path) -> None:
     # built as a user builds it (pip's isolated build environment), from a copy of the tree:
     # an in-tree build would write build/ into this checkout
     src = tmp_path / "src"
-    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
-        ".git", "build", "dist", "*.egg-info", "__pycache__", "reports", "runs", "_build",
-        ".pytest_cache", ".ruff_cache", ".hypothesis"))  # fmt: skip
+    skip = shutil.ignore_patterns(
+        ".git", "build", "dist", "*.egg-info", "__pycache__", "_build",
+        ".pytest_cache", ".ruff_cache", ".hypothesis")  # fmt: skip
+
+    def ignore(folder: str, names: list[str]) -> set[str]:
+        top = {"reports", "runs"} if Path(folder) == ROOT else set()  # not shapeverify/reports
+        return set(skip(folder, names)) | (top & set(names))
+
+    shutil.copytree(ROOT, src, ignore=ignore)
     r = _run([sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", "-q", "-w",
               str(dist)], tmp_path, env)  # fmt: skip
     assert r.returncode == 0, r.stderr[-3000:]

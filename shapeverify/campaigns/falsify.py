@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .. import __version__
+from .._version import __version__
 from ..errors import ScenarioError
 from ..safety import atomic_write_text, out_path
 from ..scenario import Scenario, scenario_from_dict

@@ -40,7 +40,7 @@ console = Console(stderr=True, soft_wrap=True)
 
 def _version(value: bool) -> None:
     if value:
-        from .. import __version__
+        from .._version import __version__
 
         typer.echo(f"shapeverify {__version__}")
         raise typer.Exit()

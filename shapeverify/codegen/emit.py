@@ -16,7 +16,7 @@ from typing import Any
 
 from jinja2 import Environment, PackageLoader, StrictUndefined
 
-from .. import __version__
+from .._version import __version__
 from ..errors import ScenarioError
 from ..laws_as_data import data_form
 from ..safety import (

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .. import __version__
+from .._version import __version__
 from ..safety import ReportSet, atomic_save, ensure_out_dir, out_path
 from ..safety import markdown_text as md
 from ..scenario import load_scenario, resolve_scenario, shipped_scenarios
@@ -168,12 +168,30 @@ def _html(d: dict[str, Any], out_dir: Path) -> str:
             + f'<p>Ours: {e(r["caption"] or "")}</p><img alt="{anchor}" '
             f'src="data:image/png;base64,{png}"><ul>{checks}{known}</ul></section>'
         )
+    rows = []
+    for r in d["figures"]:  # the summary table the Markdown report has, cell for cell
+        checks = "; ".join(f"{c['kind']}: {c['verdict']}" for c in r["checks"]) or "—"
+        conv = f"{r['converged_at']:.4g}" if r["converged_at"] is not None else "—"
+        rows.append(
+            f'<tr><td>{e(r["figure"] or "—")}</td><td><a href="#{e(r["scenario"])}">'
+            f"<code>{e(r['scenario'])}</code></a></td><td>{e(checks)}</td><td>{e(conv)}</td>"
+            f"<td>{r['min_separation']:.3g}</td><td>{len(r['contacts'])}</td></tr>"
+        )
+    table = (
+        '<div class="wide"><table><thead><tr><th>figure</th><th>scenario</th><th>checks</th>'
+        "<th>converged at</th><th>min d_ij</th><th>contacts</th></tr></thead><tbody>"
+        + "".join(rows)
+        + "</tbody></table></div>"
+    )
     return (
         '<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">'
         '<meta name="viewport" content="width=device-width, initial-scale=1">'
         f"<title>{e(d['title'])}</title><style>body{{font-family:system-ui,sans-serif;"
         "max-width:1100px;margin:2em auto;padding:0 1em}img{max-width:100%}"
+        ".wide{overflow-x:auto}table{border-collapse:collapse;font-size:.9em}"
+        "td,th{border:1px solid #ccd;padding:.2em .5em;text-align:left}"
         ".held{color:#17692d}.violated{color:#a11}.not{color:#777}</style></head><body>"
         f"<h1>{e(d['title'])}</h1><p>{e(d['generated_by'])}, horizon × {d['t_scale']:g}</p>"
+        f"{table}"
         f'<nav aria-label="Contents"><ul>{"".join(toc)}</ul></nav>{"".join(parts)}</body></html>\n'
     )

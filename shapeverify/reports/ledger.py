@@ -139,8 +139,9 @@ def _draw(task: tuple[dict[str, Any], Path, str]) -> Path:
     return draw_certificate(cert, png, title=title)
 
 
-#: the keys that hold wall-clock measurements (they differ from run to run)
-TIMING_KEYS = frozenset({"seconds", "elapsed_seconds", "wall_seconds"})
+#: the keys that hold wall-clock measurements (they differ from run to run): times, and a
+#: planner's "stages" (how its plan was found, each with its time)
+TIMING_KEYS = frozenset({"seconds", "elapsed_seconds", "wall_seconds", "stages"})
 
 
 def split_timings(data: Any) -> tuple[Any, Any]:

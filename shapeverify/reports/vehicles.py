@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..safety import ReportSet, ensure_out_dir
 from ..scenario import load_scenario, resolve_scenario
 from ..sim.simulate import SimResult, plot_run, simulate
@@ -147,9 +147,70 @@ def markdown(rep: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def html_page(md: str, out_dir: Path, title: str) -> str:
+    """The Markdown report as a self-contained HTML page (headings, tables, lists and the
+    figures embedded): the same text as ``simulation.md``, every cell escaped."""
+    import base64
+    import html as h
+    import re
+
+    e = h.escape
+    out: list[str] = []
+    table: list[list[str]] = []
+
+    def flush() -> None:
+        if table:
+            head, *body = table
+            out.append('<div class="wide"><table><thead><tr>')
+            out.append("".join(f"<th>{e(c)}</th>" for c in head) + "</tr></thead><tbody>")
+            for row in body:
+                out.append("<tr>" + "".join(f"<td>{e(c) or '—'}</td>" for c in row) + "</tr>")
+            out.append("</tbody></table></div>")
+            table.clear()
+
+    for line in md.splitlines():
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if not all(set(c) <= {"-"} for c in cells):
+                table.append(cells)
+            continue
+        flush()
+        img = re.fullmatch(r"!\[([^\]]*)\]\(([^)]+)\)", line.strip())
+        if line.startswith("## "):
+            out.append(f"<h2>{e(line[3:])}</h2>")
+        elif line.startswith("# "):
+            out.append(f"<h1>{e(line[2:])}</h1>")
+        elif line.startswith("- "):
+            out.append(f"<ul><li>{e(line[2:].replace('**', ''))}</li></ul>")
+        elif img:
+            f = out_dir / img.group(2)
+            if f.is_file() and not f.is_symlink():
+                data = base64.b64encode(f.read_bytes()).decode()
+                out.append(
+                    f'<figure><a href="{e(img.group(2))}"><img alt="{e(img.group(1))}" '
+                    f'src="data:image/png;base64,{data}"></a>'
+                    f"<figcaption>{e(img.group(1))}</figcaption></figure>"
+                )
+        elif line.strip():
+            out.append(f"<p>{e(line)}</p>")
+    flush()
+    return (
+        '<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">'
+        f"<title>{e(title)}</title><style>body{{font-family:system-ui,sans-serif;"
+        "max-width:1100px;margin:2em auto;padding:0 1em}img{max-width:100%}"
+        ".wide{overflow-x:auto}table{border-collapse:collapse;font-size:.9em}"
+        "td,th{border:1px solid #ccd;padding:.2em .5em;text-align:left}</style></head><body>"
+        + "\n".join(out)
+        + "</body></html>\n"
+    )
+
+
 def write(rep: dict[str, Any], out_dir: Path) -> list[Path]:
     ensure_out_dir(out_dir)
+    md = markdown(rep)
     with ReportSet(out_dir) as rs:
         pj = rs.add("simulation.json", json.dumps(rep, indent=1, default=str) + "\n")
-        pm = rs.add("simulation.md", markdown(rep))
-    return [pj, pm]
+        pm = rs.add("simulation.md", md)
+        ph = rs.add("simulation.html", html_page(md, out_dir, "shapeverify — vehicles"))
+    return [pj, pm, ph]

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from .. import __version__
+from .._version import __version__
 from ..errors import ScenarioError, ShapeverifyError
 from ..laws_as_data import data_form
 from ..safety import atomic_write_text, private_dir

@@ -70,7 +70,7 @@ class BranchAndBound(Strategy):
                 [Step("branch-and-bound", detail, f"{cert.leaves:016d}")],
                 f"every box of the region shows the sign ({cert.leaves} boxes, depth "
                 f"{cert.depth}); certificate re-checked",
-                [detail, f"{cert.seconds:.3f} s"],
+                [detail],  # the time is the claim's, kept apart from the evidence
                 replay={"certificate": cert.to_json()},
             )
             ok, msg = self.recheck(claim, d)
