@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from shapeverify.engine import Claim
 
 from . import (
@@ -82,6 +84,27 @@ def _statement_of(cid: str) -> str | None:
     return None
 
 
+#: the ledger's claim ids in order, written by ``python -m shapeverify.proofs.ledger`` and
+#: checked against :func:`all_claims` by the tests: ``prove --list`` and a ``--only`` that
+#: matches nothing answer from it at once instead of building every claim (about 17 s)
+IDS_FILE = Path(__file__).resolve().parent / "data" / "ledger_ids.json"
+
+
+def claim_ids() -> list[str]:
+    """The ledger's claim ids, from :data:`IDS_FILE` (no claim is built)."""
+    import json
+
+    return list(json.loads(IDS_FILE.read_text(encoding="utf-8"))["ids"])
+
+
+def write_ids() -> Path:
+    """Rewrite :data:`IDS_FILE` from the claims themselves."""
+    import json
+
+    IDS_FILE.write_text(json.dumps({"ids": [c.id for c in all_claims()]}, indent=0) + "\n")
+    return IDS_FILE
+
+
 def all_claims() -> list[Claim]:
     """Every claim of the ledger; ids are unique."""
     out: list[Claim] = []
@@ -94,3 +117,7 @@ def all_claims() -> list[Claim]:
     if dup:
         raise RuntimeError(f"duplicate claim ids in the ledger: {sorted(dup)}")
     return out
+
+
+if __name__ == "__main__":  # pragma: no cover - a maintainer's command
+    print(write_ids())

@@ -166,3 +166,25 @@ def test_committed_counterexamples_replay_from_json() -> None:
         assert ok, f"{c['id']}: {msg}"
         n += 1
     assert n >= 10
+
+
+def test_the_shipped_id_list_is_the_ledgers(results: list) -> None:
+    """`prove --list` and a `--only` that matches nothing read the ids from
+    proofs/data/ledger_ids.json: it must be the ledger's, in order (regenerate it with
+    `python -m shapeverify.proofs.ledger`)."""
+    assert ledger.claim_ids() == [r.claim.id for r in results]
+
+
+def test_only_that_matches_nothing_is_refused_at_once() -> None:
+    import time
+
+    from typer.testing import CliRunner
+
+    from shapeverify.cli import app
+
+    t0 = time.perf_counter()
+    r = CliRunner().invoke(app, ["prove", "--only", "5.3.2/statemnt"])
+    assert r.exit_code == 2 and "matches no claim id" in r.output
+    assert time.perf_counter() - t0 < 10
+    r = CliRunner().invoke(app, ["prove", "--list", "--only", "5.3.2"])
+    assert r.exit_code == 0 and all("5.3.2" in ln for ln in r.output.split())

@@ -55,17 +55,26 @@ def prove(
     from ..engine.runner import default_jobs, verify_all
     from ..reports.ledger import write_reports
 
-    if not list_ids:
-        try:  # refused before the work, not after it (nothing computed is lost)
-            ensure_out_dir(out_dir)
-        except ShapeverifyError as exc:
-            fail(exc)
-    claims = ledger.all_claims()
-    if list_ids:
-        for c in claims:
-            if only in c.id:
-                typer.echo(c.id)
+    ids = ledger.claim_ids()  # no claim built: --list and a pattern that matches nothing
+    if list_ids:  # answer at once
+        for cid in ids:
+            if only in cid:
+                typer.echo(cid)
         return
+    if only and not any(only in cid for cid in ids):
+        from ..errors import did_you_mean
+
+        fail(
+            ShapeverifyError(
+                f"--only {only!r} matches no claim id of the ledger"
+                f"{did_you_mean(only, ids)}; `shapeverify prove --list` lists them"
+            )
+        )
+    try:  # refused before the work, not after it (nothing computed is lost)
+        ensure_out_dir(out_dir)
+    except ShapeverifyError as exc:
+        fail(exc)
+    claims = ledger.all_claims()
     if only:
         from ..engine.composed import Composed
 
