@@ -561,6 +561,8 @@ def covering_tour_bc(
     model.setParam("limits/time", max(time_limit - (time.perf_counter() - t0), 0.1))
     model.optimize()
     status = model.getStatus()
+    if status == "userinterrupt":  # SCIP caught Ctrl-C and stopped: the interrupt goes on
+        raise KeyboardInterrupt
     lb = float(model.getDualbound())
     if model.isInfinity(abs(lb)):  # SCIP's ±1e20: no bound, not a number to report
         lb = float("-inf")

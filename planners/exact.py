@@ -256,7 +256,8 @@ def covering_tour_milp(
         if solver == "highs":
             kw.update(time_limit=max(left(), 0.5), mip_rel_gap=0.0, mip_abs_gap=0.0)
         else:
-            kw["scip_params"] = {"limits/time": max(left(), 0.5), "limits/gap": 0.0}
+            kw["scip_params"] = {"limits/time": max(left(), 0.5), "limits/gap": 0.0,
+                                 "misc/catchctrlc": False}  # fmt: skip
         try:
             prob.solve(solver=SOLVERS[solver], **kw)
         except cp.error.SolverError as exc:

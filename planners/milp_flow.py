@@ -402,7 +402,9 @@ def flow_milp(
         opts: dict = {"time_limit": limit, "mip_rel_gap": 0.0, "mip_abs_gap": 0.0}
         opts["presolve"] = "off"
     else:
-        opts = {"scip_params": {"limits/time": limit, "limits/gap": 0.0, "limits/absgap": 0.0}}
+        # misc/catchctrlc off: Ctrl-C is Python's (SCIP would swallow it as an error)
+        opts = {"scip_params": {"limits/time": limit, "limits/gap": 0.0, "limits/absgap": 0.0,
+                                "misc/catchctrlc": False}}  # fmt: skip
     try:
         with warnings.catch_warnings():  # a time-limit stop is reported by the status below
             warnings.filterwarnings("ignore", message="Solution may be inaccurate")

@@ -181,6 +181,24 @@ def solve(
         raise PlannerError(
             f"a warm start goes with an exact method (exact, dp, milp), not {method!r}"
         )
+    from shapeverify.interrupts import check
+
+    check()
+    plan = _solve(g, method, time_limit, solver, budget, warm, memory_mb)
+    check()  # a solver that caught Ctrl-C returned as if at a limit: the interrupt goes on
+    return plan
+
+
+def _solve(
+    g: ExplorationGraph,
+    method: str,
+    time_limit: float,
+    solver: str,
+    budget: dict[str, Any],
+    warm: Plan | None,
+    memory_mb: float | None,
+) -> Plan:
+    """One method of :func:`solve`, its arguments checked."""
     if method == "dp":
         return exact.solve_dp(g, time_limit, incumbent=warm, **budget)
     if method == "milp":

@@ -139,6 +139,12 @@ def cmake_comment(text: object) -> str:
     return s.replace("[", "(").replace("]", ")")
 
 
+def terminal_text(text: object) -> str:
+    """Text from a file as a terminal shows it literally: control characters (ESC, CR,
+    NUL, …) become ``?``, so a file cannot redraw or hide a line it is printed on."""
+    return "".join(ch if ch.isprintable() or ch == " " else "?" for ch in str(text))
+
+
 def markdown_text(text: object) -> str:
     """Text safe in one Markdown table cell or line (no raw HTML, no pipes, one line)."""
     s = " ".join(str(text).split())

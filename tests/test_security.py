@@ -1041,3 +1041,53 @@ def test_assumption_warnings_take_linear_work_on_a_large_boundary() -> None:
     t0 = time.perf_counter()
     assumption_warnings(sc)
     assert time.perf_counter() - t0 < 60
+
+
+HOSTILE_TEXT = st.lists(
+    st.sampled_from(
+        [*"ab */<>&|`$\\{}%#'\"\n\r\t", "\x1b[2K", "\x00", "<script>", "*/", "{{ x }}", "$\\frac{"]
+    ),
+    min_size=1,
+    max_size=12,
+).map("".join)
+
+
+def _tomlstr(s: str) -> str:
+    return json.dumps(s)  # a JSON string with its escapes is a TOML basic string
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=list(HealthCheck))
+@given(text=HOSTILE_TEXT)
+def test_hostile_text_in_every_free_text_field_stays_data(tmp_path_factory, text: str) -> None:
+    """A property test over the fields that take free text (a claim's title, a scenario's
+    figure, description, caption, assumptions and findings): whatever they hold, the
+    Markdown and HTML reports carry it escaped, the terminal gets no control character,
+    the plot draws it literally, and no command ends in a traceback."""
+    tmp = tmp_path_factory.mktemp("hostile")
+    claims = tmp / "c.toml"
+    claims.write_text(
+        f'format = 1\n[[claim]]\nid = "t"\ntitle = {_tomlstr(text)}\nkind = "identity"\n'
+        'lhs = "1"\nrhs = "1"\n'
+    )
+    r = CliRunner().invoke(app, ["check", str(claims), "-o", str(tmp / "o")])
+    assert r.exit_code == 0, r.output
+    md = (tmp / "o" / "claims.md").read_text()
+    page = (tmp / "o" / "claims.html").read_text()
+    if "<" in text:
+        assert "<script>" not in md and text not in md
+        assert "<script>" not in page
+    raw = _raw("fig4_8")
+    raw["meta"].update(figure=text, description=text, caption=text, known=[text], assumed=[text])
+    sfile = tmp / "s.toml"
+    import tomli_w
+
+    sfile.write_text(tomli_w.dumps(raw))
+    r = CliRunner().invoke(app, ["scenario", "check", str(sfile)])
+    assert r.exit_code == 0, r.output
+    assert "\x1b" not in r.output and "\x00" not in r.output and "\r" not in r.output
+    r = CliRunner().invoke(
+        app, ["simulate", str(sfile), "--t-final", "2", "--backend", "casadi", "-o", str(tmp / "r")]
+    )
+    assert r.exit_code == 0, r.output
+    assert (tmp / "r" / "fig4_8.png").stat().st_size > 0
+    assert "\x1b" not in r.output and "Traceback" not in r.output

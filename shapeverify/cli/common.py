@@ -121,6 +121,9 @@ def guarded(fn: Callable[..., Any]) -> Callable[..., Any]:
 
     @functools.wraps(fn)
     def run(*args: Any, **kwargs: Any) -> Any:
+        from ..interrupts import install
+
+        install()
         try:
             return fn(*args, **kwargs)
         except (ShapeverifyError, PlannerError) as exc:

@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from ..errors import ShapeverifyError
-from ..safety import ensure_out_dir, out_path
+from ..safety import ensure_out_dir, out_path, terminal_text
 from .common import (
     console,
     fail,
@@ -64,7 +64,7 @@ def scenario_check(file: Path = typer.Argument(..., help="scenario TOML file")) 
         pos = sc.initial_positions()
     except ShapeverifyError as exc:
         fail(exc)
-    typer.echo(f"{file}: OK — {sc.meta.name} ({sc.meta.figure or 'no figure'})")
+    typer.echo(terminal_text(f"{file}: OK — {sc.meta.name} ({sc.meta.figure or 'no figure'})"))
     typer.echo(f"  boundary {b.name}: γ = {b.gamma}")
     typer.echo(f"  workspace R0 = {ws.R0}; ∂S stays {margin:.3g} inside ∂W")
     typer.echo(f"  robots: {sc.robots.count} × radius {sc.robots.radius}, first at {pos[0]}")
@@ -90,9 +90,9 @@ def scenario_check(file: Path = typer.Argument(..., help="scenario TOML file")) 
         law = f"Eq. ({c.law})" if c.law != "hybrid" else "hybrid (Fig. 4.13)"
         typer.echo(f"  controller: {law}")
     for a in sc.meta.assumed:
-        typer.echo(f"  assumed: {a}")
+        typer.echo(f"  assumed: {terminal_text(a)}")
     for k in sc.meta.known:
-        typer.echo(f"  known: {k}")
+        typer.echo(f"  known: {terminal_text(k)}")
 
 
 @scenario_app.command("as-data")
@@ -128,7 +128,8 @@ def scenario_list() -> None:
 
     for name in shipped_scenarios():
         sc = load_scenario(resolve_scenario(name))
-        typer.echo(f"{name:20s} {sc.meta.figure or '':14s} {sc.meta.description or ''}")
+        what = terminal_text(f"{sc.meta.figure or '':14s} {sc.meta.description or ''}")
+        typer.echo(f"{name:22s} {what}")
     for name in shipped_missions():  # `simulate` runs these too (Algorithm 4)
         m = load_mission(resolve_mission(name))
         what = m.mission.description or "Algorithm 4 mission"

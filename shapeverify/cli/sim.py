@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from ..errors import ShapeverifyError
-from ..safety import atomic_write_text, ensure_out_dir, out_path
+from ..safety import atomic_write_text, ensure_out_dir, out_path, terminal_text
 from .common import (
     app,
     console,
@@ -91,7 +91,7 @@ def simulate_cmd(
     for e in res.events:
         typer.echo(f"  {'SAFETY' if e['kind'] != 'switch' else 'switch'}: {e['message']}")
     for k in sc.meta.known:
-        typer.echo(f"  known: {k}")
+        typer.echo(f"  known: {terminal_text(k)}")
     violated = False
     if check and sc.check:
         from ..reports.figure_checks import evaluate

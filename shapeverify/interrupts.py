@@ -1,0 +1,37 @@
+"""Ctrl-C that no library can swallow.
+
+Some solvers catch the interrupt themselves and return as if stopped by a limit (highspy
+cancels its solve on ``KeyboardInterrupt``; SCIP turns SIGINT into a "user interrupt"
+status), so the command would go on to its next step.  The command line installs
+:func:`install`: SIGINT then also sets a flag, and the long loops call :func:`check`
+between their steps, which raises ``KeyboardInterrupt`` again if one was swallowed.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+from typing import Any
+
+_PENDING = threading.Event()
+
+
+def _handler(signum: int, frame: Any) -> None:
+    _PENDING.set()
+    raise KeyboardInterrupt
+
+
+def install() -> None:
+    """Route SIGINT through the flag (main thread only; elsewhere a no-op)."""
+    if threading.current_thread() is threading.main_thread():
+        _PENDING.clear()
+        signal.signal(signal.SIGINT, _handler)
+
+
+def check() -> None:
+    """Raise ``KeyboardInterrupt`` if a Ctrl-C came and something swallowed it."""
+    if _PENDING.is_set():
+        raise KeyboardInterrupt
+
+
+__all__ = ["check", "install"]
