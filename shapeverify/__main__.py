@@ -1,5 +1,5 @@
 """``python -m shapeverify``: the same command line as the ``shapeverify`` script."""
 
-from .cli import main
+from ._entry import main
 
 main()

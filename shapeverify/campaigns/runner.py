@@ -72,8 +72,12 @@ class SerialRunner(_Ordered):
 
 
 def one_thread() -> None:
-    """Workers are the parallelism: one OpenMP thread each (no oversubscription)."""
+    """Workers are the parallelism: one OpenMP thread each (no oversubscription); a worker
+    dies with the campaign and leaves Ctrl-C to it."""
     os.environ["OMP_NUM_THREADS"] = "1"
+    from ..engine.budget import die_with_parent
+
+    die_with_parent()
 
 
 @dataclass
@@ -85,19 +89,24 @@ class ProcessPoolRunner(_Ordered):
 
     def imap(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
         import multiprocessing as mp
+        import signal
 
         ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=ctx, initializer=one_thread
-        ) as ex:
-            futs = {ex.submit(fn, x): i for i, x in enumerate(items)}
-            try:
-                for f in as_completed(futs):
-                    yield futs[f], f.result()
-            except BaseException:
-                for f in futs:
-                    f.cancel()
-                raise
+        ex = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx, initializer=one_thread)
+        futs = {ex.submit(fn, x): i for i, x in enumerate(items)}
+        try:
+            for f in as_completed(futs):
+                yield futs[f], f.result()
+        except BaseException:
+            # Ctrl-C (or an error): the workers are killed at once, not waited for
+            for p in list(getattr(ex, "_processes", {}).values()):
+                try:
+                    os.kill(p.pid, signal.SIGKILL)
+                except (OSError, AttributeError):
+                    pass
+            ex.shutdown(wait=False, cancel_futures=True)
+            raise
+        ex.shutdown(wait=True)
 
     def describe(self) -> str:
         return f"local process pool ({self.workers} workers)"

@@ -160,6 +160,9 @@ def hoist_global_flags(argv: list[str]) -> list[str]:
 
 def main() -> None:
     """Entry point of the ``shapeverify`` script."""
+    from ..interrupts import install
+
+    install()
     try:
         app(args=hoist_global_flags(sys.argv[1:]), prog_name="shapeverify")
     except ShapeverifyError as exc:  # a refused input anywhere: one clear line, exit 2
