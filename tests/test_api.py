@@ -94,7 +94,13 @@ def test_the_api_and_the_cli_give_the_same_results(tmp_path: Path) -> None:
     assert json.loads(plan_file.read_text())["plan"]["cost"] == sv.plan("mout_L12").cost
     assert sv.check_plan(plan_file)["ok"]
 
-    r = cli.invoke(app, ["check", "examples/kinds.toml", "--json"])
+    claims = tmp_path / "c.toml"
+    claims.write_text(
+        'format = 1\n[[claim]]\nid = "pyth"\nkind = "identity"\nlhs = "sin(x)**2 + cos(x)**2"\n'
+        'rhs = "1"\n[[claim]]\nid = "false"\nkind = "sign"\nexpr = "x - 1/2"\n'
+        'relation = ">0"\nregion = { box = [0, 1, 0, 1] }\n'
+    )
+    r = cli.invoke(app, ["check", str(claims), "--json"])
     verdicts = {c["id"]: c["verdict"] for c in json.loads(r.stdout)["claims"]}
-    api = {x.claim.id: x.verdict.value for x in sv.check_claims(Path("examples/kinds.toml"))}
-    assert verdicts == api
+    api = {x.claim.id: x.verdict.value for x in sv.check_claims(str(claims))}
+    assert verdicts == api == {"pyth": "PROVED", "false": "REFUTED"}

@@ -42,7 +42,19 @@ def commands(path: Path) -> list[tuple[str, int]]:
     return out
 
 
-CASES = [(p.relative_to(ROOT).as_posix(), c, rc) for p in DOCS for c, rc in commands(p)]
+def _cases() -> list[tuple[str, str, int]]:
+    """Every documented command once: a line the README and the tour share runs the first
+    time it appears (the commands are idempotent and share one scratch folder)."""
+    out, seen = [], set()
+    for p in DOCS:
+        for c, rc in commands(p):
+            if (c, rc) not in seen:
+                seen.add((c, rc))
+                out.append((p.relative_to(ROOT).as_posix(), c, rc))
+    return out
+
+
+CASES = _cases()
 
 
 def test_the_readme_has_commands() -> None:
