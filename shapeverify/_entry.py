@@ -17,7 +17,21 @@ def main() -> None:
         cli_main()
     except KeyboardInterrupt:
         print("interrupted: stopped before any file was written", file=sys.stderr)
+        _quiet_exit()
         sys.exit(130)
+    except SystemExit:
+        _quiet_exit()
+        raise
+    _quiet_exit()
+
+
+def _quiet_exit() -> None:
+    """The command is done (its files written, its exit code chosen): a Ctrl-C during the
+    interpreter's shutdown changes nothing, so it is ignored rather than ending the
+    process by the signal."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 __all__ = ["main"]

@@ -10,6 +10,7 @@ between their steps, which raises ``KeyboardInterrupt`` again if one was swallow
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 from typing import Any
 
@@ -21,11 +22,25 @@ def _handler(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
 
+def _unraisable(args: Any) -> None:
+    """A Ctrl-C that landed in a weakref callback or a ``__del__`` cannot propagate there
+    (Python would print "Exception ignored … Traceback"): the flag keeps it, and the next
+    :func:`check` raises it."""
+    if isinstance(args.exc_value, KeyboardInterrupt):
+        _PENDING.set()
+        return
+    _previous_hook(args)
+
+
+_previous_hook = sys.unraisablehook
+
+
 def install() -> None:
     """Route SIGINT through the flag (main thread only; elsewhere a no-op)."""
     if threading.current_thread() is threading.main_thread():
         _PENDING.clear()
         signal.signal(signal.SIGINT, _handler)
+        sys.unraisablehook = _unraisable
 
 
 def check() -> None:

@@ -93,7 +93,7 @@ CASES = {
     "falsify": (["falsify", "fig4_10", "--instances", "40", "--n-min", "6", "--n-max", "8",
                  "--no-shrink", "-o", "{out}"], (4.0,)),
     "plan-sweep": (["plan", "sweep", "--families", "grid", "--sizes", "10", "--count", "6",
-                    "-o", "{out}"], (4.0,)),
+                    "-o", "{out}"], (2.5,)),
 }  # fmt: skip
 
 

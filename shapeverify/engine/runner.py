@@ -141,6 +141,9 @@ class _Ticker:
             self.bar.update(self.task, description=f"verifying {cid}")
 
     def done(self, r: Result) -> None:
+        from ..interrupts import check
+
+        check()  # a Ctrl-C a library swallowed goes on here
         self.n += 1
         width = len(str(self.total))
         self.console.print(

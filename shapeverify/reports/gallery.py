@@ -66,6 +66,9 @@ def gallery(
         sc = load_scenario(resolve_scenario(n))
         T = float(sc.simulation.get("t_final", 200.0)) * t_scale
         res = simulate(sc, t_final=T, backend="auto", record_every=10)
+        from ..interrupts import check
+
+        check()  # a Ctrl-C a library swallowed goes on here
         if progress is not None:
             progress(f"{sc.meta.name}: {res.outcome().describe()} ({res.seconds:.1f} s)")
         fig = run_figure(res, sc)
