@@ -49,4 +49,18 @@ def check() -> None:
         raise KeyboardInterrupt
 
 
-__all__ = ["check", "install"]
+def kill_pool(executor: Any) -> None:
+    """Stop a ``ProcessPoolExecutor`` at once: SIGKILL its workers (their own children die
+    with them, :func:`shapeverify.engine.budget.die_with_parent`) and drop the queue, so
+    Ctrl-C never waits for running work."""
+    import os
+
+    for p in list(getattr(executor, "_processes", {}).values()):
+        try:
+            os.kill(p.pid, signal.SIGKILL)
+        except (OSError, AttributeError):
+            pass
+    executor.shutdown(wait=False, cancel_futures=True)
+
+
+__all__ = ["check", "install", "kill_pool"]

@@ -89,7 +89,8 @@ class ProcessPoolRunner(_Ordered):
 
     def imap(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
         import multiprocessing as mp
-        import signal
+
+        from ..interrupts import kill_pool
 
         ctx = mp.get_context("spawn")
         ex = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx, initializer=one_thread)
@@ -98,13 +99,7 @@ class ProcessPoolRunner(_Ordered):
             for f in as_completed(futs):
                 yield futs[f], f.result()
         except BaseException:
-            # Ctrl-C (or an error): the workers are killed at once, not waited for
-            for p in list(getattr(ex, "_processes", {}).values()):
-                try:
-                    os.kill(p.pid, signal.SIGKILL)
-                except (OSError, AttributeError):
-                    pass
-            ex.shutdown(wait=False, cancel_futures=True)
+            kill_pool(ex)  # Ctrl-C (or an error): the workers are killed, not waited for
             raise
         ex.shutdown(wait=True)
 

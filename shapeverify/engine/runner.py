@@ -175,9 +175,10 @@ def _pool_round(
     this claim's UNKNOWN ("worker process died").  On Ctrl-C the workers are killed at
     once (their strategy processes die with them) and the interrupt goes on."""
     import multiprocessing as mp
-    import signal
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
+
+    from ..interrupts import kill_pool
 
     ctx = mp.get_context("fork")
     ex = ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_worker_init)
@@ -200,12 +201,7 @@ def _pool_round(
             if ticker is not None:
                 ticker.done(r)
     except BaseException:
-        for p in list(getattr(ex, "_processes", {}).values()):
-            try:
-                os.kill(p.pid, signal.SIGKILL)
-            except (OSError, AttributeError):
-                pass
-        ex.shutdown(wait=False, cancel_futures=True)
+        kill_pool(ex)
         raise
     ex.shutdown(wait=True)
     return sorted(again, key=todo.index)
