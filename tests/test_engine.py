@@ -346,3 +346,29 @@ def test_undeclared_function_is_a_clear_error() -> None:
     with pytest.raises(ClaimError, match="not declared"):
         verify(_I("undeclared", h(x) + x))
     _ = combinations
+
+
+def test_an_engine_error_is_that_claims_unknown(monkeypatch) -> None:
+    """#38: one claim that crashes the engine gets UNKNOWN naming the error; the others
+    still get their verdicts (serially and in a pool)."""
+    import sympy as sp
+
+    from shapeverify.engine import Identity, runner, verify_all
+
+    x = sp.Symbol("x", real=True)
+    ok = Identity.equal("ok", sp.sin(x) ** 2 + sp.cos(x) ** 2, sp.Integer(1), title="t",
+                        provenance="test")  # fmt: skip
+    bad = Identity.equal("boom", x, x, title="t", provenance="test")
+    real = runner.verify
+
+    def crashing(claim, budget=None, seed=0):
+        if claim.id == "boom":
+            raise NameError("name 'DiracDelta' is not defined")
+        return real(claim, budget, seed)
+
+    monkeypatch.setattr(runner, "verify", crashing)
+    for jobs in (1, 2):
+        out = {r.claim.id: r for r in verify_all([ok, bad], jobs=jobs)}
+        assert out["ok"].verdict.value == "PROVED"
+        assert out["boom"].verdict.value == "UNKNOWN"
+        assert "NameError" in out["boom"].summary and "DiracDelta" in out["boom"].summary

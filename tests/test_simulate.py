@@ -395,3 +395,22 @@ def test_team_integrator_shares_each_robots_phi_and_key(tmp_path: Path) -> None:
         team = (out / "team.c").read_text()
         assert ("team_law_control_keyed(" in team) is keyed
         assert ("#ifdef TEAM_LAW_TEAM_KEYED" in (out / "team_law.c").read_text()) is keyed
+
+
+def test_one_outcome_a_contact_is_never_converged() -> None:
+    """#38: the run's status is decided once (SimResult.outcome): fig4_10 stops on a
+    contact, and every surface says so — never 'converged', and the least d_ij is the
+    contact's."""
+    from shapeverify.reports.vehicles import summarise
+    from shapeverify.sim.simulate import simulate as run
+
+    sc = load_scenario(resolve_scenario("fig4_10"))
+    res = run(sc, record_every=10)
+    oc = res.outcome()
+    assert oc.status == "contact" and oc.converged_at is None
+    assert oc.describe().startswith("contact at t = ")
+    assert oc.min_separation <= 0 < min(res.metrics["min_gap"])
+    assert res.to_json()["outcome"]["summary"] == oc.describe()
+    row = summarise(res, float(sc.robots.radius))
+    assert row["status"] == "contact" and row["converged_at"] is None
+    assert row["min_separation"] == oc.min_separation

@@ -144,7 +144,7 @@ def compare_vehicles_cmd(
 
     try:
         ensure_out_dir(out_dir)
-        rep = compare(tuple(scenarios) if scenarios else DEFAULT, out_dir)
+        rep = compare(tuple(scenarios) if scenarios else DEFAULT, out_dir, progress=progress_line)
     except ShapeverifyError as exc:
         fail(exc)
     for r in rep["runs"]:

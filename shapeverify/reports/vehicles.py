@@ -60,14 +60,17 @@ def compare(
     scenarios: tuple[str, ...] | list[str] = DEFAULT,
     out_dir: Path | None = None,
     t_final: float | None = None,
+    progress: Any = None,
 ) -> dict[str, Any]:
     """Run every scenario (to ``t_final`` if given) and return the report (plots into
-    ``out_dir`` if given)."""
+    ``out_dir`` if given); ``progress(line)`` hears of each run as it ends."""
     rows: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     for name in scenarios:
         sc = load_scenario(resolve_scenario(name))
         res = simulate(sc, t_final=t_final, record_every=5, backend="casadi")
+        if progress is not None:
+            progress(f"{sc.meta.name}: {res.outcome().describe()} ({res.seconds:.1f} s)")
         row = summarise(res, float(sc.robots.radius))
         if out_dir is not None:
             fig = plot_run(res, sc, out_dir / "simulation_figures" / f"{sc.meta.name}.png")
